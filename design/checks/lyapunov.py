@@ -1,0 +1,76 @@
+"""Lyapunov checks: the V-dot identity, positivity of V, and the class of the claimed V-dot."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .definite import Definiteness, classify
+
+__all__ = ["Identity", "identity", "rational_identity", "ErrorMap", "error_map", "positivity", "vdot_class"]
+
+
+@dataclass
+class Identity:
+    """Outcome of an exact identity check lhs == rhs."""
+
+    holds: bool
+    residual: sp.Expr  # expanded numerator of lhs - rhs
+    conditions: list = field(default_factory=list)  # denominators that must be != 0
+
+
+def rational_identity(lhs, rhs) -> Identity:
+    """Prove ``lhs == rhs`` for rational expressions: expand the numerator of the difference."""
+    diff = sp.together(sp.expand(lhs - rhs))
+    num, den = sp.fraction(diff)
+    residual = sp.expand(num)
+    conds = [f for f, _ in sp.factor_list(den)[1]] if den.free_symbols else []
+    return Identity(residual == 0, residual if residual == 0 else sp.factor(diff), conds)
+
+
+def identity(cl) -> Identity:
+    """The claimed V-dot of a design against V-dot computed from its closed loop."""
+    claimed = cl.vdot_claimed_e.xreplace(cl.error_subs)
+    lhs_den = sp.fraction(sp.together(cl.vdot))[1]
+    out = rational_identity(cl.vdot, claimed)
+    # The law's own denominators (e.g. J12) are conditions too, even where they cancel.
+    extra = [f for f, _ in sp.factor_list(lhs_den)[1]] if lhs_den.free_symbols else []
+    out.conditions = list(dict.fromkeys(out.conditions + extra))
+    return out
+
+
+@dataclass
+class ErrorMap:
+    """How the error coordinates e relate to the state s = (x, xi)."""
+
+    global_diffeo: bool  # e = E(s) has a unique everywhere-defined inverse
+    inverse: dict | None  # state symbol -> expression in e (when global_diffeo)
+    zero_set: list  # branches of {E(s) = 0} in the state, as dicts
+    note: str
+
+
+def error_map(cl) -> ErrorMap:
+    """Decide whether the error map is a global change of coordinates, and where E = 0."""
+    s, e = cl.s.state, cl.s.e
+    zero = sp.solve(list(cl.error_map), list(s), dict=True) if cl.error_map else []
+    if len(e) == len(s):
+        sols = sp.solve([ei - Ei for ei, Ei in zip(e, cl.error_map)], list(s), dict=True)
+        if len(sols) == 1 and len(sols[0]) == len(s):
+            inv = sols[0]
+            dens = [sp.fraction(sp.together(v))[1] for v in inv.values()]
+            if all(not (d.free_symbols & set(e)) for d in dens):
+                return ErrorMap(True, inv, zero, "the error map is a polynomial change of coordinates "
+                                                 "with a polynomial inverse")
+    return ErrorMap(False, None, zero, f"the {len(e)} error coordinates do not determine the "
+                                       f"{len(s)} states")
+
+
+def positivity(cl) -> tuple[Definiteness, ErrorMap]:
+    """V positive definite (and radially unbounded) in e; and whether that carries to the state."""
+    return classify(cl.V_e, cl.s.e, +1), error_map(cl)
+
+
+def vdot_class(cl) -> Definiteness:
+    """The claimed V-dot classified in the error coordinates."""
+    return classify(cl.vdot_claimed_e, cl.s.e, -1)

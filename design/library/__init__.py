@@ -1,0 +1,17 @@
+"""The built-in designs, by name."""
+
+from . import paper_adaptive, paper_known, smooth_steering
+
+__all__ = ["BUILTIN", "builtin"]
+
+#: name -> factory ``make(plant=None)``
+BUILTIN = {
+    "paper-known": paper_known.make,
+    "paper-adaptive": paper_adaptive.make,
+    "smooth-steering": smooth_steering.make,
+}
+
+
+def builtin(name: str, plant=None):
+    """Build the built-in design ``name`` (see `BUILTIN`)."""
+    return BUILTIN[name](plant)

@@ -1,0 +1,1 @@
+"""The paper's printed claims, and the ledger entries that decide them."""

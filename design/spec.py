@@ -1,0 +1,243 @@
+"""A design as a value: the plant, controller states, laws, Lyapunov function and claims.
+
+A `Design` is a frozen dataclass, validated when it is built: every law is
+evaluated once on SymPy symbols, and a wrong dimension, a non-scalar V, a
+symbol the design does not declare, or a law that reads a parameter it may not
+know raises `DesignError` naming the problem.
+"""
+
+from __future__ import annotations
+
+import keyword
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .errors import DesignError
+from .plant import COUPLING_NAMES, INERTIA_NAMES, RigidBody
+
+__all__ = ["Gain", "Design", "Params", "OWN_CLAIM_IDS", "STATE_NAMES"]
+
+STATE_NAMES = ("x1", "x2", "x3")
+#: The claims a design can make about itself.
+OWN_CLAIM_IDS = ("vdot", "v-positive", "convergence", "larc")
+
+
+@dataclass(frozen=True)
+class Gain:
+    """A design gain: a name, its default value, and whether it must be > 0."""
+
+    name: str
+    default: float
+    positive: bool = True
+    doc: str = ""
+
+
+class Params(Mapping):
+    """Read-only parameter mapping whose unknown keys raise a `DesignError` naming the key."""
+
+    def __init__(self, values: dict, what: str = "design"):
+        self._values = dict(values)
+        self._what = what
+
+    def __getitem__(self, key):
+        try:
+            return self._values[key]
+        except KeyError:
+            known = ", ".join(self._values)
+            raise DesignError(f"{self._what} reads unknown parameter {key!r} (known: {known})") from None
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self):
+        return len(self._values)
+
+
+def _expression_function(text: str, names: tuple[str, ...], params: tuple[str, ...], what: str):
+    """Turn a string such as ``"-k*e1**2"`` into f(e, p), refusing undeclared symbols."""
+    local = {n: sp.Symbol(n, real=True) for n in names + params}
+    try:
+        expr = sp.parse_expr(text, local_dict=local, evaluate=True)
+    except Exception as exc:  # SymPy raises many types for bad text
+        raise DesignError(f"{what} = {text!r} is not an expression: {exc}") from None
+    if not isinstance(expr, sp.Expr):
+        raise DesignError(f"{what} = {text!r} is not a scalar expression")
+    unknown = sorted(str(s) for s in expr.free_symbols if str(s) not in local)
+    if unknown:
+        raise DesignError(
+            f"{what} names unknown symbol(s) {', '.join(unknown)} "
+            f"(declared: {', '.join(names + params)})"
+        )
+    syms_e = [local[n] for n in names]
+    syms_p = [local[n] for n in params]
+
+    def evaluate(e, p):
+        sub = dict(zip(syms_e, e))
+        sub.update({s: p[str(s)] for s in syms_p if s in expr.free_symbols})
+        if all(isinstance(v, sp.Basic) or isinstance(v, (int, float)) for v in sub.values()):
+            return expr.xreplace({k: sp.sympify(v) for k, v in sub.items()})
+        # CasADi or other numeric types: rebuild by lambdify-free substitution
+        return sp.lambdify(list(sub), expr, modules=[{}, "math"])(*sub.values())
+
+    evaluate.expression = expr
+    return evaluate
+
+
+@dataclass(frozen=True)
+class Design:
+    """A controller for the rigid body, with the claims it makes about itself.
+
+    Parameters
+    ----------
+    name : str
+        Identifier, e.g. ``"paper-known"``.
+    xi_names, xi0, xi_doc :
+        Names, default initial values and meanings of the controller states xi.
+    control : callable ``(x, xi, p) -> (u1, u2)``
+        Normalised inputs u = tau / j of eq. (3).
+    update : callable ``(x, xi, p) -> xi_dot``
+    error_names, errors : names and map ``(x, xi, p) -> e`` of the error coordinates.
+    V, vdot : callables ``(e, p) -> scalar`` or strings in the error names and parameters:
+        the Lyapunov function and the V-dot the design claims.
+    law_params : coupling names (J23, J31, J12) the laws may read; an adaptive design
+        declares none, and a law that reads one is refused.
+    gains : tuple of `Gain`.
+    claims : which of `OWN_CLAIM_IDS` the design claims.
+    plant : `RigidBody`; a free body (default) makes the proofs hold for every inertia.
+    paper : ``"known"``, ``"adaptive"`` or None: the paper's case whose printed claims apply.
+    """
+
+    name: str
+    description: str
+    xi_names: tuple
+    xi0: tuple
+    control: Callable
+    update: Callable
+    error_names: tuple
+    errors: Callable
+    V: Callable | str
+    vdot: Callable | str
+    xi_doc: tuple = ()
+    law_params: tuple = COUPLING_NAMES
+    gains: tuple = ()
+    claims: tuple = OWN_CLAIM_IDS
+    plant: RigidBody = field(default_factory=RigidBody)
+    x0: tuple = (0.5, 0.5, 0.5)
+    paper: str | None = None
+    notes: str = ""
+
+    def __post_init__(self):
+        _validate(self)
+
+    @property
+    def gain_names(self) -> tuple:
+        return tuple(g.name for g in self.gains)
+
+    @property
+    def default_gains(self) -> dict:
+        return {g.name: g.default for g in self.gains}
+
+    @property
+    def param_names(self) -> tuple:
+        """Every parameter a design function may read: inertia, couplings, gains."""
+        return INERTIA_NAMES + COUPLING_NAMES + self.gain_names
+
+
+def _is_name(s) -> bool:
+    return isinstance(s, str) and s.isidentifier() and not keyword.iskeyword(s)
+
+
+def _validate(d: Design) -> None:
+    if not isinstance(d.name, str) or not d.name or any(c.isspace() for c in d.name):
+        raise DesignError(f"design name {d.name!r} must be a non-empty string without spaces")
+    where = f"design {d.name!r}"
+    if not isinstance(d.plant, RigidBody):
+        raise DesignError(f"{where}: plant must be a RigidBody, got {type(d.plant).__name__}")
+    for what, names in (("xi_names", d.xi_names), ("error_names", d.error_names)):
+        if not isinstance(names, tuple) or not all(_is_name(n) for n in names):
+            raise DesignError(f"{where}: {what} must be a tuple of identifiers, got {names!r}")
+    for g in d.gains:
+        if not isinstance(g, Gain) or not _is_name(g.name):
+            raise DesignError(f"{where}: gains must be Gain values with identifier names, got {g!r}")
+        if g.positive and not g.default > 0:
+            raise DesignError(f"{where}: gain {g.name} must be > 0, default is {g.default!r}")
+    every = STATE_NAMES + d.xi_names + d.param_names
+    clash = sorted({n for n in every if every.count(n) > 1})
+    if clash:
+        raise DesignError(f"{where}: names used twice: {', '.join(clash)}")
+    clash = sorted(set(d.error_names) & set(d.param_names))
+    if clash:
+        raise DesignError(f"{where}: error names clash with parameters: {', '.join(clash)}")
+    if len(set(d.error_names)) != len(d.error_names):
+        raise DesignError(f"{where}: error names repeat: {d.error_names}")
+    if len(d.xi0) != len(d.xi_names):
+        raise DesignError(f"{where}: xi0 has {len(d.xi0)} values for {len(d.xi_names)} controller states")
+    if d.xi_doc and len(d.xi_doc) != len(d.xi_names):
+        raise DesignError(f"{where}: xi_doc has {len(d.xi_doc)} entries for {len(d.xi_names)} controller states")
+    if len(d.x0) != 3:
+        raise DesignError(f"{where}: x0 must have 3 components, got {len(d.x0)}")
+    bad = [c for c in d.claims if c not in OWN_CLAIM_IDS]
+    if bad:
+        raise DesignError(f"{where}: unknown claim id(s) {bad}; a design claims from {list(OWN_CLAIM_IDS)}")
+    bad = [n for n in d.law_params if n not in COUPLING_NAMES]
+    if bad:
+        raise DesignError(f"{where}: law_params may name only {COUPLING_NAMES}, got {bad}")
+    if d.paper not in (None, "known", "adaptive"):
+        raise DesignError(f"{where}: paper must be 'known', 'adaptive' or None, got {d.paper!r}")
+    params = d.param_names
+    for attr in ("V", "vdot"):
+        value = getattr(d, attr)
+        if isinstance(value, str):
+            object.__setattr__(
+                d, attr, _expression_function(value, d.error_names, params, f"{where}: {attr}")
+            )
+        elif not callable(value):
+            raise DesignError(f"{where}: {attr} must be a callable (e, p) or an expression string")
+    for attr in ("control", "update", "errors"):
+        if not callable(getattr(d, attr)):
+            raise DesignError(f"{where}: {attr} must be a callable (x, xi, p)")
+    # Evaluate every function once on symbols: dimensions, scalars, symbols used.
+    from .symbolic import symbols_for
+
+    s = symbols_for(d)
+    law_p = Params(s.law_params, f"{where}: control/update law")
+    all_p = Params(s.params, where)
+    checks = (
+        ("control", lambda: d.control(s.x, s.xi, law_p), 2),
+        ("update", lambda: d.update(s.x, s.xi, law_p), len(d.xi_names)),
+        ("errors", lambda: d.errors(s.x, s.xi, all_p), len(d.error_names)),
+    )
+    for what, call, n in checks:
+        out = _call(where, what, call)
+        if not isinstance(out, (tuple, list)) or len(out) != n:
+            got = len(out) if isinstance(out, (tuple, list)) else type(out).__name__
+            raise DesignError(f"{where}: {what} must return {n} components, got {got}")
+        _check_symbols(where, what, out, s.allowed)
+    for what in ("V", "vdot"):
+        out = _call(where, what, lambda: getattr(d, what)(s.e, all_p))
+        if isinstance(out, (tuple, list, sp.MatrixBase)):
+            raise DesignError(f"{where}: {what} must be a scalar, got a sequence of {len(out)}")
+        _check_symbols(where, what, [out], s.allowed_e)
+
+
+def _call(where, what, thunk):
+    try:
+        return thunk()
+    except DesignError:
+        raise
+    except Exception as exc:  # a user's law failing on symbols is a design error
+        raise DesignError(f"{where}: {what} failed on symbolic input: {type(exc).__name__}: {exc}") from None
+
+
+def _check_symbols(where, what, exprs, allowed):
+    used = set()
+    for e in exprs:
+        try:
+            used |= sp.sympify(e).free_symbols
+        except (sp.SympifyError, TypeError):
+            raise DesignError(f"{where}: {what} returned {e!r}, not an expression") from None
+    unknown = sorted(str(u) for u in used - allowed)
+    if unknown:
+        raise DesignError(f"{where}: {what} uses undeclared symbol(s) {', '.join(unknown)}")

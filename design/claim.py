@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["Claim", "HOLDS", "FAILS", "HOLDS_IF", "UNDECIDED", "VERDICTS"]
+__all__ = ["FAILS", "HOLDS", "HOLDS_IF", "UNDECIDED", "VERDICTS", "Claim"]
 
 HOLDS, FAILS, HOLDS_IF, UNDECIDED = "holds", "fails", "holds-if", "undecided"
 VERDICTS = (HOLDS, FAILS, HOLDS_IF, UNDECIDED)

@@ -1,6 +1,6 @@
 """Errors raised for bad designs and bad input: each names the problem it found."""
 
-__all__ = ["RbsteerError", "DesignError", "InertiaError"]
+__all__ = ["DesignError", "InertiaError", "RbsteerError"]
 
 
 class RbsteerError(Exception):

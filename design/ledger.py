@@ -15,7 +15,7 @@ from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
 from .plantcheck import coupling_in_inertia, plant_larc
 from .symbolic import closed_loop
 
-__all__ = ["design_claims", "verify", "larc_claim", "fmt", "plain", "conds_text"]
+__all__ = ["conds_text", "design_claims", "fmt", "larc_claim", "plain", "verify"]
 
 
 def plain(expr):

@@ -18,16 +18,16 @@ from numbers import Real
 from .errors import InertiaError
 
 __all__ = [
-    "DEFAULT_INERTIA",
     "COUPLING_NAMES",
+    "DEFAULT_INERTIA",
     "INERTIA_NAMES",
     "RigidBody",
-    "validate_inertia",
     "coupling",
     "drift",
-    "input_fields",
     "dynamics",
+    "input_fields",
     "torques",
+    "validate_inertia",
 ]
 
 #: Default principal inertia, kg m^2: the spacecraft hub of Basilisk's attitude examples.

@@ -9,7 +9,7 @@ import sympy as sp
 from .checks.lie import bad_brackets, larc
 from .plant import COUPLING_NAMES, drift, input_fields
 
-__all__ = ["plant_symbols", "generators", "plant_larc", "plant_bad_brackets", "coupling_in_inertia"]
+__all__ = ["coupling_in_inertia", "generators", "plant_bad_brackets", "plant_larc", "plant_symbols"]
 
 
 @cache

@@ -10,7 +10,7 @@ import sympy as sp
 from .claim import Claim
 from .ledger import plain
 
-__all__ = ["table", "to_json", "markdown", "summary"]
+__all__ = ["markdown", "summary", "table", "to_json"]
 
 
 def table(claims: list[Claim], width: int = 100) -> str:

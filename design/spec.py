@@ -17,7 +17,7 @@ import sympy as sp
 from .errors import DesignError
 from .plant import COUPLING_NAMES, INERTIA_NAMES, RigidBody
 
-__all__ = ["Gain", "Design", "Params", "OWN_CLAIM_IDS", "STATE_NAMES"]
+__all__ = ["OWN_CLAIM_IDS", "STATE_NAMES", "Design", "Gain", "Params"]
 
 STATE_NAMES = ("x1", "x2", "x3")
 #: The claims a design can make about itself.
@@ -215,8 +215,8 @@ def _validate(d: Design) -> None:
             got = len(out) if isinstance(out, (tuple, list)) else type(out).__name__
             raise DesignError(f"{where}: {what} must return {n} components, got {got}")
         _check_symbols(where, what, out, s.allowed)
-    for what in ("V", "vdot"):
-        out = _call(where, what, lambda: getattr(d, what)(s.e, all_p))
+    for what, fn in (("V", d.V), ("vdot", d.vdot)):
+        out = _call(where, what, lambda fn=fn: fn(s.e, all_p))
         if isinstance(out, (tuple, list, sp.MatrixBase)):
             raise DesignError(f"{where}: {what} must be a scalar, got a sequence of {len(out)}")
         _check_symbols(where, what, [out], s.allowed_e)

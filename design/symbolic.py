@@ -14,7 +14,7 @@ import sympy as sp
 
 from .plant import COUPLING_NAMES, INERTIA_NAMES, coupling, dynamics
 
-__all__ = ["Symbols", "ClosedLoop", "symbols_for", "closed_loop"]
+__all__ = ["ClosedLoop", "Symbols", "closed_loop", "symbols_for"]
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ def _verify(args) -> int:
             with open(args.report, "w", encoding="utf-8") as fh:
                 fh.write(markdown(claims, EXPLANATIONS))
         except OSError as exc:
-            raise SystemExit(_fail(f"cannot write report {args.report}: {exc.strerror}"))
+            return _fail(f"cannot write report {args.report}: {exc.strerror}")
     print(to_json(claims) if args.json else table(claims))
     failed = [c for c in claims if c.requirement and c.verdict == "fails"]
     return 1 if failed else 0

@@ -60,7 +60,7 @@ def classify(expr, variables, want: int) -> Definiteness:
         return Definiteness(None, present, missing, method="nonzero at the origin")
     conditions = []
     if all(sum(1 for k in m if k) == 1 and sum(m) % 2 == 0 for m, _ in terms):
-        for m, c in terms:
+        for _, c in terms:
             s = _sign_of(c)
             if s is None:
                 conditions.append(f"{sp.sstr(want * c)} > 0")
@@ -73,9 +73,9 @@ def classify(expr, variables, want: int) -> Definiteness:
         for k in range(1, len(present) + 1):
             minor = sp.factor(H[:k, :k].det())
             s = _sign_of(minor)
-            if s is None:
+            if minor.is_zero is not True and s is None:
                 conditions.append(f"{sp.sstr(minor)} > 0")
-            elif s < 0 or minor == 0:
+            elif minor.is_zero or s < 0:
                 return Definiteness(None, present, missing, method="quadratic form, Sylvester's criterion fails")
         return Definiteness(want, present, missing, conditions, radially_unbounded=True,
                             method="quadratic form, Sylvester's criterion")

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import sympy as sp
 
-__all__ = ["solve_set", "equilibria", "invariant_subset", "branch_text", "nonzero_x"]
+__all__ = ["branch_text", "equilibria", "invariant_subset", "nonzero_x", "solve_set"]
 
 
 def _subsumed(a: dict, b: dict) -> bool:
     """Is branch ``a`` contained in branch ``b`` (every equation of b holds on a)?"""
-    return all(sp.simplify((k - v).xreplace(a).xreplace(a)) == 0 for k, v in b.items())
+    return all(sp.cancel((k - v).xreplace(a).xreplace(a)) == 0 for k, v in b.items())
 
 
 def _generic(expr):
@@ -41,6 +42,7 @@ def solve_set(equations, unknowns) -> list[dict]:
     return kept
 
 
+@cache
 def equilibria(cl) -> list[dict]:
     """Branches of {F(x, xi) = 0}: the equilibria of the closed loop."""
     return solve_set(list(cl.field), cl.s.state)
@@ -73,6 +75,11 @@ def invariant_subset(cl, equations, max_iter: int = 6) -> Invariance:
     (from the field) to equal the derivative of their solution along the free
     variables, add the mismatches as equations, and repeat until nothing new.
     """
+    return _invariant_subset(cl, tuple(equations), max_iter)
+
+
+@cache
+def _invariant_subset(cl, equations, max_iter) -> Invariance:
     state = cl.s.state
     field = dict(zip(state, cl.field))
     pending = [list(equations)]
@@ -83,12 +90,14 @@ def invariant_subset(cl, equations, max_iter: int = 6) -> Invariance:
         nxt = []
         for eqs in pending:
             for br in solve_set(eqs, state):
-                sub = lambda e: sp.expand(e.xreplace(br).xreplace(br))  # noqa: E731
+                def sub(e, br=br):
+                    return sp.expand(e.xreplace(br).xreplace(br))
+
                 new = []
                 for k, phi in br.items():
                     lhs = sub(field[k])
                     rhs = sum((sp.diff(phi, w) * sub(field[w]) for w in state if w not in br), sp.Integer(0))
-                    r = sp.simplify(lhs - rhs)
+                    r = sp.cancel(lhs - rhs)
                     if r != 0:
                         new.append(r)
                 if new:

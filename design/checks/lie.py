@@ -11,7 +11,7 @@ from itertools import combinations
 
 import sympy as sp
 
-__all__ = ["lie_bracket", "Bracket", "bracket_search", "LarcResult", "larc", "bad_brackets"]
+__all__ = ["Bracket", "LarcResult", "bad_brackets", "bracket_search", "larc", "lie_bracket"]
 
 
 def lie_bracket(f: sp.Matrix, g: sp.Matrix, x) -> sp.Matrix:

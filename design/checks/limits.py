@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["LinearErrorDynamics", "linear_error_dynamics", "lyapunov_equation", "StateLimit", "state_limits"]
+__all__ = ["LinearErrorDynamics", "StateLimit", "linear_error_dynamics", "lyapunov_equation", "state_limits"]
 
 
 def lyapunov_equation(A: sp.Matrix, Q: sp.Matrix) -> sp.Matrix:

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cache
 
 import sympy as sp
 
 from .definite import Definiteness, classify
 
-__all__ = ["Identity", "identity", "rational_identity", "ErrorMap", "error_map", "positivity", "vdot_class"]
+__all__ = ["ErrorMap", "Identity", "error_map", "identity", "positivity", "rational_identity", "vdot_class"]
 
 
 @dataclass
@@ -20,24 +21,31 @@ class Identity:
     conditions: list = field(default_factory=list)  # denominators that must be != 0
 
 
+def _denominator_factors(*exprs) -> list:
+    out = []
+    for e in exprs:
+        den = sp.fraction(sp.together(e))[1]
+        if den.free_symbols:
+            out += [f for f, _ in sp.factor_list(den)[1] if f not in out]
+    return out
+
+
 def rational_identity(lhs, rhs) -> Identity:
-    """Prove ``lhs == rhs`` for rational expressions: expand the numerator of the difference."""
+    """Prove ``lhs == rhs`` for rational expressions: expand the numerator of the difference.
+
+    The conditions are the factors of both sides' denominators: the identity is
+    claimed only where both sides are defined.
+    """
     diff = sp.together(sp.expand(lhs - rhs))
-    num, den = sp.fraction(diff)
-    residual = sp.expand(num)
-    conds = [f for f, _ in sp.factor_list(den)[1]] if den.free_symbols else []
-    return Identity(residual == 0, residual if residual == 0 else sp.factor(diff), conds)
+    residual = sp.expand(sp.fraction(diff)[0])
+    return Identity(residual == 0, residual if residual == 0 else sp.factor(diff),
+                    _denominator_factors(lhs, rhs))
 
 
+@cache
 def identity(cl) -> Identity:
     """The claimed V-dot of a design against V-dot computed from its closed loop."""
-    claimed = cl.vdot_claimed_e.xreplace(cl.error_subs)
-    lhs_den = sp.fraction(sp.together(cl.vdot))[1]
-    out = rational_identity(cl.vdot, claimed)
-    # The law's own denominators (e.g. J12) are conditions too, even where they cancel.
-    extra = [f for f, _ in sp.factor_list(lhs_den)[1]] if lhs_den.free_symbols else []
-    out.conditions = list(dict.fromkeys(out.conditions + extra))
-    return out
+    return rational_identity(cl.vdot, cl.vdot_claimed_e.xreplace(cl.error_subs))
 
 
 @dataclass
@@ -50,6 +58,7 @@ class ErrorMap:
     note: str
 
 
+@cache
 def error_map(cl) -> ErrorMap:
     """Decide whether the error map is a global change of coordinates, and where E = 0."""
     s, e = cl.s.state, cl.s.e
@@ -66,11 +75,13 @@ def error_map(cl) -> ErrorMap:
                                        f"{len(s)} states")
 
 
+@cache
 def positivity(cl) -> tuple[Definiteness, ErrorMap]:
     """V positive definite (and radially unbounded) in e; and whether that carries to the state."""
     return classify(cl.V_e, cl.s.e, +1), error_map(cl)
 
 
+@cache
 def vdot_class(cl) -> Definiteness:
     """The claimed V-dot classified in the error coordinates."""
     return classify(cl.vdot_claimed_e, cl.s.e, -1)

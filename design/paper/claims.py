@@ -17,7 +17,7 @@ from ..plantcheck import generators, plant_bad_brackets, plant_symbols
 from ..symbolic import closed_loop
 from .printed import BRACKETS, CLOSED_LOOPS, G2_EQ1, G2_EQ2, STATEMENTS, STEPS
 
-__all__ = ["plant_claims", "paper_claims", "namespace"]
+__all__ = ["namespace", "paper_claims", "plant_claims"]
 
 PAPER = "paper"
 #: The paper's figure initial state, used for the numerical counterexample.
@@ -172,7 +172,8 @@ def _known_limits(cl):
             f"the error dynamics are linear and Hurwitz (A^T P + P A = -I has P > 0), and {L.state}' = "
             f"{fmt(L.rate_in_e)} in the error variables, so by the Lyapunov equation {L.state}(inf) = "
             f"{fmt(L.limit)} with the state at t = 0{indep}; {fmt(L.limit)} is a conserved quantity of "
-            f"the closed loop ({'its derivative expands to 0' if conserved else 'NOT confirmed'}); at x0 = (0.5, 0.5, 0.5), eta(0) = theta_tilde(0) = 0 and inertia "
+            f"the closed loop ({'its derivative expands to 0' if conserved else 'NOT confirmed'}); "
+            f"at x0 = (0.5, 0.5, 0.5), eta(0) = theta_tilde(0) = 0 and inertia "
             f"diag{DEFAULT_INERTIA} (J12 = {J12_default}): {L.state}(inf) = {value} = {float(value):.6g} rad/s, "
             f"not 0")
     return "; ".join(parts)

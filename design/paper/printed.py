@@ -9,7 +9,7 @@ computed: these are the claims under test.
 
 from __future__ import annotations
 
-__all__ = ["G2_EQ1", "G2_EQ2", "BRACKETS", "STEPS", "CLOSED_LOOPS", "STATEMENTS"]
+__all__ = ["BRACKETS", "CLOSED_LOOPS", "G2_EQ1", "G2_EQ2", "STATEMENTS", "STEPS"]
 
 #: g2 as printed in eq. (1) and in eq. (2).
 G2_EQ1 = (0, 1, 1)

@@ -1,0 +1,115 @@
+"""The ledger's verdicts, pinned. Each pinned verdict is explained in design/paper/notes.py.
+
+Reasons (independent of the code's output):
+- eq1-g2: (0,1,1) != (0,1,0) on the page.
+- bracket-g5: by hand, [f, g4] = (0, J31 (J23 x3^2 + J12 x1^2), 0).
+- P2: det(g1, g2, [g1,[f,g2]]) = -J12, and with J12 = 0 x3 is constant under any input.
+- the printed V2-dot before (11) and before (21) has theta_hat' in the theta_tilde term.
+- known/adaptive convergence: x1 = x2 = theta_tilde = 0, x3 = -eta is an equilibrium for every x3.
+- smooth-steering: V-dot = -k x3^4 - c1 e1^2 - c2 e2^2 (hand derivation in the design's docstring).
+"""
+
+import pytest
+
+from design.claim import VERDICTS
+from design.ledger import verify
+from design.library import BUILTIN, builtin
+from design.paper.notes import EXPLANATIONS
+
+EXPECTED = {
+    ("paper", "eq1-g2"): "fails",
+    ("paper", "P1"): "holds",
+    ("paper", "bracket-g3"): "holds",
+    ("paper", "bracket-g4"): "holds",
+    ("paper", "bracket-g5"): "fails",
+    ("paper", "P2"): "holds-if",
+    ("paper", "sussmann-bad-brackets"): "holds",
+    ("paper", "setpoint-wlog"): "fails",
+    ("paper-known", "known-vdot-steps"): "fails",
+    ("paper-known", "known-vdot"): "holds",
+    ("paper-known", "known-closed-loop"): "holds",
+    ("paper-known", "known-convergence"): "fails",
+    ("paper-known", "vdot"): "holds",
+    ("paper-known", "v-positive"): "fails",
+    ("paper-known", "convergence"): "fails",
+    ("paper-known", "larc"): "holds-if",
+    ("paper-adaptive", "adaptive-vdot-steps"): "fails",
+    ("paper-adaptive", "adaptive-vdot"): "holds",
+    ("paper-adaptive", "adaptive-closed-loop"): "holds",
+    ("paper-adaptive", "adaptive-convergence"): "fails",
+    ("paper-adaptive", "vdot"): "holds",
+    ("paper-adaptive", "v-positive"): "fails",
+    ("paper-adaptive", "convergence"): "fails",
+    ("paper-adaptive", "larc"): "holds-if",
+    ("smooth-steering", "vdot"): "holds-if",
+    ("smooth-steering", "v-positive"): "holds",
+    ("smooth-steering", "convergence"): "holds-if",
+    ("smooth-steering", "larc"): "holds-if",
+}
+
+
+@pytest.fixture(scope="module")
+def ledger():
+    return verify([builtin(n) for n in BUILTIN])
+
+
+def test_every_verdict_pinned(ledger):
+    got = {(c.design, c.id): c.verdict for c in ledger}
+    assert got == EXPECTED
+
+
+def test_every_pinned_claim_is_explained(ledger):
+    assert {c.id for c in ledger} <= set(EXPLANATIONS)
+
+
+def test_records_are_complete(ledger):
+    for c in ledger:
+        assert c.verdict in VERDICTS and c.evidence and c.statement
+        assert (c.verdict == "holds-if") == bool(c.condition), c.id
+
+
+def test_evidence_carries_the_findings(ledger):
+    ev = {(c.design, c.id): c for c in ledger}
+    assert "J12*J31*x1**2 + J23*J31*x3**2" in ev["paper", "bracket-g5"].evidence
+    assert "[g1, g4] = [g2, g3]" in ev["paper", "bracket-g5"].evidence
+    assert "det = 0 (never spans)" in ev["paper", "P2"].evidence
+    assert ev["paper", "P2"].condition.startswith("J12 != 0")
+    steps = ev["paper-known", "known-vdot-steps"].evidence
+    assert "(10) V2-dot: residual -theta_tilde*(eta_dot - theta_tilde_dot)" in steps
+    assert steps.count("identity") == 5
+    conv = ev["paper-known", "known-convergence"].evidence
+    assert "x3(inf) = 23/48" in conv
+    assert "x3 = -eta" in ev["paper-adaptive", "adaptive-convergence"].evidence
+    assert ev["smooth-steering", "vdot"].condition == "J12 != 0"
+
+
+def test_paper_claims_appear_once_for_any_paper_design():
+    claims = verify([builtin("paper-adaptive")])
+    ids = [c.id for c in claims if c.design == "paper"]
+    assert ids.count("P2") == 1
+    assert not [c for c in verify([builtin("smooth-steering")]) if c.design == "paper"]
+
+
+def test_only_vdot_claims_are_requirements(ledger):
+    assert {c.id for c in ledger if c.requirement} == {"vdot"}
+
+
+def test_a_wrong_printed_closed_loop_row_fails(monkeypatch):
+    from design.paper import printed
+
+    eq, rows = printed.CLOSED_LOOPS["known"]
+    wrong = dict(rows, z2=lambda n: -n.z2 - n.z1 + 3 * n.tt)
+    monkeypatch.setitem(printed.CLOSED_LOOPS, "known", (eq, wrong))
+    claims = verify([builtin("paper-known")])
+    (cl,) = [c for c in claims if c.id == "known-closed-loop"]
+    assert cl.verdict == "fails" and "z2' differs by" in cl.evidence
+
+
+def test_a_wrong_printed_bracket_fails(monkeypatch):
+    from design.paper import printed
+
+    monkeypatch.setitem(printed.BRACKETS, "g3", ("[f, g1]", lambda x, J: (0, J[1] * x[2], -J[2] * x[1])))
+    from design.paper.claims import plant_claims
+
+    (g3,) = [c for c in plant_claims() if c.id == "bracket-g3"]
+    assert g3.verdict == "fails"

@@ -26,12 +26,13 @@ OWN_CLAIM_IDS = ("vdot", "v-positive", "convergence", "larc")
 
 @dataclass(frozen=True)
 class Gain:
-    """A design gain: a name, its default value, and whether it must be > 0."""
+    """A design gain: a name, its default value, whether it must be > 0, a description and a unit."""
 
     name: str
     default: float
     positive: bool = True
     doc: str = ""
+    unit: str = "1"
 
 
 class Params(Mapping):

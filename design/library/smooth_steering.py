@@ -57,9 +57,9 @@ def make(plant=None) -> Design:
         vdot=vdot,
         law_params=("J23", "J31", "J12"),
         gains=(
-            Gain("k", 1.0, doc="x3 steering gain, 1/(rad/s)^2 s"),
-            Gain("c1", 1.0, doc="e1 decay rate, 1/s"),
-            Gain("c2", 1.0, doc="e2 decay rate, 1/s"),
+            Gain("k", 1.0, doc="x3 steering gain", unit="s/rad^2"),
+            Gain("c1", 1.0, doc="e1 decay rate", unit="1/s"),
+            Gain("c2", 1.0, doc="e2 decay rate", unit="1/s"),
         ),
         notes=__doc__,
         **kwargs,

@@ -26,5 +26,5 @@ design = Design(
     errors=errors,
     V="(x1**2 + x2**2)/2",
     vdot="-c*x1**2 - c*x2**2",
-    gains=(Gain("c", 2.0, doc="damping rate, 1/s"),),
+    gains=(Gain("c", 2.0, doc="damping rate", unit="1/s"),),
 )

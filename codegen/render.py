@@ -1,0 +1,47 @@
+"""Jinja2 rendering of the C API: the environment and the one manifest of (template, output)."""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import jinja2
+
+__all__ = ["COMMON_HEADER", "BUILD_FILE", "DESIGN_OUTPUTS", "GLOBAL_OUTPUTS", "environment", "render"]
+
+COMMON_HEADER = "rbsteer_common.h"
+BUILD_FILE = "Makefile"
+#: Per design: (template, output name pattern over the design's C prefix).
+DESIGN_OUTPUTS = (
+    ("design.h.j2", "{prefix}.h"),
+    ("design.c.j2", "{prefix}.c"),
+)
+#: Once for the folder.
+GLOBAL_OUTPUTS = (
+    ("rbsteer_common.h.j2", COMMON_HEADER),
+    ("Makefile.j2", BUILD_FILE),
+)
+
+
+class _PackageLoader(jinja2.BaseLoader):
+    """Templates read with importlib.resources from codegen/templates."""
+
+    def get_source(self, environment, template):
+        path = resources.files("codegen").joinpath("templates", template)
+        if not path.is_file():
+            raise jinja2.TemplateNotFound(template)
+        return path.read_text(encoding="utf-8"), None, lambda: True
+
+
+def environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=_PackageLoader(),
+        undefined=jinja2.StrictUndefined,
+        autoescape=False,  # C, not HTML
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+
+
+def render(template: str, context: dict) -> str:
+    return environment().get_template(template).render(**context)

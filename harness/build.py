@@ -1,0 +1,73 @@
+"""Compile the harness for one design with the system C compiler (warnings are errors)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+from codegen.toolchain import CASADI_FLAGS, CASADI_FLOAT_FLAGS, STD_FLAGS, WARN_FLAGS
+from design.errors import RbsteerError
+
+__all__ = ["find_compiler", "supports", "compile_harness", "SANITIZE_FLAGS", "HarnessBuildError"]
+
+SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
+
+
+class HarnessBuildError(RbsteerError):
+    """The C compiler is missing or refused the sources."""
+
+
+def find_compiler() -> str:
+    """$CC, else cc, gcc or clang on PATH."""
+    for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if cand and shutil.which(cand):
+            return cand
+    raise HarnessBuildError("no C compiler found (set CC, or install gcc or clang)")
+
+
+@cache
+def supports(cc: str, flag: str) -> bool:
+    """Does ``cc`` accept ``flag`` without a warning?"""
+    run = subprocess.run([cc, flag, "-Werror", "-E", "-x", "c", os.devnull],
+                         capture_output=True, text=True, check=False)
+    return run.returncode == 0
+
+
+def compile_harness(prefix: str, c_dir: Path, out: Path, real: str = "double", cc: str | None = None,
+                    sanitize: bool = False, opt: str = "-O2") -> Path:
+    """Build ``out`` from the design's generated C in ``c_dir`` and harness/harness.c."""
+    cc = cc or find_compiler()
+    c_dir, out = Path(c_dir), Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    harness_c = resources.files("harness").joinpath("harness.c")
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}"]
+    if real == "float":
+        common.append("-Wdouble-promotion")
+    if sanitize:
+        common += SANITIZE_FLAGS
+    casadi = list(CASADI_FLAGS)
+    if real == "float":
+        casadi += [f for f in CASADI_FLOAT_FLAGS if supports(cc, f)]
+    units = [
+        (c_dir / f"{prefix}.c", []),
+        (c_dir / f"{prefix}_casadi.c", casadi),
+        (Path(str(harness_c)), [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"']),
+    ]
+    objects = []
+    for src, extra in units:
+        obj = out.parent / (src.stem + ".o")
+        _run([cc, *common, *extra, "-c", str(src), "-o", str(obj)], src)
+        objects.append(str(obj))
+    _run([cc, *(SANITIZE_FLAGS if sanitize else ()), *objects, "-o", str(out), "-lm"], out)
+    return out
+
+
+def _run(cmd, what):
+    run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if run.returncode != 0:
+        msg = (run.stderr or run.stdout).strip().splitlines()
+        raise HarnessBuildError(f"compiling {Path(str(what)).name} failed: " + " | ".join(msg[:6]))

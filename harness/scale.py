@@ -1,0 +1,68 @@
+"""A number type that carries, beside its value, the scale of its rounding error.
+
+Evaluating a law on `Scaled` inputs runs the same plain-arithmetic definition
+as the C, and gives for each result a scale s with |fl(f) - f| <~ c eps s: the
+first-order propagation of each operation's rounding (s >= |value|). Where s
+greatly exceeds |f| the computation cancels and no relative bound near eps can
+hold. Works elementwise on numpy arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Scaled"]
+
+
+class Scaled:
+    __slots__ = ("v", "s")
+    __array_priority__ = 100  # numpy scalars defer to our operators
+
+    def __init__(self, v, s=None):
+        self.v = v
+        self.s = np.abs(v) if s is None else s
+
+    @staticmethod
+    def _lift(o):
+        return o if isinstance(o, Scaled) else Scaled(o)
+
+    def _new(self, v, propagated):
+        return Scaled(v, propagated + np.abs(v))  # + this operation's own rounding
+
+    def __add__(self, o):
+        o = self._lift(o)
+        return self._new(self.v + o.v, self.s + o.s)
+
+    __radd__ = __add__
+
+    def __sub__(self, o):
+        o = self._lift(o)
+        return self._new(self.v - o.v, self.s + o.s)
+
+    def __rsub__(self, o):
+        return self._lift(o) - self
+
+    def __mul__(self, o):
+        o = self._lift(o)
+        return self._new(self.v * o.v, self.s * np.abs(o.v) + np.abs(self.v) * o.s)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, o):
+        o = self._lift(o)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self._new(self.v / o.v, self.s / np.abs(o.v) + np.abs(self.v) * o.s / o.v**2)
+
+    def __rtruediv__(self, o):
+        return self._lift(o) / self
+
+    def __neg__(self):
+        return Scaled(-self.v, self.s)
+
+    def __pow__(self, n):
+        if not (isinstance(n, int) and n >= 0):
+            raise TypeError("Scaled supports non-negative integer powers only")
+        out = Scaled(np.ones_like(self.v) if isinstance(self.v, np.ndarray) else 1.0, 0.0 * self.s)
+        for _ in range(n):
+            out = out * self
+        return out

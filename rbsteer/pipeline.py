@@ -1,0 +1,64 @@
+"""`rbsteer build`, the main job: verify, generate, compile the folder, run the harness; one summary."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+from codegen.generate import generate
+from codegen.toolchain import STD_FLAGS, WARN_FLAGS
+from design.claim import FAILS
+from design.ledger import verify
+from design.paper.printed import STATEMENTS
+from design.library import BUILTIN, builtin
+from harness.build import find_compiler
+from harness.run import run_harness
+
+__all__ = ["build"]
+
+
+def _compile_folder(out: Path, cc: str) -> tuple[bool, str]:
+    """Run the generated Makefile with warnings as errors, in a scratch build folder."""
+    make = shutil.which("make")
+    if make is None:
+        return False, "make not found"
+    build_dir = out / "build"
+    cflags = " ".join([*STD_FLAGS, "-O2", *WARN_FLAGS, "-Werror"])
+    run = subprocess.run([make, "-s", "-C", str(out), f"CC={cc}", f"CFLAGS={cflags}", f"BUILD={build_dir.name}"],
+                         capture_output=True, text=True, check=False)
+    libs = sorted(p.name for p in build_dir.glob("*.a"))
+    shutil.rmtree(build_dir, ignore_errors=True)
+    if run.returncode != 0:
+        return False, (run.stderr or run.stdout).strip().splitlines()[0]
+    return True, f"{len(libs)} static libraries, 0 warnings ({cc}, -Werror)"
+
+
+def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",)) -> int:
+    """Every stage for every built-in design; prints the summary and returns the exit status."""
+    out = Path(out)
+    designs = [builtin(n) for n in BUILTIN]
+    ok = True
+    print("rbsteer build")
+    claims = verify(designs)
+    paper_ids = set(STATEMENTS)
+    false_paper = [c.id for c in claims if c.id in paper_ids and c.verdict == FAILS]
+    reqs = [c for c in claims if c.requirement]
+    held = [c for c in reqs if c.verdict != FAILS]
+    ok &= len(held) == len(reqs)
+    print(f"  verify:   {len(claims)} claims; requirements held {len(held)}/{len(reqs)}; "
+          f"paper claims found false ({len(false_paper)}): {', '.join(false_paper)}")
+    files = generate(designs, out, method)
+    print(f"  generate: {len(files)} files in {out} ({len(designs)} designs, xi by {method})")
+    cc = find_compiler()
+    compiled, note = _compile_folder(out, cc)
+    ok &= compiled
+    print(f"  compile:  {out}/Makefile: {note}")
+    for d in designs:
+        for real in reals:
+            res = run_harness(d, real, method)
+            ok &= res.ok
+            modes = ", ".join(f"{m.mode} {m.passed} passed {m.failed} failed" for m in res.modes)
+            print(f"  harness:  {d.name} ({real}): {modes}")
+    print(f"  result:   {'ok' if ok else 'FAILED'}")
+    return 0 if ok else 1

@@ -21,8 +21,8 @@ __all__ = ["Record", "build_vectors", "write_vectors", "params_valid", "N_RANDOM
 
 N_RANDOM = 1000
 FLT_MAX = float(np.finfo(np.float32).max)
-#: |x| that makes the laws' cubic terms overflow, per precision.
-OVERFLOW_INPUT = {"double": 1e120, "float": 1e15}
+#: A finite |x| whose square overflows, per precision (every law has quadratic terms).
+OVERFLOW_INPUT = {"double": 1e200, "float": 1e25}
 
 
 @dataclass
@@ -142,7 +142,7 @@ def build_vectors(low: Lowered, real: str = "double", n_random: int = N_RANDOM, 
     big = OVERFLOW_INPUT[real]
     all_kinds([big, big, big], [0] * nxi, p0, 1e-3, "overflow")
     if nxi:
-        all_kinds([1, 1, 1], [big] * nxi, p0, 1e-3, "overflow from the state")
+        all_kinds([1, 1, 1], [big] * nxi, p0, 1e-3, "huge controller state")
     x1, xi1 = [0.3, -0.2, 0.1], [0.05] * nxi
     for bad in (np.nan, np.inf, -np.inf):
         for i in range(3):

@@ -10,8 +10,8 @@ from codegen.generate import generate
 from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.claim import FAILS
 from design.ledger import verify
-from design.paper.printed import STATEMENTS
 from design.library import BUILTIN, builtin
+from design.paper.printed import STATEMENTS
 from harness.build import find_compiler
 from harness.run import run_harness
 

@@ -34,5 +34,11 @@ def flipped():
     return flip_update_sign
 
 
-requires_cc = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
-                                 reason="no C compiler on PATH: the C tier cannot run here")
+def pytest_collection_modifyitems(config, items):
+    """The C tier (marker `c`) needs a C compiler; skip it, saying so, only where there is none."""
+    if any(shutil.which(c) for c in ("cc", "gcc", "clang")):
+        return
+    skip = pytest.mark.skip(reason="no C compiler on PATH (cc, gcc or clang): the C tier cannot run here")
+    for item in items:
+        if "c" in item.keywords:
+            item.add_marker(skip)

@@ -1,0 +1,150 @@
+"""Code generation: reproducible output, --check, the requirement gate, and what the C may contain."""
+
+import filecmp
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+import jinja2
+import pytest
+
+from codegen.context import spec_hash
+from codegen.generate import generate
+from codegen.lowering import lower
+from codegen.render import environment
+from design import DesignError
+from design.library import BUILTIN, builtin
+from rbsteer.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = ROOT / "generated_c"
+ALL = [builtin(n) for n in BUILTIN]
+
+
+def test_committed_generated_c_matches_a_fresh_regeneration(capsys):
+    assert main(["generate", "--check", "--out", str(COMMITTED)]) == 0
+    assert "up to date" in capsys.readouterr().out
+
+
+def test_output_is_byte_identical_run_to_run(tmp_path):
+    a, b = generate(ALL, tmp_path / "a"), generate(ALL, tmp_path / "b")
+    assert [p.name for p in a] == [p.name for p in b]
+    _, mismatch, errors = filecmp.cmpfiles(tmp_path / "a", tmp_path / "b", [p.name for p in a], shallow=False)
+    assert not mismatch and not errors
+
+
+def test_check_lists_changed_missing_and_stale_files(tmp_path, capsys):
+    copy = tmp_path / "c"
+    shutil.copytree(COMMITTED, copy)
+    (copy / "rbs_paper_known.c").write_text((copy / "rbs_paper_known.c").read_text() + "/* edited */\n")
+    (copy / "rbs_smooth_steering.h").unlink()
+    (copy / "rbs_old_design.c").write_text("/* no longer generated */\n")
+    (copy / "notes.txt").write_text("not C: ignored\n")
+    assert main(["generate", "--check", "--out", str(copy)]) == 1
+    out = capsys.readouterr().out
+    assert f"differs: {copy}/rbs_paper_known.c" in out
+    assert f"missing: {copy}/rbs_smooth_steering.h" in out
+    assert f"stale: {copy}/rbs_old_design.c" in out and "notes.txt" not in out
+
+
+def test_a_design_whose_requirement_fails_is_not_generated(tmp_path, flipped):
+    bad = flipped(builtin("paper-known"), 0)
+    with pytest.raises(DesignError, match="is not generated: its claimed V-dot is not an identity"):
+        generate([bad], tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_headers_trace_back_to_the_proof():
+    for d in ALL:
+        low = lower(d)
+        header = (COMMITTED / f"{low.prefix}.h").read_text()
+        assert f"design:        {d.name}" in header
+        assert f"sha256 {spec_hash(low)}" in header
+        assert "vdot: holds" in header
+        assert f"CasADi {ca.__version__}" in header
+    for path in COMMITTED.iterdir():
+        if path.suffix in (".c", ".h"):
+            text = path.read_text()
+            assert f"CasADi {ca.__version__}" in text, path.name
+            assert not re.search(r"20\d\d-\d\d-\d\d|\d\d:\d\d:\d\d", text), f"timestamp in {path.name}"
+
+
+def test_spec_hash_follows_the_arithmetic():
+    d = builtin("paper-adaptive")
+    assert spec_hash(lower(d, "rk4")) == spec_hash(lower(d, "rk4"))
+    assert spec_hash(lower(d, "rk4")) != spec_hash(lower(d, "euler"))
+
+
+def test_templates_are_strict():
+    env = environment()
+    assert env.undefined is jinja2.StrictUndefined and env.autoescape is False
+    with pytest.raises(jinja2.UndefinedError):
+        env.get_template("design.h.j2").render()
+
+
+def test_bad_output_folder_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["generate", "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rbsteer: error: cannot create output folder") and err.count("\n") == 1
+
+
+def _make(tmp_path, cc, real, extra=""):
+    build = tmp_path / f"build-{cc}-{real}"
+    flags = f"-std=c99 -O2 -Wall -Wextra -Wpedantic -Werror {extra}"
+    run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"CC={cc}", f"REAL={real}", f"CFLAGS={flags}",
+                          f"BUILD={build}"], capture_output=True, text=True, check=False)
+    return run, build
+
+
+@pytest.mark.c
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_generated_folder_builds_with_zero_warnings(tmp_path, cc):
+    if shutil.which(cc) is None:
+        pytest.skip(f"{cc} is not installed")
+    run, build = _make(tmp_path, cc, "double")
+    assert run.returncode == 0 and not run.stderr, run.stderr
+    assert sorted(p.name for p in build.glob("*.a")) == sorted(f"lib{lower(d).prefix}.a" for d in ALL)
+
+
+@pytest.mark.c
+@pytest.mark.parametrize("cc, warn", [("gcc", "-Wdouble-promotion"), ("clang", "")])
+def test_float_build_is_single_precision(tmp_path, cc, warn):
+    """gcc: clean under -Wdouble-promotion. Both: no double-precision arithmetic in the objects at -O2."""
+    if shutil.which(cc) is None or shutil.which("objdump") is None:
+        pytest.skip(f"needs {cc} and objdump")
+    run, build = _make(tmp_path, cc, "float", warn)
+    assert run.returncode == 0 and not run.stderr, run.stderr
+    double_ops = re.compile(r"\b(cvtss2sd|cvtsd2ss|addsd|subsd|mulsd|divsd|sqrtsd)\b")
+    objects = list(build.glob("*.o"))
+    assert len(objects) == 2 * len(ALL)
+    for obj in objects:
+        dis = subprocess.run(["objdump", "-d", str(obj)], capture_output=True, text=True, check=True).stdout
+        assert not double_ops.search(dis), f"double-precision arithmetic in {obj.name}"
+
+
+@pytest.mark.c
+def test_no_heap_no_mutable_globals_and_designs_link_together(tmp_path):
+    if shutil.which("nm") is None:
+        pytest.skip("needs nm")
+    run, build = _make(tmp_path, "cc", "double")
+    assert run.returncode == 0, run.stderr
+    for obj in build.glob("*.o"):
+        syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")
+        kinds = {line.split()[-2]: line for line in syms if len(line.split()) >= 2}
+        assert not set(kinds) & set("BbDdCG"), f"writable data in {obj.name}: {kinds}"
+        undefined = {line.split()[-1] for line in syms if line.split()[:1] == ["U"]}
+        assert not undefined & {"malloc", "calloc", "realloc", "free"}, obj.name
+    main_c = tmp_path / "all.c"
+    main_c.write_text("".join(f'#include "{lower(d).prefix}.h"\n' for d in ALL) + "int main(void) {\n"
+                      + "".join(f"  {{ {lower(d).prefix}_state s; if ({lower(d).prefix}_init(&s)) return 1; }}\n"
+                                for d in ALL) + "  return 0;\n}\n")
+    libs = [str(build / f"lib{lower(d).prefix}.a") for d in ALL]
+    exe = tmp_path / "all"
+    link = subprocess.run(["cc", "-std=c99", f"-I{COMMITTED}", str(main_c), *libs, "-lm", "-o", str(exe)],
+                          capture_output=True, text=True, check=False)
+    assert link.returncode == 0, link.stderr
+    assert subprocess.run([str(exe)], check=False).returncode == 0

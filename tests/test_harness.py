@@ -1,0 +1,134 @@
+"""The C harness: every built-in design in double and float, under sanitizers, and proof it can fail."""
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from codegen.api import CODE
+from codegen.lowering import lower
+from design.library import BUILTIN, builtin
+from harness.build import HarnessBuildError, find_compiler
+from harness.run import run_harness
+from harness.vectors import N_RANDOM, build_vectors
+from rbsteer.cli import main
+
+pytestmark = pytest.mark.c
+RATE_DAMPER = str(Path(__file__).parent / "designs" / "rate_damper.py")
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("name", list(BUILTIN))
+def test_builtin_design_passes_both_modes(name, real):
+    res = run_harness(builtin(name), real)
+    assert res.ok, "\n".join(m.output for m in res.modes)
+    vec, loop, api = res.modes
+    assert vec.passed >= 3 * N_RANDOM and vec.failed == 0
+    assert loop.passed == 20000 // 100 + 1 and loop.failed == 0
+    assert api.passed > 0
+    assert "0 passed" not in vec.output
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+@pytest.mark.parametrize("name", list(BUILTIN))
+def test_sanitizers_report_nothing(name, real):
+    res = run_harness(builtin(name), real, sanitize=True, n_random=200, steps=2000)
+    assert res.ok, "\n".join(m.output for m in res.modes)
+    assert not any("runtime error" in m.output or "Sanitizer" in m.output for m in res.modes)
+
+
+def test_double_build_is_bit_identical_to_casadi():
+    res = run_harness(builtin("paper-adaptive"), "double", n_random=200, steps=2000)
+    vec, loop, _ = res.modes
+    assert vec.output.count("worst 0 ulp") == 5
+    assert "worst relative error 0 " in loop.output
+
+
+def test_vectors_exercise_every_error_code():
+    for name in BUILTIN:
+        for real in ("double", "float"):
+            recs = build_vectors(lower(builtin(name)), real, n_random=5)
+            codes = {r.rc for r in recs}
+            want = ["OK", "ERR_X", "ERR_DT", "ERR_PARAM", "ERR_RESULT"] + (["ERR_STATE"] if BUILTIN[name]().xi_names
+                                                                          else [])  # no state, no bad state
+            assert {CODE[k] for k in want} <= codes, (name, real)
+            assert any(r.rc == CODE["ERR_RESULT"] and r.note == "overflow" for r in recs), (name, real)
+
+
+def _exe_and_files(tmp_path, name="paper-known"):
+    res = run_harness(builtin(name), "double", work=tmp_path, n_random=50, steps=1000)
+    assert res.ok
+    return tmp_path / "obj-double" / "harness", tmp_path / "vectors-double.txt", tmp_path / "closed-loop-double.txt"
+
+
+def _corrupt_line(path: Path, kind: str, edit):
+    lines = path.read_text().splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith(kind + " 0 "):
+            lines[i] = edit(line)
+            break
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_harness_fails_on_an_output_off_by_a_few_ulp(tmp_path):
+    exe, vec, _ = _exe_and_files(tmp_path)
+
+    def nudge(line):
+        tokens = line.split()
+        n_in = int(tokens[2])
+        pos = 3 + n_in + 1  # first expected output
+        tokens[pos] = repr(float(tokens[pos]) * (1 + 1e-14) + 1e-300)
+        return " ".join(tokens)
+
+    _corrupt_line(vec, "S", nudge)
+    run = subprocess.run([str(exe), "vectors", str(vec)], capture_output=True, text=True, check=False)
+    assert run.returncode == 1
+    assert "outputs outside tolerance" in run.stderr and run.stdout.rstrip().endswith("1 failed")
+
+
+def test_harness_fails_on_a_wrong_return_code(tmp_path):
+    exe, vec, _ = _exe_and_files(tmp_path)
+    _corrupt_line(vec, "C", lambda line: line.replace("C 0 ", f"C {CODE['ERR_X']} ", 1))
+    run = subprocess.run([str(exe), "vectors", str(vec)], capture_output=True, text=True, check=False)
+    assert run.returncode == 1 and "return code 0, expected 2" in run.stderr
+
+
+def test_closed_loop_mode_fails_on_a_drifted_sample(tmp_path):
+    exe, _, loop = _exe_and_files(tmp_path)
+    lines = loop.read_text().splitlines()
+    tokens = lines[-1].split()
+    tokens[3] = repr(float(tokens[3]) + 1e-7)  # x3 at the last sample
+    lines[-1] = " ".join(tokens)
+    loop.write_text("\n".join(lines) + "\n")
+    run = subprocess.run([str(exe), "closed-loop", str(loop)], capture_output=True, text=True, check=False)
+    assert run.returncode == 1 and run.stdout.rstrip().endswith("1 failed")
+
+
+def test_euler_method(tmp_path):
+    res = run_harness(builtin("paper-adaptive"), "double", method="euler", n_random=100, steps=2000)
+    assert res.ok
+
+
+def test_user_design_file_through_generate_and_harness(tmp_path, capsys):
+    assert main(["generate", "--design", RATE_DAMPER, "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "rbs_rate_damper.h").is_file()
+    assert main(["harness", "--design", RATE_DAMPER, "--real", "double", "--real", "float"]) == 0
+    out = capsys.readouterr().out
+    assert "== rate-damper (double) ==" in out and "== rate-damper (float) ==" in out
+
+
+def test_missing_compiler_is_a_clear_error(monkeypatch, capsys):
+    monkeypatch.setenv("PATH", "/nonexistent")
+    monkeypatch.delenv("CC", raising=False)
+    with pytest.raises(HarnessBuildError, match="no C compiler found"):
+        find_compiler()
+    assert main(["harness", "--design", "smooth-steering"]) == 2
+    assert "no C compiler found" in capsys.readouterr().err
+
+
+def test_build_is_the_main_job(tmp_path, capsys):
+    assert main(["build", "--out", str(tmp_path / "gen")]) == 0
+    out = capsys.readouterr().out
+    assert "requirements held 3/3" in out and "result:   ok" in out
+    assert "paper claims found false (7): eq1-g2, bracket-g5, setpoint-wlog" in out
+    assert out.count("harness:  ") == 3

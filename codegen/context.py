@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import textwrap
 
 import casadi as ca
 
@@ -116,7 +117,7 @@ def design_context(low: Lowered) -> dict:
         "method_doc": {"rk4": "classical RK4 over one sample, x held",
                        "euler": "explicit Euler over one sample, x held"}[low.method],
         "claims": claims,
-        "assumption_lines": [line for a in assumptions for line in _wrap(a, 86)],
+        "assumption_lines": [line for a in assumptions for line in textwrap.wrap(a, 86)],
         "nx": 3, "nu": 2, "nxi": nxi, "np": low.np,
         "xi_storage": max(1, nxi),
         "xi_storage_doc": (f"xi holds the {nxi} controller states." if nxi else
@@ -162,8 +163,3 @@ def global_context(lowered: list[Lowered]) -> dict:
         "designs": [{"prefix": low.prefix} for low in lowered],
     }
 
-
-def _wrap(text: str, width: int) -> list[str]:
-    import textwrap
-
-    return textwrap.wrap(text, width)

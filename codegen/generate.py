@@ -13,7 +13,7 @@ from design.errors import RbsteerError
 
 from .context import design_context, global_context
 from .lowering import Lowered, lower
-from .render import DESIGN_OUTPUTS, GLOBAL_OUTPUTS, render
+from .render import MANIFEST, render
 
 __all__ = ["casadi_outputs", "generate", "check", "CheckResult"]
 
@@ -55,15 +55,17 @@ def generate(designs, out: str | Path, method: str = "rk4") -> list[Path]:
     written = []
     for low, ctx in zip(lowered, contexts):
         written += _emit_casadi(low, out)
-        for template, pattern in DESIGN_OUTPUTS:
-            path = out / pattern.format(prefix=low.prefix)
-            path.write_text(render(template, ctx), encoding="utf-8")
-            written.append(path)
+        for template, pattern in MANIFEST:
+            if "{prefix}" in pattern:
+                path = out / pattern.format(prefix=low.prefix)
+                path.write_text(render(template, ctx), encoding="utf-8")
+                written.append(path)
     gctx = global_context(lowered)
-    for template, name in GLOBAL_OUTPUTS:
-        path = out / name
-        path.write_text(render(template, gctx), encoding="utf-8")
-        written.append(path)
+    for template, name in MANIFEST:
+        if "{prefix}" not in name:
+            path = out / name
+            path.write_text(render(template, gctx), encoding="utf-8")
+            written.append(path)
     return written
 
 

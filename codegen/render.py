@@ -6,17 +6,17 @@ from importlib import resources
 
 import jinja2
 
-__all__ = ["COMMON_HEADER", "BUILD_FILE", "DESIGN_OUTPUTS", "GLOBAL_OUTPUTS", "environment", "render"]
+__all__ = ["COMMON_HEADER", "BUILD_FILE", "DESIGN_HEADER", "DESIGN_SOURCE", "MANIFEST", "environment", "render"]
 
 COMMON_HEADER = "rbsteer_common.h"
 BUILD_FILE = "Makefile"
-#: Per design: (template, output name pattern over the design's C prefix).
-DESIGN_OUTPUTS = (
-    ("design.h.j2", "{prefix}.h"),
-    ("design.c.j2", "{prefix}.c"),
-)
-#: Once for the folder.
-GLOBAL_OUTPUTS = (
+DESIGN_HEADER = "{prefix}.h"
+DESIGN_SOURCE = "{prefix}.c"
+#: The one manifest: (template, output). Outputs with {prefix} are rendered once per design
+#: (context: codegen.context.design_context); the others once for the folder (global_context).
+MANIFEST = (
+    ("design.h.j2", DESIGN_HEADER),
+    ("design.c.j2", DESIGN_SOURCE),
     ("rbsteer_common.h.j2", COMMON_HEADER),
     ("Makefile.j2", BUILD_FILE),
 )

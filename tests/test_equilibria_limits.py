@@ -80,3 +80,16 @@ def test_known_x3_limit_matches_a_cvodes_simulation():
     assert abs(end[2] - 23 / 48) < 1e-8
     assert abs(end[0]) < 1e-8 and abs(end[1]) < 1e-8
     assert abs(end[3] + 23 / 48) < 1e-8  # eta -> -x3(inf): theta_hat does not tend to theta_ss
+
+
+def test_holdable_set_on_the_rigid_body_and_on_a_fully_actuated_one():
+    from design.checks.setpoints import holdable_set
+    from design.plantcheck import generators
+
+    x = sp.symbols("x1 x2 x3", real=True)
+    J = sp.symbols("J23 J31 J12", real=True)
+    gen = generators(x, J)
+    hold = holdable_set(gen["f"], [gen["g1"], gen["g2"]], x)
+    assert hold.conditions == [J[2] * x[0] * x[1]]
+    full = holdable_set(gen["f"], [gen["g1"], gen["g2"], sp.Matrix([0, 0, 1])], x)
+    assert full.conditions == []  # three torques: every x is holdable

@@ -108,6 +108,9 @@ class Design:
     claims : which of `OWN_CLAIM_IDS` the design claims.
     plant : `RigidBody`; a free body (default) makes the proofs hold for every inertia.
     paper : ``"known"``, ``"adaptive"`` or None: the paper's case whose printed claims apply.
+    units : (name, unit) pairs for controller states and error coordinates; unnamed ones
+        are in rad/s (the paper's normalised model treats its signals as rates).
+    t_final : default simulation length in seconds, long enough to show the behaviour.
     """
 
     name: str
@@ -128,6 +131,8 @@ class Design:
     x0: tuple = (0.5, 0.5, 0.5)
     paper: str | None = None
     notes: str = ""
+    units: tuple = ()
+    t_final: float = 20.0
 
     def __post_init__(self):
         _validate(self)
@@ -139,6 +144,10 @@ class Design:
     @property
     def default_gains(self) -> dict:
         return {g.name: g.default for g in self.gains}
+
+    def unit(self, name: str) -> str:
+        """The unit of a controller state or error coordinate (default rad/s)."""
+        return dict(self.units).get(name, "rad/s")
 
     @property
     def param_names(self) -> tuple:
@@ -185,6 +194,11 @@ def _validate(d: Design) -> None:
     bad = [n for n in d.law_params if n not in COUPLING_NAMES]
     if bad:
         raise DesignError(f"{where}: law_params may name only {COUPLING_NAMES}, got {bad}")
+    bad = [n for n, _ in d.units if n not in d.xi_names + d.error_names]
+    if bad:
+        raise DesignError(f"{where}: units name unknown signals {bad}")
+    if not (isinstance(d.t_final, (int, float)) and d.t_final > 0):
+        raise DesignError(f"{where}: t_final must be > 0 s, got {d.t_final!r}")
     if d.paper not in (None, "known", "adaptive"):
         raise DesignError(f"{where}: paper must be 'known', 'adaptive' or None, got {d.paper!r}")
     params = d.param_names

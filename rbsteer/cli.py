@@ -69,6 +69,63 @@ def _build(args) -> int:
     return build(args.out, args.method, args.real)
 
 
+def _one_design(args):
+    from design.loader import load_design
+
+    return load_design(args.design)
+
+
+def _simulate(args) -> int:
+    from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, write_csv
+
+    d = _one_design(args)
+    setup = make_setup(
+        d, x0=parse_vector(args.x0, 3, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
+        inertia=parse_vector(args.inertia, 3, "--inertia"), gains=parse_gains(args.gains, d),
+        t_final=args.t_final, mode=args.mode, dt=args.dt)
+    traj = simulate(setup)
+    if args.plot:
+        from rbsteer.plots import plot_trajectory
+
+        plot_trajectory(traj, args.plot)
+    if args.csv:
+        write_csv(traj, args.csv)
+    names = ", ".join(f"x{i + 1} = {v:.6g}" for i, v in enumerate(traj.x[-1]))
+    print(f"{d.name}, {setup.mode}, t = {traj.t[-1]:g} s: {names} rad/s; V = {traj.V[-1]:.6g} "
+          f"(from {traj.V[0]:.6g})")
+    return 0
+
+
+def _figures(args) -> int:
+    from rbsteer.figures import write_figures
+
+    for path in write_figures(args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _sweep(args) -> int:
+    import json
+
+    from rbsteer.sweep import sweep
+
+    rep = sweep(_one_design(args), samples=args.samples, radius=args.radius, seed=args.seed,
+                t_final=args.t_final, dt=args.dt, tol=args.tol, progress=not args.json)
+    if args.json:
+        print(json.dumps(rep.as_dict(), indent=2))
+        return 0
+    print(f"{rep.design}: {rep.samples} runs, x(0) uniform in |x| <= {rep.radius} rad/s (seed {rep.seed}), "
+          f"{rep.t_final:g} s at dt = {rep.dt:g} s, {rep.samples / rep.seconds:.1f} runs/s")
+    print("  quantile      " + "  ".join(f"{float(q):>9.2f}" for q in rep.final_x12))
+    print("  |(x1,x2)|(T)  " + "  ".join(f"{v:9.3g}" for v in rep.final_x12.values()))
+    print("  |x3|(T)       " + "  ".join(f"{v:9.3g}" for v in rep.final_x3.values()))
+    print(f"  ended within {rep.tol:g} rad/s of the origin: {100 * rep.fraction_converged:.1f}%")
+    print(f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%")
+    print(f"  worst: x(0) = {tuple(round(v, 4) for v in rep.worst['x0'])} ends at |x| = "
+          f"{rep.worst['norm_final']:.4g}")
+    return 0
+
+
 def _fail(message: str) -> int:
     print(f"rbsteer: error: {message}", file=sys.stderr)
     return 2
@@ -130,6 +187,46 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--real", action="append", choices=("double", "float"), default=None,
                    help="precision of the harness runs (repeatable; default double)")
     b.set_defaults(run=_build)
+
+    s = sub.add_parser(
+        "simulate", help="simulate the closed loop; plot and CSV",
+        description="Simulate the closed loop: continuous (CVODES, abstol 1e-12, reltol 1e-10) or sampled "
+                    "(the controller through the step Function exported to C every --dt, the plant by RK4 "
+                    "between samples). Defaults: the design's x0 and xi0, inertia diag(900, 800, 600) kg m^2, "
+                    "the design's gains and t-final (20 s; smooth-steering 200 s).")
+    s.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+    s.add_argument("--x0", metavar="a,b,c", help="initial angular velocity [rad/s]")
+    s.add_argument("--xi0", metavar="...", help="initial controller state (comma-separated)")
+    s.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2], for body and controller")
+    s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
+    s.add_argument("--t-final", type=float, metavar="T", help="simulated time [s]")
+    s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
+    s.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period in sampled mode [s]")
+    s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
+    s.add_argument("--csv", metavar="FILE", help="write every signal, header row with units")
+    s.set_defaults(run=_simulate)
+
+    f = sub.add_parser("figures", help="write the paper's Figures 2-5 and the x3 and smooth-steering figures",
+                       description="Reproduce the paper's Figures 2-5 and draw the x3 and smooth-steering "
+                                   "figures (PNG), from continuous runs.")
+    f.add_argument("--out", default="docs/figures", metavar="DIR", help="output folder (default docs/figures)")
+    f.set_defaults(run=_figures)
+
+    w = sub.add_parser(
+        "sweep", help="Monte Carlo closed-loop runs from random initial states",
+        description="Sampled closed-loop runs (dt as in --dt) from x(0) uniform in a ball; the quantiles of "
+                    "the final |(x1, x2)| and |x3|, how many end near the origin, how many have V "
+                    "non-increasing at every sample, and the worst run. Runs in parallel over the cores.")
+    w.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+    w.add_argument("--samples", type=int, default=100, metavar="N", help="number of runs (default 100)")
+    w.add_argument("--radius", type=float, default=0.5, metavar="R", help="ball radius [rad/s] (default 0.5)")
+    w.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    w.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
+    w.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period [s] (default 1e-3)")
+    w.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
+                   help="a run has converged when |x(T)| < TOL rad/s (default 1e-3)")
+    w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
+    w.set_defaults(run=_sweep)
     return p
 
 
@@ -137,7 +234,7 @@ def main(argv=None) -> int:
     from design.errors import RbsteerError
 
     args = build_parser().parse_args(argv)
-    if getattr(args, "real", None) is None and "real" in vars(args):
+    if "real" in vars(args) and args.real is None:
         args.real = ["double"]
     try:
         return args.run(args)

@@ -84,6 +84,7 @@ def make(plant=None) -> Design:
         vdot=vdot,
         law_params=(),
         paper="adaptive",
+        units=tuple((n, "1") for n in ("J23_hat", "J31_hat", "J12_hat", "J23_tilde", "J31_tilde", "J12_tilde")),
         notes=__doc__,
         **kwargs,
     )

@@ -62,5 +62,6 @@ def make(plant=None) -> Design:
             Gain("c2", 1.0, doc="e2 decay rate", unit="1/s"),
         ),
         notes=__doc__,
+        t_final=200.0,  # x3 decays like (2 k t)^(-1/2): slow by design
         **kwargs,
     )

@@ -1,0 +1,63 @@
+"""Plots of closed-loop runs (matplotlib, the `plot` extra): states, errors, V and torques."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from design.errors import RbsteerError
+
+__all__ = ["pyplot", "plot_trajectory", "save"]
+
+FORMATS = (".png", ".svg", ".pdf")
+
+
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend, or a clear error without it."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise RbsteerError("plotting needs matplotlib: pip install 'rbsteer[plot]'") from None
+    return plt
+
+
+def save(fig, path) -> None:
+    path = Path(path)
+    if path.suffix.lower() not in FORMATS:
+        raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
+    try:
+        fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Software": None} if path.suffix == ".png" else None)
+    except OSError as exc:
+        raise RbsteerError(f"cannot write {path}: {exc.strerror}") from None
+    finally:
+        pyplot().close(fig)
+
+
+def plot_trajectory(traj, path) -> None:
+    """Four panels: x (rad/s), error variables, V (log scale), torques (N m)."""
+    if Path(path).suffix.lower() not in FORMATS:
+        raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
+    plt = pyplot()
+    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    for i in range(3):
+        ax[0].plot(traj.t, traj.x[:, i], label=f"x{i + 1}")
+    ax[0].set_ylabel("angular velocity [rad/s]")
+    for i, n in enumerate(traj.error_names):
+        ax[1].plot(traj.t, traj.e[:, i], label=n)
+    ax[1].set_ylabel("error variables")
+    ax[2].semilogy(traj.t, np.maximum(traj.V, 1e-300))
+    ax[2].set_ylabel("V [(rad/s)$^2$]")
+    ax[3].plot(traj.t, traj.tau[:, 0], label="tau1")
+    ax[3].plot(traj.t, traj.tau[:, 1], label="tau2")
+    ax[3].set_ylabel("torque [N m]")
+    ax[3].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(loc="upper right", fontsize=8, ncol=4)
+    fig.suptitle(f"{traj.design}, {traj.mode} closed loop")
+    save(fig, path)

@@ -96,6 +96,11 @@ def _vec(items):
     return ca.vertcat(*items) if items else ca.SX(0, 1)
 
 
+#: CasADi eliminates common subexpressions in the SX graph (e.g. the x-only terms that RK4
+#: re-evaluates at every stage, since x is held over the sample).
+FUNCTION_OPTIONS = {"cse": True}
+
+
 def lower(design, method: str = "rk4") -> Lowered:
     """Build the CasADi Functions of ``design``, named ``<prefix>_casadi_{control,update,step}``."""
     if method not in METHODS:
@@ -108,10 +113,10 @@ def lower(design, method: str = "rk4") -> Lowered:
     p = [P[i] for i in range(len(names))]
     u, tau = control_tau(design, x, xi, p)
     f_control = ca.Function(f"{prefix}_casadi_control", [X, XI, P], [_vec(u), _vec(tau)],
-                            ["x", "xi", "p"], ["u", "tau"])
+                            ["x", "xi", "p"], ["u", "tau"], FUNCTION_OPTIONS)
     f_update = ca.Function(f"{prefix}_casadi_update", [X, XI, P], [_vec(update(design, x, xi, p))],
-                           ["x", "xi", "p"], ["xi_dot"])
+                           ["x", "xi", "p"], ["xi_dot"], FUNCTION_OPTIONS)
     tau_s, xi_next = step(design, x, xi, p, DT, method)
     f_step = ca.Function(f"{prefix}_casadi_step", [X, XI, P, DT], [_vec(tau_s), _vec(xi_next)],
-                         ["x", "xi", "p", "dt"], ["tau", "xi_next"])
+                         ["x", "xi", "p", "dt"], ["tau", "xi_next"], FUNCTION_OPTIONS)
     return Lowered(design, method, prefix, f_control, f_update, f_step)

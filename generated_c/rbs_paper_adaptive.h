@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        paper-adaptive
- *   symbolic spec: sha256 78831a446c61cc3ceb6d4c3ca337bd480478cd1dad0a3b9f3f15b9159b7337f4
+ *   symbolic spec: sha256 0e8114005e4c7b0ca7f21f0947a46123c93e51092ff48ce283ecc62d535ea154
  *   xi update:     classical RK4 over one sample, x held
  *   verified claims this code relies on (`rbsteer verify --design paper-adaptive`):
  *     vdot: holds -- the claimed V-dot is an exact identity of the closed loop

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        paper-known
- *   symbolic spec: sha256 878705f5c8df3bbcc533c02c58ef3916b23d72a9dc669f46db27c5beb2d49e2b
+ *   symbolic spec: sha256 7fd1ad448059bfec315a81d3695441a40cf9acc35b6ab42fcec43b081694058a
  *   xi update:     classical RK4 over one sample, x held
  *   verified claims this code relies on (`rbsteer verify --design paper-known`):
  *     vdot: holds -- the claimed V-dot is an exact identity of the closed loop

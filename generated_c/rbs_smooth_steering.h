@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        smooth-steering
- *   symbolic spec: sha256 53dca50c611820f19306c0141292445b8adb7b3339081ce1f82db4700dea41a2
+ *   symbolic spec: sha256 72f3b311d6fb460c5616b3fa2bb02f807159c5a2e9699a85fe1d78408f80f434
  *   xi update:     classical RK4 over one sample, x held
  *   verified claims this code relies on (`rbsteer verify --design smooth-steering`):
  *     vdot: holds-if (J12 != 0) -- the claimed V-dot is an exact identity of the closed loop

@@ -8,21 +8,32 @@
 #include <math.h>
 #include <string.h>
 
+/* The input checks rely on IEEE-754 NaN and infinity. */
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "rbsteer controllers must not be built with -ffast-math or -ffinite-math-only"
+#endif
+
 #define NX RBS_PAPER_KNOWN_NX
 #define NU RBS_PAPER_KNOWN_NU
 #define NXI RBS_PAPER_KNOWN_NXI
 #define NP RBS_PAPER_KNOWN_NP
 #define XI_STORAGE 2
 
-static int finite_all(const rbsteer_real *v, int n)
+/* 0 when every v[i] is finite, NaN otherwise: v - v is exactly 0 for a finite v and NaN
+ * for a NaN or an infinity. Branch-free, so the common case costs two operations a value. */
+static inline rbsteer_real nonfinite(const rbsteer_real *v, int n)
 {
+    rbsteer_real s = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
-        }
+        s += v[i] - v[i];
     }
-    return 1;
+    return s;
+}
+
+static int finite_all(const rbsteer_real *v, int n)
+{
+    return nonfinite(v, n) == 0;
 }
 
 static void zero(rbsteer_real *v, int n)
@@ -33,12 +44,9 @@ static void zero(rbsteer_real *v, int n)
     }
 }
 
-/* Finite, every j > 0, the triangle inequalities of a rigid body, and positive gains > 0. */
-static int params_valid(const rbsteer_real v[NP])
+/* Every j > 0, the triangle inequalities of a rigid body, and positive gains > 0 (v finite). */
+static inline int params_physical(const rbsteer_real v[NP])
 {
-    if (!finite_all(v, NP)) {
-        return 0;
-    }
     if (!(v[0] > 0 && v[1] > 0 && v[2] > 0)) {
         return 0;
     }
@@ -48,17 +56,29 @@ static int params_valid(const rbsteer_real v[NP])
     return 1;
 }
 
-static void pack(const rbs_paper_known_params *p, rbsteer_real v[NP])
+static int params_valid(const rbsteer_real v[NP])
+{
+    return finite_all(v, NP) && params_physical(v);
+}
+
+static inline void pack(const rbs_paper_known_params *p, rbsteer_real v[NP])
 {
     v[0] = p->j1;
     v[1] = p->j2;
     v[2] = p->j3;
 }
 
-/* The checks after x (and dt): parameters, then the controller state. */
-static int check_rest(const rbs_paper_known_state *s, const rbs_paper_known_params *p, rbsteer_real v[NP])
+/* The inputs checked in the documented order: x, dt (when with_dt), parameters, state. The
+ * callers run it only when the branch-free fast check found something wrong. */
+static int classify(const rbs_paper_known_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
+                    const rbsteer_real v[NP])
 {
-    pack(p, v);
+    if (!finite_all(x, NX)) {
+        return RBSTEER_ERR_X;
+    }
+    if (with_dt && !(isfinite(dt) && dt > 0)) {
+        return RBSTEER_ERR_DT;
+    }
     if (!params_valid(v)) {
         return RBSTEER_ERR_PARAM;
     }
@@ -66,6 +86,20 @@ static int check_rest(const rbs_paper_known_state *s, const rbs_paper_known_para
         return RBSTEER_ERR_STATE;
     }
     return RBSTEER_OK;
+}
+
+/* RBSTEER_OK when x, dt (if with_dt), the parameters and the state are all acceptable. */
+static inline int check(const rbs_paper_known_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
+                 const rbsteer_real v[NP])
+{
+    rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI);
+    if (with_dt) {
+        bad += dt - dt;
+    }
+    if (bad == 0 && (!with_dt || dt > 0) && params_physical(v)) {
+        return RBSTEER_OK;
+    }
+    return classify(s, x, with_dt, dt, v);
 }
 
 /* rbs_paper_known_casadi_control: (x, xi, p) -> (u, tau); work sizes from CasADi: arg 3, res 2, iw 0, w 6. */
@@ -167,18 +201,13 @@ int rbs_paper_known_step(rbs_paper_known_state *state, const rbs_paper_known_par
     if (!state || !params || !x || !tau_out) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_NULL);
     }
-    if (!finite_all(x, NX)) {
-        return fail(tau_out, NU, 0, 0, RBSTEER_ERR_X);
-    }
-    if (!isfinite(dt) || !(dt > 0)) {
-        return fail(tau_out, NU, 0, 0, RBSTEER_ERR_DT);
-    }
-    rc = check_rest(state, params, v);
+    pack(params, v);
+    rc = check(state, x, 1, dt, v);
     if (rc != RBSTEER_OK) {
         return fail(tau_out, NU, 0, 0, rc);
     }
-    if (call_step(x, state->xi, v, &dt, tau, xi_next) != 0 || !finite_all(tau, NU)
-        || !finite_all(xi_next, NXI)) {
+    if (call_step(x, state->xi, v, &dt, tau, xi_next) != 0
+        || nonfinite(tau, NU) + nonfinite(xi_next, NXI) != 0) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
     }
     memcpy(tau_out, tau, sizeof tau);
@@ -195,14 +224,12 @@ int rbs_paper_known_control(const rbs_paper_known_state *state, const rbs_paper_
     if (!state || !params || !x || !u_out || !tau_out) {
         return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_NULL);
     }
-    if (!finite_all(x, NX)) {
-        return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_X);
-    }
-    rc = check_rest(state, params, v);
+    pack(params, v);
+    rc = check(state, x, 0, 0, v);
     if (rc != RBSTEER_OK) {
         return fail(u_out, NU, tau_out, NU, rc);
     }
-    if (call_control(x, state->xi, v, u, tau) != 0 || !finite_all(u, NU) || !finite_all(tau, NU)) {
+    if (call_control(x, state->xi, v, u, tau) != 0 || nonfinite(u, NU) + nonfinite(tau, NU) != 0) {
         return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_RESULT);
     }
     memcpy(u_out, u, sizeof u);
@@ -218,14 +245,12 @@ int rbs_paper_known_update(const rbs_paper_known_state *state, const rbs_paper_k
     if (!state || !params || !x || (NXI > 0 && !xi_dot_out)) {
         return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_NULL);
     }
-    if (!finite_all(x, NX)) {
-        return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_X);
-    }
-    rc = check_rest(state, params, v);
+    pack(params, v);
+    rc = check(state, x, 0, 0, v);
     if (rc != RBSTEER_OK) {
         return fail(xi_dot_out, NXI, 0, 0, rc);
     }
-    if (call_update(x, state->xi, v, xi_dot) != 0 || !finite_all(xi_dot, NXI)) {
+    if (call_update(x, state->xi, v, xi_dot) != 0 || nonfinite(xi_dot, NXI) != 0) {
         return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_RESULT);
     }
     if (NXI > 0) {

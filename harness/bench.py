@@ -1,0 +1,230 @@
+"""`rbsteer bench`: the step's cost four ways, side by side in one run, and the toolchain's latency.
+
+For each design and method (rk4, euler), one C program (harness/bench.c) holds
+(a) the generated API step, (b) the raw CasADi function beneath it, (c) SymPy's
+C code generator with CSE on the same laws (generated here, never committed) and
+(d) the hand-written reference (harness/reference.c), all compiled -O2 in
+separate translation units and called through one function pointer. Figures:
+
+- ns/call: median of RUNS runs of CALLS calls, inputs cycling over 256 sets;
+- instructions/call: valgrind callgrind, (Ir of 2N calls - Ir of N calls) / N;
+- code bytes: .text reachable from the step function, from a program linked with
+  --gc-sections that keeps only that function, minus an empty baseline;
+- the arithmetic operations in the CasADi graph, a lower bound for any evaluation.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import sympy as sp
+from sympy.utilities.codegen import C99CodeGen
+
+from codegen.generate import generate
+from codegen.lowering import lower, step
+from codegen.toolchain import CASADI_FLAGS, STD_FLAGS
+
+from .build import HarnessBuildError, find_compiler
+
+__all__ = ["IMPLS", "BenchRow", "sympy_c", "op_count", "bench_design", "latency", "format_report"]
+
+IMPLS = {
+    "a": "generated API step",
+    "b": "raw CasADi call",
+    "c": "SymPy codegen + CSE",
+    "d": "hand-written reference",
+}
+_NON_ARITH = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST, ca.OP_PARAMETER}
+
+
+@dataclass
+class BenchRow:
+    design: str
+    method: str
+    impl: str
+    name: str
+    ns_median: float
+    ns_runs: list
+    instructions: float | None
+    text_bytes: int | None
+
+
+@dataclass
+class BenchResult:
+    design: str
+    method: str
+    graph_ops: int
+    check: str
+    rows: list = field(default_factory=list)
+
+
+def op_count(f: ca.Function) -> int:
+    """Arithmetic operations in a CasADi SX Function's algorithm."""
+    return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in _NON_ARITH)
+
+
+def sympy_c(design, method: str, prefix: str, out: Path) -> str:
+    """Write SymPy's C (CSE on) of the design's step into ``out``; returns the function name."""
+    nxi, n_p = len(design.xi_names), 3 + len(design.gains)
+    X, P, DT = sp.MatrixSymbol("x", 3, 1), sp.MatrixSymbol("p", n_p, 1), sp.Symbol("dt")
+    XI = sp.MatrixSymbol("xi", max(nxi, 1), 1)
+    tau, xi_next = step(design, [X[i] for i in range(3)], [XI[i] for i in range(nxi)],
+                        [P[i] for i in range(n_p)], DT, method)
+    TAU = sp.MatrixSymbol("tau", 2, 1)
+    name = f"sympy_{prefix}_step"
+    eqs = [sp.Eq(TAU, sp.Matrix(tau))]
+    args = (X, P, TAU)
+    if nxi:
+        XN = sp.MatrixSymbol("xi_next", nxi, 1)
+        eqs.append(sp.Eq(XN, sp.Matrix(xi_next)))
+        args = (X, XI, P, DT, TAU, XN)
+    gen = C99CodeGen(project="rbsteer bench", cse=True)
+    routine = gen.routine(name, eqs, argument_sequence=args, global_vars=None)
+    [(c_name, c_text), (h_name, h_text)] = gen.write([routine], f"sympy_{prefix}", header=False, empty=False)
+    (out / c_name).write_text(c_text)
+    (out / h_name).write_text(h_text)
+    return name
+
+
+def _cc(cc, args, what):
+    run = subprocess.run([cc, *args], capture_output=True, text=True, check=False)
+    if run.returncode != 0:
+        raise HarnessBuildError(f"bench: compiling {what} failed: {(run.stderr or run.stdout).strip()[:400]}")
+    return run
+
+
+def _text_bytes(cc, objs, entry, work: Path) -> int:
+    """.text reachable from ``entry`` (a program that keeps only it), minus an empty program."""
+    def size_of(main_src, name):
+        src = work / f"{name}.c"
+        src.write_text(main_src)
+        exe = work / name
+        _cc(cc, ["-O2", "-ffunction-sections", "-Wl,--gc-sections", str(src), *objs, "-o", str(exe), "-lm"],
+            name)
+        out = subprocess.run(["size", "-A", str(exe)], capture_output=True, text=True, check=True).stdout
+        return int(re.search(r"^\.text\s+(\d+)", out, re.M).group(1))
+
+    keep = f"extern void {entry}(void);\nint main(void) {{ void (*volatile f)(void) = {entry}; return f == 0; }}\n"
+    base = "int main(void) { void (*volatile f)(void) = 0; return f != 0; }\n"
+    # The baseline links the objects too, so their unused sections are what --gc-sections drops.
+    return size_of(keep, f"keep_{entry}") - size_of(base, "keep_nothing")
+
+
+def _instructions(exe: Path, impl: str, calls: int) -> float | None:
+    if shutil.which("valgrind") is None:
+        return None
+
+    def ir(n):
+        run = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", str(exe), "count",
+                              impl, str(n)], capture_output=True, text=True, check=False)
+        m = re.search(r"Collected : (\d+)", run.stderr)
+        if run.returncode != 0 or not m:
+            raise HarnessBuildError(f"bench: callgrind failed on ({impl}): {run.stderr.strip()[-300:]}")
+        return int(m.group(1))
+
+    return (ir(2 * calls) - ir(calls)) / calls
+
+
+def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: int = 5,
+                 callgrind: bool = True, callgrind_calls: int = 2000, cc: str | None = None) -> BenchResult:
+    cc = cc or find_compiler()
+    low = lower(design, method)
+    prefix = low.prefix
+    work.mkdir(parents=True, exist_ok=True)
+    generate([design], work, method)
+    sym = sympy_c(design, method, prefix, work)
+    ref = f"ref_{prefix}_step_{method}"
+    hdir = Path(str(resources.files("harness")))
+    base = [*STD_FLAGS, "-O2", "-Wall", "-Wextra", f"-I{work}", f"-I{hdir}", "-ffunction-sections"]
+    units = [(work / f"{prefix}.c", []), (work / f"{prefix}_casadi.c", list(CASADI_FLAGS)),
+             (work / f"sympy_{prefix}.c", ["-Wno-unused-parameter"]), (hdir / "reference.c", [])]
+    objs = []
+    for src, extra in units:
+        obj = work / (src.stem + ".o")
+        _cc(cc, [*base, *extra, "-c", str(src), "-o", str(obj)], src.name)
+        objs.append(str(obj))
+    exe = work / "bench"
+    defs = [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
+            f'-DRBS_CASADI_HEADER="{prefix}_casadi.h"', f"-DSYMPY_FN={sym}", f"-DREF_FN={ref}"]
+    _cc(cc, [*base, *defs, str(hdir / "bench.c"), *objs, "-o", str(exe), "-lm"], "bench.c")
+    chk = subprocess.run([str(exe), "check"], capture_output=True, text=True, check=False)
+    if chk.returncode != 0:
+        raise HarnessBuildError(f"bench: the implementations of {design.name} ({method}) disagree:\n{chk.stdout}")
+    timing = subprocess.run([str(exe), "time", str(calls), str(runs)], capture_output=True, text=True, check=True)
+    times = {}
+    for line in timing.stdout.splitlines():
+        parts = line.split()
+        times[parts[1]] = ([float(v) for v in parts[2:-2]], float(parts[-1]))
+    entries = {"a": f"{prefix}_step", "b": f"{prefix}_casadi_step", "c": sym, "d": ref}
+    result = BenchResult(design.name, method, op_count(low.step), chk.stdout.splitlines()[0])
+    for impl, name in IMPLS.items():
+        result.rows.append(BenchRow(
+            design.name, method, impl, name, times[impl][1], times[impl][0],
+            _instructions(exe, impl, callgrind_calls) if callgrind else None,
+            _text_bytes(cc, objs, entries[impl], work)))
+    return result
+
+
+def latency(runs: int = 3, work: Path | None = None) -> dict:
+    """Cold wall time of the toolchain's commands: name -> (median, runs)."""
+    out = Path(work) if work else Path(".")
+    cmds = {
+        "verify": ["verify"],
+        "generate": ["generate", "--out", str(out / "lat-generate")],
+        "harness": ["harness"],
+        "build": ["build", "--out", str(out / "lat-build")],
+    }
+    res = {k: [] for k in cmds}
+    for _ in range(runs):
+        for k, args in cmds.items():
+            t0 = time.perf_counter()
+            run = subprocess.run([sys.executable, "-m", "rbsteer.cli", *args], capture_output=True, text=True,
+                                 check=False)
+            res[k].append(time.perf_counter() - t0)
+            if run.returncode != 0:
+                raise HarnessBuildError(f"bench: rbsteer {k} failed: {run.stderr.strip()[-300:]}")
+    return {k: (statistics.median(v), v) for k, v in res.items()}
+
+
+def format_report(results: list[BenchResult], lat: dict | None) -> str:
+    lines = []
+    for r in results:
+        lines.append(f"{r.design}, {r.method}: CasADi graph {r.graph_ops} arithmetic operations (lower bound); "
+                     f"{r.check}")
+        lines.append(f"  {'implementation':<28} {'ns/call':>9} {'instr/call':>11} {'.text B':>8} "
+                     f"{'(a)/row ns':>11} {'(a)/row instr':>14}")
+        a = r.rows[0]
+        for row in r.rows:
+            instr = f"{row.instructions:.0f}" if row.instructions is not None else "-"
+            ri = (f"{a.instructions / row.instructions:.2f}" if row.instructions else "-")
+            lines.append(f"  ({row.impl}) {row.name:<24} {row.ns_median:9.1f} {instr:>11} {row.text_bytes:>8} "
+                         f"{a.ns_median / row.ns_median:11.2f} {ri:>14}")
+        best = min((row.instructions for row in r.rows[2:] if row.instructions), default=None)
+        b = r.rows[1]
+        t1 = (f"(a) {a.instructions:.0f} vs best of (c), (d) {best:.0f} instructions: "
+              f"{'met' if a.instructions <= best else f'missed by {100 * (a.instructions / best - 1):.0f}%'}"
+              if best and a.instructions else "(a) instructions: not measured (no valgrind)")
+        t2 = (f"(a)/(b) time {a.ns_median / b.ns_median:.2f}: "
+              f"{'met' if a.ns_median <= 1.1 * b.ns_median else 'missed'} (target 1.1)")
+        lines.append(f"  targets: {t1}; {t2}")
+        lines.append("")
+    if lat:
+        lines.append("toolchain latency, cold process (median of runs):")
+        for k, (med, runs) in lat.items():
+            lines.append(f"  rbsteer {k:<9} {med:6.2f} s   runs {' '.join(f'{v:.2f}' for v in runs)}")
+    return "\n".join(lines)
+
+
+def as_json(results, lat) -> dict:
+    return {"results": [{**{k: v for k, v in asdict(r).items() if k != "rows"},
+                         "rows": [asdict(row) for row in r.rows]} for r in results],
+            "latency": {k: {"median": m, "runs": runs} for k, (m, runs) in (lat or {}).items()}}

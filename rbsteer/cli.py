@@ -126,6 +126,24 @@ def _sweep(args) -> int:
     return 0
 
 
+def _bench(args) -> int:
+    import json
+    import tempfile
+    from pathlib import Path
+
+    from harness.bench import as_json, bench_design, format_report, latency
+
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for d in _designs(args):
+            for method in ("rk4", "euler"):
+                results.append(bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=args.calls,
+                                            runs=args.runs, callgrind=not args.no_callgrind))
+        lat = latency(args.latency_runs, Path(tmp)) if args.latency_runs else None
+    print(json.dumps(as_json(results, lat), indent=2) if args.json else format_report(results, lat))
+    return 0
+
+
 def _fail(message: str) -> int:
     print(f"rbsteer: error: {message}", file=sys.stderr)
     return 2
@@ -227,6 +245,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a run has converged when |x(T)| < TOL rad/s (default 1e-3)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
+
+    n = sub.add_parser(
+        "bench", help="benchmark the generated step against SymPy's C, hand-written C and CasADi's raw call",
+        description="For each design and method (rk4, euler): ns/call (median of --runs runs of --calls "
+                    "calls, -O2), instructions/call (valgrind callgrind, where valgrind exists), and code size "
+                    "of (a) the generated API step, (b) the raw CasADi call, (c) SymPy's C with CSE, (d) the "
+                    "hand-written reference; plus the toolchain's cold latency.")
+    _design_arg(n)
+    n.add_argument("--json", action="store_true", help="print the figures as JSON")
+    n.add_argument("--calls", type=int, default=1_000_000, metavar="N", help="calls per timing run (default 1e6)")
+    n.add_argument("--runs", type=int, default=5, metavar="R", help="timing runs, median reported (default 5)")
+    n.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
+    n.add_argument("--latency-runs", type=int, default=3, metavar="N",
+                   help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
+    n.set_defaults(run=_bench)
     return p
 
 

@@ -148,3 +148,11 @@ def test_no_heap_no_mutable_globals_and_designs_link_together(tmp_path):
                           capture_output=True, text=True, check=False)
     assert link.returncode == 0, link.stderr
     assert subprocess.run([str(exe)], check=False).returncode == 0
+
+
+@pytest.mark.c
+def test_fast_math_builds_are_refused():
+    """The finiteness checks need IEEE NaN and infinity: -ffast-math must not compile silently."""
+    run = subprocess.run(["cc", "-std=c99", "-ffast-math", "-c", str(COMMITTED / "rbs_paper_known.c"),
+                          "-o", "/dev/null"], capture_output=True, text=True, check=False)
+    assert run.returncode != 0 and "must not be built with -ffast-math" in run.stderr

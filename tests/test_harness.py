@@ -132,3 +132,27 @@ def test_build_is_the_main_job(tmp_path, capsys):
     assert "requirements held 3/3" in out and "result:   ok" in out
     assert "paper claims found false (7): eq1-g2, bracket-g5, setpoint-wlog" in out
     assert out.count("harness:  ") == 3
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+@pytest.mark.parametrize("name", list(BUILTIN))
+def test_hand_written_reference_and_sympy_agree_with_the_generated_c(tmp_path, name, method):
+    from harness.bench import IMPLS, bench_design
+
+    res = bench_design(builtin(name), method, tmp_path, calls=2000, runs=1, callgrind=False)
+    assert res.check.startswith("check against (b): (a) worst 0,")  # bench raises if any disagrees
+    assert [r.impl for r in res.rows] == list(IMPLS)
+    assert all(r.ns_median > 0 and r.text_bytes > 0 for r in res.rows)
+    assert res.graph_ops > 0
+
+
+def test_bench_command_prints_every_row(capsys):
+    assert main(["bench", "--design", "smooth-steering", "--calls", "1000", "--runs", "1",
+                 "--latency-runs", "0"]) == 0
+    out = capsys.readouterr().out
+    for method in ("rk4", "euler"):
+        assert f"smooth-steering, {method}: CasADi graph" in out
+    for impl in ("(a) generated API step", "(b) raw CasADi call", "(c) SymPy codegen + CSE",
+                 "(d) hand-written reference"):
+        assert out.count(impl) == 2
+    assert out.count("targets:") == 2

@@ -154,6 +154,13 @@ def _design_arg(p):
                    help="built-in design name or design file (repeatable; default: every built-in)")
 
 
+def _run_args(p, what: str):
+    """--design (one), --t-final and --dt: shared by simulate and sweep."""
+    p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+    p.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help=f"sample period {what} [s] (default 1e-3)")
+
+
 def _method_arg(p):
     p.add_argument("--method", choices=("rk4", "euler"), default="rk4",
                    help="fixed-step method that advances xi over one sample in step (default rk4)")
@@ -212,14 +219,12 @@ def build_parser() -> argparse.ArgumentParser:
                     "(the controller through the step Function exported to C every --dt, the plant by RK4 "
                     "between samples). Defaults: the design's x0 and xi0, inertia diag(900, 800, 600) kg m^2, "
                     "the design's gains and t-final (20 s; smooth-steering 200 s).")
-    s.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+    _run_args(s, "in sampled mode")
     s.add_argument("--x0", metavar="a,b,c", help="initial angular velocity [rad/s]")
     s.add_argument("--xi0", metavar="...", help="initial controller state (comma-separated)")
     s.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2], for body and controller")
     s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
-    s.add_argument("--t-final", type=float, metavar="T", help="simulated time [s]")
     s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
-    s.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period in sampled mode [s]")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
     s.add_argument("--csv", metavar="FILE", help="write every signal, header row with units")
     s.set_defaults(run=_simulate)
@@ -235,12 +240,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Sampled closed-loop runs (dt as in --dt) from x(0) uniform in a ball; the quantiles of "
                     "the final |(x1, x2)| and |x3|, how many end near the origin, how many have V "
                     "non-increasing at every sample, and the worst run. Runs in parallel over the cores.")
-    w.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+    _run_args(w, "of the controller")
     w.add_argument("--samples", type=int, default=100, metavar="N", help="number of runs (default 100)")
     w.add_argument("--radius", type=float, default=0.5, metavar="R", help="ball radius [rad/s] (default 0.5)")
     w.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
-    w.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
-    w.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period [s] (default 1e-3)")
     w.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
                    help="a run has converged when |x(T)| < TOL rad/s (default 1e-3)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")

@@ -1,5 +1,7 @@
 """Equilibria, LaSalle sets and the exact x3 limit, checked against hand results and a simulation."""
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import sympy as sp
@@ -93,3 +95,46 @@ def test_holdable_set_on_the_rigid_body_and_on_a_fully_actuated_one():
     assert hold.conditions == [J[2] * x[0] * x[1]]
     full = holdable_set(gen["f"], [gen["g1"], gen["g2"], sp.Matrix([0, 0, 1])], x)
     assert full.conditions == []  # three torques: every x is holdable
+
+
+def test_limits_refuse_designs_built_to_fail(flipped):
+    # theta_tilde' with its sign flipped: still linear, but A is no longer Hurwitz.
+    led = linear_error_dynamics(closed_loop(flipped(builtin("paper-known"), 1)))
+    assert led is not None and not led.hurwitz
+    # eta' flipped: J12 x1 x2 no longer cancels, the error dynamics are not linear.
+    assert linear_error_dynamics(closed_loop(flipped(builtin("paper-known"), 0))) is None
+    # A non-Hurwitz A has no Lyapunov solution P > 0 to hand out: the ledger gives no limit.
+    from design.ledger import design_claims
+
+    (conv,) = [c for c in design_claims(flipped(builtin("paper-known"), 1)) if c.id == "convergence"]
+    assert "Exact limits" not in conv.evidence
+
+
+def test_l2_boundedness_holds_for_the_paper_and_a_user_damper():
+    from design.checks.boundedness import l2_boundedness
+    from design.loader import load_design
+
+    for name in ("paper-known", "paper-adaptive"):
+        b = l2_boundedness(closed_loop(builtin(name)))
+        assert b.holds is True and [str(w) for w in b.free] == ["x3"]
+    damper = load_design(str(Path(__file__).parent / "designs" / "rate_damper.py"))
+    b = l2_boundedness(closed_loop(damper))
+    assert b.holds is True  # x3' = J12 x1 x2 with x1, x2 in L2
+
+
+def test_l2_boundedness_fails_on_designs_built_to_fail_it(flipped):
+    import dataclasses
+
+    from design.checks.boundedness import l2_boundedness
+    from design.loader import load_design
+
+    assert l2_boundedness(closed_loop(flipped(builtin("paper-known"), 1))).holds is None  # V-dot not an identity
+    assert l2_boundedness(closed_loop(builtin("smooth-steering"))).holds is None  # -k x3^4 is not a square
+    damper = load_design(str(Path(__file__).parent / "designs" / "rate_damper.py"))
+    # Damp x1 only: V-dot = -c x1^2, so only x1 is in L2 and x3' = J12 x1 x2 has one L2 factor.
+    one = dataclasses.replace(
+        damper, name="x1-only",
+        control=lambda x, xi, p: (-p["J23"] * x[1] * x[2] - p["c"] * x[0], -p["J31"] * x[0] * x[2]),
+        vdot="-c*x1**2")
+    b = l2_boundedness(closed_loop(one))
+    assert b.holds is None and "not a sum of products of two L2 signals" in b.reason

@@ -6,6 +6,7 @@ Reasons (independent of the code's output):
 - P2: det(g1, g2, [g1,[f,g2]]) = -J12, and with J12 = 0 x3 is constant under any input.
 - the printed V2-dot before (11) and before (21) has theta_hat' in the theta_tilde term.
 - known/adaptive convergence: x1 = x2 = theta_tilde = 0, x3 = -eta is an equilibrium for every x3.
+- known/adaptive bounded: V bounds the errors, x1 and z1 are in L2, x3' = J12 x1 (z1 - x1) is integrable.
 - smooth-steering: V-dot = -k x3^4 - c1 e1^2 - c2 e2^2 (hand derivation in the design's docstring).
 """
 
@@ -29,6 +30,7 @@ EXPECTED = {
     ("paper-known", "known-vdot"): "holds",
     ("paper-known", "known-closed-loop"): "holds",
     ("paper-known", "known-convergence"): "fails",
+    ("paper-known", "known-bounded"): "holds",
     ("paper-known", "vdot"): "holds",
     ("paper-known", "v-positive"): "fails",
     ("paper-known", "convergence"): "fails",
@@ -37,6 +39,7 @@ EXPECTED = {
     ("paper-adaptive", "adaptive-vdot"): "holds",
     ("paper-adaptive", "adaptive-closed-loop"): "holds",
     ("paper-adaptive", "adaptive-convergence"): "fails",
+    ("paper-adaptive", "adaptive-bounded"): "holds",
     ("paper-adaptive", "vdot"): "holds",
     ("paper-adaptive", "v-positive"): "fails",
     ("paper-adaptive", "convergence"): "fails",

@@ -6,11 +6,12 @@ from types import SimpleNamespace
 
 import sympy as sp
 
+from ..checks.boundedness import l2_boundedness
 from ..checks.lie import lie_bracket
 from ..checks.limits import linear_error_dynamics, state_limits
 from ..checks.lyapunov import rational_identity
 from ..checks.setpoints import holdable_set, translated_drift
-from ..claim import FAILS, HOLDS, Claim
+from ..claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
 from ..ledger import convergence_claim, fmt, larc_claim, vdot_claim
 from ..plant import DEFAULT_INERTIA, RigidBody, coupling
 from ..plantcheck import generators, plant_bad_brackets, plant_symbols
@@ -196,4 +197,19 @@ def paper_claims(d) -> list[Claim]:
                       "not shown; with eta = theta_hat - theta_ss the printed x3 = z2 - 2 z1 - eta -> 0 needs "
                       "eta -> 0, which the equilibria above contradict.")
     out.append(conv)
+    out.append(_bounded_claim(d, cl, case))
     return out
+
+
+def _bounded_claim(d, cl, case):
+    b = l2_boundedness(cl)
+    cid = f"{case}-bounded"
+    if b.holds:
+        rates = "; ".join(f"{w}' = {fmt(r)}" for w, r in b.rates.items())
+        ev = (f"V <= V(0) bounds every error coordinate; V-dot = {fmt(cl.vdot_claimed_e)} makes "
+              f"{', '.join(v.name for v in b.l2)} square-integrable; the states the errors do not fix "
+              f"({', '.join(map(str, b.free))}) have rates that are sums of products of two of those ({rates}), "
+              f"integrable by Cauchy-Schwarz: they converge to finite limits (not, in general, to 0). "
+              f"Every state is bounded.")
+        return _claim(d.name, cid, HOLDS_IF if b.conditions else HOLDS, ev, condition=" and ".join(b.conditions))
+    return _claim(d.name, cid, UNDECIDED, f"not shown: {b.reason}")

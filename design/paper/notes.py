@@ -31,6 +31,11 @@ EXPLANATIONS = {
                          "equilibria x1 = x2 = theta_tilde = 0, x3 = -eta. In fact x3 - J12 x1^2/2 never "
                          "changes: x3 ends at x3(0) - J12 x1(0)^2/2 (23/48 rad/s from the paper's start), "
                          "not at 0.",
+    "known-bounded": "True, by the classical argument the paper leaves out: V bounds the errors, V-dot puts "
+                     "x1, z1, z2, theta_tilde in L2, and x3' = J12 x1 (z1 - x1) is then integrable, so x3 "
+                     "settles (on a value other than 0) and eta with it.",
+    "adaptive-bounded": "True by the same argument, with the estimates bounded by V through the parameter "
+                        "errors.",
     "adaptive-vdot-steps": "The same misprint as in the known case, in both printed forms of the V2-dot "
                            "before eq. (21).",
     "adaptive-vdot": "The final V-dot is an exact identity, but it does not involve the parameter errors.",

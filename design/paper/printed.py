@@ -89,8 +89,10 @@ STATEMENTS = {
     "known-vdot": ("(11)", "V2-dot = -x1^2 - z1^2 - z2^2 - theta_tilde^2."),
     "known-closed-loop": ("(12)", "x1' = z1 - x1, z1' = z2 - z1 - x1 + theta_tilde, z2' = -z2 - z1 + 2 theta_tilde."),
     "known-convergence": ("(12)", "x1, z1, z2 -> 0 and theta_hat -> theta_ss, so x2 -> 0 and x3 -> 0."),
+    "known-bounded": ("(12)", "Section 5: the controller guarantees that the closed loop (12) remains bounded."),
     "adaptive-vdot-steps": ("(14)-(21)", "The intermediate V-dots of the unknown-parameter derivation."),
     "adaptive-vdot": ("(21)", "V2-dot = -x1^2 - z1^2 - z2^2 - theta_tilde^2."),
     "adaptive-closed-loop": ("(22)", "The closed loop (22) in x1, z1, z2 with the parameter errors J~."),
     "adaptive-convergence": ("(22)", "x1, z1, z2 -> 0 and theta_hat -> theta_ss, so x2 -> 0 and x3 -> 0."),
+    "adaptive-bounded": ("(22)", "Section 5: the controller guarantees that the closed loop (22) remains bounded."),
 }

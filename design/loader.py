@@ -29,8 +29,10 @@ def load_design(name_or_file: str) -> Design:
     if path.suffix != ".py" and not path.exists():
         raise DesignError(f"unknown design {name_or_file!r}: not a built-in ({', '.join(BUILTIN)}) "
                           "and not a design file")
-    if not path.is_file():
+    if not path.exists():
         raise DesignError(f"design file {name_or_file} does not exist")
+    if not path.is_file():
+        raise DesignError(f"design file {name_or_file} is not a file")
     try:
         ns = runpy.run_path(str(path), run_name="rbsteer_design")
     except RbsteerError as exc:

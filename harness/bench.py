@@ -102,8 +102,12 @@ def _cc(cc, args, what):
     return run
 
 
-def _text_bytes(cc, objs, entry, work: Path) -> int:
-    """.text reachable from ``entry`` (a program that keeps only it), minus an empty program."""
+def _text_bytes(cc, objs, entry, work: Path) -> int | None:
+    """.text reachable from ``entry`` (a program that keeps only it), minus an empty program;
+    None without binutils' `size`."""
+    if shutil.which("size") is None:
+        return None
+
     def size_of(main_src, name):
         src = work / f"{name}.c"
         src.write_text(main_src)
@@ -206,7 +210,8 @@ def format_report(results: list[BenchResult], lat: dict | None) -> str:
         for row in r.rows:
             instr = f"{row.instructions:.0f}" if row.instructions is not None else "-"
             ri = (f"{a.instructions / row.instructions:.2f}" if row.instructions else "-")
-            lines.append(f"  ({row.impl}) {row.name:<24} {row.ns_median:9.1f} {instr:>11} {row.text_bytes:>8} "
+            size = row.text_bytes if row.text_bytes is not None else "-"
+            lines.append(f"  ({row.impl}) {row.name:<24} {row.ns_median:9.1f} {instr:>11} {size:>8} "
                          f"{a.ns_median / row.ns_median:11.2f} {ri:>14}")
         best = min((row.instructions for row in r.rows[2:] if row.instructions), default=None)
         b = r.rows[1]

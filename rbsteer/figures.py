@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from design.errors import RbsteerError
 from design.library import builtin
 from design.plant import DEFAULT_INERTIA, coupling
 
@@ -134,7 +135,10 @@ FIGURES = {
 
 def write_figures(out) -> list[Path]:
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RbsteerError(f"cannot create figure folder {out}: {exc.strerror}") from None
     written = []
     for name, fn in FIGURES.items():
         fn(out / name)

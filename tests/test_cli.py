@@ -125,3 +125,12 @@ def test_console_script_prints_no_traceback(tmp_path):
                          capture_output=True, text=True)
     assert run.returncode == 2
     assert run.stderr.startswith("rbsteer: error: design file") and "Traceback" not in run.stderr
+
+
+def test_directory_as_design_and_unwritable_figure_folder(tmp_path, capsys):
+    assert main(["verify", "--design", str(tmp_path)]) == 2
+    assert "is not a file" in capsys.readouterr().err
+    blocker = tmp_path / "f"
+    blocker.write_text("x")
+    assert main(["figures", "--out", str(blocker / "sub")]) == 2
+    assert "cannot create figure folder" in capsys.readouterr().err

@@ -11,7 +11,6 @@ from design.checks.lyapunov import identity
 from design.claim import HOLDS, HOLDS_IF
 from design.errors import DesignError
 from design.ledger import fmt
-from design.plant import DEFAULT_INERTIA
 from design.symbolic import closed_loop
 
 from .api import RETURN_CODES
@@ -130,7 +129,7 @@ def design_context(low: Lowered) -> dict:
         "params": params,
         "param_fields": " ".join(f"X({q['name']})" for q in params),
         "positive_gains": [q for q, g in zip(params[3:], d.gains) if g.positive],
-        "default_inertia": ", ".join(f"{j:g}" for j in (inertia if inertia else DEFAULT_INERTIA)),
+        "default_inertia": ", ".join(f"{j:g}" for j in inertia),
         "functions": [
             _function_entry("control", low.control,
                             "const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, "

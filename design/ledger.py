@@ -88,19 +88,17 @@ def v_positive_claim(d, cl) -> Claim:
                  f"({_names(cl.s.state)}).")
 
 
-def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> tuple[Claim, dict]:
-    """x -> 0 from every initial state; returns the claim and the facts it used."""
+def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
+    """x -> 0 from every initial state."""
     statement = statement or "x -> 0 as t -> infinity from every initial state"
     eqs = equilibria(cl)
     cls = vdot_class(cl)
     pos, em = positivity(cl)
-    facts = {"equilibria": eqs}
     eq_text = "; ".join(branch_text(b, cl.s.state) for b in eqs)
     off = [b for b in eqs if nonzero_x(b, cl.s.x)]
     if cls.sign is not None:
         zero = [Ei for e, Ei in zip(cl.s.e, cl.error_map) if e in cls.present]
         inv = invariant_subset(cl, zero)
-        facts["lasalle"] = inv.branches
         las = "; ".join(branch_text(b, cl.s.state) for b in inv.branches)
     else:
         las = "not computed (V-dot not sign-definite)"
@@ -108,16 +106,16 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> tuple[
         ev = (f"closed-loop equilibria: {eq_text}. Equilibria with x != 0 exist, arbitrarily close to "
               f"the origin, so x = 0 is not attractive. LaSalle: the largest invariant set in "
               f"{{V-dot = 0}} is {las}.")
-        return Claim(d.name, cid, eq, statement, FAILS, "", ev), facts
+        return Claim(d.name, cid, eq, statement, FAILS, "", ev)
     ok_v = pos.sign is not None and not pos.missing and em.global_diffeo
     ok_dot = cls.sign is not None and not cls.missing and em.global_diffeo
     conds = pos.conditions + cls.conditions + [f"{fmt(c)} != 0" for c in identity(cl).conditions]
     if ok_v and ok_dot and identity(cl).holds:
         ev = (f"V positive definite and radially unbounded in the state, V-dot = {fmt(cl.vdot_claimed_e)} "
               f"negative definite: global asymptotic stability (Lyapunov). Only equilibrium: {eq_text}.")
-        return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds), ev), facts
+        return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds), ev)
     return Claim(d.name, cid, eq, statement, UNDECIDED, "",
-                 f"equilibria: {eq_text}; LaSalle set: {las}; boundedness not established."), facts
+                 f"equilibria: {eq_text}; LaSalle set: {las}; boundedness not established.")
 
 
 def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:
@@ -151,7 +149,7 @@ def design_claims(d) -> list[Claim]:
         elif cid == "v-positive":
             out.append(v_positive_claim(d, cl))
         elif cid == "convergence":
-            claim, facts = convergence_claim(d, cl)
+            claim = convergence_claim(d, cl)
             led = linear_error_dynamics(cl)
             if led is not None and led.hurwitz:
                 lim = state_limits(cl, led)

@@ -8,6 +8,7 @@ import sympy as sp
 
 from .checks.lie import bad_brackets, larc
 from .plant import COUPLING_NAMES, drift, input_fields
+from .symbolic import exact
 
 __all__ = ["coupling_in_inertia", "generators", "plant_bad_brackets", "plant_larc", "plant_symbols"]
 
@@ -21,7 +22,7 @@ def plant_symbols(plant) -> tuple:
     if plant.is_symbolic:
         J = tuple(sp.Symbol(n, real=True) for n in COUPLING_NAMES)
     else:
-        J = coupling(*[sp.Rational(repr(float(j))) for j in plant.inertia])
+        J = coupling(*exact(plant.inertia))
     return x, J
 
 

@@ -14,7 +14,7 @@ import sympy as sp
 
 from .plant import COUPLING_NAMES, INERTIA_NAMES, coupling, dynamics
 
-__all__ = ["ClosedLoop", "Symbols", "closed_loop", "symbols_for"]
+__all__ = ["ClosedLoop", "Symbols", "closed_loop", "symbols_for", "exact"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,11 @@ class Symbols:
         return set(self.e) | self.param_symbols
 
 
+def exact(values) -> list:
+    """Floats as the exact rationals of their shortest decimal form (900.0 -> 900, 0.1 -> 1/10)."""
+    return [sp.Rational(repr(float(v))) for v in values]
+
+
 @cache
 def symbols_for(design) -> Symbols:
     """Symbols of ``design``: x1..x3, its xi and error names, and its parameters."""
@@ -57,7 +62,7 @@ def symbols_for(design) -> Symbols:
         params.update({n: sp.Symbol(n, positive=True) for n in INERTIA_NAMES})
         params.update({n: sp.Symbol(n, **real) for n in COUPLING_NAMES})
     else:
-        js = [sp.Rational(repr(float(j))) for j in design.plant.inertia]
+        js = exact(design.plant.inertia)
         params.update(dict(zip(INERTIA_NAMES, js)))
         params.update(dict(zip(COUPLING_NAMES, coupling(*js))))
     for g in design.gains:

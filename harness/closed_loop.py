@@ -14,6 +14,8 @@ import numpy as np
 from codegen.lowering import Lowered
 from codegen.sampled import sample_function
 
+from .vectors import block
+
 __all__ = ["ClosedLoopSetup", "simulate", "write_closed_loop"]
 
 
@@ -48,9 +50,6 @@ def simulate(low: Lowered, setup: ClosedLoopSetup) -> np.ndarray:
 
 
 def write_closed_loop(path, setup: ClosedLoopSetup, samples: np.ndarray) -> None:
-    def block(vals):
-        return f"{len(vals)} " + " ".join(repr(float(v)) for v in vals)
-
     with open(path, "w", encoding="ascii") as fh:
         fh.write(block(setup.x0) + "\n" + block(setup.xi0) + "\n" + block(setup.params) + "\n")
         fh.write(block(setup.inertia) + "\n")

@@ -17,7 +17,7 @@ from codegen.lowering import Lowered, control_tau, param_names, step, update
 
 from .scale import Scaled
 
-__all__ = ["Record", "build_vectors", "write_vectors", "params_valid", "N_RANDOM"]
+__all__ = ["Record", "block", "build_vectors", "write_vectors", "params_valid", "N_RANDOM"]
 
 N_RANDOM = 1000
 FLT_MAX = float(np.finfo(np.float32).max)
@@ -171,11 +171,13 @@ def build_vectors(low: Lowered, real: str = "double", n_random: int = N_RANDOM, 
     return recs
 
 
-def write_vectors(path, low: Lowered, records: list[Record], real: str) -> None:
-    """The text format read by harness.c: one record a line, counts before each block, %.17g."""
-    def block(vals):
-        return f"{len(vals)} " + " ".join(repr(float(v)) for v in vals)
+def block(vals) -> str:
+    """A count, then the values in shortest round-trip form (what harness.c reads with strtod)."""
+    return f"{len(vals)} " + " ".join(repr(float(v)) for v in vals)
 
+
+def write_vectors(path, low: Lowered, records: list[Record], real: str) -> None:
+    """The text format read by harness.c: one record a line, a count before each block."""
     with open(path, "w", encoding="ascii") as fh:
         fh.write(f"# rbsteer vectors: design {low.design.name}, {real} build, method {low.method}\n")
         fh.write(f"# parameters: {' '.join(param_names(low.design))}\n")

@@ -128,7 +128,7 @@ def larc(generators: dict, x, depth: int = 3, _recurse: bool = True) -> LarcResu
         res = LarcResult(True if not factors else None, [b.label for b in chosen],
                          [b.vector for b in chosen], m, condition=factors,
                          drop_set="nowhere" + (" while " + " and ".join(f"{f} != 0" for f in factors)
-                                               if factors else ""),  # noqa: E127
+                                               if factors else ""),
                          brackets=brackets)
         if factors and _recurse:
             for f in factors:

@@ -15,7 +15,7 @@ from ..claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
 from ..ledger import convergence_claim, fmt, larc_claim, vdot_claim
 from ..plant import DEFAULT_INERTIA, RigidBody, coupling
 from ..plantcheck import generators, plant_bad_brackets, plant_symbols
-from ..symbolic import closed_loop
+from ..symbolic import closed_loop, exact
 from .printed import BRACKETS, CLOSED_LOOPS, G2_EQ1, G2_EQ2, STATEMENTS, STEPS
 
 __all__ = ["namespace", "paper_claims", "plant_claims"]
@@ -160,7 +160,7 @@ def _known_limits(cl):
         return ""
     s = cl.s
     parts = []
-    J12_default = coupling(*[sp.Rational(repr(j)) for j in DEFAULT_INERTIA])[2]
+    J12_default = coupling(*exact(DEFAULT_INERTIA))[2]
     for L in state_limits(cl, led):
         point = dict(zip(s.x, X0_FIG))
         point.update({v: 0 for v in s.xi})
@@ -189,7 +189,7 @@ def paper_claims(d) -> list[Claim]:
     out.append(vdot_claim(d, cl, eq=eq, statement=st, cid=f"{case}-vdot", requirement=False))
     out.append(_closed_loop_claim(d, cl, case))
     eq, st = STATEMENTS[f"{case}-convergence"]
-    conv, facts = convergence_claim(d, cl, cid=f"{case}-convergence", eq=eq, statement=st)
+    conv = convergence_claim(d, cl, cid=f"{case}-convergence", eq=eq, statement=st)
     extra = _known_limits(cl)
     if extra:
         conv.evidence += " Exact limit: " + extra + "."

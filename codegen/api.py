@@ -10,8 +10,8 @@ RETURN_CODES = (
     ("RBSTEER_ERR_NULL", 1, "a required pointer is null"),
     ("RBSTEER_ERR_X", 2, "x has a NaN or an infinity"),
     ("RBSTEER_ERR_DT", 3, "dt is not finite or not > 0"),
-    ("RBSTEER_ERR_PARAM", 4, "a parameter is not finite, an inertia is not > 0 or breaks a triangle "
-                             "inequality, or a positive gain is not > 0"),
+    ("RBSTEER_ERR_PARAM", 4, "a parameter is not finite or breaks a validity rule of the plant or "
+                             "the gains (listed in each controller's header)"),
     ("RBSTEER_ERR_STATE", 5, "the controller state has a NaN or an infinity"),
     ("RBSTEER_ERR_RESULT", 6, "the result would not be finite (overflow, or a division by zero such as "
                               "J12 = 0 in a law that divides by it)"),

@@ -4,27 +4,23 @@ from __future__ import annotations
 
 import hashlib
 import textwrap
+from importlib import metadata
 
 import casadi as ca
 
-from design.checks.lyapunov import identity
-from design.claim import HOLDS, HOLDS_IF
+from design.claim import FAILS, UNDECIDED
 from design.errors import DesignError
-from design.ledger import fmt
-from design.symbolic import closed_loop
+from design.ledger import design_claims
+from design.paper.claims import paper_claims
 
 from .api import RETURN_CODES
 from .lowering import Lowered, param_names
 from .toolchain import CASADI_FLAGS, CASADI_FLOAT_FLAGS, STD_FLAGS, WARN_FLAGS
 
-__all__ = ["RBSTEER_VERSION", "spec_hash", "required_claims", "design_context", "global_context", "c_literal"]
+__all__ = ["RBSTEER_VERSION", "spec_hash", "design_ledger", "design_context", "global_context", "c_literal"]
 
-RBSTEER_VERSION = "0.1.0"
-_INERTIA_DOC = {
-    "j1": "principal moment of inertia about axis 1",
-    "j2": "principal moment of inertia about axis 2",
-    "j3": "principal moment of inertia about axis 3",
-}
+RBSTEER_VERSION = metadata.version("rbsteer")
+_WIDTH = 86
 
 
 def c_literal(value: float) -> str:
@@ -42,20 +38,80 @@ def spec_hash(low: Lowered) -> str:
     return h.hexdigest()
 
 
-def required_claims(design) -> list[dict]:
-    """The requirement `vdot`, decided now; a design whose requirement fails is not generated."""
-    res = identity(closed_loop(design))
-    if not res.holds:
-        raise DesignError(f"design {design.name!r} is not generated: its claimed V-dot is not an identity of "
-                          f"its closed loop (residual {fmt(res.residual)}); run `rbsteer verify`")
-    cond = " and ".join(f"{fmt(c)} != 0" for c in res.conditions)
-    return [{
-        "id": "vdot",
-        "verdict": HOLDS_IF if cond else HOLDS,
-        "condition": cond,
-        "condition_text": f" ({cond})" if cond else "",
-        "statement": "the claimed V-dot is an exact identity of the closed loop",
-    }]
+def design_ledger(design) -> list:
+    """Every claim of ``design`` from the ledger: the paper's about it (a paper design) and its own.
+
+    The requirement ``vdot`` is decided here too; a design whose requirement fails, or
+    that the checks cannot decide, is not generated.
+    """
+    claims = (paper_claims(design) if design.paper else []) + design_claims(design)
+    (req,) = [c for c in claims if c.requirement]
+    if req.verdict in (FAILS, UNDECIDED):
+        why = ("its claimed V-dot is not an identity of its closed loop" if req.verdict == FAILS else
+               "the checks cannot decide its claimed V-dot")
+        raise DesignError(f"design {design.name!r} is not generated: {why} ({req.evidence}); run "
+                          f"`rbsteer verify --design {design.source or design.name}`")
+    return claims
+
+
+def _claim_lines(claims) -> list:
+    """One entry per claim: 'id: verdict (condition) -- statement', wrapped for a C comment."""
+    lines = []
+    for c in claims:
+        cond = f" {c.condition}" if c.condition else ""
+        req = " [requirement]" if c.requirement else ""
+        text = f"{c.id}{req}: {c.verdict}{cond} -- {c.statement}"
+        lines += textwrap.wrap(text, _WIDTH - 4, subsequent_indent="    ", break_on_hyphens=False)
+    return lines
+
+
+def _wrap(paragraphs) -> list:
+    return [line for a in paragraphs for line in textwrap.wrap(a, _WIDTH, break_on_hyphens=False)]
+
+
+def _plant_lines(d) -> list:
+    pl = d.plant
+    states = ", ".join(f"{s.name} [{s.unit}]" for s in pl.states)
+    ins = ", ".join(f"{i.name} = {i.gain + ' ' if i.gain else ''}{i.command} [{i.unit}]" for i in pl.inputs)
+    bounds = [f"|{i.name}| <= {i.bound:g} {i.unit}" for i in pl.inputs if i.bound is not None]
+    paras = [f"Plant {pl.name}: {pl.description}.",
+             f"State x = ({', '.join(pl.state_names)}), {pl.state_quantity}: {states}.",
+             f"Inputs: {ins}; the law computes the normalised commands u = ({', '.join(pl.command_names)}) "
+             f"[{', '.join(sorted({i.command_unit for i in pl.inputs}))}], and {', '.join(pl.input_names)} "
+             f"are what the actuators apply." + (f" Bounds: {', '.join(bounds)}." if bounds else "")]
+    if pl.notes:
+        paras.append(pl.notes)
+    return _wrap(paras)
+
+
+def _assumptions(d, claims) -> list:
+    pl = d.plant
+    gains = [i.gain for i in pl.inputs if i.gain]
+    if d.law_params:
+        out = [f"The law reads {', '.join(d.law_params)}, computed from params {', '.join(pl.param_names)}: "
+               "they must be the plant's true parameters."]
+    else:
+        out = ["Adaptive: the law reads none of the plant's parameters; it estimates what it needs."]
+        if gains:
+            out[0] += (f" The physical inputs use the nominal {', '.join(gains)} of params: the law is exact "
+                       "only when the commands enter with unit gain, i.e. when those are the true values.")
+    for c in claims:
+        if c.requirement and c.condition:
+            out.append(f"Its V-dot identity holds where {c.condition}; elsewhere expect RBSTEER_ERR_RESULT.")
+    return _wrap(out)
+
+
+def _param_entries(d) -> list:
+    pl, units = d.plant, d.vector_units
+    values = tuple(pl.numeric_values) + tuple(g.default for g in d.gains)
+    docs = [q.doc for q in pl.params] + [g.doc or f"gain {g.name}" for g in d.gains]
+    signs = {r.lhs[0]: r.op for r in d.rules if r.is_sign}
+    out = []
+    for i, name in enumerate(param_names(d)):
+        rule = f", {signs[name]} 0" if name in signs else ""
+        out.append({"index": i, "name": name, "doc": docs[i], "unit": units[name],
+                    "default": c_literal(values[i]), "rule": f", finite{rule}"})
+    return out
 
 
 def _indent(prefix: str, fn: str) -> str:
@@ -77,32 +133,15 @@ def _function_entry(role, f: ca.Function, params, args, results):
 
 def design_context(low: Lowered) -> dict:
     d = low.design
+    pl = d.plant
     prefix = low.prefix
-    inertia = d.plant.numeric_inertia
-    claims = required_claims(d)
-    params = []
-    for i, name in enumerate(param_names(d)):
-        if i < 3:
-            params.append({"index": i, "name": name, "doc": _INERTIA_DOC[name], "unit": "kg m^2",
-                           "default": c_literal(inertia[i]), "rule": ", finite, > 0, triangle inequalities"})
-        else:
-            g = d.gains[i - 3]
-            params.append({"index": i, "name": name, "doc": g.doc or f"gain {name}", "unit": g.unit,
-                           "default": c_literal(g.default), "rule": ", finite, > 0" if g.positive else ", finite"})
+    claims = design_ledger(d)
+    params = _param_entries(d)
+    index = {q["name"]: q["index"] for q in params}
     nxi = low.nxi
     xi_doc = d.xi_doc or d.xi_names
-    assumptions = []
-    if d.law_params:
-        assumptions.append(f"The law reads {', '.join(d.law_params)}, computed from params j1, j2, j3: "
-                           "they must be the body's true inertia.")
-    else:
-        assumptions.append("Adaptive: the law reads no inertia; it estimates the couplings. The torque is "
-                           "tau_i = j_i u_i with the nominal j1, j2 of params: the law is exact only when u "
-                           "enters with unit gain, i.e. when j1, j2 are the body's true moments.")
-    for c in claims:
-        if c["condition"]:
-            assumptions.append(f"Its V-dot identity holds where {c['condition']}; elsewhere expect "
-                               "RBSTEER_ERR_RESULT.")
+    in_units = sorted({i.unit for i in pl.inputs})
+    cmd_units = sorted({i.command_unit for i in pl.inputs})
     return {
         "design": d.name,
         "description": d.description,
@@ -115,9 +154,21 @@ def design_context(low: Lowered) -> dict:
         "method": low.method,
         "method_doc": {"rk4": "classical RK4 over one sample, x held",
                        "euler": "explicit Euler over one sample, x held"}[low.method],
-        "claims": claims,
-        "assumption_lines": [line for a in assumptions for line in textwrap.wrap(a, 86)],
-        "nx": 3, "nu": 2, "nxi": nxi, "np": low.np,
+        "verify_hint": f"rbsteer verify --design {d.source or d.name}",
+        "claim_lines": _claim_lines(claims),
+        "plant_lines": _plant_lines(d),
+        "assumption_lines": _assumptions(d, claims),
+        "rules": [{"c": r.c_condition(index), "text": r.text() + (f" ({r.label})" if r.label else "")}
+                  for r in d.rules],
+        "rule_lines": _wrap([f"Validity rules of the parameters (params_set and every call refuse values that "
+                             f"break one, with RBSTEER_ERR_PARAM): every value finite; "
+                             + "; ".join(r.text() + (f" ({r.label})" if r.label else "") for r in d.rules)
+                             + "."]) if d.rules else _wrap(["Validity rule of the parameters: every value finite."]),
+        "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,
+        "x_doc": f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]",
+        "u_unit": ", ".join(cmd_units),
+        "tau_unit": ", ".join(in_units),
+        "tau_doc": f"{pl.input_quantity} {', '.join(pl.input_names)} [{', '.join(in_units)}]",
         "xi_storage": max(1, nxi),
         "xi_storage_doc": (f"xi holds the {nxi} controller states." if nxi else
                            "This design has no controller states; xi[0] is unused padding (C99 has no "
@@ -128,8 +179,7 @@ def design_context(low: Lowered) -> dict:
         "xi_dot_null_doc": "may be NULL" if nxi == 0 else "must not be NULL",
         "params": params,
         "param_fields": " ".join(f"X({q['name']})" for q in params),
-        "positive_gains": [q for q, g in zip(params[3:], d.gains) if g.positive],
-        "default_inertia": ", ".join(f"{j:g}" for j in inertia),
+        "default_params": ", ".join(f"{n} = {v:g}" for n, v in zip(pl.param_names, pl.numeric_values)),
         "functions": [
             _function_entry("control", low.control,
                             "const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, "

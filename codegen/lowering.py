@@ -1,12 +1,13 @@
 """A design lowered to run-time-parametrised functions: control, update and one sample step.
 
-The parameter vector p is the inertia (j1, j2, j3) in kg m^2 followed by the
-design's gains, so one generated file serves any body. The couplings J23, J31,
-J12 a known-parameter law reads are computed from p inside the function; an
-adaptive law reads none of them. Torques are tau = (j1 u1, j2 u2).
+The parameter vector p is the plant's parameters (the rigid body's inertia j1, j2,
+j3 in kg m^2) followed by the design's gains, so one generated file serves any
+body. The derived quantities a law reads (the rigid body's J23, J31, J12) are
+computed from p inside the function; an adaptive law reads none of them. The
+physical inputs are the plant's input map of the commands (tau_i = j_i u_i).
 
 Every function here is plain arithmetic over whatever numbers are passed in;
-`casadi_functions` builds the CasADi Functions from them.
+`lower` builds the CasADi Functions from them.
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from dataclasses import dataclass
 import casadi as ca
 
 from design.errors import DesignError
-from design.plant import COUPLING_NAMES, INERTIA_NAMES, coupling, torques
 from design.spec import Params
 
 from .discretize import METHODS
@@ -26,24 +26,28 @@ __all__ = ["param_names", "law_params", "control_tau", "update", "step", "Lowere
 
 
 def param_names(design) -> tuple:
-    """Order of the run-time parameter vector: inertia, then gains."""
-    return INERTIA_NAMES + design.gain_names
+    """Order of the run-time parameter vector: the plant's parameters, then the gains."""
+    return design.vector_names
+
+
+def _plant_part(design, p) -> dict:
+    return dict(zip(design.plant.param_names, p[:len(design.plant.params)]))
 
 
 def law_params(design, p) -> Params:
     """The parameters the design's laws may read, computed from the vector ``p``."""
-    values = {}
-    if design.law_params:
-        J = coupling(p[0], p[1], p[2])
-        values.update({n: J[i] for i, n in enumerate(COUPLING_NAMES) if n in design.law_params})
-    values.update(zip(design.gain_names, p[3:]))
+    pl = design.plant
+    base = _plant_part(design, p)
+    every = pl.evaluate(base) if any(n in pl.derived_names for n in design.law_params) else base
+    values = {n: every[n] for n in design.law_params}
+    values.update(zip(design.gain_names, p[len(pl.params):]))
     return Params(values, f"design {design.name!r}: control/update law")
 
 
 def control_tau(design, x, xi, p):
-    """(u, tau): normalised command of eq. (3) and torque in N m."""
+    """(u, tau): the normalised commands and the physical inputs (for the rigid body, torque in N m)."""
     u = tuple(design.control(x, xi, law_params(design, p)))
-    return u, tuple(torques(u, p[:2]))
+    return u, tuple(design.plant.physical(u, _plant_part(design, p)))
 
 
 def update(design, x, xi, p):
@@ -51,7 +55,7 @@ def update(design, x, xi, p):
 
 
 def step(design, x, xi, p, dt, method="rk4"):
-    """(tau, xi_next): torque at this sample, xi advanced over dt with x held (zero-order hold)."""
+    """(tau, xi_next): physical inputs at this sample, xi advanced over dt with x held (zero-order hold)."""
     _, tau = control_tau(design, x, xi, p)
     if not design.xi_names:
         return tau, ()
@@ -106,9 +110,9 @@ def lower(design, method: str = "rk4") -> Lowered:
     if method not in METHODS:
         raise DesignError(f"unknown integration method {method!r} (choose from {', '.join(METHODS)})")
     prefix = c_prefix(design)
-    nxi, names = len(design.xi_names), param_names(design)
-    X, XI, P, DT = ca.SX.sym("x", 3), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(names)), ca.SX.sym("dt")
-    x = [X[i] for i in range(3)]
+    nx, nxi, names = design.plant.nx, len(design.xi_names), param_names(design)
+    X, XI, P, DT = ca.SX.sym("x", nx), ca.SX.sym("xi", nxi), ca.SX.sym("p", len(names)), ca.SX.sym("dt")
+    x = [X[i] for i in range(nx)]
     xi = [XI[i] for i in range(nxi)]
     p = [P[i] for i in range(len(names))]
     u, tau = control_tau(design, x, xi, p)

@@ -1,4 +1,4 @@
-"""The sampled-data closed loop of a lowered design, as CasADi Functions.
+"""The sampled-data closed loop of a lowered design, as CasADi Functions, for any plant.
 
 One sample: the controller's `step` (the Function exported to C) gives the torque
 and the next controller state; the plant is integrated over dt by RK4 with
@@ -10,20 +10,24 @@ from __future__ import annotations
 
 import casadi as ca
 
-from design.plant import coupling, dynamics
-
 from .lowering import Lowered
 
 __all__ = ["plant_rk4", "sample_function"]
 
 
-def plant_rk4(substeps: int) -> ca.Function:
-    """(x, tau, j, dt) -> x after dt: RK4 with ``substeps`` steps, tau held, u = tau / j."""
-    x, tau, j, dt = ca.SX.sym("x", 3), ca.SX.sym("tau", 2), ca.SX.sym("j", 3), ca.SX.sym("dt")
+def plant_rk4(plant, substeps: int, name: str = "plant_rk4") -> ca.Function:
+    """(x, tau, pp, dt) -> x after dt: RK4 with ``substeps`` steps, tau held, u from the plant's input map.
+
+    ``pp`` is the plant's parameter vector (for the rigid body the true inertia).
+    """
+    x, tau = ca.SX.sym("x", plant.nx), ca.SX.sym("tau", plant.nu)
+    pp, dt = ca.SX.sym("pp", len(plant.params)), ca.SX.sym("dt")
+    base = dict(zip(plant.param_names, [pp[i] for i in range(len(plant.params))]))
+    every = plant.evaluate(base)
+    u = plant.normalised([tau[k] for k in range(plant.nu)], base)
 
     def f(z):
-        u = (tau[0] / j[0], tau[1] / j[1])
-        return ca.vertcat(*dynamics([z[0], z[1], z[2]], u, coupling(j[0], j[1], j[2])))
+        return ca.vertcat(*plant.dynamics([z[i] for i in range(plant.nx)], u, every))
 
     h = dt / substeps
     z = x
@@ -33,20 +37,21 @@ def plant_rk4(substeps: int) -> ca.Function:
         k3 = f(z + h / 2 * k2)
         k4 = f(z + h * k3)
         z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("plant_rk4", [x, tau, j, dt], [z], ["x", "tau", "j", "dt"], ["x_next"])
+    return ca.Function(name, [x, tau, pp, dt], [z], ["x", "tau", "pp", "dt"], ["x_next"])
 
 
 def sample_function(low: Lowered, substeps: int = 4) -> ca.Function:
-    """(x, xi, p, j, dt) -> (x_next, xi_next, tau): one controller sample and the plant over dt.
+    """(x, xi, p, pp, dt) -> (x_next, xi_next, tau): one controller sample and the plant over dt.
 
-    ``p`` is the controller's parameter vector, ``j`` the true inertia of the body.
+    ``p`` is the controller's parameter vector, ``pp`` the true plant's parameters.
     """
-    x = ca.SX.sym("x", 3)
+    plant = low.design.plant
+    x = ca.SX.sym("x", plant.nx)
     xi = ca.SX.sym("xi", low.nxi)
     p = ca.SX.sym("p", low.np)
-    j = ca.SX.sym("j", 3)
+    pp = ca.SX.sym("pp", len(plant.params))
     dt = ca.SX.sym("dt")
     tau, xi_next = low.step(x, xi, p, dt)
-    x_next = plant_rk4(substeps)(x, tau, j, dt)
-    return ca.Function("sample", [x, xi, p, j, dt], [x_next, xi_next, tau],
-                       ["x", "xi", "p", "j", "dt"], ["x_next", "xi_next", "tau"])
+    x_next = plant_rk4(plant, substeps)(x, tau, pp, dt)
+    return ca.Function("sample", [x, xi, p, pp, dt], [x_next, xi_next, tau],
+                       ["x", "xi", "p", "pp", "dt"], ["x_next", "xi_next", "tau"])

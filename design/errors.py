@@ -1,6 +1,6 @@
 """Errors raised for bad designs and bad input: each names the problem it found."""
 
-__all__ = ["DesignError", "InertiaError", "RbsteerError"]
+__all__ = ["DesignError", "InertiaError", "ParameterError", "PlantError", "RbsteerError"]
 
 
 class RbsteerError(Exception):
@@ -11,5 +11,13 @@ class DesignError(RbsteerError):
     """A design is malformed: wrong dimensions, unknown symbols, missing parts."""
 
 
-class InertiaError(DesignError):
-    """An inertia that no rigid body can have (non-positive, or a triangle inequality violated)."""
+class PlantError(DesignError):
+    """A plant is malformed: names, dimensions, rules or fields that do not fit together."""
+
+
+class ParameterError(DesignError):
+    """Parameter values that break the plant's validity rules (not finite, not > 0, ...)."""
+
+
+#: The rigid body's name for a `ParameterError`: an inertia no rigid body can have.
+InertiaError = ParameterError

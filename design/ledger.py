@@ -1,10 +1,16 @@
-"""The ledger: every claim of the selected designs, decided by the checks.
+"""A design's own claims: one registry {claim id: check}, and the checks that decide them.
 
-A design's own claims use the ids ``vdot`` (the requirement), ``v-positive``,
-``convergence`` and ``larc``; the paper's claims come from `design.paper.claims`.
+A design claims ids from `CLAIMS` (``vdot``, the requirement, ``v-positive``,
+``convergence``, ``larc``); adding a claim is one entry: its check and its
+explanation. A check that cannot decide a design gives the verdict
+``undecided`` with the reason, never an exception. The paper's claims live in
+`design.paper.claims`; `design.verify` collects both.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import sympy as sp
 
@@ -12,43 +18,28 @@ from .checks.equilibria import branch_text, equilibria, invariant_subset, nonzer
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
 from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
-from .plantcheck import coupling_in_inertia, plant_larc
+from .plantcheck import condition_in_params, plant_larc
 from .symbolic import closed_loop
+from .text import conds_text, fmt, plain
+from .text import names as _names
 
-__all__ = ["conds_text", "design_claims", "fmt", "larc_claim", "plain", "verify"]
-
-
-def plain(expr):
-    """``expr`` with its Dummy symbols (error coordinates) replaced by plain symbols of the same name."""
-    expr = sp.sympify(expr)
-    return expr.xreplace({d: sp.Symbol(d.name) for d in expr.atoms(sp.Dummy)})
-
-
-def fmt(expr) -> str:
-    """An expression as one line of text."""
-    if isinstance(expr, (list, tuple)):
-        return sp.sstr([plain(e) for e in expr])
-    return sp.sstr(plain(expr))
-
-
-def conds_text(conds) -> str:
-    return " and ".join(c if isinstance(c, str) else f"{fmt(c)} != 0" for c in conds)
-
-
-def _names(vs) -> str:
-    return ", ".join(v.name if isinstance(v, sp.Symbol) else str(v) for v in vs)
+__all__ = ["CLAIMS", "ClaimCheck", "convergence_claim", "decide", "design_claims", "larc_claim", "v_positive_claim",
+           "vdot_claim"]
 
 
 def vdot_claim(d, cl, eq="", statement=None, cid="vdot", requirement=True) -> Claim:
     """The claimed V-dot against the V-dot computed exactly from the closed loop."""
     res = identity(cl)
-    cls = vdot_class(cl)
     statement = statement or f"V-dot = {fmt(cl.vdot_claimed_e)} along the closed loop, V = {fmt(cl.V_e)}"
-    kind = _vdot_kind(cl, cls)
+    try:
+        kind = _vdot_kind(cl, vdot_class(cl))
+    except Exception as exc:  # the sign classification is a note; it must not cost the verdict
+        kind = f"The claimed V-dot's sign was not classified ({_reason(exc)})."
     if res.holds:
         verdict = HOLDS_IF if res.conditions else HOLDS
+        via = f", {res.via}" if res.via else ""
         evidence = (f"exact: expand(V-dot computed - V-dot claimed) = 0 in the state "
-                    f"({_names(cl.s.state)}) with symbolic parameters. {kind}")
+                    f"({_names(cl.s.state)}) with symbolic parameters{via}. {kind}")
     else:
         verdict = FAILS
         evidence = f"residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {kind}"
@@ -121,12 +112,14 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
 def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:
     """LARC for the plant: the bracket search, its determinant, and the degenerate bodies."""
     res = plant_larc(plant)
-    statement = statement or "the brackets of {f, g1, g2} span R^3 at every x (LARC)"
+    fields = ", ".join(["f"] + [f"g{k + 1}" for k in range(plant.nu)])
+    statement = statement or f"the brackets of {{{fields}}} span R^{plant.nx} at every x (LARC)"
     span = ", ".join(res.spanning)
     ev = (f"convention [f, g] = (dg/dx) f - (df/dx) g; breadth-first search to depth 3 found "
           f"{len(res.brackets)} distinct nonzero brackets")
     if res.holds is None:
-        cond = " and ".join(f"{fmt(c)} != 0" + (f" ({coupling_in_inertia(c)})" if coupling_in_inertia(c) else "")
+        cond = " and ".join(f"{fmt(c)} != 0" + (f" ({condition_in_params(plant, c)})"
+                                                if condition_in_params(plant, c) else "")
                             for c in res.condition)
         deg = "; ".join(f"with {fmt(f)} = 0 the rank drops at {r.drop_set}" for f, r in res.degenerate.items())
         ev += f"; spanning set {{{span}}} with det = {fmt(res.determinant)}: the rank drops {res.drop_set}; {deg}."
@@ -139,38 +132,80 @@ def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:
     return Claim(design_name, cid, eq, statement, FAILS, "", ev)
 
 
+def _reason(exc) -> str:
+    """An exception as one line of text, even when its message spans lines or fails to print."""
+    try:
+        text = str(exc)
+    except Exception:
+        text = ""
+    first = text.strip().splitlines()[0] if text.strip() else ""
+    return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+
+
+def _convergence(d, cl) -> Claim:
+    claim = convergence_claim(d, cl)
+    try:
+        led = linear_error_dynamics(cl)
+        lim = state_limits(cl, led) if led is not None and led.hurwitz else []
+    except Exception as exc:  # the exact limits are extra evidence, not the verdict
+        claim.evidence += f" Exact limits not computed ({_reason(exc)})."
+        return claim
+    if lim:
+        claim.evidence += " Exact limits (linear Hurwitz error dynamics): " + "; ".join(
+            f"{L.state}(inf) = {fmt(L.limit)}" for L in lim) + "."
+    return claim
+
+
+@dataclass(frozen=True)
+class ClaimCheck:
+    """One registry entry: the check ``(design, closed_loop) -> Claim``, its statement, its explanation."""
+
+    check: Callable
+    statement: str
+    explanation: str
+    requirement: bool = False
+
+
+#: The claim registry: id -> check. ``vdot`` is the requirement every design makes.
+CLAIMS = {
+    "vdot": ClaimCheck(
+        lambda d, cl: vdot_claim(d, cl),
+        "the claimed V-dot is an exact identity of the closed loop",
+        "The design's claimed V-dot is an exact identity of its closed loop (its requirement).",
+        requirement=True),
+    "v-positive": ClaimCheck(
+        v_positive_claim,
+        "V is positive definite and radially unbounded in the state",
+        "Positive definite in the state only when the error coordinates are a change of coordinates "
+        "of the whole state; the paper's designs have one error coordinate too few."),
+    "convergence": ClaimCheck(
+        _convergence,
+        "x -> 0 as t -> infinity from every initial state",
+        "Decided by Lyapunov's theorem where V and V-dot are definite in the state, and refuted "
+        "by equilibria with x != 0 where they are not."),
+    "larc": ClaimCheck(
+        lambda d, cl: larc_claim(d.name, d.plant),
+        "the Lie brackets of the plant's fields span the state space at every x (LARC)",
+        "The design's plant, checked like P2."),
+}
+
+
+def decide(cid: str, d, cl=None) -> Claim:
+    """Claim ``cid`` of design ``d`` decided; ``undecided`` with the reason if its check cannot decide it."""
+    entry = CLAIMS[cid]
+    try:
+        claim = entry.check(d, cl if cl is not None else closed_loop(d))
+    except Exception as exc:  # any check on any user design: a verdict, never a traceback
+        claim = Claim(d.name, cid, "", entry.statement, UNDECIDED, "",
+                      f"the check could not decide this design: {_reason(exc)}")
+    claim.requirement = entry.requirement
+    return claim
+
+
 def design_claims(d) -> list[Claim]:
     """The design's own claims, in the order of ``d.claims``."""
-    cl = closed_loop(d)
-    out = []
-    for cid in d.claims:
-        if cid == "vdot":
-            out.append(vdot_claim(d, cl))
-        elif cid == "v-positive":
-            out.append(v_positive_claim(d, cl))
-        elif cid == "convergence":
-            claim = convergence_claim(d, cl)
-            led = linear_error_dynamics(cl)
-            if led is not None and led.hurwitz:
-                lim = state_limits(cl, led)
-                if lim:
-                    claim.evidence += " Exact limits (linear Hurwitz error dynamics): " + "; ".join(
-                        f"{L.state}(inf) = {fmt(L.limit)}" for L in lim) + "."
-            out.append(claim)
-        elif cid == "larc":
-            out.append(larc_claim(d.name, d.plant))
-    return out
-
-
-def verify(designs) -> list[Claim]:
-    """Every claim of ``designs``: the paper's (once, if a paper design is among them) and each design's own."""
-    from .paper.claims import paper_claims, plant_claims
-
-    out = []
-    if any(d.paper for d in designs):
-        out += plant_claims()
-    for d in designs:
-        if d.paper:
-            out += paper_claims(d)
-        out += design_claims(d)
-    return out
+    try:
+        cl = closed_loop(d)
+    except Exception:
+        cl = None
+    return [decide(cid, d, cl) for cid in d.claims]

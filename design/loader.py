@@ -53,6 +53,7 @@ def load_design(name_or_file: str) -> Design:
             raise DesignError(f"design file {path}: design() raised {type(exc).__name__}: {exc}") from None
     if not isinstance(value, Design):
         raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design")
+    object.__setattr__(value, "source", name_or_file)  # how the user named it, for headers and hints
     return value
 
 

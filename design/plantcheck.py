@@ -1,4 +1,4 @@
-"""Checks on the plant alone: Lie brackets, LARC and Sussmann's bad brackets, cached per body."""
+"""Checks on the plant alone: Lie brackets, LARC and Sussmann's bad brackets, cached per plant."""
 
 from __future__ import annotations
 
@@ -7,47 +7,49 @@ from functools import cache
 import sympy as sp
 
 from .checks.lie import bad_brackets, larc
-from .plant import COUPLING_NAMES, drift, input_fields
-from .symbolic import exact
+from .params import Params
 
-__all__ = ["coupling_in_inertia", "generators", "plant_bad_brackets", "plant_larc", "plant_symbols"]
+__all__ = ["condition_in_params", "generators", "plant_bad_brackets", "plant_larc", "plant_symbols"]
 
 
 @cache
 def plant_symbols(plant) -> tuple:
-    """(x symbols, coupling values) of a body: free symbols, or its exact rationals."""
-    from .plant import coupling
-
-    x = tuple(sp.Symbol(n, real=True) for n in ("x1", "x2", "x3"))
-    if plant.is_symbolic:
-        J = tuple(sp.Symbol(n, real=True) for n in COUPLING_NAMES)
-    else:
-        J = coupling(*exact(plant.inertia))
-    return x, J
+    """(x symbols, parameter values by name) of a plant: free symbols, or its exact rationals."""
+    params, _ = plant.sympy_params()
+    return plant.sympy_states(), Params(params, f"plant {plant.name!r}")
 
 
-def generators(x, J) -> dict:
-    g1, g2 = input_fields()
-    return {"f": sp.Matrix(drift(x, J)), "g1": sp.Matrix(g1), "g2": sp.Matrix(g2)}
+def generators(plant, x, p) -> dict:
+    """{"f": drift, "g1": G_1, ...}: the vector fields whose brackets LARC examines."""
+    out = {"f": sp.Matrix([sp.sympify(v) for v in plant.drift(x, p)])}
+    for k, col in enumerate(plant.input_fields(x, p)):
+        out[f"g{k + 1}"] = sp.Matrix([sp.sympify(v) for v in col])
+    return out
 
 
 @cache
 def plant_larc(plant, depth: int = 3):
-    x, J = plant_symbols(plant)
-    return larc(generators(x, J), x, depth)
+    x, p = plant_symbols(plant)
+    return larc(generators(plant, x, p), x, depth)
 
 
 @cache
 def plant_bad_brackets(plant, depth: int = 3):
-    x, J = plant_symbols(plant)
-    return bad_brackets(generators(x, J), x, depth)
+    x, p = plant_symbols(plant)
+    return bad_brackets(generators(plant, x, p), x, depth)
 
 
-def coupling_in_inertia(expr) -> str:
-    """Restate a condition on J23, J31, J12 in the inertia, e.g. J12 != 0 as j1 != j2."""
-    words = {"J23": "j2 != j3", "J31": "j3 != j1", "J12": "j1 != j2"}
-    names = sorted(str(s) for s in sp.sympify(expr).free_symbols)
-    if len(names) == 1 and sp.sympify(expr) == sp.Symbol(names[0], real=True) and names[0] in words:
-        return words[names[0]]
-    return ""
-
+def condition_in_params(plant, expr) -> str:
+    """Restate a condition on a derived quantity in the parameters: for the rigid body
+    J12 != 0 is j1 != j2. Empty when ``expr`` is not a single derived quantity."""
+    expr = sp.sympify(expr)
+    _, defs = plant.sympy_params()
+    if expr not in defs:
+        return ""
+    num = sp.factor(sp.fraction(sp.together(defs[expr]))[0])
+    terms = sp.Add.make_args(sp.expand(num))
+    if len(terms) == 2 and {sp.sign(t.as_coeff_Mul()[0]) for t in terms} == {1, -1}:
+        pos = next(t for t in terms if t.as_coeff_Mul()[0] > 0)
+        neg = next(t for t in terms if t.as_coeff_Mul()[0] < 0)
+        return f"{sp.sstr(pos)} != {sp.sstr(-neg)}"
+    return f"{sp.sstr(num)} != 0"

@@ -8,7 +8,7 @@ import textwrap
 import sympy as sp
 
 from .claim import Claim
-from .ledger import plain
+from .text import plain
 
 __all__ = ["markdown", "summary", "table", "to_json"]
 

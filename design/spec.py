@@ -1,4 +1,4 @@
-"""A design as a value: the plant, controller states, laws, Lyapunov function and claims.
+"""A design as a value: its plant, controller states, laws, Lyapunov function and claims.
 
 A `Design` is a frozen dataclass, validated when it is built: every law is
 evaluated once on SymPy symbols, and a wrong dimension, a non-scalar V, a
@@ -8,20 +8,23 @@ know raises `DesignError` naming the problem.
 
 from __future__ import annotations
 
+import dataclasses
 import keyword
-from collections.abc import Callable, Mapping
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import sympy as sp
 
 from .errors import DesignError
-from .plant import COUPLING_NAMES, INERTIA_NAMES, RigidBody
+from .ledger import CLAIMS
+from .params import Params
+from .plant import Plant
+from .rigid_body import rigid_body
+from .rules import positive
+from .symbolic import symbols_for
 
-__all__ = ["OWN_CLAIM_IDS", "STATE_NAMES", "Design", "Gain", "Params"]
-
-STATE_NAMES = ("x1", "x2", "x3")
-#: The claims a design can make about itself.
-OWN_CLAIM_IDS = ("vdot", "v-positive", "convergence", "larc")
+__all__ = ["Design", "Gain", "Params"]
 
 
 @dataclass(frozen=True)
@@ -33,27 +36,6 @@ class Gain:
     positive: bool = True
     doc: str = ""
     unit: str = "1"
-
-
-class Params(Mapping):
-    """Read-only parameter mapping whose unknown keys raise a `DesignError` naming the key."""
-
-    def __init__(self, values: dict, what: str = "design"):
-        self._values = dict(values)
-        self._what = what
-
-    def __getitem__(self, key):
-        try:
-            return self._values[key]
-        except KeyError:
-            known = ", ".join(self._values)
-            raise DesignError(f"{self._what} reads unknown parameter {key!r} (known: {known})") from None
-
-    def __iter__(self):
-        return iter(self._values)
-
-    def __len__(self):
-        return len(self._values)
 
 
 def _expression_function(text: str, names: tuple[str, ...], params: tuple[str, ...], what: str):
@@ -88,7 +70,7 @@ def _expression_function(text: str, names: tuple[str, ...], params: tuple[str, .
 
 @dataclass(frozen=True)
 class Design:
-    """A controller for the rigid body, with the claims it makes about itself.
+    """A controller for a plant, with the claims it makes about itself.
 
     Parameters
     ----------
@@ -96,21 +78,27 @@ class Design:
         Identifier, e.g. ``"paper-known"``.
     xi_names, xi0, xi_doc :
         Names, default initial values and meanings of the controller states xi.
-    control : callable ``(x, xi, p) -> (u1, u2)``
-        Normalised inputs u = tau / j of eq. (3).
+    control : callable ``(x, xi, p) -> u``
+        The plant's normalised commands u (for the rigid body u = tau / j of eq. (3)).
     update : callable ``(x, xi, p) -> xi_dot``
     error_names, errors : names and map ``(x, xi, p) -> e`` of the error coordinates.
     V, vdot : callables ``(e, p) -> scalar`` or strings in the error names and parameters:
-        the Lyapunov function and the V-dot the design claims.
-    law_params : coupling names (J23, J31, J12) the laws may read; an adaptive design
-        declares none, and a law that reads one is refused.
+        the Lyapunov function and the V-dot the design claims. V must depend on every
+        error coordinate.
+    law_params : the plant parameters and derived quantities the laws may read (None: all
+        of them); an adaptive design declares none, and a law that reads one is refused.
     gains : tuple of `Gain`.
-    claims : which of `OWN_CLAIM_IDS` the design claims.
-    plant : `RigidBody`; a free body (default) makes the proofs hold for every inertia.
+    claims : ids from the claim registry (`design.ledger.CLAIMS`) the design claims; default
+        all. ``vdot``, the requirement, cannot be left out.
+    plant : `Plant`; default the rigid body with torques on axes 1 and 2, free, so that the
+        proofs hold for every inertia.
+    x0 : default initial state (None: the plant's).
     paper : ``"known"``, ``"adaptive"`` or None: the paper's case whose printed claims apply.
-    units : (name, unit) pairs for controller states and error coordinates; unnamed ones
-        are in rad/s (the paper's normalised model treats its signals as rates).
+    units : (name, unit) pairs for controller states, error coordinates and ``V``; an
+        unnamed error coordinate that is a state has its unit, the others the plant's state
+        unit when all states share one.
     t_final : default simulation length in seconds, long enough to show the behaviour.
+    source : how the user named the design (a file path); set by the loader, not compared.
     """
 
     name: str
@@ -124,15 +112,16 @@ class Design:
     V: Callable | str
     vdot: Callable | str
     xi_doc: tuple = ()
-    law_params: tuple = COUPLING_NAMES
+    law_params: tuple | None = None
     gains: tuple = ()
-    claims: tuple = OWN_CLAIM_IDS
-    plant: RigidBody = field(default_factory=RigidBody)
-    x0: tuple = (0.5, 0.5, 0.5)
+    claims: tuple | None = None
+    plant: Plant = field(default_factory=rigid_body)
+    x0: tuple | None = None
     paper: str | None = None
     notes: str = ""
     units: tuple = ()
     t_final: float = 20.0
+    source: str = field(default="", compare=False)
 
     def __post_init__(self):
         _validate(self)
@@ -146,13 +135,53 @@ class Design:
         return {g.name: g.default for g in self.gains}
 
     def unit(self, name: str) -> str:
-        """The unit of a controller state or error coordinate (default rad/s)."""
-        return dict(self.units).get(name, "rad/s")
+        """The unit of a controller state, an error coordinate or ``V``."""
+        given = dict(self.units)
+        if name in given:
+            return given[name]
+        if name == "V":
+            units = {self.unit(n) for n in self.error_names}
+            return f"({units.pop()})^2" if len(units) == 1 and "1" not in units else "1"
+        state = self.plant.state_unit(name)
+        if state is not None:
+            return state
+        common = {s.unit for s in self.plant.states}
+        return common.pop() if len(common) == 1 else "1"
 
     @property
     def param_names(self) -> tuple:
-        """Every parameter a design function may read: inertia, couplings, gains."""
-        return INERTIA_NAMES + COUPLING_NAMES + self.gain_names
+        """Every parameter a design function may read: the plant's, its derived quantities, the gains."""
+        return self.plant.param_names + self.plant.derived_names + self.gain_names
+
+    @property
+    def vector_names(self) -> tuple:
+        """The run-time parameter vector of the generated C: the plant's parameters, then the gains."""
+        return self.plant.param_names + self.gain_names
+
+    @property
+    def vector_defaults(self) -> tuple:
+        return tuple(self.plant.numeric_values) + tuple(g.default for g in self.gains)
+
+    @property
+    def vector_units(self) -> dict:
+        return dict(self.plant.param_units, **{g.name: g.unit for g in self.gains})
+
+    @property
+    def rules(self) -> tuple:
+        """Validity rules of the run-time parameter vector: the plant's, and each positive gain > 0."""
+        return tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)
+
+    def vector_valid(self, values) -> bool:
+        """The C's parameter check: every value finite, every rule of `rules` holds."""
+        values = [float(v) for v in values]
+        if len(values) != len(self.vector_names) or not all(math.isfinite(v) for v in values):
+            return False
+        mapping = dict(zip(self.vector_names, values))
+        return all(r.holds(mapping) for r in self.rules)
+
+    def with_plant(self, plant: Plant) -> Design:
+        """The same design on another plant of the same shape (e.g. a numeric body)."""
+        return dataclasses.replace(self, plant=plant)
 
 
 def _is_name(s) -> bool:
@@ -163,8 +192,15 @@ def _validate(d: Design) -> None:
     if not isinstance(d.name, str) or not d.name or any(c.isspace() for c in d.name):
         raise DesignError(f"design name {d.name!r} must be a non-empty string without spaces")
     where = f"design {d.name!r}"
-    if not isinstance(d.plant, RigidBody):
-        raise DesignError(f"{where}: plant must be a RigidBody, got {type(d.plant).__name__}")
+    if not isinstance(d.plant, Plant):
+        raise DesignError(f"{where}: plant must be a Plant, got {type(d.plant).__name__}")
+    pl = d.plant
+    if d.law_params is None:
+        object.__setattr__(d, "law_params", pl.param_names + pl.derived_names)
+    if d.claims is None:
+        object.__setattr__(d, "claims", tuple(CLAIMS))
+    if d.x0 is None:
+        object.__setattr__(d, "x0", tuple(pl.x0) if pl.x0 is not None else (0.0,) * pl.nx)
     for what, names in (("xi_names", d.xi_names), ("error_names", d.error_names)):
         if not isinstance(names, tuple) or not all(_is_name(n) for n in names):
             raise DesignError(f"{where}: {what} must be a tuple of identifiers, got {names!r}")
@@ -173,7 +209,7 @@ def _validate(d: Design) -> None:
             raise DesignError(f"{where}: gains must be Gain values with identifier names, got {g!r}")
         if g.positive and not g.default > 0:
             raise DesignError(f"{where}: gain {g.name} must be > 0, default is {g.default!r}")
-    every = STATE_NAMES + d.xi_names + d.param_names
+    every = pl.state_names + d.xi_names + d.param_names
     clash = sorted({n for n in every if every.count(n) > 1})
     if clash:
         raise DesignError(f"{where}: names used twice: {', '.join(clash)}")
@@ -182,25 +218,34 @@ def _validate(d: Design) -> None:
         raise DesignError(f"{where}: error names clash with parameters: {', '.join(clash)}")
     if len(set(d.error_names)) != len(d.error_names):
         raise DesignError(f"{where}: error names repeat: {d.error_names}")
+    if not d.error_names:
+        raise DesignError(f"{where}: needs at least one error coordinate")
     if len(d.xi0) != len(d.xi_names):
         raise DesignError(f"{where}: xi0 has {len(d.xi0)} values for {len(d.xi_names)} controller states")
     if d.xi_doc and len(d.xi_doc) != len(d.xi_names):
         raise DesignError(f"{where}: xi_doc has {len(d.xi_doc)} entries for {len(d.xi_names)} controller states")
-    if len(d.x0) != 3:
-        raise DesignError(f"{where}: x0 must have 3 components, got {len(d.x0)}")
-    bad = [c for c in d.claims if c not in OWN_CLAIM_IDS]
+    if len(d.x0) != pl.nx:
+        raise DesignError(f"{where}: x0 must have {pl.nx} components, got {len(d.x0)}")
+    bad = [c for c in d.claims if c not in CLAIMS]
     if bad:
-        raise DesignError(f"{where}: unknown claim id(s) {bad}; a design claims from {list(OWN_CLAIM_IDS)}")
-    bad = [n for n in d.law_params if n not in COUPLING_NAMES]
+        raise DesignError(f"{where}: unknown claim id(s) {bad}; a design claims from {list(CLAIMS)}")
+    if "vdot" not in d.claims:
+        raise DesignError(f"{where}: claims must include 'vdot', the requirement: the V-dot identity is what "
+                          "`generate` relies on, and cannot be switched off")
+    bad = [n for n in d.law_params if n not in pl.param_names + pl.derived_names]
     if bad:
-        raise DesignError(f"{where}: law_params may name only {COUPLING_NAMES}, got {bad}")
-    bad = [n for n, _ in d.units if n not in d.xi_names + d.error_names]
+        raise DesignError(f"{where}: law_params may name only the plant's parameters and derived quantities "
+                          f"({', '.join(pl.param_names + pl.derived_names)}), got {bad}")
+    bad = [n for n, _ in d.units if n not in d.xi_names + d.error_names + ("V",)]
     if bad:
         raise DesignError(f"{where}: units name unknown signals {bad}")
     if not (isinstance(d.t_final, (int, float)) and d.t_final > 0):
         raise DesignError(f"{where}: t_final must be > 0 s, got {d.t_final!r}")
     if d.paper not in (None, "known", "adaptive"):
         raise DesignError(f"{where}: paper must be 'known', 'adaptive' or None, got {d.paper!r}")
+    if d.paper and pl.name != "rigid-body-2":
+        raise DesignError(f"{where}: the paper's claims are about the rigid body with two torques, "
+                          f"not plant {pl.name!r}")
     params = d.param_names
     for attr in ("V", "vdot"):
         value = getattr(d, attr)
@@ -214,13 +259,11 @@ def _validate(d: Design) -> None:
         if not callable(getattr(d, attr)):
             raise DesignError(f"{where}: {attr} must be a callable (x, xi, p)")
     # Evaluate every function once on symbols: dimensions, scalars, symbols used.
-    from .symbolic import symbols_for
-
     s = symbols_for(d)
     law_p = Params(s.law_params, f"{where}: control/update law")
     all_p = Params(s.params, where)
     checks = (
-        ("control", lambda: d.control(s.x, s.xi, law_p), 2),
+        ("control", lambda: d.control(s.x, s.xi, law_p), pl.nu),
         ("update", lambda: d.update(s.x, s.xi, law_p), len(d.xi_names)),
         ("errors", lambda: d.errors(s.x, s.xi, all_p), len(d.error_names)),
     )
@@ -235,6 +278,18 @@ def _validate(d: Design) -> None:
         if isinstance(out, (tuple, list, sp.MatrixBase)):
             raise DesignError(f"{where}: {what} must be a scalar, got a sequence of {len(out)}")
         _check_symbols(where, what, [out], s.allowed_e)
+        if what == "V":
+            _check_not_vacuous(where, sp.sympify(out), s.e)
+
+
+def _check_not_vacuous(where, V, e):
+    """A V that is identically zero, or ignores an error coordinate, proves nothing about it."""
+    if sp.expand(V) == 0:
+        raise DesignError(f"{where}: V is identically zero: a vacuous Lyapunov function proves nothing")
+    missing = [v.name for v in e if not V.has(v)]
+    if missing:
+        raise DesignError(f"{where}: V does not depend on the error coordinate(s) {', '.join(missing)}: "
+                          "a Lyapunov function must weigh every error coordinate")
 
 
 def _call(where, what, thunk):

@@ -1,18 +1,20 @@
 """SymPy form of a design: its symbols, closed-loop vector field and Lyapunov functions.
 
-Proofs run on these expressions. With a free plant the couplings J23, J31, J12
-are independent real symbols, so a verdict holds for every body; with a numeric
-plant they are the exact rationals of its inertia.
+Proofs run on these expressions. With a free plant the parameters are symbols
+and its derived quantities (the rigid body's J23, J31, J12) independent real
+symbols, so a verdict holds for every body; with a numeric plant they are the
+exact rationals of its values.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache, cached_property
 
 import sympy as sp
 
-from .plant import COUPLING_NAMES, INERTIA_NAMES, coupling, dynamics
+from .params import Params
+from .plant import exact
 
 __all__ = ["ClosedLoop", "Symbols", "closed_loop", "symbols_for", "exact"]
 
@@ -24,8 +26,9 @@ class Symbols:
     x: tuple
     xi: tuple
     e: tuple
-    params: dict  # every parameter: inertia, couplings, gains (symbol or exact number)
+    params: dict  # every parameter: the plant's, its derived quantities, gains (symbol or exact number)
     law_params: dict  # the subset the control and update laws may read
+    definitions: dict = field(default_factory=dict)  # free plant: derived symbol -> its definition
 
     @property
     def state(self) -> tuple:
@@ -44,48 +47,30 @@ class Symbols:
         return set(self.e) | self.param_symbols
 
 
-def exact(values) -> list:
-    """Floats as the exact rationals of their shortest decimal form (900.0 -> 900, 0.1 -> 1/10)."""
-    return [sp.Rational(repr(float(v))) for v in values]
-
-
 @cache
 def symbols_for(design) -> Symbols:
-    """Symbols of ``design``: x1..x3, its xi and error names, and its parameters."""
+    """Symbols of ``design``: the plant's states, its xi and error names, and its parameters."""
     real = dict(real=True)
-    x = tuple(sp.Symbol(n, **real) for n in ("x1", "x2", "x3"))
+    x = design.plant.sympy_states()
     xi = tuple(sp.Symbol(n, **real) for n in design.xi_names)
     # Dummies: an error coordinate may share its name with a state (x1, theta_tilde).
     e = tuple(sp.Dummy(n, **real) for n in design.error_names)
-    params = {}
-    if design.plant.is_symbolic:
-        params.update({n: sp.Symbol(n, positive=True) for n in INERTIA_NAMES})
-        params.update({n: sp.Symbol(n, **real) for n in COUPLING_NAMES})
-    else:
-        js = exact(design.plant.inertia)
-        params.update(dict(zip(INERTIA_NAMES, js)))
-        params.update(dict(zip(COUPLING_NAMES, coupling(*js))))
+    params, definitions = design.plant.sympy_params()
     for g in design.gains:
         params[g.name] = sp.Symbol(g.name, positive=True) if g.positive else sp.Symbol(g.name, **real)
     law = {n: params[n] for n in design.law_params}
     law.update({g.name: params[g.name] for g in design.gains})
-    return Symbols(x, xi, e, params, law)
+    return Symbols(x, xi, e, params, law, definitions)
 
 
 class ClosedLoop:
     """The closed loop of a design in SymPy: plant and controller states together."""
 
     def __init__(self, design):
-        from .spec import Params
-
         self.design = design
         self.s = symbols_for(design)
         self.p = Params(self.s.params, f"design {design.name!r}")
         self.law_p = Params(self.s.law_params, f"design {design.name!r}: control/update law")
-
-    @property
-    def couplings(self) -> tuple:
-        return tuple(self.s.params[n] for n in COUPLING_NAMES)
 
     @cached_property
     def u(self) -> tuple:
@@ -98,8 +83,8 @@ class ClosedLoop:
     @cached_property
     def field(self) -> sp.Matrix:
         """F(x, xi): the closed-loop vector field over the state (x, xi)."""
-        xdot = dynamics(self.s.x, self.u, self.couplings)
-        return sp.Matrix(list(xdot) + list(self.xi_dot))
+        xdot = self.design.plant.dynamics(self.s.x, self.u, self.p)
+        return sp.Matrix([sp.sympify(v) for v in xdot] + list(self.xi_dot))
 
     @cached_property
     def error_map(self) -> tuple:

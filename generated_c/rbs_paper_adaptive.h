@@ -7,15 +7,40 @@
  *   design:        paper-adaptive
  *   symbolic spec: sha256 0e8114005e4c7b0ca7f21f0947a46123c93e51092ff48ce283ecc62d535ea154
  *   xi update:     classical RK4 over one sample, x held
- *   verified claims this code relies on (`rbsteer verify --design paper-adaptive`):
- *     vdot: holds -- the claimed V-dot is an exact identity of the closed loop
+ *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design paper-adaptive`);
+ *   the code relies on the requirement, and the others are listed so that none is hidden:
+ *     adaptive-vdot-steps: fails -- The intermediate V-dots of the unknown-parameter
+ *         derivation.
+ *     adaptive-vdot: holds -- V2-dot = -x1^2 - z1^2 - z2^2 - theta_tilde^2.
+ *     adaptive-closed-loop: holds -- The closed loop (22) in x1, z1, z2 with the
+ *         parameter errors J~.
+ *     adaptive-convergence: fails -- x1, z1, z2 -> 0 and theta_hat -> theta_ss, so x2 ->
+ *         0 and x3 -> 0.
+ *     adaptive-bounded: holds -- Section 5: the controller guarantees that the closed
+ *         loop (22) remains bounded.
+ *     vdot [requirement]: holds -- V-dot = -theta_tilde**2 - x1**2 - z1**2 - z2**2 along
+ *         the closed loop, V = J12_tilde**2/2 + J23_tilde**2/2 + J31_tilde**2/2 +
+ *         theta_tilde**2/2 + x1**2/2 + z1**2/2 + z2**2/2
+ *     v-positive: fails -- V = J12_tilde**2/2 + J23_tilde**2/2 + J31_tilde**2/2 +
+ *         theta_tilde**2/2 + x1**2/2 + z1**2/2 + z2**2/2 is positive definite and
+ *         radially unbounded in the state
+ *     convergence: fails -- x -> 0 as t -> infinity from every initial state
+ *     larc: holds-if J12 != 0 (j1 != j2) -- the brackets of {f, g1, g2} span R^3 at
+ *         every x (LARC)
  *
- * Plant: x = (x1, x2, x3), the body angular velocity in principal axes, rad/s.
- * Torques act on principal axes 1 and 2: tau = (tau1, tau2) in N m, and the
- * normalised command is u = (tau1 / j1, tau2 / j2) in rad/s^2 (eq. 3 of the paper).
- * Adaptive: the law reads no inertia; it estimates the couplings. The torque is tau_i =
- * j_i u_i with the nominal j1, j2 of params: the law is exact only when u enters with
- * unit gain, i.e. when j1, j2 are the body's true moments.
+ * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
+ * principal axes 1 and 2.
+ * State x = (x1, x2, x3), angular velocity: x1 [rad/s], x2 [rad/s], x3 [rad/s].
+ * Inputs: tau1 = j1 u1 [N m], tau2 = j2 u2 [N m]; the law computes the normalised
+ * commands u = (u1, u2) [rad/s^2], and tau1, tau2 are what the actuators apply.
+ * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
+ * Adaptive: the law reads none of the plant's parameters; it estimates what it needs.
+ * The physical inputs use the nominal j1, j2 of params: the law is exact only when the
+ * commands enter with unit gain, i.e. when those are the true values.
+ * Validity rules of the parameters (params_set and every call refuse values that break
+ * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
+ * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
+ * (the triangle inequality).
  *
  * Use: fill a rbs_paper_adaptive_params (or rbs_paper_adaptive_params_default), call
  * rbs_paper_adaptive_init once, then rbs_paper_adaptive_step at every sample with the measured x.
@@ -31,7 +56,7 @@ extern "C" {
 #endif
 
 #define RBS_PAPER_ADAPTIVE_NX 3   /* plant states x */
-#define RBS_PAPER_ADAPTIVE_NU 2   /* commands u and torques tau */
+#define RBS_PAPER_ADAPTIVE_NU 2   /* commands u and physical inputs tau */
 #define RBS_PAPER_ADAPTIVE_NXI 5  /* controller states xi */
 #define RBS_PAPER_ADAPTIVE_NP 3   /* run-time parameters */
 
@@ -49,9 +74,9 @@ typedef struct {
 
 /* Run-time parameters, in the order of rbs_paper_adaptive_params_set. */
 typedef struct {
-    rbsteer_real j1; /* principal moment of inertia about axis 1 [kg m^2]; default 900.0, finite, > 0, triangle inequalities */
-    rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0, triangle inequalities */
-    rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0, triangle inequalities */
+    rbsteer_real j1; /* principal moment of inertia about axis 1 [kg m^2]; default 900.0, finite, > 0 */
+    rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0 */
+    rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0 */
 } rbs_paper_adaptive_params;
 
 /* X-macro over the parameter fields, in order: X(j1) X(j2) ... */
@@ -61,7 +86,7 @@ typedef struct {
 /* The design's initial controller state. Returns RBSTEER_OK, or RBSTEER_ERR_NULL. */
 int rbs_paper_adaptive_init(rbs_paper_adaptive_state *state);
 
-/* Default parameters: inertia diag(900, 800, 600) kg m^2 and the design's default gains. */
+/* Default parameters: j1 = 900, j2 = 800, j3 = 600 and the design's default gains. */
 int rbs_paper_adaptive_params_default(rbs_paper_adaptive_params *params);
 
 /* Set params from values[RBS_PAPER_ADAPTIVE_NP] (order as in the struct). Returns RBSTEER_ERR_PARAM,
@@ -74,7 +99,7 @@ int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbste
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_PAPER_ADAPTIVE_NX values
  *   dt:      sample period [s], finite and > 0
- *   tau_out: torque about principal axes 1 and 2 [N m], RBS_PAPER_ADAPTIVE_NU values
+ *   tau_out: torque tau1, tau2 [N m], RBS_PAPER_ADAPTIVE_NU values
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
  * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
  * finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow),

@@ -44,13 +44,25 @@ static void zero(rbsteer_real *v, int n)
     }
 }
 
-/* Every j > 0, the triangle inequalities of a rigid body, and positive gains > 0 (v finite). */
+/* The validity rules of the parameters, rendered from the plant's and the gains' rules (v finite). */
 static inline int params_physical(const rbsteer_real v[NP])
 {
-    if (!(v[0] > 0 && v[1] > 0 && v[2] > 0)) {
+    if (!(v[0] > 0)) { /* j1 > 0 */
         return 0;
     }
-    if (v[0] + v[1] < v[2] || v[1] + v[2] < v[0] || v[2] + v[0] < v[1]) {
+    if (!(v[1] > 0)) { /* j2 > 0 */
+        return 0;
+    }
+    if (!(v[2] > 0)) { /* j3 > 0 */
+        return 0;
+    }
+    if (!(v[0] + v[1] >= v[2])) { /* j1 + j2 >= j3 (the triangle inequality) */
+        return 0;
+    }
+    if (!(v[1] + v[2] >= v[0])) { /* j2 + j3 >= j1 (the triangle inequality) */
+        return 0;
+    }
+    if (!(v[2] + v[0] >= v[1])) { /* j3 + j1 >= j2 (the triangle inequality) */
         return 0;
     }
     return 1;

@@ -7,14 +7,37 @@
  *   design:        paper-known
  *   symbolic spec: sha256 7fd1ad448059bfec315a81d3695441a40cf9acc35b6ab42fcec43b081694058a
  *   xi update:     classical RK4 over one sample, x held
- *   verified claims this code relies on (`rbsteer verify --design paper-known`):
- *     vdot: holds -- the claimed V-dot is an exact identity of the closed loop
+ *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design paper-known`);
+ *   the code relies on the requirement, and the others are listed so that none is hidden:
+ *     known-vdot-steps: fails -- The intermediate V-dots of the known-parameter
+ *         derivation.
+ *     known-vdot: holds -- V2-dot = -x1^2 - z1^2 - z2^2 - theta_tilde^2.
+ *     known-closed-loop: holds -- x1' = z1 - x1, z1' = z2 - z1 - x1 + theta_tilde, z2' =
+ *         -z2 - z1 + 2 theta_tilde.
+ *     known-convergence: fails -- x1, z1, z2 -> 0 and theta_hat -> theta_ss, so x2 -> 0
+ *         and x3 -> 0.
+ *     known-bounded: holds -- Section 5: the controller guarantees that the closed loop
+ *         (12) remains bounded.
+ *     vdot [requirement]: holds -- V-dot = -theta_tilde**2 - x1**2 - z1**2 - z2**2 along
+ *         the closed loop, V = theta_tilde**2/2 + x1**2/2 + z1**2/2 + z2**2/2
+ *     v-positive: fails -- V = theta_tilde**2/2 + x1**2/2 + z1**2/2 + z2**2/2 is
+ *         positive definite and radially unbounded in the state
+ *     convergence: fails -- x -> 0 as t -> infinity from every initial state
+ *     larc: holds-if J12 != 0 (j1 != j2) -- the brackets of {f, g1, g2} span R^3 at
+ *         every x (LARC)
  *
- * Plant: x = (x1, x2, x3), the body angular velocity in principal axes, rad/s.
- * Torques act on principal axes 1 and 2: tau = (tau1, tau2) in N m, and the
- * normalised command is u = (tau1 / j1, tau2 / j2) in rad/s^2 (eq. 3 of the paper).
- * The law reads J23, J31, J12, computed from params j1, j2, j3: they must be the body's
- * true inertia.
+ * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
+ * principal axes 1 and 2.
+ * State x = (x1, x2, x3), angular velocity: x1 [rad/s], x2 [rad/s], x3 [rad/s].
+ * Inputs: tau1 = j1 u1 [N m], tau2 = j2 u2 [N m]; the law computes the normalised
+ * commands u = (u1, u2) [rad/s^2], and tau1, tau2 are what the actuators apply.
+ * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
+ * The law reads J23, J31, J12, computed from params j1, j2, j3: they must be the plant's
+ * true parameters.
+ * Validity rules of the parameters (params_set and every call refuse values that break
+ * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
+ * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
+ * (the triangle inequality).
  *
  * Use: fill a rbs_paper_known_params (or rbs_paper_known_params_default), call
  * rbs_paper_known_init once, then rbs_paper_known_step at every sample with the measured x.
@@ -30,7 +53,7 @@ extern "C" {
 #endif
 
 #define RBS_PAPER_KNOWN_NX 3   /* plant states x */
-#define RBS_PAPER_KNOWN_NU 2   /* commands u and torques tau */
+#define RBS_PAPER_KNOWN_NU 2   /* commands u and physical inputs tau */
 #define RBS_PAPER_KNOWN_NXI 2  /* controller states xi */
 #define RBS_PAPER_KNOWN_NP 3   /* run-time parameters */
 
@@ -45,9 +68,9 @@ typedef struct {
 
 /* Run-time parameters, in the order of rbs_paper_known_params_set. */
 typedef struct {
-    rbsteer_real j1; /* principal moment of inertia about axis 1 [kg m^2]; default 900.0, finite, > 0, triangle inequalities */
-    rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0, triangle inequalities */
-    rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0, triangle inequalities */
+    rbsteer_real j1; /* principal moment of inertia about axis 1 [kg m^2]; default 900.0, finite, > 0 */
+    rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0 */
+    rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0 */
 } rbs_paper_known_params;
 
 /* X-macro over the parameter fields, in order: X(j1) X(j2) ... */
@@ -57,7 +80,7 @@ typedef struct {
 /* The design's initial controller state. Returns RBSTEER_OK, or RBSTEER_ERR_NULL. */
 int rbs_paper_known_init(rbs_paper_known_state *state);
 
-/* Default parameters: inertia diag(900, 800, 600) kg m^2 and the design's default gains. */
+/* Default parameters: j1 = 900, j2 = 800, j3 = 600 and the design's default gains. */
 int rbs_paper_known_params_default(rbs_paper_known_params *params);
 
 /* Set params from values[RBS_PAPER_KNOWN_NP] (order as in the struct). Returns RBSTEER_ERR_PARAM,
@@ -70,7 +93,7 @@ int rbs_paper_known_params_set(rbs_paper_known_params *params, const rbsteer_rea
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_PAPER_KNOWN_NX values
  *   dt:      sample period [s], finite and > 0
- *   tau_out: torque about principal axes 1 and 2 [N m], RBS_PAPER_KNOWN_NU values
+ *   tau_out: torque tau1, tau2 [N m], RBS_PAPER_KNOWN_NU values
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
  * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
  * finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow),

@@ -7,15 +7,29 @@
  *   design:        smooth-steering
  *   symbolic spec: sha256 72f3b311d6fb460c5616b3fa2bb02f807159c5a2e9699a85fe1d78408f80f434
  *   xi update:     classical RK4 over one sample, x held
- *   verified claims this code relies on (`rbsteer verify --design smooth-steering`):
- *     vdot: holds-if (J12 != 0) -- the claimed V-dot is an exact identity of the closed loop
+ *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design smooth-steering`);
+ *   the code relies on the requirement, and the others are listed so that none is hidden:
+ *     vdot [requirement]: holds-if J12 != 0 -- V-dot = -c1*e1**2 - c2*e2**2 - k*x3**4
+ *         along the closed loop, V = e1**2/2 + e2**2/2 + x3**2/2
+ *     v-positive: holds -- V = e1**2/2 + e2**2/2 + x3**2/2 is positive definite and
+ *         radially unbounded in the state
+ *     convergence: holds-if J12 != 0 -- x -> 0 as t -> infinity from every initial state
+ *     larc: holds-if J12 != 0 (j1 != j2) -- the brackets of {f, g1, g2} span R^3 at
+ *         every x (LARC)
  *
- * Plant: x = (x1, x2, x3), the body angular velocity in principal axes, rad/s.
- * Torques act on principal axes 1 and 2: tau = (tau1, tau2) in N m, and the
- * normalised command is u = (tau1 / j1, tau2 / j2) in rad/s^2 (eq. 3 of the paper).
- * The law reads J23, J31, J12, computed from params j1, j2, j3: they must be the body's
- * true inertia.
+ * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
+ * principal axes 1 and 2.
+ * State x = (x1, x2, x3), angular velocity: x1 [rad/s], x2 [rad/s], x3 [rad/s].
+ * Inputs: tau1 = j1 u1 [N m], tau2 = j2 u2 [N m]; the law computes the normalised
+ * commands u = (u1, u2) [rad/s^2], and tau1, tau2 are what the actuators apply.
+ * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
+ * The law reads J23, J31, J12, computed from params j1, j2, j3: they must be the plant's
+ * true parameters.
  * Its V-dot identity holds where J12 != 0; elsewhere expect RBSTEER_ERR_RESULT.
+ * Validity rules of the parameters (params_set and every call refuse values that break
+ * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
+ * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
+ * (the triangle inequality); k > 0; c1 > 0; c2 > 0.
  *
  * Use: fill a rbs_smooth_steering_params (or rbs_smooth_steering_params_default), call
  * rbs_smooth_steering_init once, then rbs_smooth_steering_step at every sample with the measured x.
@@ -31,7 +45,7 @@ extern "C" {
 #endif
 
 #define RBS_SMOOTH_STEERING_NX 3   /* plant states x */
-#define RBS_SMOOTH_STEERING_NU 2   /* commands u and torques tau */
+#define RBS_SMOOTH_STEERING_NU 2   /* commands u and physical inputs tau */
 #define RBS_SMOOTH_STEERING_NXI 0  /* controller states xi */
 #define RBS_SMOOTH_STEERING_NP 6   /* run-time parameters */
 
@@ -44,9 +58,9 @@ typedef struct {
 
 /* Run-time parameters, in the order of rbs_smooth_steering_params_set. */
 typedef struct {
-    rbsteer_real j1; /* principal moment of inertia about axis 1 [kg m^2]; default 900.0, finite, > 0, triangle inequalities */
-    rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0, triangle inequalities */
-    rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0, triangle inequalities */
+    rbsteer_real j1; /* principal moment of inertia about axis 1 [kg m^2]; default 900.0, finite, > 0 */
+    rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0 */
+    rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0 */
     rbsteer_real k; /* x3 steering gain [s/rad^2]; default 1.0, finite, > 0 */
     rbsteer_real c1; /* e1 decay rate [1/s]; default 1.0, finite, > 0 */
     rbsteer_real c2; /* e2 decay rate [1/s]; default 1.0, finite, > 0 */
@@ -59,7 +73,7 @@ typedef struct {
 /* The design's initial controller state. Returns RBSTEER_OK, or RBSTEER_ERR_NULL. */
 int rbs_smooth_steering_init(rbs_smooth_steering_state *state);
 
-/* Default parameters: inertia diag(900, 800, 600) kg m^2 and the design's default gains. */
+/* Default parameters: j1 = 900, j2 = 800, j3 = 600 and the design's default gains. */
 int rbs_smooth_steering_params_default(rbs_smooth_steering_params *params);
 
 /* Set params from values[RBS_SMOOTH_STEERING_NP] (order as in the struct). Returns RBSTEER_ERR_PARAM,
@@ -72,7 +86,7 @@ int rbs_smooth_steering_params_set(rbs_smooth_steering_params *params, const rbs
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_SMOOTH_STEERING_NX values
  *   dt:      sample period [s], finite and > 0
- *   tau_out: torque about principal axes 1 and 2 [N m], RBS_SMOOTH_STEERING_NU values
+ *   tau_out: torque tau1, tau2 [N m], RBS_SMOOTH_STEERING_NU values
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
  * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
  * finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow),

@@ -1,4 +1,4 @@
-"""Compile the harness for one design with the system C compiler (warnings are errors)."""
+"""Compile the harness for one design, with its plant generated to C, by the system C compiler (-Werror)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,17 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 
+import casadi as ca
+
+from codegen.sampled import plant_rk4
 from codegen.toolchain import CASADI_FLAGS, CASADI_FLOAT_FLAGS, STD_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 
-__all__ = ["find_compiler", "supports", "compile_harness", "SANITIZE_FLAGS", "HarnessBuildError"]
+__all__ = ["find_compiler", "supports", "compile_harness", "write_plant_c", "PLANT_FUNCTION", "SANITIZE_FLAGS",
+           "HarnessBuildError"]
 
+#: The C name of the plant's RK4 step in the harness.
+PLANT_FUNCTION = "rbsteer_plant_rk4"
 SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
 
 
@@ -37,14 +43,31 @@ def supports(cc: str, flag: str) -> bool:
     return run.returncode == 0
 
 
-def compile_harness(prefix: str, c_dir: Path, out: Path, real: str = "double", cc: str | None = None,
+def write_plant_c(plant, c_dir: Path) -> int:
+    """The plant's RK4 step (one step of h, the input held) as C in double, by CasADi's code generator.
+
+    The closed-loop mode integrates the plant with it, so the harness computes the
+    same operations as the Python reference (codegen.sampled.plant_rk4). Returns
+    the number of plant parameters.
+    """
+    f = plant_rk4(plant, 1, PLANT_FUNCTION)
+    cg = ca.CodeGenerator(f"{PLANT_FUNCTION}.c", {"with_header": True, "casadi_real": "double",
+                                                  "casadi_int": "int", "with_export": False})
+    cg.add(f)
+    cg.generate(str(c_dir) + "/")
+    return len(plant.params)
+
+
+def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str | None = None,
                     sanitize: bool = False, opt: str = "-O2") -> Path:
-    """Build ``out`` from the design's generated C in ``c_dir`` and harness/harness.c."""
+    """Build ``out`` from the design's generated C in ``c_dir``, the plant's C and harness/harness.c."""
     cc = cc or find_compiler()
+    prefix = low.prefix
     c_dir, out = Path(c_dir), Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    npp = write_plant_c(low.design.plant, out.parent)
     harness_c = resources.files("harness").joinpath("harness.c")
-    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}"]
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}"]
     if real == "float":
         common.append("-Wdouble-promotion")
     if sanitize:
@@ -55,7 +78,9 @@ def compile_harness(prefix: str, c_dir: Path, out: Path, real: str = "double", c
     units = [
         (c_dir / f"{prefix}.c", []),
         (c_dir / f"{prefix}_casadi.c", casadi),
-        (Path(str(harness_c)), [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"']),
+        (out.parent / f"{PLANT_FUNCTION}.c", list(CASADI_FLAGS)),  # double whatever the controller's precision
+        (Path(str(harness_c)), [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
+                                f"-DRBS_NPP={npp}"]),
     ]
     objects = []
     for src, extra in units:

@@ -23,8 +23,8 @@ __all__ = ["ClosedLoopSetup", "simulate", "write_closed_loop"]
 class ClosedLoopSetup:
     x0: tuple
     xi0: tuple
-    params: tuple  # controller parameter vector (inertia, gains)
-    inertia: tuple  # the true body
+    params: tuple  # controller parameter vector (plant parameters, gains)
+    plant_params: tuple  # the true plant's parameters (for the rigid body, its inertia)
     dt: float = 1e-3
     steps: int = 20000
     substeps: int = 4
@@ -38,7 +38,7 @@ def simulate(low: Lowered, setup: ClosedLoopSetup) -> np.ndarray:
     n_per = setup.stride
     xs, xis = np.array(setup.x0, float), np.array(setup.xi0, float)
     P = np.tile(np.array(setup.params, float)[:, None], (1, n_per))
-    Jt = np.tile(np.array(setup.inertia, float)[:, None], (1, n_per))
+    Jt = np.tile(np.array(setup.plant_params, float)[:, None], (1, n_per))
     T = np.full((1, n_per), setup.dt)
     rows = [np.concatenate([xs, xis])]
     for _ in range(setup.steps // n_per):
@@ -52,7 +52,7 @@ def simulate(low: Lowered, setup: ClosedLoopSetup) -> np.ndarray:
 def write_closed_loop(path, setup: ClosedLoopSetup, samples: np.ndarray) -> None:
     with open(path, "w", encoding="ascii") as fh:
         fh.write(block(setup.x0) + "\n" + block(setup.xi0) + "\n" + block(setup.params) + "\n")
-        fh.write(block(setup.inertia) + "\n")
+        fh.write(block(setup.plant_params) + "\n")
         fh.write(block([setup.dt, setup.steps, setup.substeps, setup.stride, setup.tol]) + "\n")
         for row in samples:
             fh.write(block(row) + "\n")

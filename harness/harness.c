@@ -1,10 +1,12 @@
 /* harness.c: checks one generated rbsteer controller against vectors written by Python.
  *
  * Built per design by `rbsteer harness` (harness/build.py) with
- *   -DRBS=<prefix> -DRBS_UP=<PREFIX> -DRBS_HEADER="<prefix>.h" [-DRBSTEER_REAL=float]
+ *   -DRBS=<prefix> -DRBS_UP=<PREFIX> -DRBS_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters>
+ *   [-DRBSTEER_REAL=float], and linked with rbsteer_plant_rk4.c: the plant's RK4 step,
+ *   generated in double by CasADi from the design's Plant.
  *
  *   harness vectors FILE       mode 1: control, update, step and params_set against Python
- *   harness closed-loop FILE   mode 2: the plant integrated here (RK4, sub-steps) under the
+ *   harness closed-loop FILE   mode 2: the plant integrated here (its RK4, sub-steps) under the
  *                              generated controller, against Python's run of the same scheme
  *   harness api                null pointers, defaults, and two controllers side by side
  *
@@ -12,6 +14,7 @@
  * "N passed, N failed" and the exit status is 1 if anything failed.
  */
 #include RBS_HEADER
+#include "rbsteer_plant_rk4.h"
 
 #include <float.h>
 #include <math.h>
@@ -28,6 +31,7 @@
 #define NU M(_NU)
 #define NXI M(_NXI)
 #define NP M(_NP)
+#define NPP RBS_NPP /* plant parameters: the harness build passes the plant's count */
 #define MAXV 64
 
 typedef FN(_state) state_t;
@@ -283,33 +287,28 @@ static int vectors(const char *path)
     return 0;
 }
 
-/* The rigid body, in double: x' = f(x) + (tau1/j1, tau2/j2, 0). */
-static void plant(const double x[3], const double tau[2], const double j[3], double xd[3])
+/* The plant, one RK4 step of h with the input held, in double: CasADi's C of
+ * codegen.sampled.plant_rk4, the same operations as the Python reference. */
+static void plant_step(double x[NX], const double tau[NU], const double pp[NPP], double h)
 {
-    double J23 = (j[1] - j[2]) / j[0], J31 = (j[2] - j[0]) / j[1], J12 = (j[0] - j[1]) / j[2];
-    xd[0] = J23 * x[1] * x[2] + tau[0] / j[0];
-    xd[1] = J31 * x[2] * x[0] + tau[1] / j[1];
-    xd[2] = J12 * x[0] * x[1];
-}
-
-static void plant_rk4(double x[3], const double tau[2], const double j[3], double h)
-{
-    double k1[3], k2[3], k3[3], k4[3], y[3];
-    int i;
-    plant(x, tau, j, k1);
-    for (i = 0; i < 3; ++i) y[i] = x[i] + h / 2 * k1[i];
-    plant(y, tau, j, k2);
-    for (i = 0; i < 3; ++i) y[i] = x[i] + h / 2 * k2[i];
-    plant(y, tau, j, k3);
-    for (i = 0; i < 3; ++i) y[i] = x[i] + h * k3[i];
-    plant(y, tau, j, k4);
-    for (i = 0; i < 3; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    const double *arg[rbsteer_plant_rk4_SZ_ARG + 1];
+    double *res[rbsteer_plant_rk4_SZ_RES + 1];
+    int iw[rbsteer_plant_rk4_SZ_IW + 1];
+    double w[rbsteer_plant_rk4_SZ_W + 1];
+    double next[NX];
+    arg[0] = x;
+    arg[1] = tau;
+    arg[2] = pp;
+    arg[3] = &h;
+    res[0] = next;
+    rbsteer_plant_rk4(arg, res, iw, w, 0);
+    memcpy(x, next, sizeof next);
 }
 
 static int closed_loop(const char *path)
 {
     FILE *f = fopen(path, "r");
-    double x[3], xi0[MAXV], pv[MAXV], j[3], setup[5], worst = 0, sample[MAXV];
+    double x[NX], xi0[MAXV], pv[MAXV], pp[NPP], setup[5], worst = 0, sample[MAXV];
     long steps, substeps, stride, k, s;
     double dt, tol;
     state_t st;
@@ -319,7 +318,7 @@ static int closed_loop(const char *path)
         fprintf(stderr, "harness: cannot open %s\n", path);
         return 2;
     }
-    if (!read_block(f, x, 3) || !read_block(f, xi0, NXI) || !read_block(f, pv, NP) || !read_block(f, j, 3)
+    if (!read_block(f, x, NX) || !read_block(f, xi0, NXI) || !read_block(f, pv, NP) || !read_block(f, pp, NPP)
         || !read_block(f, setup, 5)) {
         fprintf(stderr, "harness: malformed closed-loop header\n");
         return 2;
@@ -340,16 +339,16 @@ static int closed_loop(const char *path)
     }
     for (k = 0; k <= steps; ++k) {
         rbsteer_real xr[NX], tau[NU];
-        double taud[2];
+        double taud[NU];
         int i;
         if (k % stride == 0) {
             double err = 0;
-            if (!read_block(f, sample, 3 + NXI)) {
+            if (!read_block(f, sample, NX + NXI)) {
                 fprintf(stderr, "harness: missing sample at step %ld\n", k);
                 return 2;
             }
-            for (i = 0; i < 3 + NXI; ++i) {
-                double got = i < 3 ? x[i] : (double)st.xi[i - 3];
+            for (i = 0; i < NX + NXI; ++i) {
+                double got = i < NX ? x[i] : (double)st.xi[i - NX];
                 double e = fabs(got - sample[i]) / fmax(1.0, fabs(sample[i]));
                 err = fmax(err, e);
             }
@@ -372,10 +371,11 @@ static int closed_loop(const char *path)
             n_failed++;
             break;
         }
-        taud[0] = (double)tau[0];
-        taud[1] = (double)tau[1];
+        for (i = 0; i < NU; ++i) {
+            taud[i] = (double)tau[i];
+        }
         for (s = 0; s < substeps; ++s) {
-            plant_rk4(x, taud, j, dt / (double)substeps);
+            plant_step(x, taud, pp, dt / (double)substeps);
         }
     }
     fclose(f);
@@ -398,10 +398,12 @@ static int api(void)
 {
     state_t a, b, b0;
     params_t p;
-    rbsteer_real x[NX] = {(rbsteer_real)0.3, (rbsteer_real)-0.2, (rbsteer_real)0.1};
-    rbsteer_real tau[NU], u[NU], xd[NXI > 0 ? NXI : 1];
+    rbsteer_real x[NX], tau[NU], u[NU], xd[NXI > 0 ? NXI : 1];
     rbsteer_real dt = (rbsteer_real)1e-3, pv[NP] = {0};
-    int k;
+    int k, i, zeroed;
+    for (k = 0; k < NX; ++k) {
+        x[k] = (rbsteer_real)(0.3 - 0.25 * k); /* a state with no symmetry */
+    }
     expect(FN(_init)(0) == RBSTEER_ERR_NULL, "init(NULL)");
     expect(FN(_params_default)(0) == RBSTEER_ERR_NULL, "params_default(NULL)");
     expect(FN(_params_set)(0, pv) == RBSTEER_ERR_NULL, "params_set(NULL, values)");
@@ -413,8 +415,14 @@ static int api(void)
 #undef GET_FIELD
     expect(FN(_params_set)(&p, pv) == RBSTEER_OK, "the default parameters pass params_set");
     expect(FN(_init)(&a) == RBSTEER_OK && FN(_init)(&b) == RBSTEER_OK, "init");
-    tau[0] = tau[1] = 1;
-    expect(FN(_step)(0, &p, x, dt, tau) == RBSTEER_ERR_NULL && tau[0] == 0 && tau[1] == 0, "step(NULL state)");
+    for (i = 0; i < NU; ++i) {
+        tau[i] = 1;
+    }
+    zeroed = FN(_step)(0, &p, x, dt, tau) == RBSTEER_ERR_NULL;
+    for (i = 0; i < NU; ++i) {
+        zeroed &= tau[i] == 0;
+    }
+    expect(zeroed, "step(NULL state) returns RBSTEER_ERR_NULL and zeroes tau");
     expect(FN(_step)(&a, 0, x, dt, tau) == RBSTEER_ERR_NULL, "step(NULL params)");
     expect(FN(_step)(&a, &p, 0, dt, tau) == RBSTEER_ERR_NULL, "step(NULL x)");
     expect(FN(_step)(&a, &p, x, dt, 0) == RBSTEER_ERR_NULL, "step(NULL tau)");

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from codegen.generate import generate
-from codegen.lowering import lower, param_names
+from codegen.lowering import lower
 
 from .build import compile_harness
 from .closed_loop import ClosedLoopSetup, simulate, write_closed_loop
@@ -74,13 +74,11 @@ def run_harness(design, real: str = "double", method: str = "rk4", sanitize: boo
         low = lower(design, method)
         c_dir = base / "c"
         generate([design], c_dir, method)
-        exe = compile_harness(low.prefix, c_dir, base / f"obj-{real}" / "harness", real, cc, sanitize)
+        exe = compile_harness(low, c_dir, base / f"obj-{real}" / "harness", real, cc, sanitize)
         vec = base / f"vectors-{real}.txt"
         write_vectors(vec, low, build_vectors(low, real, n_random), real)
-        p0 = tuple(design.plant.numeric_inertia) + tuple(g.default for g in design.gains)
-        assert len(p0) == len(param_names(design))
-        setup = ClosedLoopSetup(tuple(design.x0), tuple(design.xi0), p0, tuple(design.plant.numeric_inertia),
-                                steps=steps, tol=CLOSED_LOOP_TOL[real])
+        setup = ClosedLoopSetup(tuple(design.x0), tuple(design.xi0), design.vector_defaults,
+                                tuple(design.plant.numeric_values), steps=steps, tol=CLOSED_LOOP_TOL[real])
         loop = base / f"closed-loop-{real}.txt"
         write_closed_loop(loop, setup, simulate(low, setup))
         modes = [_run_mode(exe, "vectors", vec), _run_mode(exe, "closed-loop", loop), _run_mode(exe, "api")]

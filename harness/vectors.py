@@ -17,7 +17,8 @@ from codegen.lowering import Lowered, control_tau, param_names, step, update
 
 from .scale import Scaled
 
-__all__ = ["Record", "block", "build_vectors", "write_vectors", "params_valid", "N_RANDOM"]
+__all__ = ["Record", "block", "build_vectors", "write_vectors", "params_valid", "probe_state", "unphysical_params",
+           "N_RANDOM"]
 
 N_RANDOM = 1000
 FLT_MAX = float(np.finfo(np.float32).max)
@@ -36,16 +37,13 @@ class Record:
 
 
 def params_valid(design, p) -> bool:
-    """The C's parameter check: finite, j > 0, triangle inequalities, positive gains > 0."""
-    p = [float(v) for v in p]
-    if not all(np.isfinite(p)):
-        return False
-    j1, j2, j3 = p[:3]
-    if not (j1 > 0 and j2 > 0 and j3 > 0):
-        return False
-    if j1 + j2 < j3 or j2 + j3 < j1 or j3 + j1 < j2:
-        return False
-    return all(v > 0 for v, g in zip(p[3:], design.gains) if g.positive)
+    """The C's parameter check, from the same rules: every value finite, every rule of the plant and gains."""
+    return design.vector_valid(p)
+
+
+def probe_state(n: int) -> list:
+    """A fixed, generic state of n components with no zero: 0.3, -0.2, 0.1, 0.6, -0.4, ..."""
+    return [(0.3, -0.2, 0.1)[i % 3] * (1 + i // 3) for i in range(n)]
 
 
 def _round(values, real):
@@ -87,7 +85,8 @@ def _record(low: Lowered, real, kind, x, xi, p, dt=None, note=""):
     x, xi, p = _round(x, real), _round(xi, real), _round(p, real)
     dt_r = float(_round([dt], real)[0]) if dt is not None else None
     inputs = list(x) + list(xi) + list(p) + ([dt_r] if kind == "S" else [])
-    n_out = {"C": 4, "U": low.nxi, "S": 2 + low.nxi}[kind]
+    nu = d.plant.nu
+    n_out = {"C": 2 * nu, "U": low.nxi, "S": nu + low.nxi}[kind]
     zeros = [0.0] * n_out
     if not np.all(np.isfinite(x)):
         return Record(kind, CODE["ERR_X"], inputs, zeros, zeros, note)
@@ -107,12 +106,34 @@ def _record(low: Lowered, real, kind, x, xi, p, dt=None, note=""):
     return Record(kind, CODE["OK"], inputs, list(out), scales, note)
 
 
-def _random_params(design, rng):
-    while True:
-        j = rng.uniform(100.0, 1000.0, 3)
-        if params_valid(design, list(j) + [1.0] * len(design.gains)):
-            break
-    return list(j) + list(rng.uniform(0.1, 10.0, len(design.gains)))
+def _random_params(design, rng, tries: int = 1000):
+    """Plant parameters around their defaults (x 10^U(-0.5, 0.5)) satisfying the rules, gains in [0.1, 10]."""
+    pl = design.plant
+    base = np.array(pl.numeric_values, float)
+    gains = list(rng.uniform(0.1, 10.0, len(design.gains)))
+    for _ in range(tries):
+        cand = list(base * 10.0 ** rng.uniform(-0.5, 0.5, len(base))) + gains
+        if params_valid(design, cand):
+            return cand
+    return list(base) + gains
+
+
+def unphysical_params(design) -> list:
+    """Parameter vectors that break each rule once (a sign rule: 0 and minus the default; a sum rule:
+    its first right-hand parameter raised past the left-hand sum)."""
+    p0 = list(design.vector_defaults)
+    names = list(design.vector_names)
+    out = []
+    for r in design.rules:
+        if r.is_sign:
+            i = names.index(r.lhs[0])
+            for v in ([0.0] if r.op == ">" else []) + [-abs(p0[i]) - 1.0]:
+                out.append(p0[:i] + [v] + p0[i + 1:])
+        elif r.rhs:
+            i = names.index(r.rhs[0])
+            v = sum(p0[names.index(n)] for n in r.lhs) - sum(p0[names.index(n)] for n in r.rhs[1:]) + 1.0
+            out.append(p0[:i] + [v] + p0[i + 1:])
+    return [p for p in out if not params_valid(design, p)]
 
 
 def _signed_magnitudes(rng, n):
@@ -123,29 +144,29 @@ def build_vectors(low: Lowered, real: str = "double", n_random: int = N_RANDOM, 
     """Every record for one design and precision (see the module docstring)."""
     d = low.design
     rng = np.random.default_rng(seed)
-    nxi = low.nxi
+    nx, nxi = d.plant.nx, low.nxi
     recs: list[Record] = []
-    p0 = list(d.plant.numeric_inertia) + [g.default for g in d.gains]
+    p0 = list(d.vector_defaults)
 
     def all_kinds(x, xi, p, dt, note):
         for kind in ("C", "U", "S"):
             recs.append(_record(low, real, kind, x, xi, p, dt, note))
 
     for _ in range(n_random):
-        all_kinds(_signed_magnitudes(rng, 3), _signed_magnitudes(rng, nxi), _random_params(d, rng),
+        all_kinds(_signed_magnitudes(rng, nx), _signed_magnitudes(rng, nxi), _random_params(d, rng),
                   10.0 ** rng.uniform(-4, -1), "random")
-    all_kinds([0, 0, 0], [0] * nxi, p0, 1e-3, "zeros")
+    all_kinds([0] * nx, [0] * nxi, p0, 1e-3, "zeros")
     for c in (0.5, -2.0, 1e-3, 1e2):
-        all_kinds([0, 0, c], [0] * nxi, p0, 1e-3, "x on the x3 axis")
+        all_kinds([0] * (nx - 1) + [c], [0] * nxi, p0, 1e-3, f"x on the {d.plant.state_names[-1]} axis")
         if nxi:
-            all_kinds([0, 0, c], [-c] + [0] * (nxi - 1), p0, 1e-3, "closed-loop equilibrium x3 = -eta")
+            all_kinds([0] * (nx - 1) + [c], [-c] + [0] * (nxi - 1), p0, 1e-3, "x on the last axis, xi[0] = -x[-1]")
     big = OVERFLOW_INPUT[real]
-    all_kinds([big, big, big], [0] * nxi, p0, 1e-3, "overflow")
+    all_kinds([big] * nx, [0] * nxi, p0, 1e-3, "overflow")
     if nxi:
-        all_kinds([1, 1, 1], [big] * nxi, p0, 1e-3, "huge controller state")
-    x1, xi1 = [0.3, -0.2, 0.1], [0.05] * nxi
+        all_kinds([1] * nx, [big] * nxi, p0, 1e-3, "huge controller state")
+    x1, xi1 = probe_state(nx), [0.05] * nxi
     for bad in (np.nan, np.inf, -np.inf):
-        for i in range(3):
+        for i in range(nx):
             x = list(x1)
             x[i] = bad
             all_kinds(x, xi1, p0, 1e-3, "non-finite x")
@@ -159,8 +180,7 @@ def build_vectors(low: Lowered, real: str = "double", n_random: int = N_RANDOM, 
             all_kinds(x1, xi1, p, 1e-3, "non-finite parameter")
     for dt in (np.nan, np.inf, 0.0, -1e-3):
         recs.append(_record(low, real, "S", x1, xi1, p0, dt, "bad dt"))
-    unphysical = [[0.0] + p0[1:], [-900.0] + p0[1:], p0[:2] + [p0[0] + p0[1] + 1.0] + p0[3:]]
-    unphysical += [p0[:3 + i] + [0.0] + p0[4 + i:] for i, g in enumerate(d.gains) if g.positive]
+    unphysical = unphysical_params(d)
     for p in unphysical:
         all_kinds(x1, xi1, p, 1e-3, "unphysical parameter")
     for p in [_random_params(d, rng) for _ in range(20)] + unphysical + [[np.nan] * len(p0)]:

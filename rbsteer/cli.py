@@ -17,16 +17,14 @@ def _designs(args):
 
 
 def _verify(args) -> int:
-    from design.ledger import verify
+    from design.verify import explanations, verify
     from design.report import markdown, table, to_json
 
     claims = verify(_designs(args))
     if args.report:
-        from design.paper.notes import EXPLANATIONS
-
         try:
             with open(args.report, "w", encoding="utf-8") as fh:
-                fh.write(markdown(claims, EXPLANATIONS))
+                fh.write(markdown(claims, explanations()))
         except OSError as exc:
             return _fail(f"cannot write report {args.report}: {exc.strerror}")
     print(to_json(claims) if args.json else table(claims))
@@ -80,8 +78,8 @@ def _simulate(args) -> int:
 
     d = _one_design(args)
     setup = make_setup(
-        d, x0=parse_vector(args.x0, 3, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
-        inertia=parse_vector(args.inertia, 3, "--inertia"), gains=parse_gains(args.gains, d),
+        d, x0=parse_vector(args.x0, d.plant.nx, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
+        plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"), gains=parse_gains(args.gains, d),
         t_final=args.t_final, mode=args.mode, dt=args.dt)
     traj = simulate(setup)
     if args.plot:
@@ -90,8 +88,8 @@ def _simulate(args) -> int:
         plot_trajectory(traj, args.plot)
     if args.csv:
         write_csv(traj, args.csv)
-    names = ", ".join(f"x{i + 1} = {v:.6g}" for i, v in enumerate(traj.x[-1]))
-    print(f"{d.name}, {setup.mode}, t = {traj.t[-1]:g} s: {names} rad/s; V = {traj.V[-1]:.6g} "
+    names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, traj.x[-1]))
+    print(f"{d.name}, {setup.mode}, t = {traj.t[-1]:g} s: {names}; V = {traj.V[-1]:.6g} "
           f"(from {traj.V[0]:.6g})")
     return 0
 
@@ -114,12 +112,13 @@ def _sweep(args) -> int:
     if args.json:
         print(json.dumps(rep.as_dict(), indent=2))
         return 0
-    print(f"{rep.design}: {rep.samples} runs, x(0) uniform in |x| <= {rep.radius} rad/s (seed {rep.seed}), "
+    print(f"{rep.design}: {rep.samples} runs, x(0) uniform in |x| <= {rep.radius} (seed {rep.seed}), "
           f"{rep.t_final:g} s at dt = {rep.dt:g} s, {rep.samples / rep.seconds:.1f} runs/s")
-    print("  quantile      " + "  ".join(f"{float(q):>9.2f}" for q in rep.final_x12))
-    print("  |(x1,x2)|(T)  " + "  ".join(f"{v:9.3g}" for v in rep.final_x12.values()))
-    print("  |x3|(T)       " + "  ".join(f"{v:9.3g}" for v in rep.final_x3.values()))
-    print(f"  ended within {rep.tol:g} rad/s of the origin: {100 * rep.fraction_converged:.1f}%")
+    print(f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm))
+    print(f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values()))
+    for name, qs in rep.final_states.items():
+        print(f"  {'|' + name + '|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in qs.values()))
+    print(f"  ended within |x| < {rep.tol:g} of the origin: {100 * rep.fraction_converged:.1f}%")
     print(f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%")
     print(f"  worst: x(0) = {tuple(round(v, 4) for v in rep.worst['x0'])} ends at |x| = "
           f"{rep.worst['norm_final']:.4g}")
@@ -169,7 +168,8 @@ def _method_arg(p):
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rbsteer",
-        description="Verify a rigid-body steering design's claims, lower it to C, and check the C.")
+        description="Verify a control design's claims (the paper's rigid-body steering laws built in), lower "
+                    "it to C, and check the C.")
     sub = p.add_subparsers(dest="command", required=True)
 
     v = sub.add_parser(
@@ -217,12 +217,15 @@ def build_parser() -> argparse.ArgumentParser:
         "simulate", help="simulate the closed loop; plot and CSV",
         description="Simulate the closed loop: continuous (CVODES, abstol 1e-12, reltol 1e-10) or sampled "
                     "(the controller through the step Function exported to C every --dt, the plant by RK4 "
-                    "between samples). Defaults: the design's x0 and xi0, inertia diag(900, 800, 600) kg m^2, "
-                    "the design's gains and t-final (20 s; smooth-steering 200 s).")
+                    "between samples). Defaults: the design's x0 and xi0, its plant's parameters (the rigid "
+                    "body: inertia diag(900, 800, 600) kg m^2), the design's gains and t-final (20 s; "
+                    "smooth-steering 200 s).")
     _run_args(s, "in sampled mode")
-    s.add_argument("--x0", metavar="a,b,c", help="initial angular velocity [rad/s]")
+    s.add_argument("--x0", metavar="a,b,c", help="initial state, one value per plant state (the rigid body: "
+                                                 "angular velocity [rad/s])")
     s.add_argument("--xi0", metavar="...", help="initial controller state (comma-separated)")
-    s.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2], for body and controller")
+    s.add_argument("--inertia", metavar="j1,j2,j3", help="the plant's parameters in order, for body and controller "
+                                                        "(the rigid body: principal inertia [kg m^2])")
     s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
     s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
@@ -238,14 +241,15 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser(
         "sweep", help="Monte Carlo closed-loop runs from random initial states",
         description="Sampled closed-loop runs (dt as in --dt) from x(0) uniform in a ball; the quantiles of "
-                    "the final |(x1, x2)| and |x3|, how many end near the origin, how many have V "
+                    "the final |x| and of each |x_i|, how many end near the origin, how many have V "
                     "non-increasing at every sample, and the worst run. Runs in parallel over the cores.")
     _run_args(w, "of the controller")
     w.add_argument("--samples", type=int, default=100, metavar="N", help="number of runs (default 100)")
-    w.add_argument("--radius", type=float, default=0.5, metavar="R", help="ball radius [rad/s] (default 0.5)")
+    w.add_argument("--radius", type=float, default=0.5, metavar="R",
+                   help="ball radius, in the plant's state units (default 0.5)")
     w.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     w.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
-                   help="a run has converged when |x(T)| < TOL rad/s (default 1e-3)")
+                   help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from design.errors import RbsteerError
 from design.library import builtin
-from design.plant import DEFAULT_INERTIA, coupling
+from design.rigid_body import DEFAULT_INERTIA, coupling
 
 from .plots import pyplot, save
 from .simulate import make_setup, simulate

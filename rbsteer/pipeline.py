@@ -9,7 +9,7 @@ from pathlib import Path
 from codegen.generate import generate
 from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.claim import FAILS
-from design.ledger import verify
+from design.verify import verify
 from design.library import BUILTIN, builtin
 from design.paper.printed import STATEMENTS
 from harness.build import find_compiler

@@ -1,4 +1,4 @@
-"""Plots of closed-loop runs (matplotlib, the `plot` extra): states, errors, V and torques."""
+"""Plots of closed-loop runs (matplotlib, the `plot` extra): states, errors, V and physical inputs."""
 
 from __future__ import annotations
 
@@ -38,22 +38,24 @@ def save(fig, path) -> None:
 
 
 def plot_trajectory(traj, path) -> None:
-    """Four panels: x (rad/s), error variables, V (log scale), torques (N m)."""
+    """Four panels: the states, the error variables, V (log scale), the physical inputs; names and units
+    from the design's plant."""
     if Path(path).suffix.lower() not in FORMATS:
         raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
     plt = pyplot()
+    u = traj.units
     fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
-    for i in range(3):
-        ax[0].plot(traj.t, traj.x[:, i], label=f"x{i + 1}")
-    ax[0].set_ylabel("angular velocity [rad/s]")
+    for i, n in enumerate(traj.state_names):
+        ax[0].plot(traj.t, traj.x[:, i], label=n)
+    ax[0].set_ylabel(f"{traj.state_quantity} [{_units(u, traj.state_names)}]")
     for i, n in enumerate(traj.error_names):
         ax[1].plot(traj.t, traj.e[:, i], label=n)
-    ax[1].set_ylabel("error variables")
+    ax[1].set_ylabel(f"error variables [{_units(u, ['e:' + n for n in traj.error_names])}]")
     ax[2].semilogy(traj.t, np.maximum(traj.V, 1e-300))
-    ax[2].set_ylabel("V [(rad/s)$^2$]")
-    ax[3].plot(traj.t, traj.tau[:, 0], label="tau1")
-    ax[3].plot(traj.t, traj.tau[:, 1], label="tau2")
-    ax[3].set_ylabel("torque [N m]")
+    ax[2].set_ylabel(f"V [{u['V']}]")
+    for i, n in enumerate(traj.input_names):
+        ax[3].plot(traj.t, traj.tau[:, i], label=n)
+    ax[3].set_ylabel(f"{traj.input_quantity} [{_units(u, traj.input_names)}]")
     ax[3].set_xlabel("time [s]")
     for a in ax:
         a.grid(True, alpha=0.3)
@@ -61,3 +63,9 @@ def plot_trajectory(traj, path) -> None:
             a.legend(loc="upper right", fontsize=8, ncol=4)
     fig.suptitle(f"{traj.design}, {traj.mode} closed loop")
     save(fig, path)
+
+
+def _units(units: dict, names) -> str:
+    """The one unit of ``names``, or their units in order when they differ."""
+    got = [units[n] for n in names]
+    return got[0] if len(set(got)) == 1 else ", ".join(got)

@@ -20,7 +20,6 @@ from codegen.lowering import control_tau, lower, update
 from codegen.sampled import sample_function
 from design.checks.lyapunov import identity
 from design.errors import DesignError, RbsteerError
-from design.plant import COUPLING_NAMES, DEFAULT_INERTIA, coupling, dynamics, validate_inertia
 from design.spec import Params
 from design.symbolic import closed_loop
 
@@ -38,7 +37,7 @@ class Setup:
     design: object
     x0: tuple
     xi0: tuple
-    inertia: tuple
+    plant_params: tuple  # the plant's parameter values (the rigid body's inertia), for body and controller
     gains: dict
     t_final: float
     mode: str = "continuous"
@@ -47,14 +46,13 @@ class Setup:
 
     @property
     def pvec(self) -> list:
-        """The controller's parameter vector: inertia, then gains in the design's order."""
-        return list(self.inertia) + [self.gains[g.name] for g in self.design.gains]
+        """The controller's parameter vector: the plant's parameters, then gains in the design's order."""
+        return list(self.plant_params) + [self.gains[g.name] for g in self.design.gains]
 
     @property
     def params(self) -> Params:
-        """Every parameter by name, numeric: inertia, couplings, gains."""
-        values = dict(zip(("j1", "j2", "j3"), self.inertia))
-        values.update(zip(COUPLING_NAMES, coupling(*self.inertia)))
+        """Every parameter by name, numeric: the plant's, its derived quantities, gains."""
+        values = dict(self.design.plant.evaluate(self.plant_params))
         values.update(self.gains)
         return Params(values, f"design {self.design.name!r}")
 
@@ -64,22 +62,28 @@ class Trajectory:
     design: str
     mode: str
     t: np.ndarray
-    x: np.ndarray  # (N, 3)
+    x: np.ndarray  # (N, nx)
     xi: np.ndarray  # (N, nxi)
     e: np.ndarray  # (N, n_errors)
     V: np.ndarray  # (N,)
-    tau: np.ndarray  # (N, 2)
+    tau: np.ndarray  # (N, nu)
     xi_names: tuple = ()
     error_names: tuple = ()
     units: dict = field(default_factory=dict)
+    state_names: tuple = ()
+    input_names: tuple = ()
+    state_quantity: str = "state"
+    input_quantity: str = "input"
 
     def columns(self) -> list[tuple[str, np.ndarray]]:
         """Every signal with a header naming its unit."""
+        u = self.units
         cols = [("t [s]", self.t)]
-        cols += [(f"x{i + 1} [rad/s]", self.x[:, i]) for i in range(3)]
-        cols += [(f"{n} [{self.units.get(n, 'rad/s')}]", self.xi[:, i]) for i, n in enumerate(self.xi_names)]
-        cols += [(f"e:{n} [{self.units.get(n, 'rad/s')}]", self.e[:, i]) for i, n in enumerate(self.error_names)]
-        cols += [("V [(rad/s)^2]", self.V), ("tau1 [N m]", self.tau[:, 0]), ("tau2 [N m]", self.tau[:, 1])]
+        cols += [(f"{n} [{u[n]}]", self.x[:, i]) for i, n in enumerate(self.state_names)]
+        cols += [(f"{n} [{u[n]}]", self.xi[:, i]) for i, n in enumerate(self.xi_names)]
+        cols += [(f"e:{n} [{u['e:' + n]}]", self.e[:, i]) for i, n in enumerate(self.error_names)]
+        cols += [(f"V [{u['V']}]", self.V)]
+        cols += [(f"{n} [{u[n]}]", self.tau[:, i]) for i, n in enumerate(self.input_names)]
         return cols
 
 
@@ -123,12 +127,13 @@ def parse_gains(text: str | None, design) -> dict:
     return gains
 
 
-def make_setup(design, x0=None, xi0=None, inertia=None, gains=None, t_final=None, mode="continuous",
+def make_setup(design, x0=None, xi0=None, plant_params=None, gains=None, t_final=None, mode="continuous",
                dt=1e-3) -> Setup:
-    """A validated simulation setup; defaults from the design (and the default inertia)."""
+    """A validated simulation setup; defaults from the design and its plant (its values or defaults)."""
     if mode not in MODES:
         raise RbsteerError(f"unknown mode {mode!r} (choose from {', '.join(MODES)})")
-    inertia = tuple(validate_inertia(*(inertia or design.plant.inertia or DEFAULT_INERTIA)))
+    pl = design.plant
+    plant_params = tuple(pl.check(plant_params if plant_params is not None else pl.numeric_values))
     t_final = design.t_final if t_final is None else t_final
     if not (math.isfinite(t_final) and t_final > 0):
         raise RbsteerError(f"--t-final must be > 0 s, got {t_final}")
@@ -137,29 +142,33 @@ def make_setup(design, x0=None, xi0=None, inertia=None, gains=None, t_final=None
     if mode == "sampled" and dt > t_final:
         raise RbsteerError(f"--dt {dt} s is longer than --t-final {t_final} s")
     x0 = tuple(x0) if x0 is not None else tuple(design.x0)
+    if len(x0) != pl.nx:
+        raise RbsteerError(f"--x0 needs {pl.nx} values ({', '.join(pl.state_names)})")
     xi0 = tuple(xi0) if xi0 is not None else tuple(design.xi0)
     if len(xi0) != len(design.xi_names):
         raise RbsteerError(f"--xi0 needs {len(design.xi_names)} values ({', '.join(design.xi_names) or 'none'})")
-    setup = Setup(design, x0, xi0, inertia, dict(gains if gains is not None else design.default_gains),
+    setup = Setup(design, x0, xi0, plant_params, dict(gains if gains is not None else design.default_gains),
                   float(t_final), mode, float(dt))
     _check_domain(setup)
     return setup
 
 
 def _check_domain(setup: Setup) -> None:
-    """Refuse a body where the design's law is undefined (its V-dot identity's conditions)."""
+    """Refuse plant parameters where the design's law is undefined (its V-dot identity's conditions)."""
     cl = closed_loop(setup.design)
     values = {cl.s.params[n]: v for n, v in setup.params.items() if n in cl.s.params}
     for cond in identity(cl).conditions:
         if cond.xreplace(values) == 0:
-            raise DesignError(f"design {setup.design.name} needs {cond} != 0, and this body "
-                              f"(inertia {setup.inertia}) makes it 0")
+            raise DesignError(f"design {setup.design.name} needs {cond} != 0, and these plant parameters "
+                              f"({', '.join(f'{n} = {v:g}' for n, v in zip(setup.design.plant.param_names, setup.plant_params))}) "
+                              "make it 0")
 
 
 def _signals(setup: Setup) -> ca.Function:
     d = setup.design
-    x, xi = ca.SX.sym("x", 3), ca.SX.sym("xi", len(d.xi_names))
-    xs, xis = [x[i] for i in range(3)], [xi[i] for i in range(xi.numel())]
+    nx = d.plant.nx
+    x, xi = ca.SX.sym("x", nx), ca.SX.sym("xi", len(d.xi_names))
+    xs, xis = [x[i] for i in range(nx)], [xi[i] for i in range(xi.numel())]
     p = setup.params
     e = list(d.errors(xs, xis, p))
     V = d.V(e, p)
@@ -167,24 +176,36 @@ def _signals(setup: Setup) -> ca.Function:
     return ca.Function("signals", [x, xi], [ca.vertcat(*e), V, ca.vertcat(*tau)])
 
 
+def _units(d) -> dict:
+    pl = d.plant
+    out = {s.name: s.unit for s in pl.states}
+    out.update({i.name: i.unit for i in pl.inputs})
+    out.update({n: d.unit(n) for n in d.xi_names})
+    out.update({f"e:{n}": d.unit(n) for n in d.error_names})
+    out["V"] = d.unit("V")
+    return out
+
+
 def _finish(setup: Setup, t, X, XI) -> Trajectory:
     d = setup.design
+    pl = d.plant
     n = len(t)
     sig = _signals(setup).map(n)
     E, V, TAU = sig(X.T, XI.T if XI.size else np.zeros((0, n)))
     return Trajectory(d.name, setup.mode, np.asarray(t), X, XI.reshape(n, len(d.xi_names)), E.full().T,
-                      V.full().ravel(), TAU.full().T, tuple(d.xi_names), tuple(d.error_names),
-                      {n_: d.unit(n_) for n_ in d.xi_names + d.error_names})
+                      V.full().ravel(), TAU.full().T, tuple(d.xi_names), tuple(d.error_names), _units(d),
+                      pl.state_names, pl.input_names, pl.state_quantity, pl.input_quantity)
 
 
 def _continuous(setup: Setup) -> Trajectory:
     d = setup.design
-    nxi = len(d.xi_names)
-    S = ca.SX.sym("s", 3 + nxi)
-    x, xi = [S[i] for i in range(3)], [S[3 + i] for i in range(nxi)]
+    pl = d.plant
+    nx, nxi = pl.nx, len(d.xi_names)
+    S = ca.SX.sym("s", nx + nxi)
+    x, xi = [S[i] for i in range(nx)], [S[nx + i] for i in range(nxi)]
     _, tau = control_tau(d, x, xi, setup.pvec)
-    j = setup.inertia
-    xdot = dynamics(x, (tau[0] / j[0], tau[1] / j[1]), coupling(*j))
+    base = dict(zip(pl.param_names, setup.plant_params))
+    xdot = pl.dynamics(x, pl.normalised(tau, base), pl.evaluate(base))
     ode = ca.vertcat(*xdot, *update(d, x, xi, setup.pvec))
     grid = np.linspace(0.0, setup.t_final, MAX_ROWS)
     F = ca.integrator("closed_loop", "cvodes", {"x": S, "ode": ode}, 0.0, list(grid[1:]), CVODES_OPTIONS)
@@ -194,7 +215,7 @@ def _continuous(setup: Setup) -> Trajectory:
     except RuntimeError as exc:
         raise RbsteerError(f"CVODES failed on this run: {str(exc).splitlines()[-1]}") from None
     states = np.vstack([s0, out.T])
-    return _finish(setup, grid, states[:, :3], states[:, 3:])
+    return _finish(setup, grid, states[:, :nx], states[:, nx:])
 
 
 def _sampled(setup: Setup) -> Trajectory:
@@ -204,7 +225,7 @@ def _sampled(setup: Setup) -> Trajectory:
     n = steps
     X, XI, _ = acc(np.array(setup.x0, float), np.array(setup.xi0, float),
                    np.tile(np.array(setup.pvec, float)[:, None], (1, n)),
-                   np.tile(np.array(setup.inertia, float)[:, None], (1, n)), np.full((1, n), setup.dt))
+                   np.tile(np.array(setup.plant_params, float)[:, None], (1, n)), np.full((1, n), setup.dt))
     xs = np.hstack([np.array(setup.x0, float)[:, None], X.full()]).T
     xis = np.hstack([np.array(setup.xi0, float)[:, None], XI.full()]).T if low.nxi else np.zeros((n + 1, 0))
     stride = max(1, int(math.ceil((n + 1) / MAX_ROWS)))

@@ -40,8 +40,8 @@ class SweepReport:
     t_final: float
     dt: float
     tol: float
-    final_x12: dict  # quantile -> |(x1, x2)| at t_final
-    final_x3: dict  # quantile -> |x3| at t_final
+    final_norm: dict  # quantile -> |x| at t_final
+    final_states: dict  # state name -> {quantile -> |x_i| at t_final}
     fraction_converged: float  # |x(t_final)| < tol
     fraction_v_nonincreasing: float
     worst: dict  # the run ending farthest from the origin
@@ -53,24 +53,25 @@ class SweepReport:
         return d
 
 
-def initial_states(n: int, radius: float, seed: int) -> np.ndarray:
-    """n points uniform in the ball |x| <= radius (seeded, reproducible)."""
+def initial_states(n: int, radius: float, seed: int, dim: int = 3) -> np.ndarray:
+    """n points uniform in the ball |x| <= radius in R^dim (seeded, reproducible)."""
     rng = np.random.default_rng(seed)
-    v = rng.normal(size=(n, 3))
+    v = rng.normal(size=(n, dim))
     v /= np.linalg.norm(v, axis=1, keepdims=True)
-    return v * radius * rng.uniform(size=(n, 1)) ** (1 / 3)
+    return v * radius * rng.uniform(size=(n, 1)) ** (1 / dim)
 
 
 def _fold(setup, steps: int) -> ca.Function:
     low = lower(setup.design)
     samp = sample_function(low)
     d = setup.design
-    x, xi = ca.SX.sym("x", 3), ca.SX.sym("xi", low.nxi)
+    nx = d.plant.nx
+    x, xi = ca.SX.sym("x", nx), ca.SX.sym("xi", low.nxi)
     V_prev, worst_inc = ca.SX.sym("V"), ca.SX.sym("inc")
-    p, j, dt = ca.SX.sym("p", low.np), ca.SX.sym("j", 3), ca.SX.sym("dt")
+    p, j, dt = ca.SX.sym("p", low.np), ca.SX.sym("pp", len(d.plant.params)), ca.SX.sym("dt")
     x_next, xi_next, _ = samp(x, xi, p, j, dt)
     params = setup.params
-    e = d.errors([x_next[i] for i in range(3)], [xi_next[i] for i in range(low.nxi)], params)
+    e = d.errors([x_next[i] for i in range(nx)], [xi_next[i] for i in range(low.nxi)], params)
     V_next = d.V(list(e), params)
     inc = (V_next - V_prev) / ca.fmax(1, V_prev)
     z = ca.vertcat(x, xi, V_prev, worst_inc)
@@ -94,7 +95,8 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
         raise RbsteerError(f"--radius must be > 0, got {radius}")
     setup = make_setup(design, t_final=t_final, mode="sampled", dt=dt)
     steps = int(round(setup.t_final / dt))
-    x0s = initial_states(samples, radius, seed)
+    nx = design.plant.nx
+    x0s = initial_states(samples, radius, seed, nx)
     threads = threads or os.cpu_count() or 1
     fold = _fold(setup, steps)
     nxi = len(design.xi_names)
@@ -110,7 +112,7 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
         if n not in mapped:
             mapped[n] = fold.map(n, "thread", threads)
         P = np.tile(np.array(setup.pvec, float)[:, None], (1, n))
-        J = np.tile(np.array(setup.inertia, float)[:, None], (1, n))
+        J = np.tile(np.array(setup.plant_params, float)[:, None], (1, n))
         out.append(mapped[n](block.T, P, J, np.full((1, n), dt)).full().T)
         if progress:
             _progress(start + n, samples, time.perf_counter() - t0)
@@ -118,16 +120,19 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
         sys.stderr.write("\n")
     seconds = time.perf_counter() - t0
     Z = np.vstack(out)
-    xf = Z[:, :3]
-    x12, x3 = np.linalg.norm(xf[:, :2], axis=1), np.abs(xf[:, 2])
+    xf = Z[:, :nx]
     dist = np.linalg.norm(xf, axis=1)
     w = int(np.argmax(dist))
+
+    def quantiles(v):
+        return {str(q): float(np.quantile(v, q)) for q in QUANTILES}
+
     return SweepReport(
         design.name, samples, radius, seed, setup.t_final, dt, tol,
-        {str(q): float(np.quantile(x12, q)) for q in QUANTILES},
-        {str(q): float(np.quantile(x3, q)) for q in QUANTILES},
+        quantiles(dist),
+        {n: quantiles(np.abs(xf[:, i])) for i, n in enumerate(design.plant.state_names)},
         float(np.mean(dist < tol)),
-        float(np.mean(Z[:, 3 + nxi + 1] <= V_INCREASE_TOL)),
+        float(np.mean(Z[:, nx + nxi + 1] <= V_INCREASE_TOL)),
         {"x0": [float(v) for v in x0s[w]], "x_final": [float(v) for v in xf[w]], "norm_final": float(dist[w])},
         seconds)
 

@@ -10,7 +10,7 @@ import casadi as ca
 import jinja2
 import pytest
 
-from codegen.context import spec_hash
+from codegen.context import design_ledger, spec_hash
 from codegen.generate import generate
 from codegen.lowering import lower
 from codegen.render import environment
@@ -56,14 +56,27 @@ def test_a_design_whose_requirement_fails_is_not_generated(tmp_path, flipped):
     assert not (tmp_path / "out").exists()
 
 
+def _header_verdicts(header: str) -> dict:
+    """claim id -> verdict word, from the claim lines of a generated header."""
+    pattern = re.compile(r"^ \*     ([\w-]+)( \[requirement\])?: (holds-if|holds|fails|undecided)\b", re.M)
+    return {m.group(1): m.group(3) for m in pattern.finditer(header)}
+
+
 def test_headers_trace_back_to_the_proof():
     for d in ALL:
         low = lower(d)
         header = (COMMITTED / f"{low.prefix}.h").read_text()
         assert f"design:        {d.name}" in header
         assert f"sha256 {spec_hash(low)}" in header
-        assert "vdot: holds" in header
         assert f"CasADi {ca.__version__}" in header
+        # every claim of the design, with the ledger's verdict word for word (holds is not holds-if)
+        ledger = {c.id: c.verdict for c in design_ledger(d)}
+        assert _header_verdicts(header) == ledger
+        assert f"`rbsteer verify --design {d.name}`" in header
+    known = _header_verdicts((COMMITTED / "rbs_paper_known.h").read_text())
+    assert known["convergence"] == "fails" and known["v-positive"] == "fails" and known["vdot"] == "holds"
+    smooth = _header_verdicts((COMMITTED / "rbs_smooth_steering.h").read_text())
+    assert smooth["vdot"] == "holds-if"
     for path in COMMITTED.iterdir():
         if path.suffix in (".c", ".h"):
             text = path.read_text()

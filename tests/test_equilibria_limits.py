@@ -9,7 +9,7 @@ import sympy as sp
 from design.checks.equilibria import equilibria, invariant_subset, solve_set
 from design.checks.limits import linear_error_dynamics, lyapunov_equation, state_limits
 from design.library import builtin
-from design.plant import coupling
+from design.rigid_body import coupling
 from design.spec import Params
 from design.symbolic import closed_loop
 
@@ -86,11 +86,13 @@ def test_known_x3_limit_matches_a_cvodes_simulation():
 
 def test_holdable_set_on_the_rigid_body_and_on_a_fully_actuated_one():
     from design.checks.setpoints import holdable_set
-    from design.plantcheck import generators
+    from design.plantcheck import generators, plant_symbols
+    from design.rigid_body import rigid_body
 
-    x = sp.symbols("x1 x2 x3", real=True)
+    body = rigid_body()
+    x, p = plant_symbols(body)
     J = sp.symbols("J23 J31 J12", real=True)
-    gen = generators(x, J)
+    gen = generators(body, x, p)
     hold = holdable_set(gen["f"], [gen["g1"], gen["g2"]], x)
     assert hold.conditions == [J[2] * x[0] * x[1]]
     full = holdable_set(gen["f"], [gen["g1"], gen["g2"], sp.Matrix([0, 0, 1])], x)

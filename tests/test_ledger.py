@@ -13,9 +13,8 @@ Reasons (independent of the code's output):
 import pytest
 
 from design.claim import VERDICTS
-from design.ledger import verify
+from design.verify import explanations, verify
 from design.library import BUILTIN, builtin
-from design.paper.notes import EXPLANATIONS
 
 EXPECTED = {
     ("paper", "eq1-g2"): "fails",
@@ -62,7 +61,7 @@ def test_every_verdict_pinned(ledger):
 
 
 def test_every_pinned_claim_is_explained(ledger):
-    assert {c.id for c in ledger} <= set(EXPLANATIONS)
+    assert {c.id for c in ledger} <= set(explanations())
 
 
 def test_records_are_complete(ledger):

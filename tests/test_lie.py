@@ -4,10 +4,19 @@ import sympy as sp
 
 from design import RigidBody
 from design.checks.lie import bad_brackets, bracket_search, larc, lie_bracket
-from design.plantcheck import generators, plant_larc, plant_symbols
+from design.plantcheck import generators as plant_generators
+from design.plantcheck import plant_larc, plant_symbols
 
 x = sp.symbols("x1 x2 x3", real=True)
 J = sp.symbols("J23 J31 J12", real=True)
+
+
+def generators(x, J):
+    """The free rigid body's fields with couplings J (symbols or numbers)."""
+    body = RigidBody()
+    xs, p = plant_symbols(body)
+    gen = plant_generators(body, xs, dict(p, J23=J[0], J31=J[1], J12=J[2]))
+    return {k: v.xreplace(dict(zip(xs, x))) for k, v in gen.items()}
 
 
 def test_bracket_convention_on_a_hand_computed_pair():
@@ -47,8 +56,8 @@ def test_symmetric_body_fails_larc_everywhere():
     body = RigidBody((900, 900, 600))
     res = plant_larc(body)
     assert res.holds is False
-    xs, Js = plant_symbols(body)
-    assert Js[2] == 0
+    xs, p = plant_symbols(body)
+    assert p["J12"] == 0
 
 
 def test_asymmetric_numeric_body_holds():

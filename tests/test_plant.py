@@ -5,7 +5,7 @@ import math
 import pytest
 
 from design import InertiaError, RigidBody
-from design.plant import coupling, dynamics, torques, validate_inertia
+from design.rigid_body import coupling, dynamics, torques, validate_inertia
 
 
 def test_default_body_couplings():
@@ -31,7 +31,7 @@ def test_unphysical_inertia_is_refused_with_the_condition_named(inertia, match):
 
 def test_symmetric_body_is_legal():
     body = RigidBody((900, 900, 600))
-    assert coupling(*body.inertia)[2] == 0
+    assert coupling(*body.values)[2] == 0
 
 
 def test_flat_plate_limit_is_legal():

@@ -104,7 +104,8 @@ def test_sweep_is_reproducible_and_reports_the_findings():
     assert a == b and a != c
     assert a["fraction_converged"] == 0.0  # x3 stays put
     assert a["fraction_v_nonincreasing"] == 1.0
-    assert a["final_x12"]["1.0"] < 1e-2 and a["final_x3"]["0.5"] > 0.05
+    final = a["final_states"]
+    assert final["x1"]["1.0"] < 1e-2 and final["x2"]["1.0"] < 1e-2 and final["x3"]["0.5"] > 0.05
 
 
 def test_sweep_json_is_quiet(capsys):

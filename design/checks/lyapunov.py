@@ -19,6 +19,7 @@ class Identity:
     holds: bool
     residual: sp.Expr  # expanded numerator of lhs - rhs
     conditions: list = field(default_factory=list)  # denominators that must be != 0
+    via: str = ""  # how it was decided when the free symbols alone did not (the definitions used)
 
 
 def _denominator_factors(*exprs) -> list:
@@ -26,7 +27,8 @@ def _denominator_factors(*exprs) -> list:
     for e in exprs:
         den = sp.fraction(sp.together(e))[1]
         if den.free_symbols:
-            out += [f for f, _ in sp.factor_list(den)[1] if f not in out]
+            # a factor nonzero by its symbols' assumptions (an inertia j1 > 0) is no condition
+            out += [f for f, _ in sp.factor_list(den)[1] if f not in out and f.is_nonzero is not True]
     return out
 
 
@@ -44,8 +46,23 @@ def rational_identity(lhs, rhs) -> Identity:
 
 @cache
 def identity(cl) -> Identity:
-    """The claimed V-dot of a design against V-dot computed from its closed loop."""
-    return rational_identity(cl.vdot, cl.vdot_claimed_e.xreplace(cl.error_subs))
+    """The claimed V-dot of a design against V-dot computed from its closed loop.
+
+    On a free plant the derived quantities (J23, J31, J12) are first independent
+    symbols; if the identity needs what ties them to the parameters (for the rigid
+    body J23 + J31 + J12 + J23 J31 J12 = 0), it is decided again with their
+    definitions substituted, and holds for every body when that residual vanishes.
+    """
+    claimed = cl.vdot_claimed_e.xreplace(cl.error_subs)
+    res = rational_identity(cl.vdot, claimed)
+    defs = cl.s.definitions
+    if res.holds or not defs or not (res.residual.free_symbols & set(defs)):
+        return res
+    again = rational_identity(cl.vdot.xreplace(defs), claimed.xreplace(defs))
+    if not again.holds:
+        return res
+    used = ", ".join(f"{k} = {sp.sstr(v)}" for k, v in defs.items() if k in res.residual.free_symbols)
+    return Identity(True, again.residual, again.conditions, via=f"with the definitions {used} substituted")
 
 
 @dataclass

@@ -12,10 +12,12 @@ from ..checks.limits import linear_error_dynamics, state_limits
 from ..checks.lyapunov import rational_identity
 from ..checks.setpoints import holdable_set, translated_drift
 from ..claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
-from ..ledger import convergence_claim, fmt, larc_claim, vdot_claim
-from ..plant import DEFAULT_INERTIA, RigidBody, coupling
+from ..ledger import convergence_claim, larc_claim, vdot_claim
+from ..plant import exact
 from ..plantcheck import generators, plant_bad_brackets, plant_symbols
-from ..symbolic import closed_loop, exact
+from ..rigid_body import COUPLING_NAMES, DEFAULT_INERTIA, coupling, rigid_body
+from ..symbolic import closed_loop
+from ..text import fmt
 from .printed import BRACKETS, CLOSED_LOOPS, G2_EQ1, G2_EQ2, STATEMENTS, STEPS
 
 __all__ = ["namespace", "paper_claims", "plant_claims"]
@@ -32,9 +34,10 @@ def _claim(design, cid, verdict, evidence, condition="", math=()):
 
 def plant_claims() -> list[Claim]:
     """Claims of sections 2-3 of the paper, about the plant: eq1-g2, P1, brackets, P2, setpoint-wlog."""
-    body = RigidBody()
-    x, J = plant_symbols(body)
-    gen = generators(x, J)
+    body = rigid_body()
+    x, p = plant_symbols(body)
+    J = tuple(p[n] for n in COUPLING_NAMES)
+    gen = generators(body, x, p)
     f, g1, g2 = gen["f"], gen["g1"], gen["g2"]
     out = []
     out.append(_claim(

@@ -1,4 +1,6 @@
-"""Plain-words explanations of the verdicts, printed under each claim in the Markdown report.
+"""Plain-words explanations of the paper's verdicts, printed under each claim in the Markdown report.
+
+A design's own claims carry their explanation in the claim registry (`design.ledger.CLAIMS`).
 
 These explain what the checks compute; they decide nothing. The tests pin the
 verdicts they explain (tests/test_ledger.py), so a changed verdict fails a test
@@ -42,10 +44,4 @@ EXPLANATIONS = {
     "adaptive-closed-loop": "Eq. (22) is exactly the closed loop in the error variables.",
     "adaptive-convergence": "The same equilibrium line as the known case (with any estimates), so x = 0 is "
                             "not attractive.",
-    "vdot": "The design's claimed V-dot is an exact identity of its closed loop (its requirement).",
-    "v-positive": "Positive definite in the state only when the error coordinates are a change of coordinates "
-                  "of the whole state; the paper's designs have one error coordinate too few.",
-    "convergence": "Decided by Lyapunov's theorem where V and V-dot are definite in the state, and refuted "
-                   "by equilibria with x != 0 where they are not.",
-    "larc": "The design's plant, checked like P2.",
 }

@@ -93,18 +93,26 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
         las = "; ".join(branch_text(b, cl.s.state) for b in inv.branches)
     else:
         las = "not computed (V-dot not sign-definite)"
-    if off:
-        ev = (f"closed-loop equilibria: {eq_text}. Equilibria with x != 0 exist, arbitrarily close to "
-              f"the origin, so x = 0 is not attractive. LaSalle: the largest invariant set in "
-              f"{{V-dot = 0}} is {las}.")
-        return Claim(d.name, cid, eq, statement, FAILS, "", ev)
     ok_v = pos.sign is not None and not pos.missing and em.global_diffeo
     ok_dot = cls.sign is not None and not cls.missing and em.global_diffeo
-    conds = pos.conditions + cls.conditions + [f"{fmt(c)} != 0" for c in identity(cl).conditions]
-    if ok_v and ok_dot and identity(cl).holds:
+    ident = identity(cl)
+    conds = pos.conditions + cls.conditions + [f"{fmt(c)} != 0" for c in ident.conditions]
+    if ok_v and ok_dot and ident.holds:
+        at_zero = [b for b in eqs if not nonzero_x(b, cl.s.x)]
+        only = "; ".join(branch_text(b, cl.s.state) for b in at_zero) or "the origin"
+        extra = (f" The solve over free symbols also returns {len(off)} branch(es) with x != 0; V-dot < 0 away "
+                 "from the origin rules them out, so none is real for a valid plant." if off else "")
         ev = (f"V positive definite and radially unbounded in the state, V-dot = {fmt(cl.vdot_claimed_e)} "
-              f"negative definite: global asymptotic stability (Lyapunov). Only equilibrium: {eq_text}.")
+              f"negative definite: global asymptotic stability (Lyapunov). Only equilibrium: {only}.{extra}")
         return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds), ev)
+    if off:
+        near = any(set(cl.s.state) - set(b) and all(sp.sympify(b.get(v, v)).xreplace(
+            {w: 0 for w in cl.s.state}) == 0 for v in cl.s.x) for b in off)
+        where = (", arbitrarily close to the origin, so x = 0 is not even locally attractive" if near else
+                 ", so x = 0 is not globally attractive")
+        ev = (f"closed-loop equilibria: {eq_text}. Equilibria with x != 0 exist{where}. LaSalle: the largest "
+              f"invariant set in {{V-dot = 0}} is {las}.")
+        return Claim(d.name, cid, eq, statement, FAILS, "", ev)
     return Claim(d.name, cid, eq, statement, UNDECIDED, "",
                  f"equilibria: {eq_text}; LaSalle set: {las}; boundedness not established.")
 

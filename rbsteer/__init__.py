@@ -1,3 +1,10 @@
 """rbsteer: from a rigid-body steering paper to verified embedded C."""
 
-__version__ = "0.1.0"
+from importlib.metadata import PackageNotFoundError, version
+
+__all__ = ["__version__"]
+
+try:
+    __version__ = version("rbsteer")  # the one source: pyproject.toml, through the installed metadata
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
-__all__ = ["main", "build_parser"]
+from rbsteer import __version__
+
+__all__ = ["main", "build_parser", "parse_args"]
 
 DEFAULT_OUT = "generated_c"
+#: bench.c keeps at most this many timing runs
+MAX_BENCH_RUNS = 64
 
 
 def _designs(args):
@@ -35,8 +40,15 @@ def _verify(args) -> int:
 
 def _generate(args) -> int:
     from codegen.generate import check, generate
+    from design.library import BUILTIN
 
     designs = _designs(args)
+    if args.out is None:
+        user = [d.name for d in designs if d.name not in BUILTIN]
+        if user:
+            return _fail(f"design {user[0]} is from a file: pass --out DIR ({DEFAULT_OUT}/ holds the committed C "
+                         "of the built-in designs only)")
+        args.out = DEFAULT_OUT
     if args.check:
         res = check(designs, args.out, args.method)
         for label, names in (("differs", res.differ), ("missing", res.missing), ("stale", res.stale)):
@@ -149,6 +161,31 @@ def _fail(message: str) -> int:
     return 2
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line, like every other rbsteer error (no usage block)."""
+
+    def error(self, message):
+        # "argument --seed: --seed must be >= 0, got -1" -> "--seed must be >= 0, got -1"
+        sys.exit(_fail(re.sub(r"^argument (\S+): (?=\1 )", "", message)))
+
+
+def _int_arg(p, name: str, least: int, most: int | None = None, **kw):
+    """An integer option whose bounds are checked while parsing, so a bad value is a usage error."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be an integer, got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"{name} must be >= {least}, got {value}")
+        if most is not None and value > most:
+            raise argparse.ArgumentTypeError(f"{name} must be <= {most}, got {value}")
+        return value
+
+    p.add_argument(name, type=parse, **kw)
+
+
 def _design_arg(p):
     p.add_argument("--design", action="append", metavar="NAME_OR_FILE", default=[],
                    help="built-in design name or design file (repeatable; default: every built-in)")
@@ -167,10 +204,11 @@ def _method_arg(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="rbsteer",
         description="Verify a rigid-body steering design's claims, lower it to C, and check the C.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)  # subparsers are _Parser too: one-line errors
 
     v = sub.add_parser(
         "verify", help="check every claim of the designs (exit 0: requirements hold, 1: one fails, 2: bad input)",
@@ -187,7 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "is generated only if its V-dot requirement holds. Output is byte-identical run to run.")
     _design_arg(g)
     _method_arg(g)
-    g.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    g.add_argument("--out", metavar="DIR",
+                   help=f"output folder (default {DEFAULT_OUT}, for built-in designs only; a design file needs it)")
     g.add_argument("--check", action="store_true",
                    help="regenerate in a temporary folder; exit 1 listing the files that differ from DIR")
     g.set_defaults(run=_generate)
@@ -241,9 +280,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "the final |(x1, x2)| and |x3|, how many end near the origin, how many have V "
                     "non-increasing at every sample, and the worst run. Runs in parallel over the cores.")
     _run_args(w, "of the controller")
-    w.add_argument("--samples", type=int, default=100, metavar="N", help="number of runs (default 100)")
+    _int_arg(w, "--samples", 1, default=100, metavar="N", help="number of runs (default 100)")
     w.add_argument("--radius", type=float, default=0.5, metavar="R", help="ball radius [rad/s] (default 0.5)")
-    w.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    _int_arg(w, "--seed", 0, default=0, metavar="S", help="random seed (default 0)")
     w.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
                    help="a run has converged when |x(T)| < TOL rad/s (default 1e-3)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
@@ -257,19 +296,63 @@ def build_parser() -> argparse.ArgumentParser:
                     "hand-written reference; plus the toolchain's cold latency.")
     _design_arg(n)
     n.add_argument("--json", action="store_true", help="print the figures as JSON")
-    n.add_argument("--calls", type=int, default=1_000_000, metavar="N", help="calls per timing run (default 1e6)")
-    n.add_argument("--runs", type=int, default=5, metavar="R", help="timing runs, median reported (default 5)")
+    _int_arg(n, "--calls", 1, default=1_000_000, metavar="N", help="calls per timing run (default 1e6)")
+    _int_arg(n, "--runs", 1, MAX_BENCH_RUNS, default=5, metavar="R",
+             help=f"timing runs, median reported (default 5, at most {MAX_BENCH_RUNS})")
     n.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
-    n.add_argument("--latency-runs", type=int, default=3, metavar="N",
-                   help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
+    _int_arg(n, "--latency-runs", 0, default=3, metavar="N",
+             help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
     n.set_defaults(run=_bench)
     return p
+
+
+def _options(parser) -> dict[str, bool]:
+    """Option string -> whether it takes a value, for ``parser``'s own options."""
+    # argparse has no public listing of a parser's actions; `_actions` has been stable since 3.2.
+    return {s: a.nargs != 0 for a in parser._actions for s in a.option_strings}
+
+
+def _attach_values(parser, argv: list[str]) -> list[str]:
+    """``--opt VALUE`` as ``--opt=VALUE`` for every option that takes a value.
+
+    argparse reads a VALUE that starts with ``-`` as an option (``--x0 -0.4,0.6,0.3``);
+    getopt_long, and users, read it as the value. A VALUE that is itself one of the
+    command's options is left alone, so ``--design --json`` still says --design lacks
+    its value. Abbreviations follow argparse's: a unique prefix of a long option.
+    """
+    commands = next((a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {})
+    opts, out, i = _options(parser), [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok == "--":
+            return out + argv[i:]
+        if tok.startswith("--") and tok not in opts and "=" not in tok and parser.allow_abbrev:
+            matches = [o for o in opts if o.startswith(tok)]
+            tok = matches[0] if len(matches) == 1 else tok
+        if opts.get(tok) and i + 1 < len(argv) and argv[i + 1] not in opts:
+            out.append(f"{tok}={argv[i + 1]}" if tok.startswith("--") else tok + argv[i + 1])
+            i += 2
+            continue
+        if tok in commands:
+            opts, commands = _options(commands[tok]), {}
+        out.append(argv[i])
+        i += 1
+    return out
+
+
+def parse_args(argv) -> argparse.Namespace:
+    """``argv`` parsed as users type it (see `_attach_values`); a usage error exits 2 with one line."""
+    parser = build_parser()
+    return parser.parse_args(_attach_values(parser, list(argv)))
 
 
 def main(argv=None) -> int:
     from design.errors import RbsteerError
 
-    args = build_parser().parse_args(argv)
+    try:
+        args = parse_args(sys.argv[1:] if argv is None else argv)
+    except SystemExit as exc:  # --help, --version (0) or a usage error (2), already printed
+        return exc.code
     if "real" in vars(args) and args.real is None:
         args.real = ["double"]
     try:

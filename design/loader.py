@@ -21,7 +21,8 @@ def load_design(name_or_file: str) -> Design:
     Raises
     ------
     DesignError
-        A missing file, a file that fails to run, defines no design, or defines a malformed one.
+        A missing file, a file that fails to run, defines no design, defines a malformed one,
+        or defines one named like a built-in design (up to '-' and '_', as in its C symbols).
     """
     if name_or_file in BUILTIN:
         return builtin(name_or_file)
@@ -53,6 +54,10 @@ def load_design(name_or_file: str) -> Design:
             raise DesignError(f"design file {path}: design() raised {type(exc).__name__}: {exc}") from None
     if not isinstance(value, Design):
         raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design")
+    clash = value.name.replace("_", "-")  # '-' and '_' give the same C symbols (rbs_paper_known)
+    if clash in BUILTIN:
+        raise DesignError(f"design file {path}: name {value.name!r} clashes with the built-in design "
+                          f"{clash}; give the design another name")
     return value
 
 

@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 
 import rbsteer
+from design.errors import DesignError
+from design.loader import load_design
 from rbsteer.cli import main, parse_args
 
 PK = ["--design", "paper-known"]
@@ -118,3 +120,15 @@ def test_generate_a_design_file_needs_out(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "mine" / "rbs_rate_damper.h").is_file()
     assert main(["generate", "--design", "paper-known"]) == 0  # built-ins alone keep the default
     assert (tmp_path / "generated_c" / "rbs_paper_known.h").is_file()
+
+
+@pytest.mark.parametrize("name", ["paper-known", "smooth_steering"])
+def test_a_design_file_named_like_a_builtin_is_refused(tmp_path, capsys, name):
+    text = Path(RATE_DAMPER).read_text().replace('name="rate-damper"', f'name="{name}"')
+    path = tmp_path / "impostor.py"
+    path.write_text(text)
+    builtin = name.replace("_", "-")
+    with pytest.raises(DesignError, match=f"name '{name}' clashes with the built-in design {builtin}"):
+        load_design(str(path))
+    assert main(["generate", "--design", str(path)]) == 2
+    assert f"clashes with the built-in design {builtin}" in one_line_error(capsys)

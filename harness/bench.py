@@ -3,8 +3,9 @@
 For each design and method (rk4, euler), one C program (harness/bench.c) holds
 (a) the generated API step, (b) the raw CasADi function beneath it, (c) SymPy's
 C code generator with CSE on the same laws (generated here, never committed) and
-(d) the hand-written reference (harness/reference.c), all compiled -O2 in
-separate translation units and called through one function pointer. Figures:
+(d) the hand-written reference (harness/reference.c, the built-in designs only;
+absent from the report for any other design), all compiled -O2 in separate
+translation units and called through one function pointer. Figures:
 
 - ns/call: median of RUNS runs of CALLS calls, inputs cycling over 256 sets;
 - instructions/call: valgrind callgrind, (Ir of 2N calls - Ir of N calls) / N;
@@ -65,6 +66,7 @@ class BenchResult:
     graph_ops: int
     check: str
     rows: list = field(default_factory=list)
+    absent: dict = field(default_factory=dict)  # impl -> why it has no row
 
 
 def op_count(f: ca.Function) -> int:
@@ -123,6 +125,23 @@ def _text_bytes(cc, objs, entry, work: Path) -> int | None:
     return size_of(keep, f"keep_{entry}") - size_of(base, "keep_nothing")
 
 
+def _has_reference(ref: str, hdir: Path) -> bool:
+    """Does harness/reference.h declare the hand-written step ``ref``? (It covers the built-ins only.)"""
+    return re.search(rf"\b{re.escape(ref)}\(", (hdir / "reference.h").read_text(encoding="utf-8")) is not None
+
+
+def _ref_stand_in(design, sym: str) -> str:
+    """REF_FN for a design reference.c does not cover: row (d) calls SymPy's C (row c), so bench.c
+    builds and its check passes; the row is then left out of the results.
+
+    SymPy's function has the reference's arguments when the design has a controller state,
+    and only (x, p, tau) when it has none.
+    """
+    if design.xi_names:
+        return f"-DREF_FN={sym}"
+    return f"-DREF_FN(x,xi,p,dt,tau,xn)=({sym}(x,p,tau),(void)(xi),(void)(dt),(void)(xn))"
+
+
 def _instructions(exe: Path, impl: str, calls: int) -> float | None:
     if shutil.which("valgrind") is None:
         return None
@@ -148,6 +167,7 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
     sym = sympy_c(design, method, prefix, work)
     ref = f"ref_{prefix}_step_{method}"
     hdir = Path(str(resources.files("harness")))
+    has_ref = _has_reference(ref, hdir)
     base = [*STD_FLAGS, "-O2", "-Wall", "-Wextra", f"-I{work}", f"-I{hdir}", "-ffunction-sections"]
     units = [(work / f"{prefix}.c", []), (work / f"{prefix}_casadi.c", list(CASADI_FLAGS)),
              (work / f"sympy_{prefix}.c", ["-Wno-unused-parameter"]), (hdir / "reference.c", [])]
@@ -158,7 +178,8 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
         objs.append(str(obj))
     exe = work / "bench"
     defs = [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
-            f'-DRBS_CASADI_HEADER="{prefix}_casadi.h"', f"-DSYMPY_FN={sym}", f"-DREF_FN={ref}"]
+            f'-DRBS_CASADI_HEADER="{prefix}_casadi.h"', f"-DSYMPY_FN={sym}",
+            f"-DREF_FN={ref}" if has_ref else _ref_stand_in(design, sym)]
     _cc(cc, [*base, *defs, str(hdir / "bench.c"), *objs, "-o", str(exe), "-lm"], "bench.c")
     chk = subprocess.run([str(exe), "check"], capture_output=True, text=True, check=False)
     if chk.returncode != 0:
@@ -169,8 +190,14 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
         parts = line.split()
         times[parts[1]] = ([float(v) for v in parts[2:-2]], float(parts[-1]))
     entries = {"a": f"{prefix}_step", "b": f"{prefix}_casadi_step", "c": sym, "d": ref}
-    result = BenchResult(design.name, method, op_count(low.step), chk.stdout.splitlines()[0])
+    check_line = chk.stdout.splitlines()[0]
+    result = BenchResult(design.name, method, op_count(low.step), check_line)
+    if not has_ref:
+        result.absent["d"] = f"harness/reference.c has no hand-written law for {design.name}"
+        result.check = re.sub(r", \(d\) worst \S+", "", check_line)  # (d) ran (c) again
     for impl, name in IMPLS.items():
+        if impl in result.absent:
+            continue
         result.rows.append(BenchRow(
             design.name, method, impl, name, times[impl][1], times[impl][0],
             _instructions(exe, impl, callgrind_calls) if callgrind else None,
@@ -213,9 +240,12 @@ def format_report(results: list[BenchResult], lat: dict | None) -> str:
             size = row.text_bytes if row.text_bytes is not None else "-"
             lines.append(f"  ({row.impl}) {row.name:<24} {row.ns_median:9.1f} {instr:>11} {size:>8} "
                          f"{a.ns_median / row.ns_median:11.2f} {ri:>14}")
+        for impl, why in r.absent.items():
+            lines.append(f"  ({impl}) {IMPLS[impl]:<24} absent: {why}")
         best = min((row.instructions for row in r.rows[2:] if row.instructions), default=None)
         b = r.rows[1]
-        t1 = (f"(a) {a.instructions:.0f} vs best of (c), (d) {best:.0f} instructions: "
+        others = ", ".join(f"({row.impl})" for row in r.rows[2:])
+        t1 = (f"(a) {a.instructions:.0f} vs best of {others} {best:.0f} instructions: "
               f"{'met' if a.instructions <= best else f'missed by {100 * (a.instructions / best - 1):.0f}%'}"
               if best and a.instructions else "(a) instructions: not measured (no valgrind)")
         t2 = (f"(a)/(b) time {a.ns_median / b.ns_median:.2f}: "

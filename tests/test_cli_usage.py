@@ -1,5 +1,6 @@
 """The command line as users type it: values that start with '-', one-line usage errors, --version."""
 
+import json
 import subprocess
 import sys
 from importlib.metadata import version
@@ -10,6 +11,7 @@ import pytest
 import rbsteer
 from design.errors import DesignError
 from design.loader import load_design
+from harness.bench import bench_design
 from rbsteer.cli import main, parse_args
 
 PK = ["--design", "paper-known"]
@@ -132,3 +134,40 @@ def test_a_design_file_named_like_a_builtin_is_refused(tmp_path, capsys, name):
         load_design(str(path))
     assert main(["generate", "--design", str(path)]) == 2
     assert f"clashes with the built-in design {builtin}" in one_line_error(capsys)
+
+
+FAST_BENCH = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0"]
+NO_REFERENCE = "harness/reference.c has no hand-written law for rate-damper"
+
+
+@pytest.mark.c
+def test_bench_a_design_file_without_reference(capsys):
+    assert main(["bench", "--design", RATE_DAMPER, *FAST_BENCH]) == 0
+    out = capsys.readouterr().out
+    for impl in ("(a) generated API step", "(b) raw CasADi call", "(c) SymPy codegen + CSE"):
+        assert out.count(impl) == 2  # rk4 and euler
+    assert out.count(f"(d) hand-written reference   absent: {NO_REFERENCE}") == 2
+    assert "(d) worst" not in out  # the check line names only the rows that ran
+    assert main(["bench", "--design", RATE_DAMPER, *FAST_BENCH, "--json"]) == 0
+    results = json.loads(capsys.readouterr().out)["results"]
+    assert [r["method"] for r in results] == ["rk4", "euler"]
+    for r in results:
+        assert [row["impl"] for row in r["rows"]] == ["a", "b", "c"]
+        assert r["absent"] == {"d": NO_REFERENCE}
+
+
+@pytest.mark.c
+def test_bench_stand_in_for_a_design_with_controller_state(tmp_path):
+    """With a controller state, SymPy's function has the reference's signature (the other branch)."""
+    path = tmp_path / "integrator.py"
+    path.write_text(Path(RATE_DAMPER).read_text().replace('name="rate-damper"', 'name="damper-integrator"')
+                    .replace("xi_names=(),\n    xi0=(),", 'xi_names=("s",),\n    xi0=(0.1,),')
+                    .replace("update=lambda x, xi, p: (),", "update=lambda x, xi, p: (-xi[0],),")
+                    .replace('error_names=("x1", "x2"),', 'error_names=("x1", "x2", "s"),')
+                    .replace("return (x[0], x[1])", "return (x[0], x[1], xi[0])")
+                    .replace('"(x1**2 + x2**2)/2"', '"(x1**2 + x2**2 + s**2)/2"')
+                    .replace('"-c*x1**2 - c*x2**2"', '"-c*x1**2 - c*x2**2 - s**2"'))
+    res = bench_design(load_design(str(path)), "euler", tmp_path / "work", calls=1000, runs=1, callgrind=False)
+    assert [row.impl for row in res.rows] == ["a", "b", "c"]
+    assert res.absent == {"d": "harness/reference.c has no hand-written law for damper-integrator"}
+    assert "(c) worst" in res.check and "(d)" not in res.check

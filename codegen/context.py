@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import textwrap
+from functools import cache
 from importlib import metadata
 
 import casadi as ca
@@ -38,6 +39,7 @@ def spec_hash(low: Lowered) -> str:
     return h.hexdigest()
 
 
+@cache
 def design_ledger(design) -> list:
     """Every claim of ``design`` from the ledger: the paper's about it (a paper design) and its own.
 
@@ -160,8 +162,8 @@ def design_context(low: Lowered) -> dict:
         "assumption_lines": _assumptions(d, claims),
         "rules": [{"c": r.c_condition(index), "text": r.text() + (f" ({r.label})" if r.label else "")}
                   for r in d.rules],
-        "rule_lines": _wrap([f"Validity rules of the parameters (params_set and every call refuse values that "
-                             f"break one, with RBSTEER_ERR_PARAM): every value finite; "
+        "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
+                             "break one, with RBSTEER_ERR_PARAM): every value finite; "
                              + "; ".join(r.text() + (f" ({r.label})" if r.label else "") for r in d.rules)
                              + "."]) if d.rules else _wrap(["Validity rule of the parameters: every value finite."]),
         "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,

@@ -10,7 +10,7 @@ import sympy as sp
 from .claim import Claim
 from .text import plain
 
-__all__ = ["markdown", "summary", "table", "to_json"]
+__all__ = ["markdown", "summary", "table", "to_json", "verdict_line"]
 
 
 def table(claims: list[Claim], width: int = 100) -> str:
@@ -37,6 +37,15 @@ def summary(claims: list[Claim]) -> str:
     req = (f"requirements failing: {', '.join(failed)}" if failed else
            f"requirements held: {sum(c.requirement for c in claims)}")
     return f"{len(claims)} claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f"; {req}"
+
+
+def verdict_line(design: str, claims: list[Claim]) -> str:
+    """One line: each claim's verdict (the header of the generated C lists them in full), and the
+    claims the checks did not decide."""
+    parts = [f"{c.id} {c.verdict}" + (f" ({c.condition})" if c.condition else "") for c in claims]
+    open_ = [c.id for c in claims if c.verdict == "undecided"]
+    tail = f"; not decided: {', '.join(open_)}" if open_ else "; every claim decided"
+    return f"{design}: " + ", ".join(parts) + tail
 
 
 def to_json(claims: list[Claim]) -> str:

@@ -28,6 +28,8 @@
 #define CAT(a, b) CAT_(a, b)
 #define FN(name) CAT(RBS, name)
 #define M(name) CAT(RBS_UP, name)
+#define NX M(_NX)
+#define NU M(_NU)
 #define NXI M(_NXI)
 #define NP M(_NP)
 #define XS (NXI > 0 ? NXI : 1)
@@ -41,7 +43,7 @@ void SYMPY_FN(double *x, double *xi, double *p, double dt, double *tau, double *
 void SYMPY_FN(double *x, double *p, double *tau);
 #endif
 
-static double X[NSET][3], XI[NSET][XS], P[NP], DT = 1e-3;
+static double X[NSET][NX], XI[NSET][XS], P[NP], DT = 1e-3;
 static volatile double sink;
 static FN(_state) S;
 static FN(_params) PP;
@@ -57,7 +59,7 @@ static void fill(void)
     unsigned long seed = 2017;
     int k, i = 0;
     for (k = 0; k < NSET; ++k) {
-        for (i = 0; i < 3; ++i) X[k][i] = (0.05 + uniform(&seed)) * (uniform(&seed) < 0.5 ? -1 : 1);
+        for (i = 0; i < NX; ++i) X[k][i] = (0.05 + uniform(&seed)) * (uniform(&seed) < 0.5 ? -1 : 1);
         for (i = 0; i < XS; ++i) XI[k][i] = 0.2 * (uniform(&seed) - 0.5);
     }
     FN(_params_default)(&PP);
@@ -108,14 +110,13 @@ static void impl_d(int k, double *tau, double *xi_next)
 
 static const impl_fn IMPLS[4] = {impl_a, impl_b, impl_c, impl_d};
 
-static void outputs(int which, int k, double out[2 + XS])
+static void outputs(int which, int k, double out[NU + XS])
 {
-    double tau[2], xn[XS];
+    double tau[NU], xn[XS];
     memset(xn, 0, sizeof xn);
     IMPLS[which](k, tau, xn);
-    out[0] = tau[0];
-    out[1] = tau[1];
-    memcpy(out + 2, which == 0 ? S.xi : xn, NXI * sizeof(double));
+    memcpy(out, tau, sizeof tau);
+    memcpy(out + NU, which == 0 ? S.xi : xn, NXI * sizeof(double));
 }
 
 static int check(void)
@@ -127,13 +128,13 @@ static int check(void)
     double worst[4] = {0, 0, 0, 0};
     int k, i, which;
     for (k = 0; k < NSET; ++k) {
-        double ref[2 + XS], got[2 + XS];
+        double ref[NU + XS], got[NU + XS];
         outputs(1, k, ref);
         for (which = 0; which < 4; ++which) {
             int ok = 1;
             if (which == 1) continue;
             outputs(which, k, got);
-            for (i = 0; i < 2 + NXI; ++i) {
+            for (i = 0; i < NU + NXI; ++i) {
                 double err = fabs(got[i] - ref[i]) / fmax(1.0, fabs(ref[i]));
                 if (err > worst[which]) worst[which] = err;
                 if (!(err <= tol[which])) ok = 0;
@@ -156,7 +157,7 @@ static double now_ns(void)
 
 static void run(impl_fn f, long calls)
 {
-    double tau[2], xn[XS];
+    double tau[NU], xn[XS];
     long i;
     xn[0] = 0;
     for (i = 0; i < calls; ++i) {

@@ -76,12 +76,13 @@ def op_count(f: ca.Function) -> int:
 
 def sympy_c(design, method: str, prefix: str, out: Path) -> str:
     """Write SymPy's C (CSE on) of the design's step into ``out``; returns the function name."""
-    nxi, n_p = len(design.xi_names), 3 + len(design.gains)
-    X, P, DT = sp.MatrixSymbol("x", 3, 1), sp.MatrixSymbol("p", n_p, 1), sp.Symbol("dt")
+    nx, nu = design.plant.nx, design.plant.nu
+    nxi, n_p = len(design.xi_names), len(design.vector_names)
+    X, P, DT = sp.MatrixSymbol("x", nx, 1), sp.MatrixSymbol("p", n_p, 1), sp.Symbol("dt")
     XI = sp.MatrixSymbol("xi", max(nxi, 1), 1)
-    tau, xi_next = step(design, [X[i] for i in range(3)], [XI[i] for i in range(nxi)],
+    tau, xi_next = step(design, [X[i] for i in range(nx)], [XI[i] for i in range(nxi)],
                         [P[i] for i in range(n_p)], DT, method)
-    TAU = sp.MatrixSymbol("tau", 2, 1)
+    TAU = sp.MatrixSymbol("tau", nu, 1)
     name = f"sympy_{prefix}_step"
     eqs = [sp.Eq(TAU, sp.Matrix(tau))]
     args = (X, P, TAU)

@@ -22,8 +22,8 @@ def _designs(args):
 
 
 def _verify(args) -> int:
-    from design.verify import explanations, verify
     from design.report import markdown, table, to_json
+    from design.verify import explanations, verify
 
     claims = verify(_designs(args))
     if args.report:
@@ -55,6 +55,11 @@ def _generate(args) -> int:
         print(f"generate --check: {'up to date' if res.ok else 'out of date'} ({args.out})")
         return 0 if res.ok else 1
     files = generate(designs, args.out, args.method)
+    from codegen.context import design_ledger
+    from design.report import verdict_line
+
+    for d in designs:
+        print(verdict_line(d.name, design_ledger(d)))
     print(f"wrote {len(files)} files to {args.out}")
     return 0
 

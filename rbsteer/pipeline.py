@@ -9,9 +9,9 @@ from pathlib import Path
 from codegen.generate import generate
 from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.claim import FAILS
-from design.verify import verify
 from design.library import BUILTIN, builtin
 from design.paper.printed import STATEMENTS
+from design.verify import verify
 from harness.build import find_compiler
 from harness.run import run_harness
 

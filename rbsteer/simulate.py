@@ -157,11 +157,11 @@ def _check_domain(setup: Setup) -> None:
     """Refuse plant parameters where the design's law is undefined (its V-dot identity's conditions)."""
     cl = closed_loop(setup.design)
     values = {cl.s.params[n]: v for n, v in setup.params.items() if n in cl.s.params}
+    given = ", ".join(f"{n} = {v:g}" for n, v in zip(setup.design.plant.param_names, setup.plant_params))
     for cond in identity(cl).conditions:
         if cond.xreplace(values) == 0:
             raise DesignError(f"design {setup.design.name} needs {cond} != 0, and these plant parameters "
-                              f"({', '.join(f'{n} = {v:g}' for n, v in zip(setup.design.plant.param_names, setup.plant_params))}) "
-                              "make it 0")
+                              f"({given}) make it 0")
 
 
 def _signals(setup: Setup) -> ca.Function:

@@ -51,7 +51,7 @@ def test_negative_x0_runs(capsys):
     (["simulate", *PK, "--t-final", "-1"], "--t-final must be > 0 s, got -1.0"),
     (["simulate", *PK, "--dt", "-1", "--mode", "sampled"], "--dt must be > 0 s, got -1.0"),
     (["simulate", *PK, "--x0", "-0.4,0.6"], "--x0 needs 3 numbers, got 2 in '-0.4,0.6'"),
-    (["simulate", *PK, "--inertia", "-900,800,600"], "inertia j1 = -900.0 kg m^2 must be > 0"),
+    (["simulate", *PK, "--inertia", "-900,800,600"], "parameter j1 = -900.0 kg m^2 must be > 0"),
     (["sweep", *PK, "--radius", "-1"], "--radius must be > 0, got -1.0"),
     (["verify", "--design", "-missing.py"], "design file -missing.py does not exist"),
 ])

@@ -26,7 +26,8 @@ def test_builtin_design_passes_both_modes(name, real):
     assert vec.passed >= 3 * N_RANDOM and vec.failed == 0
     assert loop.passed == 20000 // 100 + 1 and loop.failed == 0
     assert api.passed > 0
-    assert "0 passed" not in vec.output
+    for mode in res.modes:  # the closing line is the harness's own count, and it failed nothing
+        assert mode.output.splitlines()[-1] == f"{mode.passed} passed, 0 failed"
 
 
 @pytest.mark.parametrize("real", ["double", "float"])
@@ -129,9 +130,9 @@ def test_missing_compiler_is_a_clear_error(monkeypatch, capsys):
 def test_build_is_the_main_job(tmp_path, capsys):
     assert main(["build", "--out", str(tmp_path / "gen")]) == 0
     out = capsys.readouterr().out
-    assert "requirements held 3/3" in out and "result:   ok" in out
+    assert f"requirements held {len(BUILTIN)}/{len(BUILTIN)}" in out and "result:   ok" in out
     assert "paper claims found false (7): eq1-g2, bracket-g5, setpoint-wlog" in out
-    assert out.count("harness:  ") == 3
+    assert out.count("harness:  ") == len(BUILTIN)
 
 
 @pytest.mark.parametrize("method", ["rk4", "euler"])

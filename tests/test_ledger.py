@@ -11,10 +11,11 @@ Reasons (independent of the code's output):
 """
 
 import pytest
+import sympy as sp
 
 from design.claim import VERDICTS
-from design.verify import explanations, verify
 from design.library import BUILTIN, builtin
+from design.verify import explanations, verify
 
 EXPECTED = {
     ("paper", "eq1-g2"): "fails",
@@ -72,13 +73,20 @@ def test_records_are_complete(ledger):
 
 def test_evidence_carries_the_findings(ledger):
     ev = {(c.design, c.id): c for c in ledger}
-    assert "J12*J31*x1**2 + J23*J31*x3**2" in ev["paper", "bracket-g5"].evidence
+    x1, x2, x3 = sp.symbols("x1 x2 x3", real=True)
+    J23, J31, J12 = sp.symbols("J23 J31 J12", real=True)
+    ((label, g5),) = ev["paper", "bracket-g5"].math  # compared as expressions, not as printed text
+    assert label == "[f, g4]"
+    assert (g5 - sp.Matrix([0, J31 * (J23 * x3**2 + J12 * x1**2), 0])).applyfunc(sp.expand).is_zero_matrix
     assert "[g1, g4] = [g2, g3]" in ev["paper", "bracket-g5"].evidence
     assert "det = 0 (never spans)" in ev["paper", "P2"].evidence
     assert ev["paper", "P2"].condition.startswith("J12 != 0")
-    steps = ev["paper-known", "known-vdot-steps"].evidence
-    assert "(10) V2-dot: residual -theta_tilde*(eta_dot - theta_tilde_dot)" in steps
-    assert steps.count("identity") == 5
+    steps = ev["paper-known", "known-vdot-steps"]
+    ((label, residual),) = steps.math  # only the step printed before (11) has a residual
+    assert label.startswith("(10)")
+    tt, eta_dot, tt_dot = (sp.Symbol(n, real=True) for n in ("theta_tilde", "eta_dot", "theta_tilde_dot"))
+    assert sp.expand(residual - (-tt * (eta_dot - tt_dot))) == 0
+    assert steps.evidence.count("identity") == 5
     conv = ev["paper-known", "known-convergence"].evidence
     assert "x3(inf) = 23/48" in conv
     assert "x3 = -eta" in ev["paper-adaptive", "adaptive-convergence"].evidence

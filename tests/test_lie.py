@@ -73,7 +73,8 @@ def test_bad_brackets_to_depth_three():
     assert all(vanishes for _, vanishes in bad)
     # A drift with a constant term: f itself is bad and does not vanish at 0.
     shifted = {"f": sp.Matrix([0, 0, 1]), "g1": sp.Matrix([1, 0, 0]), "g2": sp.Matrix([0, 1, 0])}
-    assert bad_brackets(shifted, x, 1) == [(bad_brackets(shifted, x, 1)[0][0], False)]
+    ((b, vanishes),) = bad_brackets(shifted, x, 1)
+    assert b.label == "f" and b.vector == sp.Matrix([0, 0, 1]) and vanishes is False
 
 
 def test_search_degrees_count_generators():

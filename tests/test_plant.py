@@ -42,3 +42,51 @@ def test_dynamics_and_torques_by_hand():
     x, u, J = (1.0, 2.0, 3.0), (0.5, -0.5), (0.1, 0.2, 0.3)
     assert dynamics(x, u, J) == pytest.approx((0.1 * 6 + 0.5, 0.2 * 3 - 0.5, 0.3 * 2))
     assert torques(u, (900, 800, 600)) == (450.0, -400.0)
+
+
+def test_a_rule_is_one_definition_for_python_c_and_text():
+    from design.rules import Rule
+
+    r = Rule(("j1", "j2"), ">=", ("j3",), "the triangle inequality")
+    assert r.text() == "j1 + j2 >= j3"
+    assert r.c_condition({"j1": 0, "j2": 1, "j3": 2}) == "v[0] + v[1] >= v[2]"
+    assert r.holds({"j1": 1.0, "j2": 2.0, "j3": 3.0}) and not r.holds({"j1": 1.0, "j2": 1.0, "j3": 3.0})
+    assert not r.holds({"j1": math.nan, "j2": 1.0, "j3": 1.0})  # NaN breaks every rule, as in C
+
+
+def _plant(**over):
+    from design import Input, Parameter, Plant, Signal, positive
+
+    kw = dict(name="p", description="d", states=(Signal("y", "m"),), inputs=(Input("F", "N", "u", "m/s^2", "m"),),
+              params=(Parameter("m", 1.0, "kg"),), drift=lambda x, p: (0,), input_fields=lambda x, p: ((1,),),
+              rules=(positive("m"),))
+    kw.update(over)
+    return Plant(**kw)
+
+
+@pytest.mark.parametrize("over, match", [
+    (dict(inputs=()), "needs at least one input"),
+    (dict(drift=lambda x, p: (0, 0)), "drift has 2 components for 1 states"),
+    (dict(input_fields=lambda x, p: ((1,), (1,))), "input_fields must give 1 columns"),
+    (dict(drift=lambda x, p: (p["q"],)), "unknown parameter 'q'"),
+    (dict(params=(__import__("design").Parameter("m", -1.0, "kg"),)), "default parameters are invalid"),
+    (dict(values=(0.0,)), r"m = 0.0 kg must be > 0"),
+    (dict(states=(__import__("design").Signal("m", "m"),)), "names used twice: m"),
+])
+def test_a_malformed_plant_is_refused_with_the_problem_named(over, match):
+    from design import DesignError
+
+    with pytest.raises(DesignError, match=match):
+        _plant(**over)
+
+
+def test_the_rigid_body_is_one_plant_value():
+    body = RigidBody()
+    assert (body.nx, body.nu, body.param_names, body.derived_names) == (3, 2, ("j1", "j2", "j3"),
+                                                                         ("J23", "J31", "J12"))
+    assert body == RigidBody() and body.is_symbolic
+    p = body.evaluate((900.0, 800.0, 600.0))
+    assert body.dynamics((1.0, 2.0, 3.0), (0.5, -0.5), p) == pytest.approx(
+        dynamics((1.0, 2.0, 3.0), (0.5, -0.5), coupling(900.0, 800.0, 600.0)))
+    assert body.physical((0.5, -0.5), p) == torques((0.5, -0.5), (900.0, 800.0, 600.0))
+    assert body.normalised(body.physical((0.5, -0.5), p), p) == pytest.approx((0.5, -0.5))

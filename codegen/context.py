@@ -18,7 +18,8 @@ from .api import RETURN_CODES
 from .lowering import Lowered, param_names
 from .toolchain import CASADI_FLAGS, CASADI_FLOAT_FLAGS, STD_FLAGS, WARN_FLAGS
 
-__all__ = ["RBSTEER_VERSION", "spec_hash", "design_ledger", "design_context", "global_context", "c_literal"]
+__all__ = ["RBSTEER_VERSION", "spec_hash", "comment_safe", "design_ledger", "design_context", "global_context",
+           "c_literal"]
 
 RBSTEER_VERSION = metadata.version("rbsteer")
 _WIDTH = 86
@@ -63,12 +64,12 @@ def _claim_lines(claims) -> list:
         cond = f" {c.condition}" if c.condition else ""
         req = " [requirement]" if c.requirement else ""
         text = f"{c.id}{req}: {c.verdict}{cond} -- {c.statement}"
-        lines += textwrap.wrap(text, _WIDTH - 4, subsequent_indent="    ", break_on_hyphens=False)
+        lines += textwrap.wrap(comment_safe(text), _WIDTH - 4, subsequent_indent="    ", break_on_hyphens=False)
     return lines
 
 
 def _wrap(paragraphs) -> list:
-    return [line for a in paragraphs for line in textwrap.wrap(a, _WIDTH, break_on_hyphens=False)]
+    return [line for a in paragraphs for line in textwrap.wrap(comment_safe(a), _WIDTH, break_on_hyphens=False)]
 
 
 def _plant_lines(d) -> list:
@@ -76,11 +77,13 @@ def _plant_lines(d) -> list:
     states = ", ".join(f"{s.name} [{s.unit}]" for s in pl.states)
     ins = ", ".join(f"{i.name} = {i.gain + ' ' if i.gain else ''}{i.command} [{i.unit}]" for i in pl.inputs)
     bounds = [f"|{i.name}| <= {i.bound:g} {i.unit}" for i in pl.inputs if i.bound is not None]
+    limits = (f" Actuator bounds of the plant: {', '.join(bounds)}; this controller does not saturate its "
+              "output, so the caller's actuator clips it." if bounds else "")
     paras = [f"Plant {pl.name}: {pl.description}.",
              f"State x = ({', '.join(pl.state_names)}), {pl.state_quantity}: {states}.",
              f"Inputs: {ins}; the law computes the normalised commands u = ({', '.join(pl.command_names)}) "
              f"[{', '.join(sorted({i.command_unit for i in pl.inputs}))}], and {', '.join(pl.input_names)} "
-             f"are what the actuators apply." + (f" Bounds: {', '.join(bounds)}." if bounds else "")]
+             f"are what the actuators apply.{limits}"]
     if pl.notes:
         paras.append(pl.notes)
     return _wrap(paras)
@@ -92,6 +95,8 @@ def _assumptions(d, claims) -> list:
     if d.law_params:
         out = [f"The law reads {', '.join(d.law_params)}, computed from params {', '.join(pl.param_names)}: "
                "they must be the plant's true parameters."]
+    elif not (d.xi_names and pl.params):
+        out = ["The law reads none of the plant's parameters."]
     else:
         out = ["Adaptive: the law reads none of the plant's parameters; it estimates what it needs."]
         if gains:
@@ -111,7 +116,7 @@ def _param_entries(d) -> list:
     out = []
     for i, name in enumerate(param_names(d)):
         rule = f", {signs[name]} 0" if name in signs else ""
-        out.append({"index": i, "name": name, "doc": docs[i], "unit": units[name],
+        out.append({"index": i, "name": name, "doc": comment_safe(docs[i]), "unit": comment_safe(units[name]),
                     "default": c_literal(values[i]), "rule": f", finite{rule}"})
     return out
 
@@ -133,10 +138,18 @@ def _function_entry(role, f: ca.Function, params, args, results):
     }
 
 
+def comment_safe(text: str) -> str:
+    """Free text (descriptions, docs, labels, statements) made safe inside a C block comment."""
+    return text.replace("*/", "* /").replace("/*", "/ *")
+
+
 def design_context(low: Lowered) -> dict:
     d = low.design
     pl = d.plant
     prefix = low.prefix
+    if low.np == 0:
+        raise DesignError(f"design {d.name!r} is not generated: it has no run-time parameters (its plant has none "
+                          "and it has no gains), and the C API's parameter struct needs at least one")
     claims = design_ledger(d)
     params = _param_entries(d)
     index = {q["name"]: q["index"] for q in params}
@@ -146,7 +159,7 @@ def design_context(low: Lowered) -> dict:
     cmd_units = sorted({i.command_unit for i in pl.inputs})
     return {
         "design": d.name,
-        "description": d.description,
+        "description": comment_safe(d.description),
         "prefix": prefix,
         "PREFIX": prefix.upper(),
         "guard": f"{prefix.upper()}_H",
@@ -160,22 +173,22 @@ def design_context(low: Lowered) -> dict:
         "claim_lines": _claim_lines(claims),
         "plant_lines": _plant_lines(d),
         "assumption_lines": _assumptions(d, claims),
-        "rules": [{"c": r.c_condition(index), "text": r.text() + (f" ({r.label})" if r.label else "")}
+        "rules": [{"c": r.c_condition(index), "text": comment_safe(r.text() + (f" ({r.label})" if r.label else ""))}
                   for r in d.rules],
         "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
                              "break one, with RBSTEER_ERR_PARAM): every value finite; "
                              + "; ".join(r.text() + (f" ({r.label})" if r.label else "") for r in d.rules)
                              + "."]) if d.rules else _wrap(["Validity rule of the parameters: every value finite."]),
         "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,
-        "x_doc": f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]",
-        "u_unit": ", ".join(cmd_units),
-        "tau_unit": ", ".join(in_units),
-        "tau_doc": f"{pl.input_quantity} {', '.join(pl.input_names)} [{', '.join(in_units)}]",
+        "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),
+        "u_unit": comment_safe(", ".join(cmd_units)),
+        "tau_unit": comment_safe(", ".join(in_units)),
+        "tau_doc": comment_safe(f"{pl.input_quantity} {', '.join(pl.input_names)} [{', '.join(in_units)}]"),
         "xi_storage": max(1, nxi),
         "xi_storage_doc": (f"xi holds the {nxi} controller states." if nxi else
                            "This design has no controller states; xi[0] is unused padding (C99 has no "
                            "empty arrays)."),
-        "xi": [{"index": i, "macro": n.upper(), "doc": doc, "init": c_literal(v)}
+        "xi": [{"index": i, "macro": n.upper(), "doc": comment_safe(doc), "init": c_literal(v)}
                for i, (n, doc, v) in enumerate(zip(d.xi_names, xi_doc, d.xi0))],
         "xi_init": [c_literal(v) for v in d.xi0] or ["0.0"],
         "xi_dot_null_doc": "may be NULL" if nxi == 0 else "must not be NULL",

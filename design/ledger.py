@@ -42,8 +42,9 @@ def vdot_claim(d, cl, eq="", statement=None, cid="vdot", requirement=True) -> Cl
                     f"({_names(cl.s.state)}) with symbolic parameters{via}. {kind}")
     else:
         verdict = FAILS
-        evidence = f"residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {kind}"
-    return Claim(d.name, cid, eq, statement, verdict, conds_text(res.conditions), evidence,
+        evidence = (f"{res.via}. {kind}" if res.via else
+                    f"residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {kind}")
+    return Claim(d.name, cid, eq, statement, verdict, conds_text(res.conditions) if res.holds else "", evidence,
                  math=[("\\dot V_{computed}", sp.factor(cl.vdot)), ("\\dot V_{claimed}", plain(cl.vdot_claimed_e)),
                        ("residual", res.residual)],
                  requirement=requirement)
@@ -61,6 +62,15 @@ def _vdot_kind(cl, cls) -> str:
     return f"The claimed V-dot is {in_e}{tail}{cond}."
 
 
+def _target_off_origin(cl, em) -> str:
+    """Where e = 0 puts the plant state, when that is not x = 0 (a set point); '' otherwise."""
+    if not em.global_diffeo:
+        return ""
+    at = {v: sp.simplify(em.inverse[v].xreplace({e: 0 for e in cl.s.e})) for v in cl.s.x if v in em.inverse}
+    off = {v: w for v, w in at.items() if w != 0}
+    return ", ".join(f"{v} = {fmt(w)}" for v, w in off.items())
+
+
 def v_positive_claim(d, cl) -> Claim:
     pos, em = positivity(cl)
     statement = f"V = {fmt(cl.V_e)} is positive definite and radially unbounded in the state"
@@ -69,6 +79,11 @@ def v_positive_claim(d, cl) -> Claim:
         return Claim(d.name, "v-positive", "", statement, UNDECIDED, "",
                      f"V not shown positive definite in ({_names(cl.s.e)}): {pos.method}")
     cond = " and ".join(pos.conditions)
+    off = _target_off_origin(cl, em)
+    if em.global_diffeo and off:
+        return Claim(d.name, "v-positive", "", statement, FAILS, cond,
+                     f"V is {pos.method} in ({_names(cl.s.e)}), but it vanishes at e = 0, where "
+                     f"{off}: positive definite about that point, not about x = 0.")
     if em.global_diffeo:
         return Claim(d.name, "v-positive", "", statement, HOLDS_IF if cond else HOLDS, cond,
                      f"V is {pos.method} in ({_names(cl.s.e)}), and {em.note}: "
@@ -97,6 +112,11 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
     ok_dot = cls.sign is not None and not cls.missing and em.global_diffeo
     ident = identity(cl)
     conds = pos.conditions + cls.conditions + [f"{fmt(c)} != 0" for c in ident.conditions]
+    target = _target_off_origin(cl, em)
+    if ok_v and ok_dot and ident.holds and target:
+        ev = (f"V and V-dot = {fmt(cl.vdot_claimed_e)} are definite in the error coordinates, so the state "
+              f"converges to where e = 0: {target}, not x = 0.")
+        return Claim(d.name, cid, eq, statement, FAILS, "", ev)
     if ok_v and ok_dot and ident.holds:
         at_zero = [b for b in eqs if not nonzero_x(b, cl.s.x)]
         only = "; ".join(branch_text(b, cl.s.state) for b in at_zero) or "the origin"
@@ -136,7 +156,7 @@ def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:
     if res.holds:
         ev += f"; spanning set {{{span}}} with det = {fmt(res.determinant)}, nonzero at every x."
         return Claim(design_name, cid, eq, statement, HOLDS, "", ev, math=[("\\det", res.determinant)])
-    ev += f"; the rank is below 3 at: {res.drop_set}."
+    ev += f"; the rank is below {plant.nx} at: {res.drop_set}."
     return Claim(design_name, cid, eq, statement, FAILS, "", ev)
 
 

@@ -43,6 +43,9 @@ class Rule:
     consequence: str = ""  # what a violation means, e.g. "no rigid body has these principal moments"
 
     def __post_init__(self):
+        for side in (self.lhs, self.rhs):
+            if not isinstance(side, tuple) or not all(isinstance(n, str) for n in side):
+                raise ValueError(f"a rule's sides are tuples of parameter names, got {side!r}")
         if self.op not in OPS:
             raise ValueError(f"rule operator {self.op!r} is not one of {OPS}")
         if not self.lhs:

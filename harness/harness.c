@@ -32,6 +32,7 @@
 #define NXI M(_NXI)
 #define NP M(_NP)
 #define NPP RBS_NPP /* plant parameters: the harness build passes the plant's count */
+#define NPP_STORAGE (NPP > 0 ? NPP : 1) /* C99 has no empty arrays */
 #define MAXV 64
 
 typedef FN(_state) state_t;
@@ -289,7 +290,7 @@ static int vectors(const char *path)
 
 /* The plant, one RK4 step of h with the input held, in double: CasADi's C of
  * codegen.sampled.plant_rk4, the same operations as the Python reference. */
-static void plant_step(double x[NX], const double tau[NU], const double pp[NPP], double h)
+static void plant_step(double x[NX], const double tau[NU], const double pp[NPP_STORAGE], double h)
 {
     const double *arg[rbsteer_plant_rk4_SZ_ARG + 1];
     double *res[rbsteer_plant_rk4_SZ_RES + 1];
@@ -308,7 +309,7 @@ static void plant_step(double x[NX], const double tau[NU], const double pp[NPP],
 static int closed_loop(const char *path)
 {
     FILE *f = fopen(path, "r");
-    double x[NX], xi0[MAXV], pv[MAXV], pp[NPP], setup[5], worst = 0, sample[MAXV];
+    double x[NX], xi0[MAXV], pv[MAXV], pp[NPP_STORAGE], setup[5], worst = 0, sample[MAXV];
     long steps, substeps, stride, k, s;
     double dt, tol;
     state_t st;

@@ -133,6 +133,11 @@ def unphysical_params(design) -> list:
             i = names.index(r.rhs[0])
             v = sum(p0[names.index(n)] for n in r.lhs) - sum(p0[names.index(n)] for n in r.rhs[1:]) + 1.0
             out.append(p0[:i] + [v] + p0[i + 1:])
+        else:  # a sum of several parameters against 0: make each of them negative
+            p = list(p0)
+            for n in r.lhs:
+                p[names.index(n)] = -abs(p0[names.index(n)]) - 1.0
+            out.append(p)
     return [p for p in out if not params_valid(design, p)]
 
 

@@ -265,10 +265,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "body: inertia diag(900, 800, 600) kg m^2), the design's gains and t-final (20 s; "
                     "smooth-steering 200 s).")
     _run_args(s, "in sampled mode")
-    s.add_argument("--x0", metavar="a,b,c", help="initial state, one value per plant state (the rigid body: "
+    s.add_argument("--x0", metavar="X1,X2,...", help="initial state, one value per plant state (the rigid body: "
                                                  "angular velocity [rad/s])")
     s.add_argument("--xi0", metavar="...", help="initial controller state (comma-separated)")
-    s.add_argument("--inertia", metavar="j1,j2,j3", help="the plant's parameters in order, for body and controller "
+    s.add_argument("--inertia", metavar="P1,P2,...", help="the plant's parameters in order, for body and controller "
                                                         "(the rigid body: principal inertia [kg m^2])")
     s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
     s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")

@@ -90,3 +90,16 @@ def test_the_rigid_body_is_one_plant_value():
         dynamics((1.0, 2.0, 3.0), (0.5, -0.5), coupling(900.0, 800.0, 600.0)))
     assert body.physical((0.5, -0.5), p) == torques((0.5, -0.5), (900.0, 800.0, 600.0))
     assert body.normalised(body.physical((0.5, -0.5), p), p) == pytest.approx((0.5, -0.5))
+
+
+def test_a_rule_refuses_a_string_for_a_tuple():
+    from design.rules import Rule
+
+    with pytest.raises(ValueError, match="tuples of parameter names"):
+        Rule("mk", ">")
+
+
+def test_comment_text_cannot_close_a_c_comment():
+    from codegen.context import comment_safe
+
+    assert "*/" not in comment_safe("a label */ + 1) { return 1; } if (0 /*")

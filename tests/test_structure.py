@@ -43,12 +43,45 @@ def test_data_flows_one_way():
             assert order[dep.split(".")[0]] <= order[mod.split(".")[0]], f"{mod} imports {dep} (backwards)"
 
 
-def test_no_two_modules_import_each_other():
-    graph = _graph()
-    pairs = sorted({tuple(sorted((a, b))) for a, deps in graph.items() for b in deps
-                    if a in graph.get(b, ()) and not (a.endswith("__init__") or b.endswith("__init__"))
-                    and not (b.startswith(a + ".") or a.startswith(b + "."))})
-    assert not pairs, pairs
+def _cycles(graph: dict) -> list:
+    """Strongly connected components with more than one module (Tarjan): import cycles of any length."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycles():
+    # a package's __init__ re-exports its modules; an edge into a parent package is not a cycle of ideas
+    graph = {m: {d for d in deps if not m.startswith(d + ".")} for m, deps in _graph().items()}
+    assert not _cycles(graph)
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
 def test_the_ledger_and_the_spec_circles_are_gone():

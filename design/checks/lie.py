@@ -80,6 +80,8 @@ def _distinct(brackets):
     """Drop brackets that are constant multiples of an earlier one (they add no rank)."""
     kept = []
     for b in brackets:
+        if b.vector.is_zero_matrix:
+            continue  # a zero field (a driftless plant's f) spans nothing
         if not any(_parallel_const(b.vector, k.vector) for k in kept):
             kept.append(b)
     return kept

@@ -32,6 +32,19 @@ def _denominator_factors(*exprs) -> list:
     return out
 
 
+def written_denominators(*exprs) -> list:
+    """Factors of every divisor as written (each base raised to a negative power), before any cancellation:
+    x2*D/D is undefined where D = 0 even though it simplifies to x2."""
+    out = []
+    for e in exprs:
+        for node in sp.preorder_traversal(sp.sympify(e)):
+            if isinstance(node, sp.Pow) and node.exp.is_negative and node.base.free_symbols:
+                for f, _ in sp.factor_list(node.base)[1]:
+                    if f not in out and f.is_nonzero is not True:
+                        out.append(f)
+    return out
+
+
 def rational_identity(lhs, rhs) -> Identity:
     """Prove ``lhs == rhs`` for rational expressions: expand the numerator of the difference.
 
@@ -55,14 +68,26 @@ def identity(cl) -> Identity:
     """
     claimed = cl.vdot_claimed_e.xreplace(cl.error_subs)
     res = rational_identity(cl.vdot, claimed)
+    # The laws' own denominators, as written: where they vanish the closed loop is not defined at all.
+    for f in written_denominators(*cl.u, *cl.xi_dot):
+        if f not in res.conditions:
+            res.conditions.append(f)
     defs = cl.s.definitions
+    if defs:
+        dead = [c for c in res.conditions if c.free_symbols & set(defs)
+                and sp.expand(sp.fraction(sp.together(c.xreplace(defs)))[0]) == 0]
+        if dead:
+            return Identity(False, res.residual, res.conditions,
+                            via=f"the closed loop divides by {', '.join(map(sp.sstr, dead))}, which is zero for "
+                                "every plant once the derived quantities' definitions are substituted")
     if res.holds or not defs or not (res.residual.free_symbols & set(defs)):
         return res
     again = rational_identity(cl.vdot.xreplace(defs), claimed.xreplace(defs))
     if not again.holds:
         return res
     used = ", ".join(f"{k} = {sp.sstr(v)}" for k, v in defs.items() if k in res.residual.free_symbols)
-    return Identity(True, again.residual, again.conditions, via=f"with the definitions {used} substituted")
+    conds = again.conditions + [c for c in res.conditions if c not in again.conditions]
+    return Identity(True, again.residual, conds, via=f"with the definitions {used} substituted")
 
 
 @dataclass

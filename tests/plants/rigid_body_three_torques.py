@@ -8,7 +8,7 @@ claimed V-dot = -K |omega|^2 holds for every body through the couplings' definit
 Run it with ``rbsteer verify --design tests/plants/rigid_body_three_torques.py``.
 """
 
-from design import Derived, Design, Gain, Input, Parameter, Plant, Signal, positive
+from design import Derived, Design, Gain, Input, Parameter, Plant, Signal
 from design.rigid_body import DEFAULT_INERTIA, INERTIA_RULES
 
 AXES = ("1", "2", "3")
@@ -52,7 +52,6 @@ plant = Plant(
     state_quantity="angular velocity",
     input_quantity="torque",
 )
-assert all(r in INERTIA_RULES for r in (positive("j1"),))  # the rules are the rigid body's own
 
 
 def control(x, xi, p):

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import re
+import signal
 import sys
+import threading
 
 from rbsteer import __version__
 
@@ -18,7 +22,7 @@ MAX_BENCH_RUNS = 64
 def _designs(args):
     from design.loader import load_designs
 
-    return load_designs(args.design)
+    return load_designs(args.design, args.load_timeout)
 
 
 def _verify(args) -> int:
@@ -27,11 +31,9 @@ def _verify(args) -> int:
 
     claims = verify(_designs(args))
     if args.report:
-        try:
-            with open(args.report, "w", encoding="utf-8") as fh:
-                fh.write(markdown(claims, explanations()))
-        except OSError as exc:
-            return _fail(f"cannot write report {args.report}: {exc.strerror}")
+        from codegen.atomic import write_text
+
+        write_text(args.report, markdown(claims, explanations()))
     print(to_json(claims) if args.json else table(claims))
     return 1 if any(c.requirement and c.verdict == "fails" for c in claims) else 0
 
@@ -54,7 +56,7 @@ def _generate(args) -> int:
                 print(f"{label}: {args.out}/{name}")
         print(f"generate --check: {'up to date' if res.ok else 'out of date'} ({args.out})")
         return 0 if res.ok else 1
-    files = generate(designs, args.out, args.method)
+    files = generate(designs, args.out, args.method, force=args.force)
     from codegen.context import design_ledger
     from design.report import verdict_line
 
@@ -87,7 +89,7 @@ def _build(args) -> int:
 def _one_design(args):
     from design.loader import load_design
 
-    return load_design(args.design)
+    return load_design(args.design, args.load_timeout)
 
 
 def _simulate(args) -> int:
@@ -161,7 +163,9 @@ def _bench(args) -> int:
 
 
 def _fail(message: str) -> int:
-    print(f"rbsteer: error: {message}", file=sys.stderr)
+    """Print ``message`` as one line, ``rbsteer: error: ...`` (its lines joined), and return 2."""
+    text = " / ".join(part.strip() for part in str(message).splitlines() if part.strip())
+    print(f"rbsteer: error: {text}", file=sys.stderr)
     return 2
 
 
@@ -190,14 +194,38 @@ def _int_arg(p, name: str, least: int, most: int | None = None, **kw):
     p.add_argument(name, type=parse, **kw)
 
 
+def _positive_arg(p, name: str, **kw):
+    """A float option that must be finite and > 0, checked while parsing."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"{name} must be finite and > 0, got {text}")
+        return value
+
+    p.add_argument(name, type=parse, **kw)
+
+
+def _load_timeout_arg(p):
+    from design.loader import DEFAULT_LOAD_TIMEOUT
+
+    _positive_arg(p, "--load-timeout", default=DEFAULT_LOAD_TIMEOUT, metavar="S",
+                  help=f"seconds a design file may take to load (default {DEFAULT_LOAD_TIMEOUT:g})")
+
+
 def _design_arg(p):
     p.add_argument("--design", action="append", metavar="NAME_OR_FILE", default=[],
                    help="built-in design name or design file (repeatable; default: every built-in)")
+    _load_timeout_arg(p)
 
 
 def _run_args(p, what: str):
     """--design (one), --t-final and --dt: shared by simulate and sweep."""
     p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+    _load_timeout_arg(p)
     p.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help=f"sample period {what} [s] (default 1e-3)")
 
@@ -234,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"output folder (default {DEFAULT_OUT}, for built-in designs only; a design file needs it)")
     g.add_argument("--check", action="store_true",
                    help="regenerate in a temporary folder; exit 1 listing the files that differ from DIR")
+    g.add_argument("--force", action="store_true",
+                   help="overwrite files in DIR that rbsteer did not write (symbolic links and folders are "
+                        "still refused)")
     g.set_defaults(run=_generate)
 
     h = sub.add_parser(
@@ -292,8 +323,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--radius", type=float, default=0.5, metavar="R",
                    help="ball radius, in the plant's state units (default 0.5)")
     _int_arg(w, "--seed", 0, default=0, metavar="S", help="random seed (default 0)")
-    w.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
-                   help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
+    _positive_arg(w, "--tol", default=1e-3, metavar="TOL",
+                  help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
 
@@ -355,19 +386,95 @@ def parse_args(argv) -> argparse.Namespace:
     return parser.parse_args(_attach_values(parser, list(argv)))
 
 
-def main(argv=None) -> int:
+class _Signals:
+    """SIGINT and SIGTERM while a command runs: remembered, then raised as KeyboardInterrupt.
+
+    Whatever a library makes of that exception (CasADi turns it into a RuntimeError,
+    and rbsteer then into "CVODES failed"; a ``__del__`` swallows it), `main` knows a
+    signal came and exits 128 + its number with one line.
+    """
+
+    NAMES = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
+
+    def __enter__(self):
+        self.signum = None
+        self.previous = {}
+        if threading.current_thread() is threading.main_thread():
+            self.previous = {s: signal.signal(s, self._handle) for s in self.NAMES}
+        self.unraisable, sys.unraisablehook = sys.unraisablehook, self._unraisable
+        return self
+
+    def _handle(self, signum, frame):
+        self.signum = self.signum or signum
+        raise KeyboardInterrupt
+
+    def _unraisable(self, info):
+        if self.signum and issubclass(info.exc_type, KeyboardInterrupt):
+            return  # our own interrupt, raised where Python cannot pass it on (a __del__, a GC callback)
+        self.unraisable(info)
+
+    def __exit__(self, *exc):
+        for s, handler in self.previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        sys.unraisablehook = self.unraisable
+        return False
+
+    def exit(self) -> int:
+        signum = self.signum or signal.SIGINT
+        try:
+            print(f"rbsteer: {self.NAMES[signum]}", file=sys.stderr)
+        except OSError:  # no stderr left to tell
+            pass
+        return 128 + signum
+
+
+def _quiet_closed_stdout() -> int:
+    """stdout (or stderr) was closed by the reader (``| head``): end quietly, as SIGPIPE would."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            os.dup2(devnull, stream.fileno())  # the interpreter's last flush must not fail again
+        except (OSError, ValueError, AttributeError):
+            pass
+    os.close(devnull)
+    return 128 + signal.SIGPIPE
+
+
+def _run(args, sig: _Signals) -> int:
     from design.errors import RbsteerError
 
     try:
-        args = parse_args(sys.argv[1:] if argv is None else argv)
-    except SystemExit as exc:  # --help, --version (0) or a usage error (2), already printed
-        return exc.code
-    if "real" in vars(args) and args.real is None:
-        args.real = ["double"]
-    try:
-        return args.run(args)
+        code = args.run(args)
     except RbsteerError as exc:
+        if sig.signum:  # an interrupt that a library reported as its own failure
+            raise KeyboardInterrupt from None
         return _fail(str(exc))
+    except OSError as exc:
+        if isinstance(exc, BrokenPipeError):
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(f"{where}{exc.strerror or exc}")
+    sys.stdout.flush()
+    return code
+
+
+def main(argv=None) -> int:
+    """Run the command line; the exit status: 0, 1 (a check failed), 2 (bad input, one line),
+    128 + N for signal N (130 for Ctrl-C, 143 for SIGTERM; one line), 141 for a closed stdout."""
+    with _Signals() as sig:
+        try:
+            try:
+                args = parse_args(sys.argv[1:] if argv is None else argv)
+            except SystemExit as exc:  # --help, --version (0) or a usage error (2), already printed
+                return exc.code
+            if "real" in vars(args) and args.real is None:
+                args.real = ["double"]
+            code = _run(args, sig)
+            return sig.exit() if sig.signum else code
+        except KeyboardInterrupt:
+            return sig.exit()
+        except BrokenPipeError:
+            return _quiet_closed_stdout()
 
 
 if __name__ == "__main__":

@@ -134,6 +134,9 @@ FIGURES = {
 
 
 def write_figures(out) -> list[Path]:
+    """Every figure of `FIGURES` into ``out``, each file written whole or not at all."""
+    if str(out) == "":
+        raise RbsteerError("--out is empty: name the figure folder (`.` for this one)")
     out = Path(out)
     try:
         out.mkdir(parents=True, exist_ok=True)

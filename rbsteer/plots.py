@@ -26,13 +26,17 @@ def pyplot():
 
 
 def save(fig, path) -> None:
+    """``fig`` to ``path`` (its suffix names the format), whole or not at all (`codegen.atomic`): an
+    interrupted save leaves the file that was there."""
+    from codegen.atomic import write_with
+
     path = Path(path)
-    if path.suffix.lower() not in FORMATS:
+    fmt = path.suffix.lower()
+    if fmt not in FORMATS:
         raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
     try:
-        fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Software": None} if path.suffix == ".png" else None)
-    except OSError as exc:
-        raise RbsteerError(f"cannot write {path}: {exc.strerror}") from None
+        write_with(path, lambda tmp: fig.savefig(tmp, format=fmt[1:], dpi=120, bbox_inches="tight",
+                                                 metadata={"Software": None} if fmt == ".png" else None))
     finally:
         pyplot().close(fig)
 

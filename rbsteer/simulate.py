@@ -24,11 +24,17 @@ from design.spec import Params
 from design.symbolic import closed_loop
 
 __all__ = ["Setup", "Trajectory", "make_setup", "parse_vector", "parse_gains", "simulate", "write_csv",
-           "read_csv", "MAX_ROWS", "CVODES_OPTIONS"]
+           "read_csv", "MAX_ROWS", "MAX_SAMPLES", "CVODES_OPTIONS"]
 
 #: Output rows at most (sampled runs are decimated to this many samples).
 MAX_ROWS = 2001
-CVODES_OPTIONS = {"abstol": 1e-12, "reltol": 1e-10, "max_num_steps": 1_000_000}
+#: Samples of one sampled run at most (--t-final / --dt): a run keeps every sample while it runs
+#: (about 3 kB each), so this bounds its memory (about 1.5 GB) and time.
+MAX_SAMPLES = 500_000
+#: CVODES reports its failures as the exception rbsteer turns into one line; its warnings
+#: printed on the way (an Inf in the right-hand side, ...) would be more lines.
+CVODES_OPTIONS = {"abstol": 1e-12, "reltol": 1e-10, "max_num_steps": 1_000_000,
+                  "show_eval_warnings": False, "disable_internal_warnings": True}
 MODES = ("continuous", "sampled")
 
 
@@ -109,11 +115,15 @@ def parse_gains(text: str | None, design) -> dict:
     if not text:
         return gains
     known = {g.name: g for g in design.gains}
+    given = set()
     for item in text.split(","):
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep:
             raise RbsteerError(f"--gains item {item!r} is not name=value")
+        if name in given:
+            raise RbsteerError(f"--gains gives {name} twice in {text!r}")
+        given.add(name)
         if name not in known:
             raise RbsteerError(f"unknown gain {name!r} for design {design.name} "
                                f"(its gains: {', '.join(known) or 'none'})")
@@ -141,6 +151,9 @@ def make_setup(design, x0=None, xi0=None, plant_params=None, gains=None, t_final
         raise RbsteerError(f"--dt must be > 0 s, got {dt}")
     if mode == "sampled" and dt > t_final:
         raise RbsteerError(f"--dt {dt} s is longer than --t-final {t_final} s")
+    if mode == "sampled" and not t_final / dt <= MAX_SAMPLES:  # also an overflow to inf
+        raise RbsteerError(f"--t-final {t_final:g} s at --dt {dt:g} s is {t_final / dt:.3g} samples; a sampled "
+                           f"run takes at most {MAX_SAMPLES:,} (raise --dt or lower --t-final)")
     x0 = tuple(x0) if x0 is not None else tuple(design.x0)
     if len(x0) != pl.nx:
         raise RbsteerError(f"--x0 needs {pl.nx} values ({', '.join(pl.state_names)})")
@@ -243,15 +256,19 @@ def simulate(setup: Setup) -> Trajectory:
 
 
 def write_csv(traj: Trajectory, path) -> None:
+    """Every signal of ``traj`` to ``path``, written whole or not at all (`codegen.atomic`)."""
+    from codegen.atomic import write_with
+
     cols = traj.columns()
-    try:
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+
+    def write(tmp):
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow([h for h, _ in cols])
             for row in zip(*[c for _, c in cols]):
                 w.writerow([repr(float(v)) for v in row])
-    except OSError as exc:
-        raise RbsteerError(f"cannot write {path}: {exc.strerror}") from None
+
+    write_with(path, write)
 
 
 def read_csv(path) -> tuple[list, np.ndarray]:

@@ -9,6 +9,7 @@ import runpy
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 
 from .errors import DesignError, RbsteerError
@@ -21,8 +22,10 @@ __all__ = ["DEFAULT_LOAD_TIMEOUT", "load_design", "load_designs", "one_line"]
 DEFAULT_LOAD_TIMEOUT = 30.0
 #: Characters of a user's exception message kept in the one line that reports it.
 MESSAGE_CHARS = 300
-#: After the time limit, the alarm repeats this often (s) until the file's code lets go.
+#: After the time limit, the alarm repeats this often (s) until the file's code lets go ...
 _REPEAT = 0.05
+#: ... and for this long (s), after which a file that swallows every alarm is given up on (``on_stuck``).
+GRACE = 2.0
 
 
 #: `_run`'s answer for a file that defines no ``design``.
@@ -58,10 +61,15 @@ def _describe(exc: BaseException) -> str:
 
 
 @contextlib.contextmanager
-def _guarded(path: Path, timeout: float | None):
+def _guarded(path: Path, timeout: float | None, on_stuck=None):
     """Run a user's code with a time limit, its folder importable, and Ctrl-C told apart from a
-    KeyboardInterrupt the code raises itself. Yields a dict whose "sigint" says a real one arrived."""
+    KeyboardInterrupt the code raises itself. Yields a dict whose "sigint" says a real one arrived.
+
+    Past the limit the alarm raises again every `_REPEAT` s; code that catches every one of them
+    for `GRACE` s more gets ``on_stuck(message)`` called from the alarm (the command line's ends
+    the process, with that one line: nothing else can stop such code)."""
     state = {"sigint": False, "armed": False, "expired": False}
+    give_up = None if timeout is None else time.monotonic() + timeout + GRACE
     main = threading.current_thread() is threading.main_thread()
     folder = str(path.resolve().parent)
     sys.path.insert(0, folder)  # as `python FILE` does: a module beside the design file imports
@@ -79,6 +87,9 @@ def _guarded(path: Path, timeout: float | None):
         def on_alarm(signum, frame):
             if state["armed"]:
                 state["expired"] = True
+                if on_stuck is not None and time.monotonic() > give_up:
+                    on_stuck(f"design file {path} did not finish loading within {timeout:g} s (--load-timeout) "
+                             f"and did not stop when told to")
                 raise _TimeLimit
 
         previous[signal.SIGINT] = signal.signal(signal.SIGINT, on_sigint)
@@ -101,12 +112,12 @@ def _guarded(path: Path, timeout: float | None):
                 del sys.modules[name]
 
 
-def _run(path: Path, timeout: float | None):
+def _run(path: Path, timeout: float | None, on_stuck=None):
     """The ``design`` value of a user's file (called if it is a function), `_MISSING` if it defines
     none; any failure of the file's code a DesignError."""
     where = f"design file {path}"
     try:
-        with _guarded(path, timeout) as state:
+        with _guarded(path, timeout, on_stuck) as state:
             doing = "raised"
             try:
                 ns = runpy.run_path(str(path), run_name="rbsteer_design")
@@ -139,13 +150,15 @@ def _run(path: Path, timeout: float | None):
         raise DesignError(f"{where} did not finish loading within {timeout:g} s (--load-timeout)") from None
 
 
-def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT) -> Design:
+def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> Design:
     """A built-in design by name, or the ``design`` defined by a Python file.
 
     The file must define ``design``: a `Design`, or a function of no arguments
     returning one. It runs as ``python FILE`` would run it (a module beside it
     imports), within ``timeout`` seconds (None: no limit; the limit needs the
-    main thread and SIGALRM, and has none elsewhere).
+    main thread and SIGALRM, and has none elsewhere). ``on_stuck(message)`` is
+    called if the file's code goes on `GRACE` s past the limit, catching every
+    exception that tells it to stop.
 
     Raises
     ------
@@ -172,7 +185,7 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT)
         raise DesignError(f"design file {name_or_file} does not exist")
     if not is_file:
         raise DesignError(f"design file {name_or_file} is not a file")
-    value = _run(path, timeout)
+    value = _run(path, timeout, on_stuck)
     if value is _MISSING:
         raise DesignError(f"design file {path} defines no `design` (a Design, or a function returning one)")
     if not isinstance(value, Design):
@@ -185,6 +198,6 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT)
     return value
 
 
-def load_designs(names, timeout: float | None = DEFAULT_LOAD_TIMEOUT) -> list[Design]:
+def load_designs(names, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> list[Design]:
     """Each of ``names`` loaded; every built-in design when ``names`` is empty."""
-    return [load_design(n, timeout) for n in (names or list(BUILTIN))]
+    return [load_design(n, timeout, on_stuck) for n in (names or list(BUILTIN))]

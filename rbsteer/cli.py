@@ -22,7 +22,7 @@ MAX_BENCH_RUNS = 64
 def _designs(args):
     from design.loader import load_designs
 
-    return load_designs(args.design, args.load_timeout)
+    return load_designs(args.design, args.load_timeout, on_stuck=_give_up)
 
 
 def _verify(args) -> int:
@@ -89,7 +89,7 @@ def _build(args) -> int:
 def _one_design(args):
     from design.loader import load_design
 
-    return load_design(args.design, args.load_timeout)
+    return load_design(args.design, args.load_timeout, on_stuck=_give_up)
 
 
 def _simulate(args) -> int:
@@ -160,6 +160,13 @@ def _bench(args) -> int:
         lat = latency(args.latency_runs, Path(tmp)) if args.latency_runs else None
     print(json.dumps(as_json(results, lat), indent=2) if args.json else format_report(results, lat))
     return 0
+
+
+def _give_up(message: str) -> None:
+    """End the process now with ``message`` as its one line: for code that will not stop any other way."""
+    _fail(message)
+    sys.stderr.flush()
+    os._exit(2)
 
 
 def _fail(message: str) -> int:
@@ -405,7 +412,11 @@ class _Signals:
         return self
 
     def _handle(self, signum, frame):
-        self.signum = self.signum or signum
+        if self.signum:  # the second: the first was swallowed by code that goes on, so end here
+            sys.stderr.write(f"rbsteer: {self.NAMES[signum]}\n")
+            sys.stderr.flush()
+            os._exit(128 + signum)
+        self.signum = signum
         raise KeyboardInterrupt
 
     def _unraisable(self, info):

@@ -184,6 +184,10 @@ class Design:
         return dataclasses.replace(self, plant=plant)
 
 
+def _is_finite_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _is_name(s) -> bool:
     return isinstance(s, str) and s.isidentifier() and not keyword.iskeyword(s)
 
@@ -226,6 +230,9 @@ def _validate(d: Design) -> None:
         raise DesignError(f"{where}: xi_doc has {len(d.xi_doc)} entries for {len(d.xi_names)} controller states")
     if len(d.x0) != pl.nx:
         raise DesignError(f"{where}: x0 must have {pl.nx} components, got {len(d.x0)}")
+    for what, values in (("x0", d.x0), ("xi0", d.xi0)):
+        if isinstance(values, str) or not all(_is_finite_number(v) for v in values):
+            raise DesignError(f"{where}: {what} must be finite numbers, got {values!r}")
     bad = [c for c in d.claims if c not in CLAIMS]
     if bad:
         raise DesignError(f"{where}: unknown claim id(s) {bad}; a design claims from {list(CLAIMS)}")

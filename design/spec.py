@@ -184,6 +184,10 @@ class Design:
         return dataclasses.replace(self, plant=plant)
 
 
+#: The controller states the paper's printed derivation reads (design.paper.claims.namespace), per case.
+_PAPER_STATES = {"known": ("eta", "theta_tilde"), "adaptive": ("eta", "theta_tilde", "J23_hat", "J31_hat", "J12_hat")}
+
+
 def _is_finite_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
@@ -253,6 +257,9 @@ def _validate(d: Design) -> None:
     if d.paper and pl.name != "rigid-body-2":
         raise DesignError(f"{where}: the paper's claims are about the rigid body with two torques, "
                           f"not plant {pl.name!r}")
+    if d.paper and tuple(d.xi_names) != _PAPER_STATES[d.paper]:
+        raise DesignError(f"{where}: paper={d.paper!r} checks the paper's printed derivation, which reads the "
+                          f"controller states {_PAPER_STATES[d.paper]}; this design has {tuple(d.xi_names)}")
     params = d.param_names
     for attr in ("V", "vdot"):
         value = getattr(d, attr)

@@ -315,3 +315,18 @@ def test_the_sample_limit_is_the_stated_one():
 def test_sweep_is_bounded_by_the_same_limit(capsys):
     assert main(["sweep", *PK, "--samples", "1", "--dt", "1e-300"]) == 2
     assert "a sampled run takes at most" in one_line_error(capsys)
+
+
+# --- found by the Hypothesis tests: design values that got past validation ----------------------
+
+@pytest.mark.parametrize("field, message", [
+    ("x0='abc'", "x0 must be finite numbers, got 'abc'"),
+    ("x0=(0.1, float('nan'), 0.0)", "x0 must be finite numbers"),
+    ("paper='known'", "paper='known' checks the paper's printed derivation, which reads the controller states"),
+])
+def test_design_values_that_once_gave_a_traceback_are_one_line(tmp_path, capsys, field, message):
+    text = RATE_DAMPER.read_text().replace("    xi0=(),\n", f"    xi0=(),\n    {field},\n")
+    assert field in text
+    path = user_file(tmp_path, text)
+    assert main(["verify", "--design", path]) == 2
+    assert message in one_line_error(capsys)

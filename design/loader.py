@@ -108,8 +108,8 @@ def _guarded(path: Path, timeout: float | None, on_stuck=None):
         with contextlib.suppress(ValueError):
             sys.path.remove(folder)
         for name in set(sys.modules) - before:  # a helper beside this file is not the next file's
-            if os.path.dirname(str(getattr(sys.modules[name], "__file__", None) or "")) == folder:
-                del sys.modules[name]
+            if os.path.dirname(str(getattr(sys.modules.get(name), "__file__", None) or "")) == folder:
+                sys.modules.pop(name, None)
 
 
 def _run(path: Path, timeout: float | None, on_stuck=None):

@@ -142,6 +142,32 @@ def _sweep(args) -> int:
     return 0
 
 
+def _mintime(args) -> int:
+    import json
+
+    from design.rigid_body import rigid_body
+    from rbsteer.mintime import min_time
+    from rbsteer.simulate import parse_vector
+
+    plant = rigid_body(parse_vector(args.inertia, 3, "--inertia"))
+    x0 = parse_vector(args.x0, plant.nx, "--x0") or plant.x0
+    res = min_time(plant, x0, args.tau_max, radius=args.radius, intervals=args.intervals)
+    if args.plot:
+        from rbsteer.plots import plot_mintime
+
+        plot_mintime(res, plant, args.plot)
+    if args.json:
+        print(json.dumps(res.as_dict(), indent=2))
+        return 0
+    target = f"|x| <= {args.radius:g} rad/s" if args.radius > 0 else "the origin"
+    print(f"minimum time to {target} from x0 = {tuple(x0)} at |tau| <= {args.tau_max:g} N m: {res.t_min:.6f} s "
+          f"({args.intervals} intervals, {res.converged} of {res.guesses} initial guesses converged)")
+    for name, times in res.switches_by_input.items():
+        print(f"  {name} switches at: {', '.join(f'{t:.4f}' for t in times) or 'never'} s")
+    print(f"  end-point error (CVODES on the optimal input): {res.end_error:.3g} rad/s")
+    return 0
+
+
 def _bench(args) -> int:
     import json
     import tempfile
@@ -296,6 +322,22 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
+
+    m = sub.add_parser(
+        "mintime", help="the minimum time to steer the rigid body to rest under a torque bound",
+        description="The minimum time to reach |x| <= R from x0 under |tau_i| <= T: CasADi Opti + IPOPT, free "
+                    "final time, multiple shooting with one RK4 step per interval, several initial guesses; the "
+                    "optimal input re-integrated by CVODES. Prints the time, the switching times of the "
+                    "bang-bang input and the end-point error.")
+    m.add_argument("--x0", metavar="a,b,c", help="initial angular velocity [rad/s] (default 0.5,0.5,0.5)")
+    m.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2] (default 900,800,600)")
+    m.add_argument("--tau-max", type=float, default=50.0, metavar="T", help="torque bound per axis [N m] (default 50)")
+    m.add_argument("--radius", type=float, default=0.0, metavar="R",
+                   help="target ball radius [rad/s] (default 0: the origin)")
+    _int_arg(m, "--intervals", 2, default=200, metavar="N", help="input intervals and shooting nodes (default 200)")
+    m.add_argument("--json", action="store_true", help='print {"t_min", "switches", "end_error"} as JSON')
+    m.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x and tau")
+    m.set_defaults(run=_mintime)
 
     n = sub.add_parser(
         "bench", help="benchmark the generated step against SymPy's C, hand-written C and CasADi's raw call",

@@ -8,7 +8,7 @@ import numpy as np
 
 from design.errors import RbsteerError
 
-__all__ = ["pyplot", "plot_trajectory", "save"]
+__all__ = ["pyplot", "plot_trajectory", "plot_mintime", "save"]
 
 FORMATS = (".png", ".svg", ".pdf")
 
@@ -62,6 +62,26 @@ def plot_trajectory(traj, path) -> None:
         if a.get_legend_handles_labels()[0]:
             a.legend(loc="upper right", fontsize=8, ncol=4)
     fig.suptitle(f"{traj.design}, {traj.mode} closed loop")
+    save(fig, path)
+
+
+def plot_mintime(res, plant, path) -> None:
+    """Two panels of a `rbsteer.mintime.MinTime`: the states on the grid and the piecewise-constant inputs."""
+    if Path(path).suffix.lower() not in FORMATS:
+        raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
+    plt = pyplot()
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, s in enumerate(plant.states):
+        ax[0].plot(res.t, res.x[:, i], label=s.name)
+    ax[0].set_ylabel(f"{plant.state_quantity} [{plant.states[0].unit}]")
+    for k, inp in enumerate(plant.inputs):
+        ax[1].step(res.t, np.append(res.tau[:, k], res.tau[-1, k]), where="post", label=inp.name)
+    ax[1].set_ylabel(f"{plant.input_quantity} [{plant.inputs[0].unit}]")
+    ax[1].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="upper right", fontsize=8, ncol=4)
+    fig.suptitle(f"minimum time {res.t_min:.4f} s")
     save(fig, path)
 
 

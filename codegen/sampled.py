@@ -12,7 +12,7 @@ import casadi as ca
 
 from .lowering import Lowered
 
-__all__ = ["plant_rk4", "sample_function"]
+__all__ = ["clip", "plant_rk4", "sample_function"]
 
 
 def plant_rk4(plant, substeps: int, name: str = "plant_rk4") -> ca.Function:
@@ -40,10 +40,21 @@ def plant_rk4(plant, substeps: int, name: str = "plant_rk4") -> ca.Function:
     return ca.Function(name, [x, tau, pp, dt], [z], ["x", "tau", "pp", "dt"], ["x_next"])
 
 
-def sample_function(low: Lowered, substeps: int = 4) -> ca.Function:
+def clip(tau, bound):
+    """Each physical input clipped to [-bound_k, bound_k], as a saturating actuator does; None: unbounded."""
+    if bound is None:
+        return tau
+    out = [ca.fmin(ca.fmax(tau[k], -b), b) if b is not None else tau[k] for k, b in enumerate(bound)]
+    return ca.vertcat(*out)
+
+
+def sample_function(low: Lowered, substeps: int = 4, bound=None, noise: bool = False) -> ca.Function:
     """(x, xi, p, pp, dt) -> (x_next, xi_next, tau): one controller sample and the plant over dt.
 
     ``p`` is the controller's parameter vector, ``pp`` the true plant's parameters.
+    ``bound`` (one value or None per physical input) clips the torque the plant receives,
+    and ``tau`` is then the clipped torque. ``noise=True`` adds a sixth input ``n``, the
+    measurement error: the controller sees x + n, the plant evolves from x.
     """
     plant = low.design.plant
     x = ca.SX.sym("x", plant.nx)
@@ -51,7 +62,9 @@ def sample_function(low: Lowered, substeps: int = 4) -> ca.Function:
     p = ca.SX.sym("p", low.np)
     pp = ca.SX.sym("pp", len(plant.params))
     dt = ca.SX.sym("dt")
-    tau, xi_next = low.step(x, xi, p, dt)
+    n = ca.SX.sym("n", plant.nx)
+    tau, xi_next = low.step(x + n if noise else x, xi, p, dt)
+    tau = clip(tau, bound)
     x_next = plant_rk4(plant, substeps)(x, tau, pp, dt)
-    return ca.Function("sample", [x, xi, p, pp, dt], [x_next, xi_next, tau],
-                       ["x", "xi", "p", "pp", "dt"], ["x_next", "xi_next", "tau"])
+    ins, names = [x, xi, p, pp, dt] + ([n] if noise else []), ["x", "xi", "p", "pp", "dt"] + (["n"] if noise else [])
+    return ca.Function("sample", ins, [x_next, xi_next, tau], names, ["x_next", "xi_next", "tau"])

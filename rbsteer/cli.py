@@ -91,13 +91,15 @@ def _one_design(args):
 
 
 def _simulate(args) -> int:
-    from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, write_csv
+    from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, with_true_plant, write_csv
 
     d = _one_design(args)
     setup = make_setup(
         d, x0=parse_vector(args.x0, d.plant.nx, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
         plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"), gains=parse_gains(args.gains, d),
         t_final=args.t_final, mode=args.mode, dt=args.dt)
+    setup = with_true_plant(setup, body=parse_vector(args.body, len(d.plant.params), "--body"),
+                            tau_max=args.tau_max, noise=args.noise, tol=args.tol)
     traj = simulate(setup)
     if args.plot:
         from rbsteer.plots import plot_trajectory
@@ -108,6 +110,8 @@ def _simulate(args) -> int:
     names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, traj.x[-1]))
     print(f"{d.name}, {setup.mode}, t = {traj.t[-1]:g} s: {names}; V = {traj.V[-1]:.6g} "
           f"(from {traj.V[0]:.6g})")
+    settled = "never (not by the end)" if traj.settled_at is None else f"at t = {traj.settled_at:g} s"
+    print(f"  |x| < {traj.tol:g} from then to the end: {settled}")
     return 0
 
 
@@ -122,21 +126,30 @@ def _figures(args) -> int:
 def _sweep(args) -> int:
     import json
 
+    from rbsteer.simulate import parse_vector
     from rbsteer.sweep import sweep
 
-    rep = sweep(_one_design(args), samples=args.samples, radius=args.radius, seed=args.seed,
-                t_final=args.t_final, dt=args.dt, tol=args.tol, progress=not args.json)
+    d = _one_design(args)
+    rep = sweep(d, samples=args.samples, radius=args.radius, seed=args.seed,
+                t_final=args.t_final, dt=args.dt, tol=args.tol, progress=not args.json, tau_max=args.tau_max,
+                body=parse_vector(args.body, len(d.plant.params), "--body"))
     if args.json:
         print(json.dumps(rep.as_dict(), indent=2))
         return 0
     print(f"{rep.design}: {rep.samples} runs, x(0) uniform in |x| <= {rep.radius} (seed {rep.seed}), "
           f"{rep.t_final:g} s at dt = {rep.dt:g} s, {rep.samples / rep.seconds:.1f} runs/s")
+    if rep.tau_max is not None or rep.body is not None:
+        print(f"  torque clipped to {rep.tau_max if rep.tau_max is not None else 'the plant bounds'}; "
+              f"true body {rep.body if rep.body is not None else 'the controller’s'}")
     print(f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm))
     print(f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values()))
     for name, qs in rep.final_states.items():
         print(f"  {'|' + name + '|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in qs.values()))
     print(f"  ended within |x| < {rep.tol:g} of the origin: {100 * rep.fraction_converged:.1f}%")
     print(f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%")
+    if rep.settle_time:
+        print(f"  {'settled at':<13}" + "  ".join(f"{v:9.4g}" for v in rep.settle_time.values())
+              + f"  s (quantiles over the {100 * rep.fraction_converged:.1f}% of runs that stay below --tol)")
     print(f"  worst: x(0) = {tuple(round(v, 4) for v in rep.worst['x0'])} ends at |x| = "
           f"{rep.worst['norm_final']:.4g}")
     return 0
@@ -228,6 +241,15 @@ def _run_args(p, what: str):
     p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help=f"sample period {what} [s] (default 1e-3)")
 
 
+def _reality_args(p):
+    """--tau-max and --body: shared by simulate and sweep."""
+    p.add_argument("--tau-max", type=float, metavar="T",
+                   help="clip every physical input to |tau| <= T, per axis, as an actuator would (the rigid body: "
+                        "N m; default: the plant's bounds, none for the rigid body)")
+    p.add_argument("--body", metavar="j1,j2,j3", help="the true plant's parameters, while the controller keeps "
+                                                      "--inertia (default: the same)")
+
+
 def _method_arg(p):
     p.add_argument("--method", choices=("rk4", "euler"), default="rk4",
                    help="fixed-step method that advances xi over one sample in step (default rk4)")
@@ -298,6 +320,11 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "(the rigid body: principal inertia [kg m^2])")
     s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
     s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
+    _reality_args(s)
+    s.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
+                   help="Gaussian noise of std SIGMA on the measured x, fixed seed 0 (--mode sampled; default 0)")
+    s.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
+                   help="report the time from which |x| < TOL to the end (default 1e-3)")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
     s.add_argument("--csv", metavar="FILE", help="write every signal, header row with units")
     s.set_defaults(run=_simulate)
@@ -320,6 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     _int_arg(w, "--seed", 0, default=0, metavar="S", help="random seed (default 0)")
     w.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
                    help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
+    _reality_args(w)
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
 

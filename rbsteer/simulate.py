@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -17,14 +18,14 @@ import casadi as ca
 import numpy as np
 
 from codegen.lowering import control_tau, lower, update
-from codegen.sampled import sample_function
+from codegen.sampled import clip, sample_function
 from design.checks.lyapunov import identity
 from design.errors import DesignError, RbsteerError
 from design.spec import Params
 from design.symbolic import closed_loop
 
-__all__ = ["Setup", "Trajectory", "make_setup", "parse_vector", "parse_gains", "simulate", "write_csv",
-           "read_csv", "MAX_ROWS", "CVODES_OPTIONS"]
+__all__ = ["Setup", "Trajectory", "make_setup", "with_true_plant", "settle_time", "parse_vector", "parse_gains",
+           "simulate", "write_csv", "read_csv", "MAX_ROWS", "CVODES_OPTIONS"]
 
 #: Output rows at most (sampled runs are decimated to this many samples).
 MAX_ROWS = 2001
@@ -37,12 +38,29 @@ class Setup:
     design: object
     x0: tuple
     xi0: tuple
-    plant_params: tuple  # the plant's parameter values (the rigid body's inertia), for body and controller
+    plant_params: tuple  # the controller's plant parameters (the rigid body's inertia); also the body's by default
     gains: dict
     t_final: float
     mode: str = "continuous"
     dt: float = 1e-3
     substeps: int = 4
+    body: tuple | None = None  # the true plant's parameters, when they differ from the controller's
+    tau_max: float | None = None  # every physical input clipped to |tau| <= tau_max (else the plant's bounds)
+    noise: float = 0.0  # standard deviation of Gaussian noise on the measured x (sampled mode)
+    seed: int = 0  # of that noise
+    tol: float = 1e-3  # settled once |x| stays below tol to the end
+
+    @property
+    def true_params(self) -> tuple:
+        """The parameters of the body that is simulated."""
+        return self.body if self.body is not None else self.plant_params
+
+    @property
+    def bound(self) -> tuple | None:
+        """Per physical input, the actuator's limit (None: unlimited); None when no input is limited."""
+        pl = self.design.plant
+        b = tuple(self.tau_max if self.tau_max is not None else i.bound for i in pl.inputs)
+        return None if all(v is None for v in b) else b
 
     @property
     def pvec(self) -> list:
@@ -74,6 +92,8 @@ class Trajectory:
     input_names: tuple = ()
     state_quantity: str = "state"
     input_quantity: str = "input"
+    tol: float = 1e-3
+    settled_at: float | None = None  # the time from which |x| < tol to the end; None: never settled
 
     def columns(self) -> list[tuple[str, np.ndarray]]:
         """Every signal with a header naming its unit."""
@@ -153,6 +173,33 @@ def make_setup(design, x0=None, xi0=None, plant_params=None, gains=None, t_final
     return setup
 
 
+def with_true_plant(setup: Setup, body=None, tau_max=None, noise: float = 0.0, seed: int = 0,
+                    tol: float = 1e-3) -> Setup:
+    """``setup`` with the world made less ideal: a true body apart from the controller's parameters,
+    the torque clipped per axis to ``tau_max``, Gaussian noise of std ``noise`` on the measured x."""
+    pl = setup.design.plant
+    body = tuple(pl.check(body)) if body is not None else None
+    if tau_max is not None and not (math.isfinite(tau_max) and tau_max > 0):
+        raise RbsteerError(f"--tau-max must be > 0, got {tau_max}")
+    if not (math.isfinite(noise) and noise >= 0):
+        raise RbsteerError(f"--noise must be >= 0, got {noise}")
+    if noise > 0 and setup.mode != "sampled":
+        raise RbsteerError("--noise needs --mode sampled (the controller measures x at each sample)")
+    if not (math.isfinite(tol) and tol > 0):
+        raise RbsteerError(f"--tol must be > 0, got {tol}")
+    return dataclasses.replace(setup, body=body, tau_max=None if tau_max is None else float(tau_max),
+                               noise=float(noise), seed=int(seed), tol=float(tol))
+
+
+def settle_time(t, norms, tol) -> float | None:
+    """The first time from which ``norms`` stays below ``tol`` to the end; None if the last is not."""
+    above = np.flatnonzero(np.asarray(norms) >= tol)
+    if not above.size:
+        return float(t[0])
+    last = int(above[-1])
+    return None if last == len(norms) - 1 else float(t[last + 1])
+
+
 def _check_domain(setup: Setup) -> None:
     """Refuse plant parameters where the design's law is undefined (its V-dot identity's conditions)."""
     cl = closed_loop(setup.design)
@@ -173,7 +220,7 @@ def _signals(setup: Setup) -> ca.Function:
     e = list(d.errors(xs, xis, p))
     V = d.V(e, p)
     _, tau = control_tau(d, xs, xis, setup.pvec)
-    return ca.Function("signals", [x, xi], [ca.vertcat(*e), V, ca.vertcat(*tau)])
+    return ca.Function("signals", [x, xi], [ca.vertcat(*e), V, clip(ca.vertcat(*tau), setup.bound)])
 
 
 def _units(d) -> dict:
@@ -186,15 +233,18 @@ def _units(d) -> dict:
     return out
 
 
-def _finish(setup: Setup, t, X, XI) -> Trajectory:
+def _finish(setup: Setup, t, X, XI, tau=None, settled_at=None) -> Trajectory:
+    """The signals at the output times; ``tau`` the applied inputs of the first rows, where known (the
+    rest: the law at the state, clipped)."""
     d = setup.design
     pl = d.plant
     n = len(t)
     sig = _signals(setup).map(n)
     E, V, TAU = sig(X.T, XI.T if XI.size else np.zeros((0, n)))
+    tau = TAU.full().T if tau is None else np.vstack([np.reshape(tau, (-1, pl.nu)), TAU.full().T[len(tau):]])
     return Trajectory(d.name, setup.mode, np.asarray(t), X, XI.reshape(n, len(d.xi_names)), E.full().T,
-                      V.full().ravel(), TAU.full().T, tuple(d.xi_names), tuple(d.error_names), _units(d),
-                      pl.state_names, pl.input_names, pl.state_quantity, pl.input_quantity)
+                      V.full().ravel(), tau, tuple(d.xi_names), tuple(d.error_names), _units(d),
+                      pl.state_names, pl.input_names, pl.state_quantity, pl.input_quantity, setup.tol, settled_at)
 
 
 def _continuous(setup: Setup) -> Trajectory:
@@ -204,7 +254,9 @@ def _continuous(setup: Setup) -> Trajectory:
     S = ca.SX.sym("s", nx + nxi)
     x, xi = [S[i] for i in range(nx)], [S[nx + i] for i in range(nxi)]
     _, tau = control_tau(d, x, xi, setup.pvec)
-    base = dict(zip(pl.param_names, setup.plant_params))
+    tau = clip(ca.vertcat(*tau), setup.bound)
+    tau = [tau[k] for k in range(pl.nu)]
+    base = dict(zip(pl.param_names, setup.true_params))
     xdot = pl.dynamics(x, pl.normalised(tau, base), pl.evaluate(base))
     ode = ca.vertcat(*xdot, *update(d, x, xi, setup.pvec))
     grid = np.linspace(0.0, setup.t_final, MAX_ROWS)
@@ -215,22 +267,30 @@ def _continuous(setup: Setup) -> Trajectory:
     except RuntimeError as exc:
         raise RbsteerError(f"CVODES failed on this run: {str(exc).splitlines()[-1]}") from None
     states = np.vstack([s0, out.T])
-    return _finish(setup, grid, states[:, :nx], states[:, nx:])
+    settled = settle_time(grid, np.linalg.norm(states[:, :nx], axis=1), setup.tol)
+    return _finish(setup, grid, states[:, :nx], states[:, nx:], settled_at=settled)
 
 
 def _sampled(setup: Setup) -> Trajectory:
     low = lower(setup.design)
+    nx = setup.design.plant.nx
     steps = int(round(setup.t_final / setup.dt))
-    acc = sample_function(low, setup.substeps).mapaccum("run", steps, [0, 1], [0, 1])
+    noisy = setup.noise > 0
+    acc = sample_function(low, setup.substeps, setup.bound, noisy).mapaccum("run", steps, [0, 1], [0, 1])
     n = steps
-    X, XI, _ = acc(np.array(setup.x0, float), np.array(setup.xi0, float),
-                   np.tile(np.array(setup.pvec, float)[:, None], (1, n)),
-                   np.tile(np.array(setup.plant_params, float)[:, None], (1, n)), np.full((1, n), setup.dt))
+    args = [np.array(setup.x0, float), np.array(setup.xi0, float),
+            np.tile(np.array(setup.pvec, float)[:, None], (1, n)),
+            np.tile(np.array(setup.true_params, float)[:, None], (1, n)), np.full((1, n), setup.dt)]
+    if noisy:  # one fixed seed: the same run every time
+        args.append(np.random.default_rng(setup.seed).normal(0.0, setup.noise, size=(nx, n)))
+    X, XI, TAU = acc(*args)
     xs = np.hstack([np.array(setup.x0, float)[:, None], X.full()]).T
     xis = np.hstack([np.array(setup.xi0, float)[:, None], XI.full()]).T if low.nxi else np.zeros((n + 1, 0))
+    taus = TAU.full().T  # the torque applied over each sample (the final state's is the law's, in _finish)
     stride = max(1, int(math.ceil((n + 1) / MAX_ROWS)))
     keep = np.unique(np.append(np.arange(0, n + 1, stride), n))  # always the final sample
-    return _finish(setup, keep * setup.dt, xs[keep], xis[keep])
+    settled = settle_time(np.arange(n + 1) * setup.dt, np.linalg.norm(xs, axis=1), setup.tol)
+    return _finish(setup, keep * setup.dt, xs[keep], xis[keep], taus[keep[:-1]], settled)
 
 
 def simulate(setup: Setup) -> Trajectory:

@@ -22,7 +22,7 @@ from codegen.lowering import lower
 from codegen.sampled import sample_function
 from design.errors import RbsteerError
 
-from .simulate import make_setup
+from .simulate import make_setup, with_true_plant
 
 __all__ = ["SweepReport", "initial_states", "sweep", "V_INCREASE_TOL", "QUANTILES"]
 
@@ -46,6 +46,9 @@ class SweepReport:
     fraction_v_nonincreasing: float
     worst: dict  # the run ending farthest from the origin
     seconds: float
+    settle_time: dict | None = None  # quantile -> time from which |x| < tol to the end, over the runs that settle
+    tau_max: float | None = None
+    body: list | None = None  # the true plant's parameters, when not the controller's
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
@@ -63,19 +66,21 @@ def initial_states(n: int, radius: float, seed: int, dim: int = 3) -> np.ndarray
 
 def _fold(setup, steps: int) -> ca.Function:
     low = lower(setup.design)
-    samp = sample_function(low)
+    samp = sample_function(low, bound=setup.bound)
     d = setup.design
     nx = d.plant.nx
     x, xi = ca.SX.sym("x", nx), ca.SX.sym("xi", low.nxi)
     V_prev, worst_inc = ca.SX.sym("V"), ca.SX.sym("inc")
+    k, last = ca.SX.sym("k"), ca.SX.sym("last")  # samples done; the last sample with |x| >= tol
     p, j, dt = ca.SX.sym("p", low.np), ca.SX.sym("pp", len(d.plant.params)), ca.SX.sym("dt")
     x_next, xi_next, _ = samp(x, xi, p, j, dt)
     params = setup.params
     e = d.errors([x_next[i] for i in range(nx)], [xi_next[i] for i in range(low.nxi)], params)
     V_next = d.V(list(e), params)
     inc = (V_next - V_prev) / ca.fmax(1, V_prev)
-    z = ca.vertcat(x, xi, V_prev, worst_inc)
-    z_next = ca.vertcat(x_next, xi_next, V_next, ca.fmax(worst_inc, inc))
+    last_next = ca.if_else(ca.norm_2(x_next) >= setup.tol, k + 1, last)
+    z = ca.vertcat(x, xi, V_prev, worst_inc, k, last)
+    z_next = ca.vertcat(x_next, xi_next, V_next, ca.fmax(worst_inc, inc), k + 1, last_next)
     one = ca.Function("one", [z, p, j, dt], [z_next])
     return one.fold(steps)
 
@@ -87,13 +92,19 @@ def _V0(setup, x0s):
 
 
 def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_final: float | None = None,
-          dt: float = 1e-3, tol: float = 1e-3, threads: int | None = None, progress: bool = False) -> SweepReport:
-    """Run ``samples`` closed loops from random x(0) in a ball of ``radius`` (xi(0) = the design's)."""
+          dt: float = 1e-3, tol: float = 1e-3, threads: int | None = None, progress: bool = False,
+          tau_max: float | None = None, body=None) -> SweepReport:
+    """Run ``samples`` closed loops from random x(0) in a ball of ``radius`` (xi(0) = the design's).
+
+    ``tau_max`` clips every physical input per axis; ``body`` is the true plant's parameters
+    (the controller keeps the plant's own); see `rbsteer.simulate.with_true_plant`.
+    """
     if samples < 1:
         raise RbsteerError(f"--samples must be >= 1, got {samples}")
     if not (math.isfinite(radius) and radius > 0):
         raise RbsteerError(f"--radius must be > 0, got {radius}")
-    setup = make_setup(design, t_final=t_final, mode="sampled", dt=dt)
+    setup = with_true_plant(make_setup(design, t_final=t_final, mode="sampled", dt=dt), body=body,
+                            tau_max=tau_max, tol=tol)
     steps = int(round(setup.t_final / dt))
     nx = design.plant.nx
     x0s = initial_states(samples, radius, seed, nx)
@@ -101,7 +112,8 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
     fold = _fold(setup, steps)
     nxi = len(design.xi_names)
     z0 = np.hstack([x0s, np.tile(np.array(setup.xi0, float), (samples, 1)), _V0(setup, x0s)[:, None],
-                    np.full((samples, 1), -np.inf)])
+                    np.full((samples, 1), -np.inf), np.zeros((samples, 1)),
+                    np.where(np.linalg.norm(x0s, axis=1) >= tol, 0.0, -1.0)[:, None]])
     chunk = max(1, min(samples, max(threads, samples // 20)))
     mapped = {}
     out = []
@@ -112,7 +124,7 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
         if n not in mapped:
             mapped[n] = fold.map(n, "thread", threads)
         P = np.tile(np.array(setup.pvec, float)[:, None], (1, n))
-        J = np.tile(np.array(setup.plant_params, float)[:, None], (1, n))
+        J = np.tile(np.array(setup.true_params, float)[:, None], (1, n))
         out.append(mapped[n](block.T, P, J, np.full((1, n), dt)).full().T)
         if progress:
             _progress(start + n, samples, time.perf_counter() - t0)
@@ -123,6 +135,8 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
     xf = Z[:, :nx]
     dist = np.linalg.norm(xf, axis=1)
     w = int(np.argmax(dist))
+    last = Z[:, nx + nxi + 3]
+    settle = np.where(last < steps, (last + 1) * dt, np.inf)
 
     def quantiles(v):
         return {str(q): float(np.quantile(v, q)) for q in QUANTILES}
@@ -134,7 +148,8 @@ def sweep(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_fina
         float(np.mean(dist < tol)),
         float(np.mean(Z[:, nx + nxi + 1] <= V_INCREASE_TOL)),
         {"x0": [float(v) for v in x0s[w]], "x_final": [float(v) for v in xf[w]], "norm_final": float(dist[w])},
-        seconds)
+        seconds, quantiles(settle[settle < np.inf]) if np.any(settle < np.inf) else None, setup.tau_max,
+        None if setup.body is None else list(setup.body))
 
 
 def _progress(done, total, elapsed):

@@ -26,10 +26,23 @@ def casadi_outputs(low: Lowered) -> tuple[str, str]:
     return f"{low.prefix}_casadi.c", f"{low.prefix}_casadi.h"
 
 
+#: SX operations CasADi writes as calls to a <math.h> function (whose double versions a float build must not use).
+_LIBM_OPS = tuple(getattr(ca, f"OP_{n}") for n in ("POW", "CONSTPOW", "SQRT", "EXP", "LOG", "SIN", "COS", "TAN",
+                                                   "ASIN", "ACOS", "ATAN", "ATAN2", "FABS", "FMIN", "FMAX",
+                                                   "FLOOR", "CEIL", "SINH", "COSH", "TANH", "ERF", "HYPOT"))
+
+
+def _calls_libm(f) -> bool:
+    return any(f.instruction_id(k) in _LIBM_OPS for k in range(f.n_instructions()))
+
+
 def _emit_casadi(low: Lowered, out: Path) -> list[Path]:
     c_name, h_name = casadi_outputs(low)
     cg = ca.CodeGenerator(c_name, CASADI_OPTIONS)
     cg.add_include("rbsteer_common.h", True)  # defines rbsteer_real before CasADi uses it
+    if any(_calls_libm(f) for f in low.functions):
+        # CasADi writes pow(), sqrt(), ...: <tgmath.h> makes them powf(), sqrtf() in the float build
+        cg.add_include("tgmath.h")
     for f in low.functions:
         cg.add(f)
     cg.generate(str(out) + "/")

@@ -60,8 +60,12 @@ class Scaled:
         return Scaled(-self.v, self.s)
 
     def __pow__(self, n):
+        if isinstance(n, float):  # a real power of a positive base: pow's own rounding and q w^(q-1) dw
+            with np.errstate(divide="ignore", invalid="ignore"):
+                v = self.v**n
+                return self._new(v, abs(n) * np.abs(v / self.v) * self.s)
         if not (isinstance(n, int) and n >= 0):
-            raise TypeError("Scaled supports non-negative integer powers only")
+            raise TypeError("Scaled supports non-negative integer and real powers only")
         out = Scaled(np.ones_like(self.v) if isinstance(self.v, np.ndarray) else 1.0, 0.0 * self.s)
         for _ in range(n):
             out = out * self

@@ -28,8 +28,18 @@ def _denominator_factors(*exprs) -> list:
         den = sp.fraction(sp.together(e))[1]
         if den.free_symbols:
             # a factor nonzero by its symbols' assumptions (an inertia j1 > 0) is no condition
-            out += [f for f, _ in sp.factor_list(den)[1] if f not in out and f.is_nonzero is not True]
+            out += [f for f in _factors(den) if f not in out and f.is_nonzero is not True]
     return out
+
+
+def _factors(den) -> list:
+    """The factors of a denominator: its irreducible factors if it is a polynomial, else the bases of
+    its multiplicative terms (a rational power such as (x3**2 + eps**2)**(1/6) is nonzero where its base is)."""
+    try:
+        return [f for f, _ in sp.factor_list(den)[1]]
+    except sp.PolynomialError:
+        return [sp.Pow(*t.as_base_exp()).base if t.is_Pow else t for t in sp.Mul.make_args(den)
+                if t.free_symbols]
 
 
 def rational_identity(lhs, rhs) -> Identity:

@@ -181,6 +181,21 @@ def _mintime(args) -> int:
     return 0
 
 
+def _robustness(args) -> int:
+    import json
+    from dataclasses import asdict
+
+    from design.loader import load_designs
+    from rbsteer.robustness import format_table, robustness
+
+    rows = []
+    for d in load_designs(args.design or ["fast-steering", "smooth-steering"]):
+        for bound in args.tau_max or [50.0, 500.0]:
+            rows += robustness(d, bound, t_final=args.t_final, dt=args.dt, tol=args.tol)
+    print(json.dumps([asdict(r) for r in rows], indent=2) if args.json else format_table(rows, args.t_final))
+    return 0
+
+
 def _bench(args) -> int:
     import json
     import tempfile
@@ -366,6 +381,20 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help='print {"t_min", "switches", "end_error"} as JSON')
     m.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x and tau")
     m.set_defaults(run=_mintime)
+
+    r = sub.add_parser(
+        "robustness", help="time to settle at the torque limit with a wrong body and measurement noise",
+        description="For each design and torque bound, sampled closed loops from the design's x0 with the "
+                    "torque clipped: the exact body, 10%% heavier, the eight per-axis +-10%% errors, noise "
+                    "sigma 1e-3 rad/s; the time from which |x| < --tol to the end. Prints a Markdown table.")
+    _design_arg(r)
+    r.add_argument("--tau-max", type=float, action="append", metavar="T",
+                   help="torque bound [N m] (repeatable; default 50 and 500)")
+    r.add_argument("--t-final", type=float, default=100.0, metavar="T", help="run length [s] (default 100)")
+    r.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period [s] (default 1e-3)")
+    r.add_argument("--tol", type=float, default=1e-3, metavar="TOL", help="settling threshold (default 1e-3)")
+    r.add_argument("--json", action="store_true", help="print every case as JSON")
+    r.set_defaults(run=_robustness)
 
     n = sub.add_parser(
         "bench", help="benchmark the generated step against SymPy's C, hand-written C and CasADi's raw call",

@@ -9,6 +9,8 @@
  */
 #include "reference.h"
 
+#include <math.h>
+
 /* ---- paper-known, eqs. (3)-(12): xi = (eta, theta_tilde) ---- */
 
 typedef struct {
@@ -153,4 +155,42 @@ void ref_rbs_smooth_steering_step_euler(const double *x, const double *xi, const
     (void)dt;
     (void)xi_next;
     smooth_tau(x, p, tau);
+}
+
+/* ---- fast-steering: no controller state; r = (x3^2 + eps^2)^(1/6) by cbrt and sqrt ---- */
+
+static void fast_tau(const double *x, const double *p, double *tau)
+{
+    double J23 = (p[1] - p[2]) / p[0], J31 = (p[2] - p[0]) / p[1], J12 = (p[0] - p[1]) / p[2];
+    double a = p[3], b = p[4], c = p[5], eps = p[6];
+    double x1 = x[0], x2 = x[1], x3 = x[2];
+    double w = x3 * x3 + eps * eps;
+    double r = sqrt(cbrt(w)), r2 = r * r;
+    double alpha = a * (r - cbrt(eps));
+    double beta = -(b / J12) * x3 / r2;
+    double dalpha = a * x3 * r / (3.0 * w);
+    double dbeta = -(b / J12) * (1.0 - 2.0 * x3 * x3 / (3.0 * w)) / r2;
+    double x3_dot = J12 * x1 * x2;
+    double e1_dot = -(c / r) * (x1 - alpha) - J12 * x3 * beta;
+    double e2_dot = -(c / r) * (x2 - beta) - J12 * x3 * x1;
+    tau[0] = p[0] * (e1_dot + dalpha * x3_dot - J23 * x2 * x3);
+    tau[1] = p[1] * (e2_dot + dbeta * x3_dot - J31 * x1 * x3);
+}
+
+void ref_rbs_fast_steering_step_rk4(const double *x, const double *xi, const double *p, double dt,
+                                    double *tau, double *xi_next)
+{
+    (void)xi;
+    (void)dt;
+    (void)xi_next;
+    fast_tau(x, p, tau);
+}
+
+void ref_rbs_fast_steering_step_euler(const double *x, const double *xi, const double *p, double dt,
+                                      double *tau, double *xi_next)
+{
+    (void)xi;
+    (void)dt;
+    (void)xi_next;
+    fast_tau(x, p, tau);
 }

@@ -17,5 +17,9 @@ void ref_rbs_smooth_steering_step_rk4(const double *x, const double *xi, const d
                                       double *tau, double *xi_next);
 void ref_rbs_smooth_steering_step_euler(const double *x, const double *xi, const double *p, double dt,
                                         double *tau, double *xi_next);
+void ref_rbs_fast_steering_step_rk4(const double *x, const double *xi, const double *p, double dt,
+                                    double *tau, double *xi_next);
+void ref_rbs_fast_steering_step_euler(const double *x, const double *xi, const double *p, double dt,
+                                      double *tau, double *xi_next);
 
 #endif

@@ -48,6 +48,8 @@ EXPECTED = {
     ("smooth-steering", "v-positive"): "holds",
     ("smooth-steering", "convergence"): "holds-if",
     ("smooth-steering", "larc"): "holds-if",
+    ("fast-steering", "vdot"): "holds-if",
+    ("fast-steering", "larc"): "holds-if",
 }
 
 

@@ -92,11 +92,16 @@ def _ode(plant, values):
     base = dict(zip(plant.param_names, values))
     u = plant.normalised([tau[k] for k in range(plant.nu)], base)
     xdot = plant.dynamics([x[i] for i in range(plant.nx)], u, plant.evaluate(base))
-    return ca.Function("ode", [x, tau], [ca.vertcat(*xdot)]), x, tau
+    return ca.Function("ode", [x, tau], [ca.vertcat(*xdot)])
 
 
 def _guesses(plant, x0, bound, t_guess):
-    """Initial guesses: (T, tau on every interval as a function of k/N, x by straight line or rest)."""
+    """Initial guesses (T, tau as a function of s = k/N in [0, 1]); x starts on the straight line to 0.
+
+    Three input shapes at three time scales: full input against the first nu states (the
+    directly actuated ones on the rigid body; a heuristic elsewhere) reversing half-way as a
+    cosine, the same held, and zero.
+    """
     signs = -np.sign(np.asarray(x0, float)[:plant.nu])
     signs[signs == 0] = 1.0
     out = []
@@ -148,7 +153,7 @@ def min_time(plant, x0, tau_max, radius: float = 0.0, intervals: int = 200, valu
         raise RbsteerError(f"--intervals must be >= 2, got {intervals}")
     if np.linalg.norm(x0) <= radius:
         raise RbsteerError(f"x0 is already within |x| <= {radius}: the minimum time is 0")
-    ode, _, _ = _ode(plant, values)
+    ode = _ode(plant, values)
     N, nx, nu = intervals, plant.nx, plant.nu
     t_guess = _estimate(plant, x0, tau_max, values)
     guesses = _guesses(plant, x0, tau_max, t_guess)[:max_guesses]

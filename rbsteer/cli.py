@@ -140,7 +140,7 @@ def _sweep(args) -> int:
           f"{rep.t_final:g} s at dt = {rep.dt:g} s, {rep.samples / rep.seconds:.1f} runs/s")
     if rep.tau_max is not None or rep.body is not None:
         print(f"  torque clipped to {rep.tau_max if rep.tau_max is not None else 'the plant bounds'}; "
-              f"true body {rep.body if rep.body is not None else 'the controller’s'}")
+              "true body " + (str(rep.body) if rep.body is not None else "the controller's"))
     print(f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm))
     print(f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values()))
     for name, qs in rep.final_states.items():

@@ -91,13 +91,15 @@ def _one_design(args):
 
 
 def _simulate(args) -> int:
-    from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, write_csv
+    from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, with_true_plant, write_csv
 
     d = _one_design(args)
     setup = make_setup(
         d, x0=parse_vector(args.x0, d.plant.nx, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
         plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"), gains=parse_gains(args.gains, d),
         t_final=args.t_final, mode=args.mode, dt=args.dt)
+    setup = with_true_plant(setup, body=parse_vector(args.body, len(d.plant.params), "--body"),
+                            tau_max=args.tau_max, noise=args.noise, tol=args.tol)
     traj = simulate(setup)
     if args.plot:
         from rbsteer.plots import plot_trajectory
@@ -108,6 +110,8 @@ def _simulate(args) -> int:
     names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, traj.x[-1]))
     print(f"{d.name}, {setup.mode}, t = {traj.t[-1]:g} s: {names}; V = {traj.V[-1]:.6g} "
           f"(from {traj.V[0]:.6g})")
+    settled = "never (not by the end)" if traj.settled_at is None else f"at t = {traj.settled_at:g} s"
+    print(f"  |x| < {traj.tol:g} from then to the end: {settled}")
     return 0
 
 
@@ -122,23 +126,73 @@ def _figures(args) -> int:
 def _sweep(args) -> int:
     import json
 
+    from rbsteer.simulate import parse_vector
     from rbsteer.sweep import sweep
 
-    rep = sweep(_one_design(args), samples=args.samples, radius=args.radius, seed=args.seed,
-                t_final=args.t_final, dt=args.dt, tol=args.tol, progress=not args.json)
+    d = _one_design(args)
+    rep = sweep(d, samples=args.samples, radius=args.radius, seed=args.seed,
+                t_final=args.t_final, dt=args.dt, tol=args.tol, progress=not args.json, tau_max=args.tau_max,
+                body=parse_vector(args.body, len(d.plant.params), "--body"))
     if args.json:
         print(json.dumps(rep.as_dict(), indent=2))
         return 0
     print(f"{rep.design}: {rep.samples} runs, x(0) uniform in |x| <= {rep.radius} (seed {rep.seed}), "
           f"{rep.t_final:g} s at dt = {rep.dt:g} s, {rep.samples / rep.seconds:.1f} runs/s")
+    if rep.tau_max is not None or rep.body is not None:
+        print(f"  torque clipped to {rep.tau_max if rep.tau_max is not None else 'the plant bounds'}; "
+              "true body " + (str(rep.body) if rep.body is not None else "the controller's"))
     print(f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm))
     print(f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values()))
     for name, qs in rep.final_states.items():
         print(f"  {'|' + name + '|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in qs.values()))
     print(f"  ended within |x| < {rep.tol:g} of the origin: {100 * rep.fraction_converged:.1f}%")
     print(f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%")
+    if rep.settle_time:
+        print(f"  {'settled at':<13}" + "  ".join(f"{v:9.4g}" for v in rep.settle_time.values())
+              + f"  s (quantiles over the {100 * rep.fraction_converged:.1f}% of runs that stay below --tol)")
     print(f"  worst: x(0) = {tuple(round(v, 4) for v in rep.worst['x0'])} ends at |x| = "
           f"{rep.worst['norm_final']:.4g}")
+    return 0
+
+
+def _mintime(args) -> int:
+    import json
+
+    from design.rigid_body import rigid_body
+    from rbsteer.mintime import min_time
+    from rbsteer.simulate import parse_vector
+
+    plant = rigid_body(parse_vector(args.inertia, 3, "--inertia"))
+    x0 = parse_vector(args.x0, plant.nx, "--x0") or plant.x0
+    res = min_time(plant, x0, args.tau_max, radius=args.radius, intervals=args.intervals)
+    if args.plot:
+        from rbsteer.plots import plot_mintime
+
+        plot_mintime(res, plant, args.plot)
+    if args.json:
+        print(json.dumps(res.as_dict(), indent=2))
+        return 0
+    target = f"|x| <= {args.radius:g} rad/s" if args.radius > 0 else "the origin"
+    print(f"minimum time to {target} from x0 = {tuple(x0)} at |tau| <= {args.tau_max:g} N m: {res.t_min:.6f} s "
+          f"({args.intervals} intervals, {res.converged} of {res.guesses} initial guesses converged)")
+    for name, times in res.switches_by_input.items():
+        print(f"  {name} switches at: {', '.join(f'{t:.4f}' for t in times) or 'never'} s")
+    print(f"  end-point error (CVODES on the optimal input): {res.end_error:.3g} rad/s")
+    return 0
+
+
+def _robustness(args) -> int:
+    import json
+    from dataclasses import asdict
+
+    from design.loader import load_designs
+    from rbsteer.robustness import format_table, robustness
+
+    rows = []
+    for d in load_designs(args.design or ["fast-steering", "smooth-steering"]):
+        for bound in args.tau_max or [50.0, 500.0]:
+            rows += robustness(d, bound, t_final=args.t_final, dt=args.dt, tol=args.tol)
+    print(json.dumps([asdict(r) for r in rows], indent=2) if args.json else format_table(rows, args.t_final))
     return 0
 
 
@@ -235,6 +289,15 @@ def _run_args(p, what: str):
     p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help=f"sample period {what} [s] (default 1e-3)")
 
 
+def _reality_args(p):
+    """--tau-max and --body: shared by simulate and sweep."""
+    p.add_argument("--tau-max", type=float, metavar="T",
+                   help="clip every physical input to |tau| <= T, per axis, as an actuator would (the rigid body: "
+                        "N m; default: the plant's bounds, none for the rigid body)")
+    p.add_argument("--body", metavar="P1,P2,...", help="the true plant's parameters, while the controller keeps "
+                                                      "--inertia (default: the same)")
+
+
 def _method_arg(p):
     p.add_argument("--method", choices=("rk4", "euler"), default="rk4",
                    help="fixed-step method that advances xi over one sample in step (default rk4)")
@@ -308,6 +371,11 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "(the rigid body: principal inertia [kg m^2])")
     s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
     s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
+    _reality_args(s)
+    s.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
+                   help="Gaussian noise of std SIGMA on the measured x, fixed seed 0 (--mode sampled; default 0)")
+    _positive_arg(s, "--tol", default=1e-3, metavar="TOL",
+                  help="report the time from which |x| < TOL to the end (default 1e-3)")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
     s.add_argument("--csv", metavar="FILE", help="write every signal, header row with units")
     s.set_defaults(run=_simulate)
@@ -330,8 +398,39 @@ def build_parser() -> argparse.ArgumentParser:
     _int_arg(w, "--seed", 0, default=0, metavar="S", help="random seed (default 0)")
     _positive_arg(w, "--tol", default=1e-3, metavar="TOL",
                   help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
+    _reality_args(w)
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
+
+    m = sub.add_parser(
+        "mintime", help="the minimum time to steer the rigid body to rest under a torque bound",
+        description="The minimum time to reach |x| <= R from x0 under |tau_i| <= T: CasADi Opti + IPOPT, free "
+                    "final time, multiple shooting with one RK4 step per interval, several initial guesses; the "
+                    "optimal input re-integrated by CVODES. Prints the time, the switching times of the "
+                    "bang-bang input and the end-point error.")
+    m.add_argument("--x0", metavar="a,b,c", help="initial angular velocity [rad/s] (default 0.5,0.5,0.5)")
+    m.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2] (default 900,800,600)")
+    m.add_argument("--tau-max", type=float, default=50.0, metavar="T", help="torque bound per axis [N m] (default 50)")
+    m.add_argument("--radius", type=float, default=0.0, metavar="R",
+                   help="target ball radius [rad/s] (default 0: the origin)")
+    _int_arg(m, "--intervals", 2, default=200, metavar="N", help="input intervals and shooting nodes (default 200)")
+    m.add_argument("--json", action="store_true", help='print {"t_min", "switches", "end_error"} as JSON')
+    m.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x and tau")
+    m.set_defaults(run=_mintime)
+
+    r = sub.add_parser(
+        "robustness", help="time to settle at the torque limit with a wrong body and measurement noise",
+        description="For each design and torque bound, sampled closed loops from the design's x0 with the "
+                    "torque clipped: the exact body, 10%% heavier, the eight per-axis +-10%% errors, noise "
+                    "sigma 1e-3 rad/s; the time from which |x| < --tol to the end. Prints a Markdown table.")
+    _design_arg(r)
+    r.add_argument("--tau-max", type=float, action="append", metavar="T",
+                   help="torque bound [N m] (repeatable; default 50 and 500)")
+    r.add_argument("--t-final", type=float, default=100.0, metavar="T", help="run length [s] (default 100)")
+    r.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period [s] (default 1e-3)")
+    r.add_argument("--tol", type=float, default=1e-3, metavar="TOL", help="settling threshold (default 1e-3)")
+    r.add_argument("--json", action="store_true", help="print every case as JSON")
+    r.set_defaults(run=_robustness)
 
     n = sub.add_parser(
         "bench", help="benchmark the generated step against SymPy's C, hand-written C and CasADi's raw call",

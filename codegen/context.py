@@ -15,10 +15,12 @@ from design.ledger import design_claims
 from design.paper.claims import paper_claims
 
 from .api import RETURN_CODES
+from .guards import requirement_guards
 from .lowering import Lowered, param_names
-from .toolchain import CASADI_FLAGS, CASADI_FLOAT_FLAGS, STD_FLAGS, WARN_FLAGS
+from .toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
-__all__ = ["RBSTEER_VERSION", "spec_hash", "design_ledger", "design_context", "global_context", "c_literal"]
+__all__ = ["RBSTEER_VERSION", "API_FUNCTIONS", "spec_hash", "design_ledger", "design_context", "global_context",
+           "c_literal", "real_literal", "rule_c"]
 
 RBSTEER_VERSION = metadata.version("rbsteer")
 _WIDTH = 86
@@ -28,6 +30,31 @@ def c_literal(value: float) -> str:
     """A float as a C double literal that round-trips (repr is shortest round-trip)."""
     text = repr(float(value))
     return text if any(c in text for c in ".en") else text + ".0"
+
+
+def real_literal(value: float) -> str:
+    """A float as a literal of the working precision: exact in double, the nearest float in float."""
+    return f"(rbsteer_real){c_literal(value)}"
+
+
+#: The public functions of every controller, in header order (each carries the precision in its link name).
+API_FUNCTIONS = ("init", "params_default", "params_set", "step", "control", "update")
+
+
+def rule_c(rule, index) -> str:
+    """A `design.rules.Rule` as a C condition that decides exactly what `Rule.holds` decides.
+
+    Python sums in double. A sign rule compares one value with 0: exact in any
+    precision. A rule ``a + b op c`` (the triangle inequality) goes to the C helper
+    ``sum_cmp``, which compares the exact sum (TwoSum) and so agrees with Python's
+    double sum in the float build too (for a, b >= 0 Python's double sum of two floats
+    decides exactly; see docs/c-api.md). Other shapes are summed in the working
+    precision, left to right as Python does: exact agreement in the double build.
+    """
+    if len(rule.lhs) == 2 and len(rule.rhs) == 1:
+        a, b = (f"v[{index[n]}]" for n in rule.lhs)
+        return f"sum_cmp({a}, {b}, v[{index[rule.rhs[0]]}]) {rule.op} 0"
+    return rule.c_condition(index)
 
 
 def spec_hash(low: Lowered) -> str:
@@ -97,9 +124,15 @@ def _assumptions(d, claims) -> list:
         if gains:
             out[0] += (f" The physical inputs use the nominal {', '.join(gains)} of params: the law is exact "
                        "only when the commands enter with unit gain, i.e. when those are the true values.")
+    guards, unchecked = requirement_guards(d)
     for c in claims:
         if c.requirement and c.condition:
-            out.append(f"Its V-dot identity holds where {c.condition}; elsewhere expect RBSTEER_ERR_RESULT.")
+            refused = (f" params_set and every call refuse parameters with "
+                       f"{' or '.join(g.text().replace('!=', '=') for g in guards)} (RBSTEER_ERR_PARAM)."
+                       if guards else "")
+            rest = (f" Not checked at run time: {'; '.join(unchecked)}; there expect RBSTEER_ERR_RESULT."
+                    if unchecked else "")
+            out.append(f"Its V-dot identity holds where {c.condition}.{refused}{rest}")
     return _wrap(out)
 
 
@@ -112,7 +145,8 @@ def _param_entries(d) -> list:
     for i, name in enumerate(param_names(d)):
         rule = f", {signs[name]} 0" if name in signs else ""
         out.append({"index": i, "name": name, "doc": docs[i], "unit": units[name],
-                    "default": c_literal(values[i]), "rule": f", finite{rule}"})
+                    "default": c_literal(values[i]), "default_c": real_literal(values[i]),
+                    "rule": f", finite{rule}"})
     return out
 
 
@@ -129,7 +163,10 @@ def _function_entry(role, f: ca.Function, params, args, results):
         "args": args,
         "results": results,
         "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w(),
-        "sz_iw_storage": max(1, f.sz_iw()), "sz_w_storage": max(1, f.sz_w()),
+        "sz_arg_c": f"{f.name()}_SZ_ARG", "sz_res_c": f"{f.name()}_SZ_RES",
+        # C99 has no empty arrays: one element where CasADi needs none.
+        "sz_iw_c": f"{f.name()}_SZ_IW > 0 ? {f.name()}_SZ_IW : 1",
+        "sz_w_c": f"{f.name()}_SZ_W > 0 ? {f.name()}_SZ_W : 1",
     }
 
 
@@ -140,6 +177,9 @@ def design_context(low: Lowered) -> dict:
     claims = design_ledger(d)
     params = _param_entries(d)
     index = {q["name"]: q["index"] for q in params}
+    rules = [{"c": rule_c(r, index), "text": r.text() + (f" ({r.label})" if r.label else "")} for r in d.rules]
+    rules += [{"c": g.c_condition(index), "text": f"{g.text()} (the requirement needs {g.source})"}
+              for g in requirement_guards(d)[0]]
     nxi = low.nxi
     xi_doc = d.xi_doc or d.xi_names
     in_units = sorted({i.unit for i in pl.inputs})
@@ -160,12 +200,12 @@ def design_context(low: Lowered) -> dict:
         "claim_lines": _claim_lines(claims),
         "plant_lines": _plant_lines(d),
         "assumption_lines": _assumptions(d, claims),
-        "rules": [{"c": r.c_condition(index), "text": r.text() + (f" ({r.label})" if r.label else "")}
-                  for r in d.rules],
+        "rules": rules,
+        "exact_sum": any(r["c"].startswith("sum_cmp(") for r in rules),
         "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
                              "break one, with RBSTEER_ERR_PARAM): every value finite; "
-                             + "; ".join(r.text() + (f" ({r.label})" if r.label else "") for r in d.rules)
-                             + "."]) if d.rules else _wrap(["Validity rule of the parameters: every value finite."]),
+                             + "; ".join(r["text"] for r in rules) + "."]) if rules
+        else _wrap(["Validity rule of the parameters: every value finite."]),
         "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,
         "x_doc": f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]",
         "u_unit": ", ".join(cmd_units),
@@ -177,7 +217,7 @@ def design_context(low: Lowered) -> dict:
                            "empty arrays)."),
         "xi": [{"index": i, "macro": n.upper(), "doc": doc, "init": c_literal(v)}
                for i, (n, doc, v) in enumerate(zip(d.xi_names, xi_doc, d.xi0))],
-        "xi_init": [c_literal(v) for v in d.xi0] or ["0.0"],
+        "xi_init": [real_literal(v) for v in d.xi0] or [real_literal(0.0)],
         "xi_dot_null_doc": "may be NULL" if nxi == 0 else "must not be NULL",
         "params": params,
         "param_fields": " ".join(f"X({q['name']})" for q in params),
@@ -196,6 +236,7 @@ def design_context(low: Lowered) -> dict:
                             "const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *xi_next",
                             ["x", "xi", "p", "dt"], ["tau", "xi_next"]),
         ],
+        "api_names": [f"{prefix}_{fn}" for fn in API_FUNCTIONS],
         "step_indent": _indent(prefix, "step"),
         "control_indent": _indent(prefix, "control"),
         "update_indent": _indent(prefix, "update"),
@@ -206,8 +247,8 @@ def global_context(lowered: list[Lowered]) -> dict:
     return {
         "std_flags": " ".join(STD_FLAGS),
         "warn_flags": " ".join(WARN_FLAGS),
-        "casadi_flags": " ".join(CASADI_FLAGS),
-        "casadi_float_flags": " ".join(CASADI_FLOAT_FLAGS),
+        "strict_flags": " ".join(STRICT_FLAGS),
+        "m4f_flags": " ".join(ARM_TARGETS["cortex-m4f"]),
         "casadi_version": ca.__version__,
         "rbsteer_version": RBSTEER_VERSION,
         "codes": [{"name": n, "value": v, "doc": doc} for n, v, doc in RETURN_CODES],

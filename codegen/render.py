@@ -6,10 +6,13 @@ from importlib import resources
 
 import jinja2
 
-__all__ = ["COMMON_HEADER", "BUILD_FILE", "DESIGN_HEADER", "DESIGN_SOURCE", "MANIFEST", "environment", "render"]
+__all__ = ["COMMON_HEADER", "BUILD_FILE", "CMAKE_FILE", "CMAKE_TOOLCHAIN", "DESIGN_HEADER", "DESIGN_SOURCE",
+           "MANIFEST", "environment", "render"]
 
 COMMON_HEADER = "rbsteer_common.h"
 BUILD_FILE = "Makefile"
+CMAKE_FILE = "CMakeLists.txt"
+CMAKE_TOOLCHAIN = "arm-none-eabi.cmake"
 DESIGN_HEADER = "{prefix}.h"
 DESIGN_SOURCE = "{prefix}.c"
 #: The one manifest: (template, output). Outputs with {prefix} are rendered once per design
@@ -19,6 +22,8 @@ MANIFEST = (
     ("design.c.j2", DESIGN_SOURCE),
     ("rbsteer_common.h.j2", COMMON_HEADER),
     ("Makefile.j2", BUILD_FILE),
+    ("CMakeLists.txt.j2", CMAKE_FILE),
+    ("arm-none-eabi.cmake.j2", CMAKE_TOOLCHAIN),
 )
 
 

@@ -1,15 +1,20 @@
-"""Compiler flags for generated C: one definition, used by the generated Makefile and the harness."""
+"""Compiler flags for generated C: one definition, used by the generated build files and the harness.
+
+Every generated file compiles clean with these and no per-file flag (codegen.casadi_c
+types CasADi's literals and casts its unused parameters to void).
+"""
 
 from __future__ import annotations
 
-__all__ = ["STD_FLAGS", "WARN_FLAGS", "CASADI_FLAGS", "CASADI_FLOAT_FLAGS", "REALS"]
+__all__ = ["STD_FLAGS", "WARN_FLAGS", "STRICT_FLAGS", "REALS", "ARM_TARGETS"]
 
 STD_FLAGS = ("-std=c99",)
 WARN_FLAGS = ("-Wall", "-Wextra", "-Wpedantic")
-#: CasADi's generated functions take work arrays and a memory index that these SX
-#: functions never use.
-CASADI_FLAGS = ("-Wno-unused-parameter",)
-#: CasADi prints doubling and reciprocal as (2.*a) and (1./a): in the float build this
-#: makes such literals float, so no operation is promoted to double (2 and 1 are exact).
-CASADI_FLOAT_FLAGS = ("-fsingle-precision-constant",)
+#: What a firmware team's build adds; the generated C is clean under all of them, double and float.
+STRICT_FLAGS = ("-Wdouble-promotion", "-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes")
 REALS = ("double", "float")
+#: Cortex targets: CPU and FPU flags (the M4F build is single precision in hardware).
+ARM_TARGETS = {
+    "cortex-m4f": ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"),
+    "cortex-m0": ("-mcpu=cortex-m0", "-mthumb"),
+}

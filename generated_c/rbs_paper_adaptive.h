@@ -45,6 +45,16 @@
  * Use: fill a rbs_paper_adaptive_params (or rbs_paper_adaptive_params_default), call
  * rbs_paper_adaptive_init once, then rbs_paper_adaptive_step at every sample with the measured x.
  * No heap, no globals: any number of controllers may run side by side.
+ *
+ * Build: compile both rbs_paper_adaptive.c and rbs_paper_adaptive_casadi.c, with the same RBSTEER_REAL
+ * as every file that includes this header (the link names carry the precision, so a
+ * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
+ * Pointers: no argument may be NULL except update's xi_dot_out when RBS_PAPER_ADAPTIVE_NXI is 0;
+ * a NULL gives RBSTEER_ERR_NULL (and zeroes the outputs that are not NULL).
+ * Floating point: IEEE-754 with NaN and infinity, round to nearest, no excess precision
+ * (FLT_EVAL_METHOD 0), and no trapping exceptions: the checks compute with the inputs
+ * they refuse, so with FE_INVALID trapping enabled a non-finite input raises SIGFPE
+ * instead of returning RBSTEER_ERR_X. -ffast-math and -ffinite-math-only are refused.
  */
 #ifndef RBS_PAPER_ADAPTIVE_H
 #define RBS_PAPER_ADAPTIVE_H
@@ -82,6 +92,13 @@ typedef struct {
 /* X-macro over the parameter fields, in order: X(j1) X(j2) ... */
 #define RBS_PAPER_ADAPTIVE_PARAM_FIELDS(X) X(j1) X(j2) X(j3)
 
+/* Link names carry the precision (rbsteer_common.h): a caller built for the other one fails to link. */
+#define rbs_paper_adaptive_init RBSTEER_SYMBOL(rbs_paper_adaptive_init)
+#define rbs_paper_adaptive_params_default RBSTEER_SYMBOL(rbs_paper_adaptive_params_default)
+#define rbs_paper_adaptive_params_set RBSTEER_SYMBOL(rbs_paper_adaptive_params_set)
+#define rbs_paper_adaptive_step RBSTEER_SYMBOL(rbs_paper_adaptive_step)
+#define rbs_paper_adaptive_control RBSTEER_SYMBOL(rbs_paper_adaptive_control)
+#define rbs_paper_adaptive_update RBSTEER_SYMBOL(rbs_paper_adaptive_update)
 
 /* The design's initial controller state. Returns RBSTEER_OK, or RBSTEER_ERR_NULL. */
 int rbs_paper_adaptive_init(rbs_paper_adaptive_state *state);
@@ -108,14 +125,15 @@ int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbste
 int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_adaptive_params *params,
                             const rbsteer_real x[RBS_PAPER_ADAPTIVE_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_PAPER_ADAPTIVE_NU]);
 
-/* The control law alone: u_out [rad/s^2] and tau_out [N m] for x and the current state.
- * Return codes as rbs_paper_adaptive_step (no dt); outputs zero on error. */
+/* The control law alone: u_out [rad/s^2] and tau_out [N m], RBS_PAPER_ADAPTIVE_NU values each, for x
+ * and the current state; both outputs are required. Return codes as rbs_paper_adaptive_step (no dt);
+ * outputs zero on error. */
 int rbs_paper_adaptive_control(const rbs_paper_adaptive_state *state, const rbs_paper_adaptive_params *params,
                                const rbsteer_real x[RBS_PAPER_ADAPTIVE_NX], rbsteer_real u_out[RBS_PAPER_ADAPTIVE_NU],
                                rbsteer_real tau_out[RBS_PAPER_ADAPTIVE_NU]);
 
-/* The update law alone: xi_dot_out = d(xi)/dt [units of xi per s], RBS_PAPER_ADAPTIVE_NXI values
- * (must not be NULL). Return codes as rbs_paper_adaptive_control; output zero on error. */
+/* The update law alone: xi_dot_out = d(xi)/dt [units of xi per s]: room for RBS_PAPER_ADAPTIVE_NXI
+ * values (5; must not be NULL). Return codes as rbs_paper_adaptive_control; output zero on error. */
 int rbs_paper_adaptive_update(const rbs_paper_adaptive_state *state, const rbs_paper_adaptive_params *params,
                               const rbsteer_real x[RBS_PAPER_ADAPTIVE_NX], rbsteer_real xi_dot_out[]);
 

@@ -5,56 +5,14 @@
  *   3) user code: owned by the user
  *
  */
-#ifdef __cplusplus
-extern "C" {
-#endif
+#include "rbs_paper_adaptive_casadi.h"
 
-/* How to prefix internal symbols */
-#ifdef CASADI_CODEGEN_PREFIX
-  #define CASADI_NAMESPACE_CONCAT(NS, ID) _CASADI_NAMESPACE_CONCAT(NS, ID)
-  #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
-  #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
-#else
-  #define CASADI_PREFIX(ID) rbs_paper_adaptive_casadi_ ## ID
-#endif
-
-#include <math.h>
-#include "rbsteer_common.h"
-
-#ifndef casadi_real
-#define casadi_real rbsteer_real
-#endif
-
-#ifndef casadi_int
-#define casadi_int int
-#endif
-
-/* Add prefix to internal symbols */
-#define casadi_f0 CASADI_PREFIX(f0)
-#define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_s0 CASADI_PREFIX(s0)
-#define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-
-/* Configuration this file was compiled with */
-void rbs_paper_adaptive_casadi_casadi_version(int* major, int* minor, int* patch) {
-  *major = 3;
-  *minor = 8;
-  *patch = 2;
-}
-int rbs_paper_adaptive_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int rbs_paper_adaptive_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
-
-static const casadi_int casadi_s0[3] = {3, 1, 1};
-static const casadi_int casadi_s1[3] = {5, 1, 1};
-static const casadi_int casadi_s2[3] = {2, 1, 1};
-static const casadi_int casadi_s3[3] = {1, 1, 1};
+#include <tgmath.h>
 
 /* rbs_paper_adaptive_casadi_control:(x[3],xi[5],p[3])->(u[2],tau[2]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3;
+static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a0, a1, a2, a3;
+  (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][1] : 0;
   a1=arg[1]? arg[1][2] : 0;
   a1=(a1*a0);
@@ -81,105 +39,33 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_paper_adaptive_casadi_control(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_paper_adaptive_casadi_control(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int rbs_paper_adaptive_casadi_control_checkout(void) {
-  return 0;
-}
-
-void rbs_paper_adaptive_casadi_control_release(int mem) {
-}
-
-void rbs_paper_adaptive_casadi_control_incref(void) {
-}
-
-void rbs_paper_adaptive_casadi_control_decref(void) {
-}
-
-casadi_int rbs_paper_adaptive_casadi_control_n_in(void) { return 3;}
-
-casadi_int rbs_paper_adaptive_casadi_control_n_out(void) { return 2;}
-
-casadi_real rbs_paper_adaptive_casadi_control_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_adaptive_casadi_control_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_adaptive_casadi_control_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "u";
-    case 1: return "tau";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_adaptive_casadi_control_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_adaptive_casadi_control_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s2;
-    default: return 0;
-  }
-}
-
-int rbs_paper_adaptive_casadi_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_paper_adaptive_casadi_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_paper_adaptive_casadi_update:(x[3],xi[5],p[3])->(xi_dot[5]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
+static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a0, a1, a2, a3, a4, a5, a6, a7;
+  (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][1] : 0;
   a1=arg[0]? arg[0][0] : 0;
   a2=(a0+a1);
   a3=arg[1]? arg[1][4] : 0;
   a3=(a3*a1);
   a3=(a3*a0);
-  a4=3.;
+  a4=((rbsteer_real)3.);
   a5=arg[0]? arg[0][2] : 0;
-  a6=(2.*a2);
+  a6=(((rbsteer_real)2.)*a2);
   a6=(a5+a6);
   a7=arg[1]? arg[1][0] : 0;
   a6=(a6+a7);
   a4=(a4*a6);
   a3=(a3+a4);
   a3=(a2-a3);
-  a4=(2.*a1);
+  a4=(((rbsteer_real)2.)*a1);
   a3=(a3+a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=(2.*a6);
+  a3=(((rbsteer_real)2.)*a6);
   a4=(a2+a3);
   a7=arg[1]? arg[1][1] : 0;
   a4=(a4+a7);
@@ -206,85 +92,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_paper_adaptive_casadi_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_paper_adaptive_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int rbs_paper_adaptive_casadi_update_checkout(void) {
-  return 0;
-}
-
-void rbs_paper_adaptive_casadi_update_release(int mem) {
-}
-
-void rbs_paper_adaptive_casadi_update_incref(void) {
-}
-
-void rbs_paper_adaptive_casadi_update_decref(void) {
-}
-
-casadi_int rbs_paper_adaptive_casadi_update_n_in(void) { return 3;}
-
-casadi_int rbs_paper_adaptive_casadi_update_n_out(void) { return 1;}
-
-casadi_real rbs_paper_adaptive_casadi_update_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_adaptive_casadi_update_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_adaptive_casadi_update_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "xi_dot";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_adaptive_casadi_update_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_adaptive_casadi_update_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_paper_adaptive_casadi_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 1;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_paper_adaptive_casadi_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_paper_adaptive_casadi_step:(x[3],xi[5],p[3],dt)->(tau[2],xi_next[5]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  rbsteer_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  (void)iw; (void)w; (void)mem;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[0]? arg[0][1] : 0;
   a02=arg[1]? arg[1][2] : 0;
@@ -307,22 +123,22 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a06);
   if (res[0]!=0) res[0][1]=a00;
   a00=arg[3]? arg[3][0] : 0;
-  a06=6.;
+  a06=((rbsteer_real)6.);
   a06=(a00/a06);
   a09=(a01+a05);
   a10=arg[1]? arg[1][4] : 0;
   a11=(a10*a05);
   a11=(a11*a01);
-  a12=3.;
-  a13=(2.*a09);
+  a12=((rbsteer_real)3.);
+  a13=(((rbsteer_real)2.)*a09);
   a13=(a04+a13);
   a14=(a13+a07);
   a15=(a12*a14);
   a11=(a11+a15);
   a11=(a09-a11);
-  a15=(2.*a05);
+  a15=(((rbsteer_real)2.)*a05);
   a11=(a11+a15);
-  a16=2.;
+  a16=((rbsteer_real)2.);
   a16=(a00/a16);
   a17=(a14*a05);
   a17=(a17*a01);
@@ -337,7 +153,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18+a20);
   a18=(a09-a18);
   a18=(a18+a15);
-  a20=(2.*a18);
+  a20=(((rbsteer_real)2.)*a18);
   a11=(a11+a20);
   a20=(a19*a05);
   a20=(a20*a01);
@@ -352,7 +168,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a21=(a21+a22);
   a21=(a09-a21);
   a21=(a21+a15);
-  a22=(2.*a21);
+  a22=(((rbsteer_real)2.)*a21);
   a11=(a11+a22);
   a22=(a18*a05);
   a22=(a22*a01);
@@ -371,26 +187,26 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a06*a11);
   a07=(a07+a11);
   if (res[1]!=0) res[1][0]=a07;
-  a19=(2.*a19);
+  a19=(((rbsteer_real)2.)*a19);
   a07=(a09+a19);
-  a14=(2.*a14);
+  a14=(((rbsteer_real)2.)*a14);
   a11=(a09+a14);
   a11=(a11+a08);
   a23=(a16*a11);
   a23=(a08-a23);
   a07=(a07+a23);
   a23=(-a07);
-  a23=(2.*a23);
+  a23=(((rbsteer_real)2.)*a23);
   a23=(a23-a11);
-  a18=(2.*a18);
+  a18=(((rbsteer_real)2.)*a18);
   a11=(a09+a18);
   a16=(a16*a07);
   a16=(a08-a16);
   a11=(a11+a16);
   a16=(-a11);
-  a16=(2.*a16);
+  a16=(((rbsteer_real)2.)*a16);
   a23=(a23+a16);
-  a16=(2.*a13);
+  a16=(((rbsteer_real)2.)*a13);
   a07=(a09+a16);
   a00=(a00*a11);
   a00=(a08-a00);
@@ -410,12 +226,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a19*a01);
   a07=(a07*a04);
   a07=(a08+a07);
-  a07=(2.*a07);
+  a07=(((rbsteer_real)2.)*a07);
   a23=(a23+a07);
   a07=(a18*a01);
   a07=(a07*a04);
   a07=(a08+a07);
-  a07=(2.*a07);
+  a07=(((rbsteer_real)2.)*a07);
   a23=(a23+a07);
   a07=(a16*a01);
   a07=(a07*a04);
@@ -432,12 +248,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a19*a05);
   a19=(a19*a04);
   a19=(a09+a19);
-  a19=(2.*a19);
+  a19=(((rbsteer_real)2.)*a19);
   a14=(a14+a19);
   a18=(a18*a05);
   a18=(a18*a04);
   a18=(a09+a18);
-  a18=(2.*a18);
+  a18=(((rbsteer_real)2.)*a18);
   a14=(a14+a18);
   a16=(a16*a05);
   a16=(a16*a04);
@@ -446,9 +262,9 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a06*a14);
   a03=(a03+a14);
   if (res[1]!=0) res[1][3]=a03;
-  a20=(2.*a20);
+  a20=(((rbsteer_real)2.)*a20);
   a17=(a17+a20);
-  a22=(2.*a22);
+  a22=(((rbsteer_real)2.)*a22);
   a17=(a17+a22);
   a13=(a13*a05);
   a13=(a13*a01);
@@ -459,86 +275,6 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_paper_adaptive_casadi_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_paper_adaptive_casadi_step(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
-
-int rbs_paper_adaptive_casadi_step_checkout(void) {
-  return 0;
-}
-
-void rbs_paper_adaptive_casadi_step_release(int mem) {
-}
-
-void rbs_paper_adaptive_casadi_step_incref(void) {
-}
-
-void rbs_paper_adaptive_casadi_step_decref(void) {
-}
-
-casadi_int rbs_paper_adaptive_casadi_step_n_in(void) { return 4;}
-
-casadi_int rbs_paper_adaptive_casadi_step_n_out(void) { return 2;}
-
-casadi_real rbs_paper_adaptive_casadi_step_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_adaptive_casadi_step_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    case 3: return "dt";
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_adaptive_casadi_step_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "tau";
-    case 1: return "xi_next";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_adaptive_casadi_step_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    case 3: return casadi_s3;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_adaptive_casadi_step_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_paper_adaptive_casadi_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_paper_adaptive_casadi_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-
-#ifdef __cplusplus
-} /* extern "C" */
-#endif

@@ -5,75 +5,36 @@
  *   3) user code: owned by the user
  *
  */
+#ifndef RBS_PAPER_ADAPTIVE_CASADI_H
+#define RBS_PAPER_ADAPTIVE_CASADI_H
+
+#include "rbsteer_common.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#ifndef casadi_real
-#define casadi_real rbsteer_real
-#endif
-
-#ifndef casadi_int
-#define casadi_int int
-#endif
-
-int rbs_paper_adaptive_casadi_control(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int rbs_paper_adaptive_casadi_control_checkout(void);
-void rbs_paper_adaptive_casadi_control_release(int mem);
-void rbs_paper_adaptive_casadi_control_incref(void);
-void rbs_paper_adaptive_casadi_control_decref(void);
-casadi_int rbs_paper_adaptive_casadi_control_n_in(void);
-casadi_int rbs_paper_adaptive_casadi_control_n_out(void);
-casadi_real rbs_paper_adaptive_casadi_control_default_in(casadi_int i);
-const char* rbs_paper_adaptive_casadi_control_name_in(casadi_int i);
-const char* rbs_paper_adaptive_casadi_control_name_out(casadi_int i);
-const casadi_int* rbs_paper_adaptive_casadi_control_sparsity_in(casadi_int i);
-const casadi_int* rbs_paper_adaptive_casadi_control_sparsity_out(casadi_int i);
-int rbs_paper_adaptive_casadi_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int rbs_paper_adaptive_casadi_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define rbs_paper_adaptive_casadi_control RBSTEER_SYMBOL(rbs_paper_adaptive_casadi_control)
+int rbs_paper_adaptive_casadi_control(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
 #define rbs_paper_adaptive_casadi_control_SZ_ARG 3
 #define rbs_paper_adaptive_casadi_control_SZ_RES 2
 #define rbs_paper_adaptive_casadi_control_SZ_IW 0
 #define rbs_paper_adaptive_casadi_control_SZ_W 0
-int rbs_paper_adaptive_casadi_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int rbs_paper_adaptive_casadi_update_checkout(void);
-void rbs_paper_adaptive_casadi_update_release(int mem);
-void rbs_paper_adaptive_casadi_update_incref(void);
-void rbs_paper_adaptive_casadi_update_decref(void);
-casadi_int rbs_paper_adaptive_casadi_update_n_in(void);
-casadi_int rbs_paper_adaptive_casadi_update_n_out(void);
-casadi_real rbs_paper_adaptive_casadi_update_default_in(casadi_int i);
-const char* rbs_paper_adaptive_casadi_update_name_in(casadi_int i);
-const char* rbs_paper_adaptive_casadi_update_name_out(casadi_int i);
-const casadi_int* rbs_paper_adaptive_casadi_update_sparsity_in(casadi_int i);
-const casadi_int* rbs_paper_adaptive_casadi_update_sparsity_out(casadi_int i);
-int rbs_paper_adaptive_casadi_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int rbs_paper_adaptive_casadi_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define rbs_paper_adaptive_casadi_update RBSTEER_SYMBOL(rbs_paper_adaptive_casadi_update)
+int rbs_paper_adaptive_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
 #define rbs_paper_adaptive_casadi_update_SZ_ARG 3
 #define rbs_paper_adaptive_casadi_update_SZ_RES 1
 #define rbs_paper_adaptive_casadi_update_SZ_IW 0
 #define rbs_paper_adaptive_casadi_update_SZ_W 0
-int rbs_paper_adaptive_casadi_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int rbs_paper_adaptive_casadi_step_checkout(void);
-void rbs_paper_adaptive_casadi_step_release(int mem);
-void rbs_paper_adaptive_casadi_step_incref(void);
-void rbs_paper_adaptive_casadi_step_decref(void);
-casadi_int rbs_paper_adaptive_casadi_step_n_in(void);
-casadi_int rbs_paper_adaptive_casadi_step_n_out(void);
-casadi_real rbs_paper_adaptive_casadi_step_default_in(casadi_int i);
-const char* rbs_paper_adaptive_casadi_step_name_in(casadi_int i);
-const char* rbs_paper_adaptive_casadi_step_name_out(casadi_int i);
-const casadi_int* rbs_paper_adaptive_casadi_step_sparsity_in(casadi_int i);
-const casadi_int* rbs_paper_adaptive_casadi_step_sparsity_out(casadi_int i);
-int rbs_paper_adaptive_casadi_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int rbs_paper_adaptive_casadi_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define rbs_paper_adaptive_casadi_step RBSTEER_SYMBOL(rbs_paper_adaptive_casadi_step)
+int rbs_paper_adaptive_casadi_step(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
 #define rbs_paper_adaptive_casadi_step_SZ_ARG 4
 #define rbs_paper_adaptive_casadi_step_SZ_RES 2
 #define rbs_paper_adaptive_casadi_step_SZ_IW 0
 #define rbs_paper_adaptive_casadi_step_SZ_W 0
-void rbs_paper_adaptive_casadi_casadi_version(int* major, int* minor, int* patch);
-int rbs_paper_adaptive_casadi_casadi_int_size(void);
-int rbs_paper_adaptive_casadi_casadi_real_size(void);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif
+
+#endif /* RBS_PAPER_ADAPTIVE_CASADI_H */

@@ -5,12 +5,17 @@
 #include "rbs_paper_known.h"
 #include "rbs_paper_known_casadi.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
 /* The input checks rely on IEEE-754 NaN and infinity. */
 #if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
 #error "rbsteer controllers must not be built with -ffast-math or -ffinite-math-only"
+#endif
+/* Each operation rounds to the working precision (no excess precision, as on x87). */
+#if defined(FLT_EVAL_METHOD) && (FLT_EVAL_METHOD == 1 || FLT_EVAL_METHOD == 2)
+#error "rbsteer controllers need FLT_EVAL_METHOD 0 (e.g. SSE2 or a single-precision FPU, not x87)"
 #endif
 
 #define NX RBS_PAPER_KNOWN_NX
@@ -44,6 +49,24 @@ static void zero(rbsteer_real *v, int n)
     }
 }
 
+/* The sign of a + b - c as Python's Rule.holds decides it: with the sum rounded to double.
+ * The double build rounds the same sum. In the float build the double sum of two floats
+ * decides exactly (for a, b >= 0, which the sign rules require), and so does TwoSum in
+ * float: s + e == a + b without rounding (with FLT_EVAL_METHOD 0), no double arithmetic. */
+static int sum_cmp(rbsteer_real a, rbsteer_real b, rbsteer_real c)
+{
+    rbsteer_real s = a + b;
+    rbsteer_real bb = s - a;
+    rbsteer_real e = (a - (s - bb)) + (b - bb);
+    if (s != c) {
+        return s > c ? 1 : -1;
+    }
+    if (sizeof(rbsteer_real) > sizeof(float)) {
+        return 0;
+    }
+    return e > 0 ? 1 : (e < 0 ? -1 : 0);
+}
+
 /* The validity rules of the parameters, rendered from the plant's and the gains' rules (v finite). */
 static inline int params_physical(const rbsteer_real v[NP])
 {
@@ -56,13 +79,13 @@ static inline int params_physical(const rbsteer_real v[NP])
     if (!(v[2] > 0)) { /* j3 > 0 */
         return 0;
     }
-    if (!(v[0] + v[1] >= v[2])) { /* j1 + j2 >= j3 (the triangle inequality) */
+    if (!(sum_cmp(v[0], v[1], v[2]) >= 0)) { /* j1 + j2 >= j3 (the triangle inequality) */
         return 0;
     }
-    if (!(v[1] + v[2] >= v[0])) { /* j2 + j3 >= j1 (the triangle inequality) */
+    if (!(sum_cmp(v[1], v[2], v[0]) >= 0)) { /* j2 + j3 >= j1 (the triangle inequality) */
         return 0;
     }
-    if (!(v[2] + v[0] >= v[1])) { /* j3 + j1 >= j2 (the triangle inequality) */
+    if (!(sum_cmp(v[2], v[0], v[1]) >= 0)) { /* j3 + j1 >= j2 (the triangle inequality) */
         return 0;
     }
     return 1;
@@ -117,10 +140,10 @@ static inline int check(const rbs_paper_known_state *s, const rbsteer_real x[NX]
 /* rbs_paper_known_casadi_control: (x, xi, p) -> (u, tau); work sizes from CasADi: arg 3, res 2, iw 0, w 6. */
 static int call_control(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, rbsteer_real *u, rbsteer_real *tau)
 {
-    const rbsteer_real *arg[3];
-    rbsteer_real *res[2];
-    int iw[1];
-    rbsteer_real w[6];
+    const rbsteer_real *arg[rbs_paper_known_casadi_control_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_control_SZ_RES];
+    int iw[rbs_paper_known_casadi_control_SZ_IW > 0 ? rbs_paper_known_casadi_control_SZ_IW : 1];
+    rbsteer_real w[rbs_paper_known_casadi_control_SZ_W > 0 ? rbs_paper_known_casadi_control_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -132,10 +155,10 @@ static int call_control(const rbsteer_real *x, const rbsteer_real *xi, const rbs
 /* rbs_paper_known_casadi_update: (x, xi, p) -> (xi_dot); work sizes from CasADi: arg 3, res 1, iw 0, w 6. */
 static int call_update(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, rbsteer_real *xi_dot)
 {
-    const rbsteer_real *arg[3];
-    rbsteer_real *res[1];
-    int iw[1];
-    rbsteer_real w[6];
+    const rbsteer_real *arg[rbs_paper_known_casadi_update_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_update_SZ_RES];
+    int iw[rbs_paper_known_casadi_update_SZ_IW > 0 ? rbs_paper_known_casadi_update_SZ_IW : 1];
+    rbsteer_real w[rbs_paper_known_casadi_update_SZ_W > 0 ? rbs_paper_known_casadi_update_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -146,10 +169,10 @@ static int call_update(const rbsteer_real *x, const rbsteer_real *xi, const rbst
 /* rbs_paper_known_casadi_step: (x, xi, p, dt) -> (tau, xi_next); work sizes from CasADi: arg 4, res 2, iw 0, w 16. */
 static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *xi_next)
 {
-    const rbsteer_real *arg[4];
-    rbsteer_real *res[2];
-    int iw[1];
-    rbsteer_real w[16];
+    const rbsteer_real *arg[rbs_paper_known_casadi_step_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_step_SZ_RES];
+    int iw[rbs_paper_known_casadi_step_SZ_IW > 0 ? rbs_paper_known_casadi_step_SZ_IW : 1];
+    rbsteer_real w[rbs_paper_known_casadi_step_SZ_W > 0 ? rbs_paper_known_casadi_step_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -175,8 +198,8 @@ int rbs_paper_known_init(rbs_paper_known_state *state)
     if (!state) {
         return RBSTEER_ERR_NULL;
     }
-    state->xi[0] = 0.0;
-    state->xi[1] = 0.0;
+    state->xi[0] = (rbsteer_real)0.0;
+    state->xi[1] = (rbsteer_real)0.0;
     return RBSTEER_OK;
 }
 
@@ -185,9 +208,9 @@ int rbs_paper_known_params_default(rbs_paper_known_params *params)
     if (!params) {
         return RBSTEER_ERR_NULL;
     }
-    params->j1 = 900.0;
-    params->j2 = 800.0;
-    params->j3 = 600.0;
+    params->j1 = (rbsteer_real)900.0;
+    params->j2 = (rbsteer_real)800.0;
+    params->j3 = (rbsteer_real)600.0;
     return RBSTEER_OK;
 }
 

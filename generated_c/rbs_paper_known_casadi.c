@@ -5,54 +5,14 @@
  *   3) user code: owned by the user
  *
  */
-#ifdef __cplusplus
-extern "C" {
-#endif
+#include "rbs_paper_known_casadi.h"
 
-/* How to prefix internal symbols */
-#ifdef CASADI_CODEGEN_PREFIX
-  #define CASADI_NAMESPACE_CONCAT(NS, ID) _CASADI_NAMESPACE_CONCAT(NS, ID)
-  #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
-  #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
-#else
-  #define CASADI_PREFIX(ID) rbs_paper_known_casadi_ ## ID
-#endif
-
-#include <math.h>
-#include "rbsteer_common.h"
-
-#ifndef casadi_real
-#define casadi_real rbsteer_real
-#endif
-
-#ifndef casadi_int
-#define casadi_int int
-#endif
-
-/* Add prefix to internal symbols */
-#define casadi_f0 CASADI_PREFIX(f0)
-#define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_s0 CASADI_PREFIX(s0)
-#define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-
-/* Configuration this file was compiled with */
-void rbs_paper_known_casadi_casadi_version(int* major, int* minor, int* patch) {
-  *major = 3;
-  *minor = 8;
-  *patch = 2;
-}
-int rbs_paper_known_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int rbs_paper_known_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
-
-static const casadi_int casadi_s0[3] = {3, 1, 1};
-static const casadi_int casadi_s1[3] = {2, 1, 1};
-static const casadi_int casadi_s2[3] = {1, 1, 1};
+#include <tgmath.h>
 
 /* rbs_paper_known_casadi_control:(x[3],xi[2],p[3])->(u[2],tau[2]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5;
+static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a0, a1, a2, a3, a4, a5;
+  (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][1] : 0;
   a1=arg[2]? arg[2][1] : 0;
   a2=arg[2]? arg[2][2] : 0;
@@ -82,86 +42,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_paper_known_casadi_control(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_paper_known_casadi_control(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int rbs_paper_known_casadi_control_checkout(void) {
-  return 0;
-}
-
-void rbs_paper_known_casadi_control_release(int mem) {
-}
-
-void rbs_paper_known_casadi_control_incref(void) {
-}
-
-void rbs_paper_known_casadi_control_decref(void) {
-}
-
-casadi_int rbs_paper_known_casadi_control_n_in(void) { return 3;}
-
-casadi_int rbs_paper_known_casadi_control_n_out(void) { return 2;}
-
-casadi_real rbs_paper_known_casadi_control_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_known_casadi_control_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_known_casadi_control_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "u";
-    case 1: return "tau";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_known_casadi_control_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_known_casadi_control_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s1;
-    case 1: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_paper_known_casadi_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_paper_known_casadi_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_paper_known_casadi_update:(x[3],xi[2],p[3])->(xi_dot[2]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5;
+static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a0, a1, a2, a3, a4, a5;
+  (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][1] : 0;
   a1=arg[0]? arg[0][0] : 0;
   a2=(a0+a1);
@@ -172,19 +60,19 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a3/a4);
   a3=(a3*a1);
   a3=(a3*a0);
-  a0=3.;
+  a0=((rbsteer_real)3.);
   a4=arg[0]? arg[0][2] : 0;
-  a5=(2.*a2);
+  a5=(((rbsteer_real)2.)*a2);
   a4=(a4+a5);
   a5=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
   a0=(a0*a4);
   a3=(a3+a0);
   a3=(a2-a3);
-  a1=(2.*a1);
+  a1=(((rbsteer_real)2.)*a1);
   a3=(a3+a1);
   if (res[0]!=0) res[0][0]=a3;
-  a4=(2.*a4);
+  a4=(((rbsteer_real)2.)*a4);
   a2=(a2+a4);
   a4=arg[1]? arg[1][1] : 0;
   a2=(a2+a4);
@@ -193,85 +81,15 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_paper_known_casadi_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_paper_known_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int rbs_paper_known_casadi_update_checkout(void) {
-  return 0;
-}
-
-void rbs_paper_known_casadi_update_release(int mem) {
-}
-
-void rbs_paper_known_casadi_update_incref(void) {
-}
-
-void rbs_paper_known_casadi_update_decref(void) {
-}
-
-casadi_int rbs_paper_known_casadi_update_n_in(void) { return 3;}
-
-casadi_int rbs_paper_known_casadi_update_n_out(void) { return 1;}
-
-casadi_real rbs_paper_known_casadi_update_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_known_casadi_update_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_known_casadi_update_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "xi_dot";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_known_casadi_update_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_known_casadi_update_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_paper_known_casadi_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 1;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_paper_known_casadi_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_paper_known_casadi_step:(x[3],xi[2],p[3],dt)->(tau[2],xi_next[2]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15;
+static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  rbsteer_real a12, a13, a14, a15;
+  (void)iw; (void)w; (void)mem;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[0]? arg[0][1] : 0;
   a02=arg[2]? arg[2][1] : 0;
@@ -297,23 +115,23 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a02*a04);
   if (res[0]!=0) res[0][1]=a04;
   a04=arg[3]? arg[3][0] : 0;
-  a09=6.;
+  a09=((rbsteer_real)6.);
   a09=(a04/a09);
   a10=(a01+a06);
   a00=(a00-a02);
   a00=(a00/a03);
   a00=(a00*a06);
   a00=(a00*a01);
-  a01=3.;
-  a03=(2.*a10);
+  a01=((rbsteer_real)3.);
+  a03=(((rbsteer_real)2.)*a10);
   a05=(a05+a03);
   a03=(a05+a07);
   a02=(a01*a03);
   a02=(a00+a02);
   a02=(a10-a02);
-  a06=(2.*a06);
+  a06=(((rbsteer_real)2.)*a06);
   a02=(a02+a06);
-  a11=2.;
+  a11=((rbsteer_real)2.);
   a11=(a04/a11);
   a12=(a11*a02);
   a12=(a07+a12);
@@ -322,7 +140,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a00+a13);
   a13=(a10-a13);
   a13=(a13+a06);
-  a14=(2.*a13);
+  a14=(((rbsteer_real)2.)*a13);
   a02=(a02+a14);
   a13=(a11*a13);
   a13=(a07+a13);
@@ -331,7 +149,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a00+a14);
   a14=(a10-a14);
   a14=(a14+a06);
-  a15=(2.*a14);
+  a15=(((rbsteer_real)2.)*a14);
   a02=(a02+a15);
   a14=(a04*a14);
   a14=(a07+a14);
@@ -344,26 +162,26 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a09*a02);
   a07=(a07+a02);
   if (res[1]!=0) res[1][0]=a07;
-  a12=(2.*a12);
+  a12=(((rbsteer_real)2.)*a12);
   a12=(a10+a12);
-  a03=(2.*a03);
+  a03=(((rbsteer_real)2.)*a03);
   a03=(a10+a03);
   a03=(a03+a08);
   a07=(a11*a03);
   a07=(a08-a07);
   a12=(a12+a07);
   a07=(-a12);
-  a07=(2.*a07);
+  a07=(((rbsteer_real)2.)*a07);
   a07=(a07-a03);
-  a13=(2.*a13);
+  a13=(((rbsteer_real)2.)*a13);
   a13=(a10+a13);
   a11=(a11*a12);
   a11=(a08-a11);
   a13=(a13+a11);
   a11=(-a13);
-  a11=(2.*a11);
+  a11=(((rbsteer_real)2.)*a11);
   a07=(a07+a11);
-  a05=(2.*a05);
+  a05=(((rbsteer_real)2.)*a05);
   a10=(a10+a05);
   a04=(a04*a13);
   a04=(a08-a04);
@@ -375,86 +193,6 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_paper_known_casadi_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_paper_known_casadi_step(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
-
-int rbs_paper_known_casadi_step_checkout(void) {
-  return 0;
-}
-
-void rbs_paper_known_casadi_step_release(int mem) {
-}
-
-void rbs_paper_known_casadi_step_incref(void) {
-}
-
-void rbs_paper_known_casadi_step_decref(void) {
-}
-
-casadi_int rbs_paper_known_casadi_step_n_in(void) { return 4;}
-
-casadi_int rbs_paper_known_casadi_step_n_out(void) { return 2;}
-
-casadi_real rbs_paper_known_casadi_step_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_known_casadi_step_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    case 3: return "dt";
-    default: return 0;
-  }
-}
-
-const char* rbs_paper_known_casadi_step_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "tau";
-    case 1: return "xi_next";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_known_casadi_step_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s0;
-    case 3: return casadi_s2;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_paper_known_casadi_step_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s1;
-    case 1: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_paper_known_casadi_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_paper_known_casadi_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-
-#ifdef __cplusplus
-} /* extern "C" */
-#endif

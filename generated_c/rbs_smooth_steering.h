@@ -25,15 +25,27 @@
  * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
  * The law reads J23, J31, J12, computed from params j1, j2, j3: they must be the plant's
  * true parameters.
- * Its V-dot identity holds where J12 != 0; elsewhere expect RBSTEER_ERR_RESULT.
+ * Its V-dot identity holds where J12 != 0. params_set and every call refuse parameters
+ * with j1 = j2 (RBSTEER_ERR_PARAM).
  * Validity rules of the parameters (params_set and every call refuse values that break
  * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
- * (the triangle inequality); k > 0; c1 > 0; c2 > 0.
+ * (the triangle inequality); k > 0; c1 > 0; c2 > 0; j1 != j2 (the requirement needs J12
+ * != 0).
  *
  * Use: fill a rbs_smooth_steering_params (or rbs_smooth_steering_params_default), call
  * rbs_smooth_steering_init once, then rbs_smooth_steering_step at every sample with the measured x.
  * No heap, no globals: any number of controllers may run side by side.
+ *
+ * Build: compile both rbs_smooth_steering.c and rbs_smooth_steering_casadi.c, with the same RBSTEER_REAL
+ * as every file that includes this header (the link names carry the precision, so a
+ * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
+ * Pointers: no argument may be NULL except update's xi_dot_out when RBS_SMOOTH_STEERING_NXI is 0;
+ * a NULL gives RBSTEER_ERR_NULL (and zeroes the outputs that are not NULL).
+ * Floating point: IEEE-754 with NaN and infinity, round to nearest, no excess precision
+ * (FLT_EVAL_METHOD 0), and no trapping exceptions: the checks compute with the inputs
+ * they refuse, so with FE_INVALID trapping enabled a non-finite input raises SIGFPE
+ * instead of returning RBSTEER_ERR_X. -ffast-math and -ffinite-math-only are refused.
  */
 #ifndef RBS_SMOOTH_STEERING_H
 #define RBS_SMOOTH_STEERING_H
@@ -69,6 +81,13 @@ typedef struct {
 /* X-macro over the parameter fields, in order: X(j1) X(j2) ... */
 #define RBS_SMOOTH_STEERING_PARAM_FIELDS(X) X(j1) X(j2) X(j3) X(k) X(c1) X(c2)
 
+/* Link names carry the precision (rbsteer_common.h): a caller built for the other one fails to link. */
+#define rbs_smooth_steering_init RBSTEER_SYMBOL(rbs_smooth_steering_init)
+#define rbs_smooth_steering_params_default RBSTEER_SYMBOL(rbs_smooth_steering_params_default)
+#define rbs_smooth_steering_params_set RBSTEER_SYMBOL(rbs_smooth_steering_params_set)
+#define rbs_smooth_steering_step RBSTEER_SYMBOL(rbs_smooth_steering_step)
+#define rbs_smooth_steering_control RBSTEER_SYMBOL(rbs_smooth_steering_control)
+#define rbs_smooth_steering_update RBSTEER_SYMBOL(rbs_smooth_steering_update)
 
 /* The design's initial controller state. Returns RBSTEER_OK, or RBSTEER_ERR_NULL. */
 int rbs_smooth_steering_init(rbs_smooth_steering_state *state);
@@ -95,14 +114,15 @@ int rbs_smooth_steering_params_set(rbs_smooth_steering_params *params, const rbs
 int rbs_smooth_steering_step(rbs_smooth_steering_state *state, const rbs_smooth_steering_params *params,
                              const rbsteer_real x[RBS_SMOOTH_STEERING_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_SMOOTH_STEERING_NU]);
 
-/* The control law alone: u_out [rad/s^2] and tau_out [N m] for x and the current state.
- * Return codes as rbs_smooth_steering_step (no dt); outputs zero on error. */
+/* The control law alone: u_out [rad/s^2] and tau_out [N m], RBS_SMOOTH_STEERING_NU values each, for x
+ * and the current state; both outputs are required. Return codes as rbs_smooth_steering_step (no dt);
+ * outputs zero on error. */
 int rbs_smooth_steering_control(const rbs_smooth_steering_state *state, const rbs_smooth_steering_params *params,
                                 const rbsteer_real x[RBS_SMOOTH_STEERING_NX], rbsteer_real u_out[RBS_SMOOTH_STEERING_NU],
                                 rbsteer_real tau_out[RBS_SMOOTH_STEERING_NU]);
 
-/* The update law alone: xi_dot_out = d(xi)/dt [units of xi per s], RBS_SMOOTH_STEERING_NXI values
- * (may be NULL). Return codes as rbs_smooth_steering_control; output zero on error. */
+/* The update law alone: xi_dot_out = d(xi)/dt [units of xi per s]: room for RBS_SMOOTH_STEERING_NXI
+ * values (0; may be NULL). Return codes as rbs_smooth_steering_control; output zero on error. */
 int rbs_smooth_steering_update(const rbs_smooth_steering_state *state, const rbs_smooth_steering_params *params,
                                const rbsteer_real x[RBS_SMOOTH_STEERING_NX], rbsteer_real xi_dot_out[]);
 

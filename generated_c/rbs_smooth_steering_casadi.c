@@ -5,61 +5,16 @@
  *   3) user code: owned by the user
  *
  */
-#ifdef __cplusplus
-extern "C" {
-#endif
+#include "rbs_smooth_steering_casadi.h"
 
-/* How to prefix internal symbols */
-#ifdef CASADI_CODEGEN_PREFIX
-  #define CASADI_NAMESPACE_CONCAT(NS, ID) _CASADI_NAMESPACE_CONCAT(NS, ID)
-  #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
-  #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
-#else
-  #define CASADI_PREFIX(ID) rbs_smooth_steering_casadi_ ## ID
-#endif
+#include <tgmath.h>
 
-#include <math.h>
-#include "rbsteer_common.h"
-
-#ifndef casadi_real
-#define casadi_real rbsteer_real
-#endif
-
-#ifndef casadi_int
-#define casadi_int int
-#endif
-
-/* Add prefix to internal symbols */
-#define casadi_f0 CASADI_PREFIX(f0)
-#define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_s0 CASADI_PREFIX(s0)
-#define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-#define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_sq CASADI_PREFIX(sq)
-
-casadi_real casadi_sq(casadi_real x) { return x*x;}
-
-/* Configuration this file was compiled with */
-void rbs_smooth_steering_casadi_casadi_version(int* major, int* minor, int* patch) {
-  *major = 3;
-  *minor = 8;
-  *patch = 2;
-}
-int rbs_smooth_steering_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int rbs_smooth_steering_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
-
-static const casadi_int casadi_s0[3] = {3, 1, 1};
-static const casadi_int casadi_s1[3] = {0, 1, 1};
-static const casadi_int casadi_s2[3] = {6, 1, 1};
-static const casadi_int casadi_s3[3] = {2, 1, 1};
-static const casadi_int casadi_s4[3] = {1, 1, 1};
+static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
 
 /* rbs_smooth_steering_casadi_control:(x[3],xi[0],p[6])->(u[2],tau[2]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  (void)iw; (void)w; (void)mem;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[2]? arg[2][1] : 0;
   a02=(a00-a01);
@@ -89,7 +44,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=(a03/a01);
   a03=(a03*a04);
   a03=(a03*a09);
-  a11=(2.*a08);
+  a11=(((rbsteer_real)2.)*a08);
   a11=(a11*a04);
   a11=(a11*a06);
   a11=(a11*a09);
@@ -112,166 +67,24 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_smooth_steering_casadi_control(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_smooth_steering_casadi_control(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int rbs_smooth_steering_casadi_control_checkout(void) {
-  return 0;
-}
-
-void rbs_smooth_steering_casadi_control_release(int mem) {
-}
-
-void rbs_smooth_steering_casadi_control_incref(void) {
-}
-
-void rbs_smooth_steering_casadi_control_decref(void) {
-}
-
-casadi_int rbs_smooth_steering_casadi_control_n_in(void) { return 3;}
-
-casadi_int rbs_smooth_steering_casadi_control_n_out(void) { return 2;}
-
-casadi_real rbs_smooth_steering_casadi_control_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_smooth_steering_casadi_control_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_smooth_steering_casadi_control_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "u";
-    case 1: return "tau";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_smooth_steering_casadi_control_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_smooth_steering_casadi_control_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s3;
-    default: return 0;
-  }
-}
-
-int rbs_smooth_steering_casadi_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_smooth_steering_casadi_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_smooth_steering_casadi_update:(x[3],xi[0],p[6])->(xi_dot[0]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   return 0;
 }
 
-int rbs_smooth_steering_casadi_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_smooth_steering_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int rbs_smooth_steering_casadi_update_checkout(void) {
-  return 0;
-}
-
-void rbs_smooth_steering_casadi_update_release(int mem) {
-}
-
-void rbs_smooth_steering_casadi_update_incref(void) {
-}
-
-void rbs_smooth_steering_casadi_update_decref(void) {
-}
-
-casadi_int rbs_smooth_steering_casadi_update_n_in(void) { return 3;}
-
-casadi_int rbs_smooth_steering_casadi_update_n_out(void) { return 1;}
-
-casadi_real rbs_smooth_steering_casadi_update_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_smooth_steering_casadi_update_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_smooth_steering_casadi_update_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "xi_dot";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_smooth_steering_casadi_update_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_smooth_steering_casadi_update_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_smooth_steering_casadi_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 1;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_smooth_steering_casadi_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_smooth_steering_casadi_step:(x[3],xi[0],p[6],dt)->(tau[2],xi_next[0]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  (void)iw; (void)w; (void)mem;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[2]? arg[2][1] : 0;
   a02=(a00-a01);
@@ -302,7 +115,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a03=(a03/a01);
   a03=(a03*a04);
   a03=(a03*a09);
-  a00=(2.*a08);
+  a00=(((rbsteer_real)2.)*a08);
   a00=(a00*a04);
   a00=(a00*a06);
   a00=(a00*a09);
@@ -321,86 +134,6 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_smooth_steering_casadi_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_smooth_steering_casadi_step(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
-
-int rbs_smooth_steering_casadi_step_checkout(void) {
-  return 0;
-}
-
-void rbs_smooth_steering_casadi_step_release(int mem) {
-}
-
-void rbs_smooth_steering_casadi_step_incref(void) {
-}
-
-void rbs_smooth_steering_casadi_step_decref(void) {
-}
-
-casadi_int rbs_smooth_steering_casadi_step_n_in(void) { return 4;}
-
-casadi_int rbs_smooth_steering_casadi_step_n_out(void) { return 2;}
-
-casadi_real rbs_smooth_steering_casadi_step_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_smooth_steering_casadi_step_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    case 3: return "dt";
-    default: return 0;
-  }
-}
-
-const char* rbs_smooth_steering_casadi_step_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "tau";
-    case 1: return "xi_next";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_smooth_steering_casadi_step_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    case 3: return casadi_s4;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_smooth_steering_casadi_step_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_smooth_steering_casadi_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_smooth_steering_casadi_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-
-#ifdef __cplusplus
-} /* extern "C" */
-#endif

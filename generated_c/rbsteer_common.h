@@ -12,6 +12,14 @@
 #endif
 typedef RBSTEER_REAL rbsteer_real;
 
+/* The precision is part of the ABI: every external symbol of a controller carries it,
+ * rbs_<design>_step_double or rbs_<design>_step_float, so a caller built for one precision
+ * does not link against a library built for the other (an undefined reference to
+ * ..._float or ..._double says which). RBSTEER_REAL must be float or double. */
+#define RBSTEER_CAT_(a, b) a##_##b
+#define RBSTEER_CAT(a, b) RBSTEER_CAT_(a, b)
+#define RBSTEER_SYMBOL(name) RBSTEER_CAT(name, RBSTEER_REAL)
+
 /* Return codes of every rbsteer function. On any code but RBSTEER_OK the function
  * leaves the controller state exactly as it was and writes zeros to its outputs. */
 #define RBSTEER_OK 0 /* success */

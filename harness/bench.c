@@ -35,7 +35,7 @@
 #define XS (NXI > 0 ? NXI : 1)
 #define NSET 256
 #define CASADI_STEP FN(_casadi_step)
-#define SZ(what) CAT(CASADI_STEP, _SZ_##what)
+#define SZ(what) CAT(RBS, _casadi_step_SZ_##what) /* CASADI_STEP is a macro: its link name carries the precision */
 
 #if NXI > 0
 void SYMPY_FN(double *x, double *xi, double *p, double dt, double *tau, double *xi_next);

@@ -32,7 +32,7 @@ from sympy.utilities.codegen import C99CodeGen
 
 from codegen.generate import generate
 from codegen.lowering import lower, step
-from codegen.toolchain import CASADI_FLAGS, STD_FLAGS
+from codegen.toolchain import STD_FLAGS
 
 from .build import HarnessBuildError, find_compiler
 
@@ -170,7 +170,7 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
     hdir = Path(str(resources.files("harness")))
     has_ref = _has_reference(ref, hdir)
     base = [*STD_FLAGS, "-O2", "-Wall", "-Wextra", f"-I{work}", f"-I{hdir}", "-ffunction-sections"]
-    units = [(work / f"{prefix}.c", []), (work / f"{prefix}_casadi.c", list(CASADI_FLAGS)),
+    units = [(work / f"{prefix}.c", []), (work / f"{prefix}_casadi.c", []),
              (work / f"sympy_{prefix}.c", ["-Wno-unused-parameter"]), (hdir / "reference.c", [])]
     objs = []
     for src, extra in units:
@@ -190,7 +190,8 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
     for line in timing.stdout.splitlines():
         parts = line.split()
         times[parts[1]] = ([float(v) for v in parts[2:-2]], float(parts[-1]))
-    entries = {"a": f"{prefix}_step", "b": f"{prefix}_casadi_step", "c": sym, "d": ref}
+    # the generated functions' link names carry the precision (bench builds double)
+    entries = {"a": f"{prefix}_step_double", "b": f"{prefix}_casadi_step_double", "c": sym, "d": ref}
     check_line = chk.stdout.splitlines()[0]
     result = BenchResult(design.name, method, op_count(low.step), check_line)
     if not has_ref:

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import casadi as ca
 
+from codegen.casadi_c import clean
 from codegen.sampled import plant_rk4
-from codegen.toolchain import CASADI_FLAGS, CASADI_FLOAT_FLAGS, STD_FLAGS, WARN_FLAGS
+from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 
 __all__ = ["find_compiler", "supports", "compile_harness", "write_plant_c", "PLANT_FUNCTION", "SANITIZE_FLAGS",
@@ -54,7 +55,13 @@ def write_plant_c(plant, c_dir: Path) -> int:
     cg = ca.CodeGenerator(f"{PLANT_FUNCTION}.c", {"with_header": True, "casadi_real": "double",
                                                   "casadi_int": "int", "with_export": False})
     cg.add(f)
+    c_dir = Path(c_dir)
     cg.generate(str(c_dir) + "/")
+    src, hdr = c_dir / f"{PLANT_FUNCTION}.c", c_dir / f"{PLANT_FUNCTION}.h"
+    out = clean(src.read_text(), hdr.read_text(), [PLANT_FUNCTION], hdr.name, real="double", includes=(),
+                symbol_macro=None)
+    src.write_text(out.source)
+    hdr.write_text(out.header)
     return len(plant.params)
 
 
@@ -68,17 +75,13 @@ def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str |
     npp = write_plant_c(low.design.plant, out.parent)
     harness_c = resources.files("harness").joinpath("harness.c")
     common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}"]
-    if real == "float":
-        common.append("-Wdouble-promotion")
     if sanitize:
         common += SANITIZE_FLAGS
-    casadi = list(CASADI_FLAGS)
-    if real == "float":
-        casadi += [f for f in CASADI_FLOAT_FLAGS if supports(cc, f)]
+    strict = list(STRICT_FLAGS)  # the generated files, exactly as a firmware build compiles them
     units = [
-        (c_dir / f"{prefix}.c", []),
-        (c_dir / f"{prefix}_casadi.c", casadi),
-        (out.parent / f"{PLANT_FUNCTION}.c", list(CASADI_FLAGS)),  # double whatever the controller's precision
+        (c_dir / f"{prefix}.c", strict),
+        (c_dir / f"{prefix}_casadi.c", strict),
+        (out.parent / f"{PLANT_FUNCTION}.c", []),  # double whatever the controller's precision
         (Path(str(harness_c)), [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
                                 f"-DRBS_NPP={npp}"]),
     ]

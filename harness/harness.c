@@ -5,7 +5,8 @@
  *   [-DRBSTEER_REAL=float], and linked with rbsteer_plant_rk4.c: the plant's RK4 step,
  *   generated in double by CasADi from the design's Plant.
  *
- *   harness vectors FILE       mode 1: control, update, step and params_set against Python
+ *   harness vectors FILE       mode 1: control, update, step and params_set against Python (the
+ *                              code, the outputs, and every field params_set stores)
  *   harness closed-loop FILE   mode 2: the plant integrated here (its RK4, sub-steps) under the
  *                              generated controller, against Python's run of the same scheme
  *   harness api                null pointers, defaults, and two controllers side by side
@@ -126,6 +127,16 @@ static void fill_params(params_t *p, const double *v)
     (void)i;
 }
 
+/* Every field of p, in the X-macro's order, holds exactly the value v gives for it. */
+static int params_equal(const params_t *p, const double *v)
+{
+    int i = 0, same = 1;
+#define CMP_FIELD(name) same &= p->name == (rbsteer_real)v[i++];
+    M(_PARAM_FIELDS)(CMP_FIELD)
+#undef CMP_FIELD
+    return same;
+}
+
 static void to_real(rbsteer_real *dst, const double *src, int n)
 {
     int i;
@@ -206,6 +217,9 @@ static int vectors(const char *path)
                 ok = 0;
             } else if (rc != RBSTEER_OK && memcmp(&p, &q, sizeof p) != 0) {
                 report("params_set", record, "params changed on error");
+                ok = 0;
+            } else if (rc == RBSTEER_OK && !params_equal(&p, out)) {
+                report("params_set", record, "a field does not hold the value given for it");
                 ok = 0;
             }
         } else {

@@ -13,15 +13,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from codegen.api import CODE
+from codegen.guards import guards_hold, requirement_guards
 from codegen.lowering import Lowered, control_tau, param_names, step, update
 
 from .scale import Scaled
 
 __all__ = ["Record", "block", "build_vectors", "write_vectors", "params_valid", "probe_state", "unphysical_params",
-           "N_RANDOM"]
+           "rule_edges", "N_RANDOM"]
 
 N_RANDOM = 1000
 FLT_MAX = float(np.finfo(np.float32).max)
+EPS = {"double": float(np.finfo(np.float64).eps), "float": float(np.finfo(np.float32).eps)}
 #: A finite |x| whose square overflows, per precision (every law has quadratic terms).
 OVERFLOW_INPUT = {"double": 1e200, "float": 1e25}
 
@@ -37,8 +39,9 @@ class Record:
 
 
 def params_valid(design, p) -> bool:
-    """The C's parameter check, from the same rules: every value finite, every rule of the plant and gains."""
-    return design.vector_valid(p)
+    """The C's parameter check, from the same data: every value finite, every rule of the plant and gains
+    (`Design.vector_valid`), and every guard of the requirement (`codegen.guards`)."""
+    return design.vector_valid(p) and guards_hold(design, p)
 
 
 def probe_state(n: int) -> list:
@@ -133,7 +136,29 @@ def unphysical_params(design) -> list:
             i = names.index(r.rhs[0])
             v = sum(p0[names.index(n)] for n in r.lhs) - sum(p0[names.index(n)] for n in r.rhs[1:]) + 1.0
             out.append(p0[:i] + [v] + p0[i + 1:])
+    for g in requirement_guards(design)[0]:  # a parameter vector where the proof does not hold
+        i, p = names.index(g.name), list(p0)
+        p[i] = g.sign * p0[names.index(g.other)] if g.other else 0.0
+        out.append(p)
     return [p for p in out if not params_valid(design, p)]
+
+
+def rule_edges(design, real: str) -> list:
+    """For each rule a + b >= c (or >): a vector where a + b rounds onto c in the working precision but
+    the sum Python computes does not (refused), and its twin on the other side of the edge (accepted)."""
+    p0 = list(design.vector_defaults)
+    names = list(design.vector_names)
+    eps = EPS[real]
+    out = []
+    for r in design.rules:
+        if len(r.lhs) != 2 or len(r.rhs) != 1:
+            continue
+        (a, b), c = (names.index(n) for n in r.lhs), names.index(r.rhs[0])
+        for rhs in (1.0 + eps, 1.0):  # the issue's j = (1, 0.75 eps, 1 + eps), and (1, 0.75 eps, 1)
+            p = list(p0)
+            p[a], p[b], p[c] = 1.0, 0.75 * eps, rhs
+            out.append(p)
+    return out
 
 
 def _signed_magnitudes(rng, n):
@@ -183,12 +208,35 @@ def build_vectors(low: Lowered, real: str = "double", n_random: int = N_RANDOM, 
     unphysical = unphysical_params(d)
     for p in unphysical:
         all_kinds(x1, xi1, p, 1e-3, "unphysical parameter")
-    for p in [_random_params(d, rng) for _ in range(20)] + unphysical + [[np.nan] * len(p0)]:
+    edges = rule_edges(d, real)
+    for p in edges:
+        all_kinds(x1, xi1, p, 1e-3, "parameters on the edge of a rule")
+    _bad_pairs(recs, low, real, x1, xi1, p0, unphysical)
+    for p in [_random_params(d, rng) for _ in range(20)] + unphysical + edges + [[np.nan] * len(p0)]:
         pr = list(_round(p, real))
         ok = params_valid(d, pr)
         recs.append(Record("P", CODE["OK"] if ok else CODE["ERR_PARAM"], pr, pr, [abs(v) for v in pr],
                            "params_set"))
     return recs
+
+
+def _bad_pairs(recs, low, real, x1, xi1, p0, unphysical) -> None:
+    """Every pair (and the triple, and all four) of bad inputs at once: the code must be the first in
+    the documented order (x, dt, parameters, state), which `_record` computes from the contract."""
+    bad_x = [np.nan] + list(x1[1:])
+    bad_p = unphysical[0] if unphysical else [np.inf] + list(p0[1:])
+    bad_xi = [np.inf] + list(xi1[1:]) if xi1 else None
+    bad = {"x": ("x", bad_x), "dt": ("dt", -1e-3), "p": ("p", bad_p), "xi": ("xi", bad_xi)}
+    keys = [k for k in ("x", "dt", "p", "xi") if k != "xi" or bad_xi is not None]
+    for mask in range(1, 2 ** len(keys)):
+        chosen = [k for i, k in enumerate(keys) if mask >> i & 1]
+        if len(chosen) < 2:
+            continue
+        args = {"x": x1, "dt": 1e-3, "p": p0, "xi": xi1}
+        args.update({k: bad[k][1] for k in chosen})
+        note = "bad " + " and ".join(chosen)
+        for kind in ("C", "U", "S") if "dt" not in chosen else ("S",):
+            recs.append(_record(low, real, kind, args["x"], args["xi"], args["p"], args["dt"], note))
 
 
 def block(vals) -> str:

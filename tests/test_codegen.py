@@ -110,7 +110,7 @@ def _make(tmp_path, cc, real, extra=""):
     flags = f"-std=c99 -O2 -Wall -Wextra -Wpedantic -Werror {extra}"
     run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"CC={cc}", f"REAL={real}", f"CFLAGS={flags}",
                           f"BUILD={build}"], capture_output=True, text=True, check=False)
-    return run, build
+    return run, build / real
 
 
 @pytest.mark.c
@@ -124,9 +124,9 @@ def test_generated_folder_builds_with_zero_warnings(tmp_path, cc):
 
 
 @pytest.mark.c
-@pytest.mark.parametrize("cc, warn", [("gcc", "-Wdouble-promotion"), ("clang", "")])
+@pytest.mark.parametrize("cc, warn", [("gcc", "-Wdouble-promotion"), ("clang", "-Wdouble-promotion")])
 def test_float_build_is_single_precision(tmp_path, cc, warn):
-    """gcc: clean under -Wdouble-promotion. Both: no double-precision arithmetic in the objects at -O2."""
+    """Clean under -Wdouble-promotion, and no double-precision arithmetic in the objects at -O2."""
     if shutil.which(cc) is None or shutil.which("objdump") is None:
         pytest.skip(f"needs {cc} and objdump")
     run, build = _make(tmp_path, cc, "float", warn)

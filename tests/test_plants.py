@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from codegen.context import rule_c
 from codegen.lowering import lower
 from design.loader import load_design
 from harness.run import run_harness
@@ -73,7 +74,7 @@ def test_generate_derives_sizes_names_units_and_rules_from_the_plant(path, tmp_p
     source = (tmp_path / f"{prefix}.c").read_text()
     index = {n: i for i, n in enumerate(d.vector_names)}
     for rule in d.rules:  # every validity rule, rendered from its data
-        assert f"if (!({rule.c_condition(index)}))" in source
+        assert f"if (!({rule_c(rule, index)}))" in source  # exact where Python is (codegen.context)
     assert "rad/s" not in header or d.plant.name.startswith("rigid-body")
 
 

@@ -1,0 +1,218 @@
+"""CasADi's generated C made drop-in clean, by a deterministic rewrite that leaves the arithmetic alone.
+
+CasADi's `CodeGenerator` stays the source of every operation. Its output is
+rewritten here, by rules that touch no operator, operand or evaluation order:
+
+- the scalar and index types are spelled out (``casadi_real`` becomes the working
+  type, ``casadi_int`` becomes ``int``), so no ``casadi_*`` macro is defined or leaks;
+- every floating literal of an arithmetic body gets the working type,
+  ``2.`` -> ``((rbsteer_real)2.)``: single precision in the float build, the same
+  double in the double build (a cast of a double constant to double is the
+  constant), so the double build is bit-identical to CasADi's virtual machine;
+- ``<math.h>`` becomes ``<tgmath.h>`` (C99's type-generic maths: ``sqrt`` of a
+  float is ``sqrtf``, of a double the same ``sqrt``);
+- a parameter a function does not read is cast to ``void``;
+- only what the entry points need is kept: the entry points (external), the
+  arithmetic bodies, and the helpers and constant tables they use (``static``);
+  the metadata functions nothing calls (``*_name_in``, ``*_sparsity_*``,
+  ``*_checkout``, ...) and the prefix machinery are dropped;
+- the .c includes its own header; the header gets an include guard, includes
+  what its prototypes need, and holds the prototypes and CasADi's ``*_SZ_*``
+  work-size macros only.
+
+`strip_typing` undoes the literal typing and the ``void`` casts, so a test can
+show that the kept arithmetic bodies are CasADi's, character for character.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+__all__ = ["CleanC", "clean", "clean_header", "clean_source", "strip_typing", "top_level_items"]
+
+_FLOAT = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)(?![\w.])")
+_IDENT = re.compile(r"[A-Za-z_]\w*")
+_FUNC_HEAD = re.compile(r"^\s*(static\s+)?[\w\s\*]*?\b(\w+)\s*\(([^)]*)\)\s*\{", re.S)
+_DATA_HEAD = re.compile(r"^\s*static\s+const\s+[\w\s]+?\b(\w+)\s*\[")
+_DECL_LINE = re.compile(r"^\s*(const\s+)?(rbsteer_real|double|float|int|casadi_real|casadi_int)\s+[^;(]*;\s*$")
+
+
+@dataclass(frozen=True)
+class Item:
+    """A top-level piece of a C file: kind is 'func', 'data', 'pp' (preprocessor), 'comment' or 'other'."""
+
+    kind: str
+    name: str
+    text: str
+
+
+@dataclass(frozen=True)
+class CleanC:
+    source: str
+    header: str
+
+
+def top_level_items(text: str) -> list[Item]:
+    """Split CasADi's C into top-level items (braces balanced, strings and comments skipped)."""
+    items, i, n = [], 0, len(text)
+    while i < n:
+        if text[i].isspace():
+            i += 1
+            continue
+        start = i
+        if text.startswith("/*", i):
+            i = text.index("*/", i) + 2
+            items.append(Item("comment", "", text[start:i]))
+            continue
+        if text[i] == "#":
+            while True:  # a directive, with its continuation lines
+                end = text.find("\n", i)
+                end = n if end < 0 else end
+                if text[end - 1] != "\\":
+                    break
+                i = end + 1
+            i = end
+            items.append(Item("pp", "", text[start:i]))
+            continue
+        if text.startswith('extern "C"', i) or text[i] == "}":  # C++ linkage block, open or close
+            i = text.index("{", i) + 1 if text[i] != "}" else i + 1
+            items.append(Item("other", "", text[start:i]))
+            continue
+        depth = 0
+        while i < n:
+            c = text[i]
+            if c == '"':
+                i += 1
+                while text[i] != '"':
+                    i += 2 if text[i] == "\\" else 1
+            elif text.startswith("/*", i):
+                i = text.index("*/", i) + 1
+            elif c == "{":
+                depth += 1
+            elif c == "}":
+                depth -= 1
+                if depth == 0:
+                    rest = text[i + 1:].lstrip(" \t")
+                    if not rest.startswith(";"):
+                        i += 1
+                        break
+            elif c == ";" and depth == 0:
+                i += 1
+                break
+            i += 1
+        chunk = text[start:i]
+        head = _FUNC_HEAD.match(chunk)
+        data = _DATA_HEAD.match(chunk)
+        if head and chunk.rstrip().endswith("}"):
+            items.append(Item("func", head.group(2), chunk))
+        elif data:
+            items.append(Item("data", data.group(1), chunk))
+        else:
+            items.append(Item("other", "", chunk))
+    return items
+
+
+def _spell_types(text: str, real: str) -> str:
+    text = re.sub(r"\bcasadi_real\b", real, text)
+    return re.sub(r"\bcasadi_int\b", "int", text)
+
+
+def _type_literals(body: str, real: str) -> str:
+    return _FLOAT.sub(lambda m: f"(({real}){m.group(1)})", body)
+
+
+def _void_unused(func: str) -> str:
+    """Cast to void the parameters the body never reads, after the body's leading declarations."""
+    head = _FUNC_HEAD.match(func)
+    params = [p.strip() for p in head.group(3).split(",")]
+    names = [_IDENT.findall(p)[-1] for p in params if p and p != "void"]
+    brace = head.end()
+    body = func[brace:]
+    unused = [p for p in names if not re.search(rf"\b{p}\b", body)]
+    if not unused:
+        return func
+    casts = " ".join(f"(void){p};" for p in unused)
+    if "\n" not in body.strip():  # a one-line body: { return x*x;}
+        return func[:brace] + " " + casts + body
+    lines = body.split("\n")
+    k = 1  # lines[0] is the rest of the line holding '{'
+    while k < len(lines) and _DECL_LINE.match(lines[k]):
+        k += 1
+    indent = re.match(r"\s*", lines[k]).group(0) or "  "
+    lines.insert(k, indent + casts)
+    return func[:brace] + "\n".join(lines)
+
+
+def _referenced(text: str) -> set:
+    return set(_IDENT.findall(re.sub(r"/\*.*?\*/", "", text, flags=re.S)))
+
+
+def clean_source(source: str, entries, own_header: str, real: str) -> str:
+    """CasADi's .c reduced to ``entries`` (the entry-point names) and what they use; see the module doc."""
+    items = top_level_items(source)
+    defs = {it.name: it for it in items if it.kind in ("func", "data")}
+    missing = [e for e in entries if e not in defs]
+    if missing:
+        raise ValueError(f"CasADi's C has no entry point {missing}")
+    keep, todo = set(), list(entries)
+    while todo:
+        name = todo.pop()
+        if name in keep:
+            continue
+        keep.add(name)
+        todo += [r for r in _referenced(defs[name].text) if r in defs and r != name]
+    banner = items[0].text if items and items[0].kind == "comment" else ""
+    includes = [it.text for it in items if it.kind == "pp" and it.text.startswith("#include")
+                and '"rbsteer_common.h"' not in it.text]
+    out = [banner, f'#include "{own_header}"', ""]
+    out += [inc.replace("<math.h>", "<tgmath.h>") for inc in includes] + [""]
+    for k, it in enumerate(items):
+        if it.kind not in ("func", "data") or it.name not in keep:
+            continue
+        prev = items[k - 1]
+        comment = prev.text + "\n" if prev.kind == "comment" and prev is not items[0] else ""
+        text = _spell_types(it.text, real)
+        if it.kind == "func":
+            text = _void_unused(_type_literals(text, real))
+            if it.name not in entries and not text.lstrip().startswith("static"):
+                text = "static " + text.lstrip()
+        out.append(comment + text + "\n")
+    return "\n".join(out)
+
+
+def clean_header(header: str, entries, guard: str, includes=(), symbol_macro: str | None = None,
+                 real: str = "rbsteer_real") -> str:
+    """CasADi's header reduced to an include guard, ``includes``, the entry points' prototypes and
+    their ``*_SZ_*`` macros. With ``symbol_macro`` each entry point's link name is
+    ``symbol_macro(name)`` (the precision-suffixed symbols of rbsteer_common.h)."""
+    lines = header.split("\n")
+    banner_end = next(i for i, line in enumerate(lines) if line.strip().endswith("*/"))
+    body = []
+    for e in entries:
+        proto = [line for line in lines if re.match(rf"\w[\w\s\*]*\b{e}\(", line)]
+        sizes = [line for line in lines if line.startswith(f"#define {e}_SZ_")]
+        if len(proto) != 1 or len(sizes) != 4:
+            raise ValueError(f"CasADi's header lacks the prototype or work sizes of {e}")
+        if symbol_macro:
+            body.append(f"#define {e} {symbol_macro}({e})")
+        body += [_spell_types(proto[0], real)] + sizes
+    return "\n".join([*lines[:banner_end + 1], f"#ifndef {guard}", f"#define {guard}", "",
+                      *[f'#include "{inc}"' for inc in includes], "",
+                      "#ifdef __cplusplus", 'extern "C" {', "#endif", "", *body, "",
+                      "#ifdef __cplusplus", '} /* extern "C" */', "#endif", "", f"#endif /* {guard} */", ""])
+
+
+def clean(source: str, header: str, entries, own_header: str, real: str = "rbsteer_real",
+          includes=("rbsteer_common.h",), symbol_macro: str | None = "RBSTEER_SYMBOL") -> CleanC:
+    """Both files of one CasADi code generation, cleaned (see the module docstring)."""
+    guard = re.sub(r"\W", "_", own_header).upper()
+    hdr = clean_header(header, entries, guard, includes, symbol_macro, real)
+    return CleanC(clean_source(source, entries, own_header, real), hdr)
+
+
+def strip_typing(text: str, real: str = "rbsteer_real") -> str:
+    """Undo the literal typing and the void casts (for tests: what remains is CasADi's arithmetic)."""
+    text = re.sub(rf"\(\({re.escape(real)}\)([^()]+)\)", r"\1", text)
+    text = re.sub(r" ?\(void\)\w+;", "", text)
+    return re.sub(r"\n\s*\n", "\n", text)

@@ -1,0 +1,92 @@
+"""The harness against deliberately broken API templates, and the parameter checks the proof needs."""
+
+import jinja2
+import numpy as np
+import pytest
+
+import codegen.context
+import codegen.render
+from codegen.guards import Guard, guards_hold, requirement_guards
+from design.library import builtin
+from harness.run import run_harness
+from harness.vectors import params_valid, rule_edges
+
+SMOOTH = builtin("smooth-steering")
+
+
+def _with_template(monkeypatch, edit):
+    """Make codegen render design.c.j2 edited by ``edit`` (the edit must change it)."""
+    real_env = codegen.render.environment
+    src = real_env().loader.get_source(real_env(), "design.c.j2")[0]
+    bad = edit(src)
+    assert bad != src, "the corruption did not apply"
+
+    def environment():
+        env = real_env()
+        env.loader = jinja2.ChoiceLoader([jinja2.DictLoader({"design.c.j2": bad}), env.loader])
+        return env
+
+    monkeypatch.setattr(codegen.render, "environment", environment)
+
+
+def _vectors_output(design, real="double"):
+    res = run_harness(design, real, n_random=50, steps=200)
+    return res, res.modes[0]
+
+
+@pytest.mark.c
+def test_params_set_storing_two_gains_swapped_fails_the_harness(monkeypatch):
+    _with_template(monkeypatch, lambda s: s.replace(
+        "    params->{{ q.name }} = values[{{ q.index }}];",
+        '    params->{{ {"c1": "c2", "c2": "c1"}.get(q.name, q.name) }} = values[{{ q.index }}];'))
+    res, vec = _vectors_output(SMOOTH)
+    assert not res.ok and vec.failed > 0
+    assert "a field does not hold the value given for it" in vec.output
+
+
+@pytest.mark.c
+def test_step_checking_dt_before_x_fails_the_harness(monkeypatch):
+    x_check = ("    if (!finite_all(x, NX)) {\n        return RBSTEER_ERR_X;\n    }\n")
+    dt_check = ("    if (with_dt && !(isfinite(dt) && dt > 0)) {\n        return RBSTEER_ERR_DT;\n    }\n")
+    _with_template(monkeypatch, lambda s: s.replace(x_check + dt_check, dt_check + x_check))
+    res, vec = _vectors_output(builtin("paper-known"))
+    assert not res.ok
+    assert "return code 3, expected 2" in vec.output
+
+
+@pytest.mark.c
+def test_a_rounded_triangle_inequality_fails_the_float_harness(monkeypatch):
+    """The rules summed in float (what the C did before) accept j = (1, 0.75 eps, 1 + eps): Python refuses it."""
+    monkeypatch.setattr(codegen.context, "rule_c", lambda rule, index: rule.c_condition(index))
+    res, vec = _vectors_output(builtin("paper-known"), "float")
+    assert not res.ok and "return code 0, expected 4" in vec.output
+
+
+def test_the_requirement_condition_becomes_a_guard():
+    guards, unchecked = requirement_guards(SMOOTH)
+    assert [(g.name, g.other, g.sign) for g in guards] == [("j1", "j2", 1)] and not unchecked
+    assert guards[0].text() == "j1 != j2" and guards[0].source == "J12 != 0"
+    assert requirement_guards(builtin("paper-known")) == ((), ())
+    p = list(SMOOTH.vector_defaults)
+    assert params_valid(SMOOTH, p)
+    p[1] = p[0]
+    assert SMOOTH.vector_valid(p) and not guards_hold(SMOOTH, p) and not params_valid(SMOOTH, p)
+
+
+def test_guards_render_for_c_and_decide_in_python():
+    g = Guard("a", "b", -1)
+    assert g.text() == "a != -b" and g.c_condition({"a": 0, "b": 3}) == "v[0] != -v[3]"
+    assert not g.holds({"a": 2.0, "b": -2.0}) and g.holds({"a": 2.0, "b": 2.0})
+    assert Guard("k").c_condition({"k": 4}) == "v[4] != 0"
+
+
+def test_rule_edges_straddle_the_triangle_inequality():
+    """In float, a + b rounds onto c where Python's double sum does not: refused; the twin is accepted."""
+    d = builtin("paper-known")
+    edges = rule_edges(d, "float")
+    assert len(edges) == 6  # three triangle rules, a refused vector and an accepted twin each
+    for refused, accepted in zip(edges[::2], edges[1::2]):
+        assert [float(np.float32(v)) for v in refused] == refused  # exact in float
+        assert not params_valid(d, refused) and params_valid(d, accepted)
+    a, b, c = edges[0][:3]
+    assert np.float32(a) + np.float32(b) >= np.float32(c)  # what summing in float would accept

@@ -66,7 +66,7 @@ def write_plant_c(plant, c_dir: Path) -> int:
 
 
 def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str | None = None,
-                    sanitize: bool = False, opt: str = "-O2") -> Path:
+                    sanitize: bool = False, opt: str = "-O2", extra: tuple = ()) -> Path:
     """Build ``out`` from the design's generated C in ``c_dir``, the plant's C and harness/harness.c."""
     cc = cc or find_compiler()
     prefix = low.prefix
@@ -74,7 +74,8 @@ def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str |
     out.parent.mkdir(parents=True, exist_ok=True)
     npp = write_plant_c(low.design.plant, out.parent)
     harness_c = resources.files("harness").joinpath("harness.c")
-    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}"]
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}",
+              *extra]
     if sanitize:
         common += SANITIZE_FLAGS
     strict = list(STRICT_FLAGS)  # the generated files, exactly as a firmware build compiles them

@@ -9,6 +9,7 @@
  *                              code, the outputs, and every field params_set stores)
  *   harness closed-loop FILE   mode 2: the plant integrated here (its RK4, sub-steps) under the
  *                              generated controller, against Python's run of the same scheme
+ *   harness vectors FILE dump  the same, and each record's outputs as hex bits ("= record rc ...")
  *   harness api                null pointers, defaults, and two controllers side by side
  *
  * Every comparison has an explicit tolerance (see tolerance()); the last line is
@@ -172,7 +173,24 @@ static void report(const char *what, long line, const char *why)
     fprintf(stderr, "FAIL %s (record %ld): %s\n", what, line, why);
 }
 
-static int vectors(const char *path)
+/* "= <record> <rc> <hex> ...": the outputs' bits, for a bit-for-bit comparison of two builds. */
+static void dump(long record, int rc, const rbsteer_real *a, int na, const rbsteer_real *b, int nb)
+{
+    int i;
+    size_t k;
+    printf("= %ld %d", record, rc);
+    for (i = 0; i < na + nb; ++i) {
+        unsigned char bytes[sizeof(rbsteer_real)];
+        memcpy(bytes, i < na ? &a[i] : &b[i - na], sizeof bytes);
+        printf(" ");
+        for (k = sizeof bytes; k-- > 0;) {
+            printf("%02x", bytes[k]);
+        }
+    }
+    printf("\n");
+}
+
+static int vectors(const char *path, int with_dump)
 {
     FILE *f = fopen(path, "r");
     char kind[8];
@@ -268,6 +286,11 @@ static int vectors(const char *path)
                         ok = 0;
                     }
                 }
+            }
+            if (with_dump) {
+                int nout_a = kind[0] == 'C' ? NU : kind[0] == 'U' ? NXI : NU;
+                int nout_b = kind[0] == 'C' ? NU : kind[0] == 'U' ? 0 : NXI;
+                dump(record, rc, a, nout_a, kind[0] == 'C' ? b : s.xi, nout_b);
             }
             if (rc != rc_exp) {
                 char why[64];
@@ -460,10 +483,12 @@ int main(int argc, char **argv)
     int rc;
     if (argc == 2 && strcmp(argv[1], "api") == 0) {
         rc = api();
+    } else if (argc == 4 && strcmp(argv[1], "vectors") == 0 && strcmp(argv[3], "dump") == 0) {
+        rc = vectors(argv[2], 1);
     } else if (argc == 3 && (strcmp(argv[1], "vectors") == 0 || strcmp(argv[1], "closed-loop") == 0)) {
-        rc = strcmp(argv[1], "vectors") == 0 ? vectors(argv[2]) : closed_loop(argv[2]);
+        rc = strcmp(argv[1], "vectors") == 0 ? vectors(argv[2], 0) : closed_loop(argv[2]);
     } else {
-        fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api\n", argv[0]);
+        fprintf(stderr, "usage: %s vectors FILE [dump] | closed-loop FILE | api\n", argv[0]);
         return 2;
     }
     if (rc != 0) {

@@ -55,8 +55,8 @@ class HarnessResult:
         return sum(m.failed for m in self.modes)
 
 
-def _run_mode(exe: Path, mode: str, path: Path | None = None) -> ModeResult:
-    cmd = [str(exe), mode] + ([str(path)] if path is not None else [])
+def _run_mode(exe: Path, mode: str, path: Path | None = None, *more: str) -> ModeResult:
+    cmd = [str(exe), mode] + ([str(path)] if path is not None else []) + list(more)
     run = subprocess.run(cmd, capture_output=True, text=True, check=False)
     text = run.stdout + run.stderr
     m = _SUMMARY.search(run.stdout)

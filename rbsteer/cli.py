@@ -67,6 +67,8 @@ def _generate(args) -> int:
 def _harness(args) -> int:
     from harness.run import run_harness
 
+    if args.target:
+        return _harness_target(args)
     failed = False
     for d in _designs(args):
         for real in args.real:
@@ -75,6 +77,20 @@ def _harness(args) -> int:
             for m in res.modes:
                 print(m.output)
             failed |= not res.ok
+    return 1 if failed else 0
+
+
+def _harness_target(args) -> int:
+    from harness.target import run_target_harness
+
+    passed = failed = 0
+    for d in _designs(args):
+        res = run_target_harness(d, args.target, method=args.method)
+        print(f"== {d.name} ({res.real}) ==")
+        for m in res.modes:
+            print(m.output)
+        passed, failed = passed + res.passed, failed + res.failed + (not res.ok and not res.failed)
+    print(f"{passed} passed, {failed} failed")
     return 1 if failed else 0
 
 
@@ -245,6 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--real", action="append", choices=("double", "float"), default=None,
                    help="precision of the C build (repeatable; default double)")
     h.add_argument("--sanitize", action="store_true", help="build with -fsanitize=address,undefined")
+    h.add_argument("--target", choices=("cortex-m4f", "cortex-m0"), default=None,
+                   help="cross-compile the float build and run it on QEMU (mps2-an386, microbit) with "
+                        "semihosting, against Python and the host float build")
     h.set_defaults(run=_harness)
 
     b = sub.add_parser(

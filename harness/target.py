@@ -1,0 +1,196 @@
+"""`rbsteer harness --target`: the float build cross-compiled for a Cortex-M and run on QEMU with semihosting.
+
+The target runs the same harness.c on the same vectors as the host (fewer of them),
+reading its files from the host by semihosting. Four checks per design:
+
+- **vectors** on the target, against Python (the float tolerances, every return code);
+- **host-identical**: each record's outputs, bit for bit, against the host float build
+  (both built with ``-ffp-contract=off``);
+- **closed-loop** and **api** on the target;
+- **image**: ``.text``/``.data``/``.bss`` of the design's objects and their undefined
+  symbols; for a target with a single-precision FPU, none may be double arithmetic
+  (``__aeabi_d*``, ``__aeabi_f2d``, double libm).
+
+The folder ``harness/targets/cortex_m/`` holds the start code and the linker scripts.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from codegen.generate import generate
+from codegen.lowering import lower
+from codegen.toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+
+from .build import HarnessBuildError, compile_harness, write_plant_c
+from .closed_loop import ClosedLoopSetup, simulate, write_closed_loop
+from .run import CLOSED_LOOP_TOL, HarnessResult, ModeResult, _run_mode
+from .vectors import build_vectors, write_vectors
+
+__all__ = ["Target", "TARGETS", "TOOLS", "missing_tools", "run_target_harness", "image_report"]
+
+TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "arm-none-eabi-size", "qemu-system-arm")
+CC = "arm-none-eabi-gcc"
+#: Symbols that mean double-precision arithmetic on a Cortex-M.
+DOUBLE_SYMBOLS = re.compile(r"^(__aeabi_d\w+|__aeabi_f2d|__aeabi_l2d|__aeabi_ul2d|__aeabi_i2d|__aeabi_ui2d|"
+                            r"sqrt|pow|exp|log|sin|cos|tan|atan2?|fabs|floor|ceil|fmod|hypot|tanh)$")
+_TIMEOUT = 300
+
+
+@dataclass(frozen=True)
+class Target:
+    name: str
+    machine: str  # QEMU's -M
+    linker_script: str  # in harness/targets/cortex_m/
+    single_fpu: bool  # a single-precision FPU: the float build must have no double arithmetic
+
+    @property
+    def flags(self) -> tuple:
+        return ARM_TARGETS[self.name]
+
+
+TARGETS = {
+    "cortex-m4f": Target("cortex-m4f", "mps2-an386", "mps2-an386.ld", True),
+    "cortex-m0": Target("cortex-m0", "microbit", "microbit.ld", False),
+}
+
+
+def missing_tools() -> list:
+    """The cross tools and QEMU that are not on PATH (Debian: gcc-arm-none-eabi, libnewlib-arm-none-eabi,
+    qemu-system-arm)."""
+    return [t for t in TOOLS if shutil.which(t) is None]
+
+
+def _folder() -> Path:
+    return Path(str(resources.files("harness").joinpath("targets", "cortex_m")))
+
+
+def _cc(args, what):
+    run = subprocess.run([CC, *args], capture_output=True, text=True, check=False)
+    if run.returncode != 0 or run.stderr.strip():
+        msg = (run.stderr or run.stdout).strip().splitlines()
+        raise HarnessBuildError(f"cross-compiling {what} failed: " + " | ".join(msg[:6]))
+
+
+def _compile_target(low, c_dir: Path, obj_dir: Path, target: Target) -> tuple[Path, list]:
+    """The harness image for ``target``, and the design's two objects (for the image report)."""
+    obj_dir.mkdir(parents=True, exist_ok=True)
+    npp = write_plant_c(low.design.plant, obj_dir)
+    prefix = low.prefix
+    arch = [*target.flags, "-ffp-contract=off"]
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", "-O2", *arch, "-DRBSTEER_REAL=float", f"-I{c_dir}",
+              f"-I{obj_dir}"]
+    design_units = [c_dir / f"{prefix}.c", c_dir / f"{prefix}_casadi.c"]
+    harness_c = Path(str(resources.files("harness").joinpath("harness.c")))
+    units = [(u, list(STRICT_FLAGS)) for u in design_units] + [
+        (obj_dir / "rbsteer_plant_rk4.c", []),
+        (harness_c, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
+                     f"-DRBS_NPP={npp}"]),
+    ]
+    objects = []
+    for src, extra in units:
+        obj = obj_dir / (src.stem + ".o")
+        _cc([*common, *extra, "-c", str(src), "-o", str(obj)], src.name)
+        objects.append(obj)
+    # the start code is GNU C (inline assembly, a stack address in the vector table)
+    startup = obj_dir / "startup.o"
+    _cc(["-std=gnu99", "-O2", "-Wall", "-Wextra", "-Werror", *arch, "-c", str(_folder() / "startup.c"), "-o",
+         str(startup)], "startup.c")
+    objects.append(startup)
+    elf = obj_dir / "harness.elf"
+    _cc([*arch, "--specs=nano.specs", "--specs=rdimon.specs", "-u", "_printf_float", "-nostartfiles",
+         f"-L{_folder()}", "-T", str(_folder() / target.linker_script), *map(str, objects), "-lm", "-lrdimon",
+         "-o", str(elf)], "the harness image")
+    return elf, objects[:2]
+
+
+def _qemu(target: Target, elf: Path, *args) -> ModeResult:
+    cmd = ["qemu-system-arm", "-M", target.machine, "-nographic", "-monitor", "none", "-serial", "none",
+           "-semihosting-config", "enable=on,target=native," + ",".join(f"arg={a}" for a in ("harness", *args)),
+           "-kernel", str(elf)]
+    try:
+        run = subprocess.run(cmd, capture_output=True, text=True, check=False, timeout=_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return ModeResult(args[0], 0, 1, f"{target.name}: QEMU did not finish in {_TIMEOUT} s", 1)
+    m = re.search(r"^(\d+) passed, (\d+) failed$", run.stdout, re.M)
+    passed, failed = (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+    return ModeResult(args[0], passed, failed, (run.stdout + run.stderr).strip(), run.returncode)
+
+
+def _dumps(text: str) -> dict:
+    return {line.split()[1]: line for line in text.splitlines() if line.startswith("= ")}
+
+
+def _identical(host: ModeResult, tgt: ModeResult, target: Target) -> ModeResult:
+    a, b = _dumps(host.output), _dumps(tgt.output)
+    same = sum(1 for k in a if b.get(k) == a[k])
+    differ = [k for k in a if b.get(k) != a[k]]
+    lines = [f"mode host-identical, {target.name}: {same} of {len(a)} records bit-identical to the host float "
+             f"build (-ffp-contract=off on both)"]
+    lines += [f"FAIL record {k}: host {a[k][2:]} | target {b.get(k, 'missing')[2:]}" for k in differ[:5]]
+    failed = len(differ) + (0 if a else 1)
+    lines.append(f"{same} passed, {failed} failed")
+    return ModeResult("host-identical", same, failed, "\n".join(lines), 0)
+
+
+def image_report(objects, target: Target) -> ModeResult:
+    """Sizes and undefined symbols of the design's objects; double arithmetic fails a single-FPU target."""
+    size = subprocess.run(["arm-none-eabi-size", *map(str, objects)], capture_output=True, text=True, check=True)
+    totals = [0, 0, 0]
+    for line in size.stdout.splitlines()[1:]:
+        parts = line.split()
+        for i in range(3):
+            totals[i] += int(parts[i])
+    nm = subprocess.run(["arm-none-eabi-nm", "-u", *map(str, objects)], capture_output=True, text=True, check=True)
+    undefined = sorted({ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip().startswith("U")})
+    own = {ln.split()[-1] for ln in subprocess.run(["arm-none-eabi-nm", "--defined-only", *map(str, objects)],
+                                                    capture_output=True, text=True, check=True).stdout.splitlines()
+           if len(ln.split()) == 3}
+    external = [u for u in undefined if u not in own]
+    doubles = [u for u in external if DOUBLE_SYMBOLS.match(u)]
+    bad = target.single_fpu and bool(doubles)
+    lines = [f"mode image, {target.name}: .text {totals[0]} B, .data {totals[1]} B, .bss {totals[2]} B "
+             f"(the design's two objects, -O2)",
+             f"  undefined symbols: {', '.join(external) or 'none'}"]
+    if bad:
+        lines.append(f"FAIL double-precision arithmetic on a single-precision FPU: {', '.join(doubles)}")
+    lines.append(f"{0 if bad else 1} passed, {1 if bad else 0} failed")
+    return ModeResult("image", 0 if bad else 1, 1 if bad else 0, "\n".join(lines), 0)
+
+
+def run_target_harness(design, target: str, n_random: int = 20, steps: int = 500, method: str = "rk4",
+                       work: str | Path | None = None) -> HarnessResult:
+    """Cross-compile, run on QEMU, compare with Python and with the host float build (see the module doc)."""
+    if target not in TARGETS:
+        raise HarnessBuildError(f"unknown target {target!r} (known: {', '.join(TARGETS)})")
+    missing = missing_tools()
+    if missing:
+        raise HarnessBuildError(f"--target {target} needs {', '.join(missing)} on PATH (Debian: gcc-arm-none-eabi, "
+                                "libnewlib-arm-none-eabi, qemu-system-arm)")
+    tgt = TARGETS[target]
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(work) if work else Path(tmp)
+        low = lower(design, method)
+        c_dir = base / "c"
+        generate([design], c_dir, method)
+        elf, objects = _compile_target(low, c_dir, base / f"obj-{target}", tgt)
+        host = compile_harness(low, c_dir, base / "obj-host-float" / "harness", "float",
+                               extra=("-ffp-contract=off",))
+        vec = base / "vectors-float.txt"
+        write_vectors(vec, low, build_vectors(low, "float", n_random), "float")
+        setup = ClosedLoopSetup(tuple(design.x0), tuple(design.xi0), design.vector_defaults,
+                                tuple(design.plant.numeric_values), steps=steps, tol=CLOSED_LOOP_TOL["float"])
+        loop = base / "closed-loop-float.txt"
+        write_closed_loop(loop, setup, simulate(low, setup))
+        on_target = _qemu(tgt, elf, "vectors", str(vec), "dump")
+        on_host = _run_mode(host, "vectors", vec, "dump")
+        modes = [on_target, _identical(on_host, on_target, tgt), _qemu(tgt, elf, "closed-loop", str(loop)),
+                 _qemu(tgt, elf, "api"), image_report(objects, tgt)]
+        on_target.output = "\n".join(ln for ln in on_target.output.splitlines() if not ln.startswith("= "))
+        return HarnessResult(design.name, f"float, {target}", modes)

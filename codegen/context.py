@@ -16,6 +16,7 @@ from design.paper.claims import paper_claims
 
 from .api import RETURN_CODES
 from .guards import requirement_guards
+from .increment import step_increment
 from .lowering import Lowered, param_names
 from .toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
@@ -231,10 +232,10 @@ def design_context(low: Lowered) -> dict:
                             "const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, "
                             "rbsteer_real *xi_dot",
                             ["x", "xi", "p"], ["xi_dot"]),
-            _function_entry("step", low.step,
+            _function_entry("step", step_increment(low),
                             "const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, "
-                            "const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *xi_next",
-                            ["x", "xi", "p", "dt"], ["tau", "xi_next"]),
+                            "const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *delta",
+                            ["x", "xi", "p", "dt"], ["tau", "delta"]),
         ],
         "api_names": [f"{prefix}_{fn}" for fn in API_FUNCTIONS],
         "step_indent": _indent(prefix, "step"),

@@ -13,6 +13,7 @@ from design.errors import RbsteerError
 
 from .casadi_c import clean
 from .context import design_context, global_context
+from .increment import step_increment
 from .lowering import Lowered, lower
 from .render import MANIFEST, render
 
@@ -31,13 +32,14 @@ def _emit_casadi(low: Lowered, out: Path) -> list[Path]:
     """CasADi's code generator for the design's Functions, then `codegen.casadi_c.clean` on its output."""
     c_name, h_name = casadi_outputs(low)
     cg = ca.CodeGenerator(c_name, CASADI_OPTIONS)
-    for f in low.functions:
+    functions = (*low.functions, step_increment(low))  # the API's step commits the increment itself
+    for f in functions:
         cg.add(f)
     with tempfile.TemporaryDirectory() as tmp:
         cg.generate(tmp + "/")
         raw_c = (Path(tmp) / c_name).read_text(encoding="utf-8")
         raw_h = (Path(tmp) / h_name).read_text(encoding="utf-8")
-    cleaned = clean(raw_c, raw_h, [f.name() for f in low.functions], h_name)
+    cleaned = clean(raw_c, raw_h, [f.name() for f in functions], h_name)
     (out / c_name).write_text(cleaned.source, encoding="utf-8")
     (out / h_name).write_text(cleaned.header, encoding="utf-8")
     return [out / c_name, out / h_name]

@@ -49,6 +49,9 @@
  * Build: compile both rbs_paper_adaptive.c and rbs_paper_adaptive_casadi.c, with the same RBSTEER_REAL
  * as every file that includes this header (the link names carry the precision, so a
  * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
+ * Stack: no recursion, no VLA; the worst path of each function is measured with GCC's
+ * -fstack-usage and -fcallgraph-info by `rbsteer harness --target cortex-m4f|cortex-m0`
+ * and, on the host, by `rbsteer bench` (figures in docs/harness.md, docs/performance.md).
  * Pointers: no argument may be NULL except update's xi_dot_out when RBS_PAPER_ADAPTIVE_NXI is 0;
  * a NULL gives RBSTEER_ERR_NULL (and zeroes the outputs that are not NULL).
  * Floating point: IEEE-754 with NaN and infinity, round to nearest, no excess precision
@@ -73,6 +76,10 @@ extern "C" {
 /* Controller state. xi holds the 5 controller states. */
 typedef struct {
     rbsteer_real xi[5];
+    /* Float build: the rounding error of the compensated commits of xi (Kahan), so that
+     * increments far below float resolution still integrate; always 0 in the double
+     * build. rbs_paper_adaptive_init zeroes it; set it to 0 whenever you write xi yourself. */
+    rbsteer_real xi_err[5];
 } rbs_paper_adaptive_state;
 
 /* Indices of the controller states in rbs_paper_adaptive_state.xi: */

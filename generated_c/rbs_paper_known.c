@@ -117,7 +117,7 @@ static int classify(const rbs_paper_known_state *s, const rbsteer_real x[NX], in
     if (!params_valid(v)) {
         return RBSTEER_ERR_PARAM;
     }
-    if (!finite_all(s->xi, NXI)) {
+    if (!finite_all(s->xi, NXI) || !finite_all(s->xi_err, NXI)) {
         return RBSTEER_ERR_STATE;
     }
     return RBSTEER_OK;
@@ -127,7 +127,7 @@ static int classify(const rbs_paper_known_state *s, const rbsteer_real x[NX], in
 static inline int check(const rbs_paper_known_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
                  const rbsteer_real v[NP])
 {
-    rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI);
+    rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI) + nonfinite(s->xi_err, NXI);
     if (with_dt) {
         bad += dt - dt;
     }
@@ -166,20 +166,20 @@ static int call_update(const rbsteer_real *x, const rbsteer_real *xi, const rbst
     return rbs_paper_known_casadi_update(arg, res, iw, w, 0);
 }
 
-/* rbs_paper_known_casadi_step: (x, xi, p, dt) -> (tau, xi_next); work sizes from CasADi: arg 4, res 2, iw 0, w 16. */
-static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *xi_next)
+/* rbs_paper_known_casadi_step_increment: (x, xi, p, dt) -> (tau, delta); work sizes from CasADi: arg 4, res 2, iw 0, w 16. */
+static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *delta)
 {
-    const rbsteer_real *arg[rbs_paper_known_casadi_step_SZ_ARG];
-    rbsteer_real *res[rbs_paper_known_casadi_step_SZ_RES];
-    int iw[rbs_paper_known_casadi_step_SZ_IW > 0 ? rbs_paper_known_casadi_step_SZ_IW : 1];
-    rbsteer_real w[rbs_paper_known_casadi_step_SZ_W > 0 ? rbs_paper_known_casadi_step_SZ_W : 1];
+    const rbsteer_real *arg[rbs_paper_known_casadi_step_increment_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_step_increment_SZ_RES];
+    int iw[rbs_paper_known_casadi_step_increment_SZ_IW > 0 ? rbs_paper_known_casadi_step_increment_SZ_IW : 1];
+    rbsteer_real w[rbs_paper_known_casadi_step_increment_SZ_W > 0 ? rbs_paper_known_casadi_step_increment_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
     arg[3] = dt;
     res[0] = tau;
-    res[1] = xi_next;
-    return rbs_paper_known_casadi_step(arg, res, iw, w, 0);
+    res[1] = delta;
+    return rbs_paper_known_casadi_step_increment(arg, res, iw, w, 0);
 }
 
 static int fail(rbsteer_real *out1, int n1, rbsteer_real *out2, int n2, int rc)
@@ -199,7 +199,9 @@ int rbs_paper_known_init(rbs_paper_known_state *state)
         return RBSTEER_ERR_NULL;
     }
     state->xi[0] = (rbsteer_real)0.0;
+    state->xi_err[0] = 0;
     state->xi[1] = (rbsteer_real)0.0;
+    state->xi_err[1] = 0;
     return RBSTEER_OK;
 }
 
@@ -231,8 +233,8 @@ int rbs_paper_known_params_set(rbs_paper_known_params *params, const rbsteer_rea
 int rbs_paper_known_step(rbs_paper_known_state *state, const rbs_paper_known_params *params,
                          const rbsteer_real x[NX], rbsteer_real dt, rbsteer_real tau_out[NU])
 {
-    rbsteer_real v[NP], tau[NU], xi_next[XI_STORAGE];
-    int rc;
+    rbsteer_real v[NP], tau[NU], delta[XI_STORAGE], xi_next[XI_STORAGE], err_next[XI_STORAGE];
+    int rc, i;
     if (!state || !params || !x || !tau_out) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_NULL);
     }
@@ -241,12 +243,28 @@ int rbs_paper_known_step(rbs_paper_known_state *state, const rbs_paper_known_par
     if (rc != RBSTEER_OK) {
         return fail(tau_out, NU, 0, 0, rc);
     }
-    if (call_step(x, state->xi, v, &dt, tau, xi_next) != 0
-        || nonfinite(tau, NU) + nonfinite(xi_next, NXI) != 0) {
+    if (call_step(x, state->xi, v, &dt, tau, delta) != 0) {
+        return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
+    }
+    /* The commit xi + delta. In double it is the plain sum (CasADi's xi_next, bit for bit).
+     * In float an increment below half an ulp of xi would be lost at every sample, so the
+     * sum is compensated (Kahan): xi_err carries what the last commits rounded away. */
+    for (i = 0; i < NXI; ++i) {
+        if (sizeof(rbsteer_real) < sizeof(double)) {
+            rbsteer_real y = delta[i] - state->xi_err[i];
+            xi_next[i] = state->xi[i] + y;
+            err_next[i] = (xi_next[i] - state->xi[i]) - y;
+        } else {
+            xi_next[i] = state->xi[i] + delta[i];
+            err_next[i] = 0;
+        }
+    }
+    if (nonfinite(tau, NU) + nonfinite(xi_next, NXI) + nonfinite(err_next, NXI) != 0) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
     }
     memcpy(tau_out, tau, sizeof tau);
     memcpy(state->xi, xi_next, NXI * sizeof xi_next[0]);
+    memcpy(state->xi_err, err_next, NXI * sizeof err_next[0]);
     return RBSTEER_OK;
 }
 

@@ -32,6 +32,12 @@ int rbs_paper_known_casadi_step(const rbsteer_real** arg, rbsteer_real** res, in
 #define rbs_paper_known_casadi_step_SZ_RES 2
 #define rbs_paper_known_casadi_step_SZ_IW 0
 #define rbs_paper_known_casadi_step_SZ_W 0
+#define rbs_paper_known_casadi_step_increment RBSTEER_SYMBOL(rbs_paper_known_casadi_step_increment)
+int rbs_paper_known_casadi_step_increment(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
+#define rbs_paper_known_casadi_step_increment_SZ_ARG 4
+#define rbs_paper_known_casadi_step_increment_SZ_RES 2
+#define rbs_paper_known_casadi_step_increment_SZ_IW 0
+#define rbs_paper_known_casadi_step_increment_SZ_W 0
 
 #ifdef __cplusplus
 } /* extern "C" */

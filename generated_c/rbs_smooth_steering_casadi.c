@@ -137,3 +137,60 @@ static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 int rbs_smooth_steering_casadi_step(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
+
+/* rbs_smooth_steering_casadi_step_increment:(x[3],xi[0],p[6],dt)->(tau[2],delta[0]) */
+static int casadi_f3(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  (void)iw; (void)w; (void)mem;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[2]? arg[2][1] : 0;
+  a02=(a00-a01);
+  a03=arg[2]? arg[2][2] : 0;
+  a02=(a02/a03);
+  a04=arg[0]? arg[0][0] : 0;
+  a05=(a02*a04);
+  a06=arg[0]? arg[0][1] : 0;
+  a07=(a05*a06);
+  a08=(a01-a03);
+  a08=(a08/a00);
+  a08=(a08*a06);
+  a09=arg[0]? arg[0][2] : 0;
+  a08=(a08*a09);
+  a07=(a07-a08);
+  a08=arg[2]? arg[2][4] : 0;
+  a10=(a04-a09);
+  a08=(a08*a10);
+  a07=(a07-a08);
+  a08=arg[2]? arg[2][3] : 0;
+  a10=casadi_sq(a09);
+  a11=(a09*a10);
+  a11=(a08*a11);
+  a07=(a07+a11);
+  a07=(a00*a07);
+  if (res[0]!=0) res[0][0]=a07;
+  a03=(a03-a00);
+  a03=(a03/a01);
+  a03=(a03*a04);
+  a03=(a03*a09);
+  a00=(((rbsteer_real)2.)*a08);
+  a00=(a00*a04);
+  a00=(a00*a06);
+  a00=(a00*a09);
+  a03=(a03+a00);
+  a00=arg[2]? arg[2][5] : 0;
+  a08=(a08/a02);
+  a08=(a08*a10);
+  a06=(a06+a08);
+  a00=(a00*a06);
+  a03=(a03+a00);
+  a05=(a05*a09);
+  a03=(a03+a05);
+  a01=(a01*a03);
+  a01=(-a01);
+  if (res[0]!=0) res[0][1]=a01;
+  return 0;
+}
+
+int rbs_smooth_steering_casadi_step_increment(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
+  return casadi_f3(arg, res, iw, w, mem);
+}

@@ -30,11 +30,13 @@ import casadi as ca
 import sympy as sp
 from sympy.utilities.codegen import C99CodeGen
 
+from codegen.context import API_FUNCTIONS
 from codegen.generate import generate
 from codegen.lowering import lower, step
 from codegen.toolchain import STD_FLAGS
 
-from .build import HarnessBuildError, find_compiler
+from .build import HarnessBuildError, find_compiler, supports
+from .stack import stack_usage
 
 __all__ = ["IMPLS", "BenchRow", "sympy_c", "op_count", "bench_design", "latency", "format_report"]
 
@@ -67,6 +69,7 @@ class BenchResult:
     check: str
     rows: list = field(default_factory=list)
     absent: dict = field(default_factory=dict)  # impl -> why it has no row
+    stack: dict = field(default_factory=dict)  # API function -> worst-case stack bytes on the host (gcc)
 
 
 def op_count(f: ca.Function) -> int:
@@ -194,6 +197,7 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
     entries = {"a": f"{prefix}_step_double", "b": f"{prefix}_casadi_step_double", "c": sym, "d": ref}
     check_line = chk.stdout.splitlines()[0]
     result = BenchResult(design.name, method, op_count(low.step), check_line)
+    result.stack = _host_stack(cc, base, work, prefix)
     if not has_ref:
         result.absent["d"] = f"harness/reference.c has no hand-written law for {design.name}"
         result.check = re.sub(r", \(d\) worst \S+", "", check_line)  # (d) ran (c) again
@@ -205,6 +209,16 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
             _instructions(exe, impl, callgrind_calls) if callgrind else None,
             _text_bytes(cc, objs, entries[impl], work)))
     return result
+
+
+def _host_stack(cc: str, base, work: Path, prefix: str) -> dict:
+    """Worst-case stack of each API function (double, host), where the compiler has -fcallgraph-info (gcc)."""
+    if not supports(cc, "-fcallgraph-info=su"):
+        return {}
+    names = [f"{prefix}_{fn}_double" for fn in API_FUNCTIONS]
+    usage = stack_usage(cc, [*base, "-fno-function-sections"], [work / f"{prefix}.c", work / f"{prefix}_casadi.c"],
+                        work / "stack", names)
+    return {fn: u.bytes for fn, u in zip(API_FUNCTIONS, usage)}
 
 
 def latency(runs: int = 3, work: Path | None = None) -> dict:
@@ -253,6 +267,9 @@ def format_report(results: list[BenchResult], lat: dict | None) -> str:
         t2 = (f"(a)/(b) time {a.ns_median / b.ns_median:.2f}: "
               f"{'met' if a.ns_median <= 1.1 * b.ns_median else 'missed'} (target 1.1)")
         lines.append(f"  targets: {t1}; {t2}")
+        if r.stack:
+            lines.append("  stack of the API, worst path (host, double, -O2; -fstack-usage -fcallgraph-info): "
+                         + ", ".join(f"{fn} {n} B" for fn, n in r.stack.items()))
         lines.append("")
     if lat:
         lines.append("toolchain latency, cold process (median of runs):")

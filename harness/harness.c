@@ -365,6 +365,7 @@ static int closed_loop(const char *path)
     substeps = (long)setup[2];
     stride = (long)setup[3];
     tol = setup[4];
+    memset(&st, 0, sizeof st);
     to_real(st.xi, xi0, NXI);
     if (NXI == 0) {
         st.xi[0] = 0;

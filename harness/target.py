@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from codegen.context import API_FUNCTIONS
 from codegen.generate import generate
 from codegen.lowering import lower
 from codegen.toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
@@ -31,6 +32,7 @@ from codegen.toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 from .build import HarnessBuildError, compile_harness, write_plant_c
 from .closed_loop import ClosedLoopSetup, simulate, write_closed_loop
 from .run import CLOSED_LOOP_TOL, HarnessResult, ModeResult, _run_mode
+from .stack import stack_usage
 from .vectors import build_vectors, write_vectors
 
 __all__ = ["Target", "TARGETS", "TOOLS", "missing_tools", "run_target_harness", "image_report"]
@@ -78,14 +80,18 @@ def _cc(args, what):
         raise HarnessBuildError(f"cross-compiling {what} failed: " + " | ".join(msg[:6]))
 
 
+def _target_flags(c_dir: Path, obj_dir: Path, target: Target) -> list:
+    return [*STD_FLAGS, *WARN_FLAGS, "-Werror", "-O2", *target.flags, "-ffp-contract=off", "-DRBSTEER_REAL=float",
+            f"-I{c_dir}", f"-I{obj_dir}"]
+
+
 def _compile_target(low, c_dir: Path, obj_dir: Path, target: Target) -> tuple[Path, list]:
     """The harness image for ``target``, and the design's two objects (for the image report)."""
     obj_dir.mkdir(parents=True, exist_ok=True)
     npp = write_plant_c(low.design.plant, obj_dir)
     prefix = low.prefix
     arch = [*target.flags, "-ffp-contract=off"]
-    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", "-O2", *arch, "-DRBSTEER_REAL=float", f"-I{c_dir}",
-              f"-I{obj_dir}"]
+    common = _target_flags(c_dir, obj_dir, target)
     design_units = [c_dir / f"{prefix}.c", c_dir / f"{prefix}_casadi.c"]
     harness_c = Path(str(resources.files("harness").joinpath("harness.c")))
     units = [(u, list(STRICT_FLAGS)) for u in design_units] + [
@@ -139,8 +145,8 @@ def _identical(host: ModeResult, tgt: ModeResult, target: Target) -> ModeResult:
     return ModeResult("host-identical", same, failed, "\n".join(lines), 0)
 
 
-def image_report(objects, target: Target) -> ModeResult:
-    """Sizes and undefined symbols of the design's objects; double arithmetic fails a single-FPU target."""
+def image_report(objects, target: Target, stack=()) -> ModeResult:
+    """Sizes, stack and undefined symbols of the design's objects; double arithmetic fails a single-FPU target."""
     size = subprocess.run(["arm-none-eabi-size", *map(str, objects)], capture_output=True, text=True, check=True)
     totals = [0, 0, 0]
     for line in size.stdout.splitlines()[1:]:
@@ -158,10 +164,24 @@ def image_report(objects, target: Target) -> ModeResult:
     lines = [f"mode image, {target.name}: .text {totals[0]} B, .data {totals[1]} B, .bss {totals[2]} B "
              f"(the design's two objects, -O2)",
              f"  undefined symbols: {', '.join(external) or 'none'}"]
+    if stack:
+        lines.append("  stack, worst path in the design's objects (-fstack-usage, -fcallgraph-info; C library calls "
+                     "not counted): " + ", ".join(f"{u.function} {u.bytes} B"
+                                                  + ("" if u.bounded else " (unbounded)") for u in stack))
     if bad:
         lines.append(f"FAIL double-precision arithmetic on a single-precision FPU: {', '.join(doubles)}")
     lines.append(f"{0 if bad else 1} passed, {1 if bad else 0} failed")
     return ModeResult("image", 0 if bad else 1, 1 if bad else 0, "\n".join(lines), 0)
+
+
+def _stack(low, c_dir: Path, base: Path, tgt: Target) -> list:
+    obj = base / f"stack-{tgt.name}"
+    sources = [c_dir / f"{low.prefix}.c", c_dir / f"{low.prefix}_casadi.c"]
+    names = [f"{low.prefix}_{fn}_float" for fn in API_FUNCTIONS]
+    usage = stack_usage(CC, _target_flags(c_dir, obj, tgt), sources, obj, names)
+    for u, fn in zip(usage, API_FUNCTIONS):
+        u.function = fn
+    return usage
 
 
 def run_target_harness(design, target: str, n_random: int = 20, steps: int = 500, method: str = "rk4",
@@ -191,6 +211,6 @@ def run_target_harness(design, target: str, n_random: int = 20, steps: int = 500
         on_target = _qemu(tgt, elf, "vectors", str(vec), "dump")
         on_host = _run_mode(host, "vectors", vec, "dump")
         modes = [on_target, _identical(on_host, on_target, tgt), _qemu(tgt, elf, "closed-loop", str(loop)),
-                 _qemu(tgt, elf, "api"), image_report(objects, tgt)]
+                 _qemu(tgt, elf, "api"), image_report(objects, tgt, _stack(low, c_dir, base, tgt))]
         on_target.output = "\n".join(ln for ln in on_target.output.splitlines() if not ln.startswith("= "))
         return HarnessResult(design.name, f"float, {target}", modes)

@@ -9,6 +9,7 @@ import pytest
 
 from codegen.casadi_c import clean, strip_typing, top_level_items
 from codegen.generate import CASADI_OPTIONS, casadi_outputs
+from codegen.increment import increment_name
 from codegen.lowering import lower
 from design.library import BUILTIN, builtin
 
@@ -86,9 +87,10 @@ def test_committed_files_are_the_clean_ones():
     for name in BUILTIN:
         low = lower(builtin(name))
         api = (COMMITTED / f"{low.prefix}.c").read_text()
-        for f in low.functions:  # every work array sized from CasADi's own macros
+        called = (low.control.name(), low.update.name(), increment_name(low))  # the API's three calls
+        for name in called:  # every work array sized from CasADi's own macros
             for sz in ("ARG", "RES", "IW", "W"):
-                assert f"{f.name()}_SZ_{sz}" in api
+                assert f"{name}_SZ_{sz}" in api
         assert not re.search(r"\b(iw|w)\[\d+\]", api)
         assert "-Wno-" not in (COMMITTED / "Makefile").read_text()
         assert "-fsingle-precision-constant" not in (COMMITTED / "Makefile").read_text()

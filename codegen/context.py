@@ -55,6 +55,8 @@ def rule_c(rule, index) -> str:
     if len(rule.lhs) == 2 and len(rule.rhs) == 1:
         a, b = (f"v[{index[n]}]" for n in rule.lhs)
         return f"sum_cmp({a}, {b}, v[{index[rule.rhs[0]]}]) {rule.op} 0"
+    if rule.is_sign:  # the zero typed for the working precision (MISRA C:2012 rule 10.4)
+        return f"v[{index[rule.lhs[0]]}] {rule.op} (rbsteer_real)0"
     return rule.c_condition(index)
 
 
@@ -166,8 +168,8 @@ def _function_entry(role, f: ca.Function, params, args, results):
         "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w(),
         "sz_arg_c": f"{f.name()}_SZ_ARG", "sz_res_c": f"{f.name()}_SZ_RES",
         # C99 has no empty arrays: one element where CasADi needs none.
-        "sz_iw_c": f"{f.name()}_SZ_IW > 0 ? {f.name()}_SZ_IW : 1",
-        "sz_w_c": f"{f.name()}_SZ_W > 0 ? {f.name()}_SZ_W : 1",
+        "sz_iw_c": f"({f.name()}_SZ_IW > 0) ? {f.name()}_SZ_IW : 1",
+        "sz_w_c": f"({f.name()}_SZ_W > 0) ? {f.name()}_SZ_W : 1",
     }
 
 

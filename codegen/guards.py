@@ -44,7 +44,7 @@ class Guard:
         return bool(a != b)
 
     def c_condition(self, index, var: str = "v") -> str:
-        rhs = "0" if not self.other else f"{'' if self.sign > 0 else '-'}{var}[{index[self.other]}]"
+        rhs = "(rbsteer_real)0" if not self.other else f"{'' if self.sign > 0 else '-'}{var}[{index[self.other]}]"
         return f"{var}[{index[self.name]}] != {rhs}"
 
 

@@ -28,7 +28,7 @@
  * for a NaN or an infinity. Branch-free, so the common case costs two operations a value. */
 static inline rbsteer_real nonfinite(const rbsteer_real *v, int n)
 {
-    rbsteer_real s = 0;
+    rbsteer_real s = (rbsteer_real)0;
     int i;
     for (i = 0; i < n; ++i) {
         s += v[i] - v[i];
@@ -38,14 +38,14 @@ static inline rbsteer_real nonfinite(const rbsteer_real *v, int n)
 
 static int finite_all(const rbsteer_real *v, int n)
 {
-    return nonfinite(v, n) == 0;
+    return nonfinite(v, n) == (rbsteer_real)0;
 }
 
 static void zero(rbsteer_real *v, int n)
 {
     int i;
     for (i = 0; i < n; ++i) {
-        v[i] = 0;
+        v[i] = (rbsteer_real)0;
     }
 }
 
@@ -59,24 +59,24 @@ static int sum_cmp(rbsteer_real a, rbsteer_real b, rbsteer_real c)
     rbsteer_real bb = s - a;
     rbsteer_real e = (a - (s - bb)) + (b - bb);
     if (s != c) {
-        return s > c ? 1 : -1;
+        return (s > c) ? 1 : -1;
     }
     if (sizeof(rbsteer_real) > sizeof(float)) {
         return 0;
     }
-    return e > 0 ? 1 : (e < 0 ? -1 : 0);
+    return (e > (rbsteer_real)0) ? 1 : ((e < (rbsteer_real)0) ? -1 : 0);
 }
 
 /* The validity rules of the parameters, rendered from the plant's and the gains' rules (v finite). */
 static inline int params_physical(const rbsteer_real v[NP])
 {
-    if (!(v[0] > 0)) { /* j1 > 0 */
+    if (!(v[0] > (rbsteer_real)0)) { /* j1 > 0 */
         return 0;
     }
-    if (!(v[1] > 0)) { /* j2 > 0 */
+    if (!(v[1] > (rbsteer_real)0)) { /* j2 > 0 */
         return 0;
     }
-    if (!(v[2] > 0)) { /* j3 > 0 */
+    if (!(v[2] > (rbsteer_real)0)) { /* j3 > 0 */
         return 0;
     }
     if (!(sum_cmp(v[0], v[1], v[2]) >= 0)) { /* j1 + j2 >= j3 (the triangle inequality) */
@@ -93,7 +93,7 @@ static inline int params_physical(const rbsteer_real v[NP])
 
 static int params_valid(const rbsteer_real v[NP])
 {
-    return finite_all(v, NP) && params_physical(v);
+    return (finite_all(v, NP) != 0) && (params_physical(v) != 0);
 }
 
 static inline void pack(const rbs_paper_adaptive_params *p, rbsteer_real v[NP])
@@ -108,16 +108,16 @@ static inline void pack(const rbs_paper_adaptive_params *p, rbsteer_real v[NP])
 static int classify(const rbs_paper_adaptive_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
                     const rbsteer_real v[NP])
 {
-    if (!finite_all(x, NX)) {
+    if (finite_all(x, NX) == 0) {
         return RBSTEER_ERR_X;
     }
-    if (with_dt && !(isfinite(dt) && dt > 0)) {
+    if ((with_dt != 0) && !(isfinite(dt) && (dt > (rbsteer_real)0))) {
         return RBSTEER_ERR_DT;
     }
-    if (!params_valid(v)) {
+    if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
     }
-    if (!finite_all(s->xi, NXI) || !finite_all(s->xi_err, NXI)) {
+    if ((finite_all(s->xi, NXI) == 0) || (finite_all(s->xi_err, NXI) == 0)) {
         return RBSTEER_ERR_STATE;
     }
     return RBSTEER_OK;
@@ -128,10 +128,10 @@ static inline int check(const rbs_paper_adaptive_state *s, const rbsteer_real x[
                  const rbsteer_real v[NP])
 {
     rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI) + nonfinite(s->xi_err, NXI);
-    if (with_dt) {
+    if (with_dt != 0) {
         bad += dt - dt;
     }
-    if (bad == 0 && (!with_dt || dt > 0) && params_physical(v)) {
+    if ((bad == (rbsteer_real)0) && ((with_dt == 0) || (dt > (rbsteer_real)0)) && (params_physical(v) != 0)) {
         return RBSTEER_OK;
     }
     return classify(s, x, with_dt, dt, v);
@@ -142,8 +142,8 @@ static int call_control(const rbsteer_real *x, const rbsteer_real *xi, const rbs
 {
     const rbsteer_real *arg[rbs_paper_adaptive_casadi_control_SZ_ARG];
     rbsteer_real *res[rbs_paper_adaptive_casadi_control_SZ_RES];
-    int iw[rbs_paper_adaptive_casadi_control_SZ_IW > 0 ? rbs_paper_adaptive_casadi_control_SZ_IW : 1];
-    rbsteer_real w[rbs_paper_adaptive_casadi_control_SZ_W > 0 ? rbs_paper_adaptive_casadi_control_SZ_W : 1];
+    int iw[(rbs_paper_adaptive_casadi_control_SZ_IW > 0) ? rbs_paper_adaptive_casadi_control_SZ_IW : 1];
+    rbsteer_real w[(rbs_paper_adaptive_casadi_control_SZ_W > 0) ? rbs_paper_adaptive_casadi_control_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -157,8 +157,8 @@ static int call_update(const rbsteer_real *x, const rbsteer_real *xi, const rbst
 {
     const rbsteer_real *arg[rbs_paper_adaptive_casadi_update_SZ_ARG];
     rbsteer_real *res[rbs_paper_adaptive_casadi_update_SZ_RES];
-    int iw[rbs_paper_adaptive_casadi_update_SZ_IW > 0 ? rbs_paper_adaptive_casadi_update_SZ_IW : 1];
-    rbsteer_real w[rbs_paper_adaptive_casadi_update_SZ_W > 0 ? rbs_paper_adaptive_casadi_update_SZ_W : 1];
+    int iw[(rbs_paper_adaptive_casadi_update_SZ_IW > 0) ? rbs_paper_adaptive_casadi_update_SZ_IW : 1];
+    rbsteer_real w[(rbs_paper_adaptive_casadi_update_SZ_W > 0) ? rbs_paper_adaptive_casadi_update_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -171,8 +171,8 @@ static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbstee
 {
     const rbsteer_real *arg[rbs_paper_adaptive_casadi_step_increment_SZ_ARG];
     rbsteer_real *res[rbs_paper_adaptive_casadi_step_increment_SZ_RES];
-    int iw[rbs_paper_adaptive_casadi_step_increment_SZ_IW > 0 ? rbs_paper_adaptive_casadi_step_increment_SZ_IW : 1];
-    rbsteer_real w[rbs_paper_adaptive_casadi_step_increment_SZ_W > 0 ? rbs_paper_adaptive_casadi_step_increment_SZ_W : 1];
+    int iw[(rbs_paper_adaptive_casadi_step_increment_SZ_IW > 0) ? rbs_paper_adaptive_casadi_step_increment_SZ_IW : 1];
+    rbsteer_real w[(rbs_paper_adaptive_casadi_step_increment_SZ_W > 0) ? rbs_paper_adaptive_casadi_step_increment_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -184,10 +184,10 @@ static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbstee
 
 static int fail(rbsteer_real *out1, int n1, rbsteer_real *out2, int n2, int rc)
 {
-    if (out1) {
+    if (out1 != NULL) {
         zero(out1, n1);
     }
-    if (out2) {
+    if (out2 != NULL) {
         zero(out2, n2);
     }
     return rc;
@@ -195,25 +195,25 @@ static int fail(rbsteer_real *out1, int n1, rbsteer_real *out2, int n2, int rc)
 
 int rbs_paper_adaptive_init(rbs_paper_adaptive_state *state)
 {
-    if (!state) {
+    if (state == NULL) {
         return RBSTEER_ERR_NULL;
     }
     state->xi[0] = (rbsteer_real)0.0;
-    state->xi_err[0] = 0;
+    state->xi_err[0] = (rbsteer_real)0;
     state->xi[1] = (rbsteer_real)0.0;
-    state->xi_err[1] = 0;
+    state->xi_err[1] = (rbsteer_real)0;
     state->xi[2] = (rbsteer_real)0.0;
-    state->xi_err[2] = 0;
+    state->xi_err[2] = (rbsteer_real)0;
     state->xi[3] = (rbsteer_real)0.0;
-    state->xi_err[3] = 0;
+    state->xi_err[3] = (rbsteer_real)0;
     state->xi[4] = (rbsteer_real)0.0;
-    state->xi_err[4] = 0;
+    state->xi_err[4] = (rbsteer_real)0;
     return RBSTEER_OK;
 }
 
 int rbs_paper_adaptive_params_default(rbs_paper_adaptive_params *params)
 {
-    if (!params) {
+    if (params == NULL) {
         return RBSTEER_ERR_NULL;
     }
     params->j1 = (rbsteer_real)900.0;
@@ -224,10 +224,10 @@ int rbs_paper_adaptive_params_default(rbs_paper_adaptive_params *params)
 
 int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbsteer_real values[NP])
 {
-    if (!params || !values) {
+    if ((params == NULL) || (values == NULL)) {
         return RBSTEER_ERR_NULL;
     }
-    if (!params_valid(values)) {
+    if (params_valid(values) == 0) {
         return RBSTEER_ERR_PARAM;
     }
     params->j1 = values[0];
@@ -241,7 +241,7 @@ int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_ada
 {
     rbsteer_real v[NP], tau[NU], delta[XI_STORAGE], xi_next[XI_STORAGE], err_next[XI_STORAGE];
     int rc, i;
-    if (!state || !params || !x || !tau_out) {
+    if ((state == NULL) || (params == NULL) || (x == NULL) || (tau_out == NULL)) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_NULL);
     }
     pack(params, v);
@@ -262,15 +262,15 @@ int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_ada
             err_next[i] = (xi_next[i] - state->xi[i]) - y;
         } else {
             xi_next[i] = state->xi[i] + delta[i];
-            err_next[i] = 0;
+            err_next[i] = (rbsteer_real)0;
         }
     }
-    if (nonfinite(tau, NU) + nonfinite(xi_next, NXI) + nonfinite(err_next, NXI) != 0) {
+    if ((nonfinite(tau, NU) + nonfinite(xi_next, NXI) + nonfinite(err_next, NXI)) != (rbsteer_real)0) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
     }
-    memcpy(tau_out, tau, sizeof tau);
-    memcpy(state->xi, xi_next, NXI * sizeof xi_next[0]);
-    memcpy(state->xi_err, err_next, NXI * sizeof err_next[0]);
+    (void)memcpy(tau_out, tau, sizeof tau);
+    (void)memcpy(state->xi, xi_next, (size_t)NXI * sizeof xi_next[0]);
+    (void)memcpy(state->xi_err, err_next, (size_t)NXI * sizeof err_next[0]);
     return RBSTEER_OK;
 }
 
@@ -280,7 +280,7 @@ int rbs_paper_adaptive_control(const rbs_paper_adaptive_state *state, const rbs_
 {
     rbsteer_real v[NP], u[NU], tau[NU];
     int rc;
-    if (!state || !params || !x || !u_out || !tau_out) {
+    if ((state == NULL) || (params == NULL) || (x == NULL) || (u_out == NULL) || (tau_out == NULL)) {
         return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_NULL);
     }
     pack(params, v);
@@ -288,11 +288,11 @@ int rbs_paper_adaptive_control(const rbs_paper_adaptive_state *state, const rbs_
     if (rc != RBSTEER_OK) {
         return fail(u_out, NU, tau_out, NU, rc);
     }
-    if (call_control(x, state->xi, v, u, tau) != 0 || nonfinite(u, NU) + nonfinite(tau, NU) != 0) {
+    if ((call_control(x, state->xi, v, u, tau) != 0) || ((nonfinite(u, NU) + nonfinite(tau, NU)) != (rbsteer_real)0)) {
         return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_RESULT);
     }
-    memcpy(u_out, u, sizeof u);
-    memcpy(tau_out, tau, sizeof tau);
+    (void)memcpy(u_out, u, sizeof u);
+    (void)memcpy(tau_out, tau, sizeof tau);
     return RBSTEER_OK;
 }
 
@@ -301,7 +301,7 @@ int rbs_paper_adaptive_update(const rbs_paper_adaptive_state *state, const rbs_p
 {
     rbsteer_real v[NP], xi_dot[XI_STORAGE];
     int rc;
-    if (!state || !params || !x || (NXI > 0 && !xi_dot_out)) {
+    if ((state == NULL) || (params == NULL) || (x == NULL) || ((NXI > 0) && (xi_dot_out == NULL))) {
         return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_NULL);
     }
     pack(params, v);
@@ -309,11 +309,11 @@ int rbs_paper_adaptive_update(const rbs_paper_adaptive_state *state, const rbs_p
     if (rc != RBSTEER_OK) {
         return fail(xi_dot_out, NXI, 0, 0, rc);
     }
-    if (call_update(x, state->xi, v, xi_dot) != 0 || nonfinite(xi_dot, NXI) != 0) {
+    if ((call_update(x, state->xi, v, xi_dot) != 0) || (nonfinite(xi_dot, NXI) != (rbsteer_real)0)) {
         return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_RESULT);
     }
     if (NXI > 0) {
-        memcpy(xi_dot_out, xi_dot, NXI * sizeof xi_dot[0]);
+        (void)memcpy(xi_dot_out, xi_dot, (size_t)NXI * sizeof xi_dot[0]);
     }
     return RBSTEER_OK;
 }

@@ -46,8 +46,9 @@ def test_params_set_storing_two_gains_swapped_fails_the_harness(monkeypatch):
 
 @pytest.mark.c
 def test_step_checking_dt_before_x_fails_the_harness(monkeypatch):
-    x_check = ("    if (!finite_all(x, NX)) {\n        return RBSTEER_ERR_X;\n    }\n")
-    dt_check = ("    if (with_dt && !(isfinite(dt) && dt > 0)) {\n        return RBSTEER_ERR_DT;\n    }\n")
+    x_check = "    if (finite_all(x, NX) == 0) {\n        return RBSTEER_ERR_X;\n    }\n"
+    dt_check = ("    if ((with_dt != 0) && !(isfinite(dt) && (dt > (rbsteer_real)0))) {\n"
+                "        return RBSTEER_ERR_DT;\n    }\n")
     _with_template(monkeypatch, lambda s: s.replace(x_check + dt_check, dt_check + x_check))
     res, vec = _vectors_output(builtin("paper-known"))
     assert not res.ok
@@ -77,7 +78,7 @@ def test_guards_render_for_c_and_decide_in_python():
     g = Guard("a", "b", -1)
     assert g.text() == "a != -b" and g.c_condition({"a": 0, "b": 3}) == "v[0] != -v[3]"
     assert not g.holds({"a": 2.0, "b": -2.0}) and g.holds({"a": 2.0, "b": 2.0})
-    assert Guard("k").c_condition({"k": 4}) == "v[4] != 0"
+    assert Guard("k").c_condition({"k": 4}) == "v[4] != (rbsteer_real)0"
 
 
 def test_rule_edges_straddle_the_triangle_inequality():

@@ -42,19 +42,23 @@ def real_literal(value: float) -> str:
 API_FUNCTIONS = ("init", "params_default", "params_set", "step", "control", "update")
 
 
+#: The C helper deciding a + b op c exactly (design.c.j2), by operator.
+_SUM_HELPERS = {">=": "sum_ge", ">": "sum_gt"}
+
+
 def rule_c(rule, index) -> str:
     """A `design.rules.Rule` as a C condition that decides exactly what `Rule.holds` decides.
 
     Python sums in double. A sign rule compares one value with 0: exact in any
     precision. A rule ``a + b op c`` (the triangle inequality) goes to the C helper
-    ``sum_cmp``, which compares the exact sum (TwoSum) and so agrees with Python's
-    double sum in the float build too (for a, b >= 0 Python's double sum of two floats
-    decides exactly; see docs/c-api.md). Other shapes are summed in the working
+    ``sum_ge`` or ``sum_gt``: the plain sum in double, as Python sums; in float the
+    exact sum (TwoSum), which is what Python's double sum of two floats decides (for
+    a, b >= 0; see docs/c-api.md). Other shapes are summed in the working
     precision, left to right as Python does: exact agreement in the double build.
     """
     if len(rule.lhs) == 2 and len(rule.rhs) == 1:
         a, b = (f"v[{index[n]}]" for n in rule.lhs)
-        return f"sum_cmp({a}, {b}, v[{index[rule.rhs[0]]}]) {rule.op} 0"
+        return f"{_SUM_HELPERS[rule.op]}({a}, {b}, v[{index[rule.rhs[0]]}]) != 0"
     if rule.is_sign:  # the zero typed for the working precision (MISRA C:2012 rule 10.4)
         return f"v[{index[rule.lhs[0]]}] {rule.op} (rbsteer_real)0"
     return rule.c_condition(index)
@@ -204,7 +208,8 @@ def design_context(low: Lowered) -> dict:
         "plant_lines": _plant_lines(d),
         "assumption_lines": _assumptions(d, claims),
         "rules": rules,
-        "exact_sum": any(r["c"].startswith("sum_cmp(") for r in rules),
+        "exact_sum_ops": [{"name": name, "sym": op} for op, name in _SUM_HELPERS.items()
+                          if any(r["c"].startswith(f"{name}(") for r in rules)],
         "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
                              "break one, with RBSTEER_ERR_PARAM): every value finite; "
                              + "; ".join(r["text"] for r in rules) + "."]) if rules

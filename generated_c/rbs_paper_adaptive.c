@@ -49,22 +49,20 @@ static void zero(rbsteer_real *v, int n)
     }
 }
 
-/* The sign of a + b - c as Python's Rule.holds decides it: with the sum rounded to double.
- * The double build rounds the same sum. In the float build the double sum of two floats
- * decides exactly (for a, b >= 0, which the sign rules require), and so does TwoSum in
- * float: s + e == a + b without rounding (with FLT_EVAL_METHOD 0), no double arithmetic. */
-static int sum_cmp(rbsteer_real a, rbsteer_real b, rbsteer_real c)
+/* a + b >= c as Python's Rule.holds decides it: with the sum rounded to double. The
+ * double build rounds the same sum. In the float build the double sum of two floats decides
+ * exactly (for a, b >= 0, which the sign rules require), and so does TwoSum in float:
+ * s + e == a + b without rounding (FLT_EVAL_METHOD 0), and no double arithmetic. */
+static int sum_ge(rbsteer_real a, rbsteer_real b, rbsteer_real c)
 {
     rbsteer_real s = a + b;
-    rbsteer_real bb = s - a;
-    rbsteer_real e = (a - (s - bb)) + (b - bb);
-    if (s != c) {
-        return (s > c) ? 1 : -1;
+    rbsteer_real bb, e;
+    if ((sizeof(rbsteer_real) > sizeof(float)) || (s != c)) {
+        return s >= c;
     }
-    if (sizeof(rbsteer_real) > sizeof(float)) {
-        return 0;
-    }
-    return (e > (rbsteer_real)0) ? 1 : ((e < (rbsteer_real)0) ? -1 : 0);
+    bb = s - a;
+    e = (a - (s - bb)) + (b - bb);
+    return e >= (rbsteer_real)0;
 }
 
 /* The validity rules of the parameters, rendered from the plant's and the gains' rules (v finite). */
@@ -79,13 +77,13 @@ static inline int params_physical(const rbsteer_real v[NP])
     if (!(v[2] > (rbsteer_real)0)) { /* j3 > 0 */
         return 0;
     }
-    if (!(sum_cmp(v[0], v[1], v[2]) >= 0)) { /* j1 + j2 >= j3 (the triangle inequality) */
+    if (!(sum_ge(v[0], v[1], v[2]) != 0)) { /* j1 + j2 >= j3 (the triangle inequality) */
         return 0;
     }
-    if (!(sum_cmp(v[1], v[2], v[0]) >= 0)) { /* j2 + j3 >= j1 (the triangle inequality) */
+    if (!(sum_ge(v[1], v[2], v[0]) != 0)) { /* j2 + j3 >= j1 (the triangle inequality) */
         return 0;
     }
-    if (!(sum_cmp(v[2], v[0], v[1]) >= 0)) { /* j3 + j1 >= j2 (the triangle inequality) */
+    if (!(sum_ge(v[2], v[0], v[1]) != 0)) { /* j3 + j1 >= j2 (the triangle inequality) */
         return 0;
     }
     return 1;
@@ -117,7 +115,7 @@ static int classify(const rbs_paper_adaptive_state *s, const rbsteer_real x[NX],
     if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
     }
-    if ((finite_all(s->xi, NXI) == 0) || (finite_all(s->xi_err, NXI) == 0)) {
+    if ((finite_all(s->xi, NXI) == 0) || ((sizeof(rbsteer_real) < sizeof(double)) && (finite_all(s->xi_err, NXI) == 0))) {
         return RBSTEER_ERR_STATE;
     }
     return RBSTEER_OK;
@@ -127,7 +125,10 @@ static int classify(const rbs_paper_adaptive_state *s, const rbsteer_real x[NX],
 static inline int check(const rbs_paper_adaptive_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
                  const rbsteer_real v[NP])
 {
-    rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI) + nonfinite(s->xi_err, NXI);
+    rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI);
+    if (sizeof(rbsteer_real) < sizeof(double)) { /* xi_err: the float build's compensation */
+        bad += nonfinite(s->xi_err, NXI);
+    }
     if (with_dt != 0) {
         bad += dt - dt;
     }
@@ -239,7 +240,7 @@ int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbste
 int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_adaptive_params *params,
                             const rbsteer_real x[NX], rbsteer_real dt, rbsteer_real tau_out[NU])
 {
-    rbsteer_real v[NP], tau[NU], delta[XI_STORAGE], xi_next[XI_STORAGE], err_next[XI_STORAGE];
+    rbsteer_real v[NP], tau[NU], delta[XI_STORAGE], xi_next[XI_STORAGE], err_next[XI_STORAGE], bad;
     int rc, i;
     if ((state == NULL) || (params == NULL) || (x == NULL) || (tau_out == NULL)) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_NULL);
@@ -255,22 +256,27 @@ int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_ada
     /* The commit xi + delta. In double it is the plain sum (CasADi's xi_next, bit for bit).
      * In float an increment below half an ulp of xi would be lost at every sample, so the
      * sum is compensated (Kahan): xi_err carries what the last commits rounded away. */
-    for (i = 0; i < NXI; ++i) {
-        if (sizeof(rbsteer_real) < sizeof(double)) {
+    if (sizeof(rbsteer_real) < sizeof(double)) {
+        for (i = 0; i < NXI; ++i) {
             rbsteer_real y = delta[i] - state->xi_err[i];
             xi_next[i] = state->xi[i] + y;
             err_next[i] = (xi_next[i] - state->xi[i]) - y;
-        } else {
-            xi_next[i] = state->xi[i] + delta[i];
-            err_next[i] = (rbsteer_real)0;
         }
+        bad = nonfinite(err_next, NXI);
+    } else {
+        for (i = 0; i < NXI; ++i) {
+            xi_next[i] = state->xi[i] + delta[i];
+        }
+        bad = (rbsteer_real)0;
     }
-    if ((nonfinite(tau, NU) + nonfinite(xi_next, NXI) + nonfinite(err_next, NXI)) != (rbsteer_real)0) {
+    if ((bad + nonfinite(tau, NU) + nonfinite(xi_next, NXI)) != (rbsteer_real)0) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
     }
     (void)memcpy(tau_out, tau, sizeof tau);
     (void)memcpy(state->xi, xi_next, (size_t)NXI * sizeof xi_next[0]);
-    (void)memcpy(state->xi_err, err_next, (size_t)NXI * sizeof err_next[0]);
+    if (sizeof(rbsteer_real) < sizeof(double)) {
+        (void)memcpy(state->xi_err, err_next, (size_t)NXI * sizeof err_next[0]);
+    }
     return RBSTEER_OK;
 }
 

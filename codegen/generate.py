@@ -13,7 +13,9 @@ import casadi as ca
 from design.errors import RbsteerError
 
 from .atomic import TEMP_PREFIX, commit
+from .casadi_c import clean
 from .context import design_context, global_context
+from .increment import step_increment
 from .lowering import Lowered, lower
 from .render import MANIFEST, render
 
@@ -28,26 +30,20 @@ def casadi_outputs(low: Lowered) -> tuple[str, str]:
     return f"{low.prefix}_casadi.c", f"{low.prefix}_casadi.h"
 
 
-#: SX operations CasADi writes as calls to a <math.h> function (whose double versions a float build must not use).
-_LIBM_OPS = tuple(getattr(ca, f"OP_{n}") for n in ("POW", "CONSTPOW", "SQRT", "EXP", "LOG", "SIN", "COS", "TAN",
-                                                   "ASIN", "ACOS", "ATAN", "ATAN2", "FABS", "FMIN", "FMAX",
-                                                   "FLOOR", "CEIL", "SINH", "COSH", "TANH", "ERF", "HYPOT"))
-
-
-def _calls_libm(f) -> bool:
-    return any(f.instruction_id(k) in _LIBM_OPS for k in range(f.n_instructions()))
-
-
 def _emit_casadi(low: Lowered, out: Path) -> list[Path]:
+    """CasADi's code generator for the design's Functions, then `codegen.casadi_c.clean` on its output."""
     c_name, h_name = casadi_outputs(low)
     cg = ca.CodeGenerator(c_name, CASADI_OPTIONS)
-    cg.add_include("rbsteer_common.h", True)  # defines rbsteer_real before CasADi uses it
-    if any(_calls_libm(f) for f in low.functions):
-        # CasADi writes pow(), sqrt(), ...: <tgmath.h> makes them powf(), sqrtf() in the float build
-        cg.add_include("tgmath.h")
-    for f in low.functions:
+    functions = (*low.functions, step_increment(low))  # the API's step commits the increment itself
+    for f in functions:
         cg.add(f)
-    cg.generate(str(out) + "/")
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + "/")
+        raw_c = (Path(tmp) / c_name).read_text(encoding="utf-8")
+        raw_h = (Path(tmp) / h_name).read_text(encoding="utf-8")
+    cleaned = clean(raw_c, raw_h, [f.name() for f in functions], h_name)
+    (out / c_name).write_text(cleaned.source, encoding="utf-8")
+    (out / h_name).write_text(cleaned.header, encoding="utf-8")
     return [out / c_name, out / h_name]
 
 

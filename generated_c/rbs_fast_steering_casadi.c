@@ -5,63 +5,17 @@
  *   3) user code: owned by the user
  *
  */
-#ifdef __cplusplus
-extern "C" {
-#endif
+#include "rbs_fast_steering_casadi.h"
 
-/* How to prefix internal symbols */
-#ifdef CASADI_CODEGEN_PREFIX
-  #define CASADI_NAMESPACE_CONCAT(NS, ID) _CASADI_NAMESPACE_CONCAT(NS, ID)
-  #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
-  #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
-#else
-  #define CASADI_PREFIX(ID) rbs_fast_steering_casadi_ ## ID
-#endif
-
-#include <math.h>
-#include "rbsteer_common.h"
 #include <tgmath.h>
 
-#ifndef casadi_real
-#define casadi_real rbsteer_real
-#endif
-
-#ifndef casadi_int
-#define casadi_int int
-#endif
-
-/* Add prefix to internal symbols */
-#define casadi_f0 CASADI_PREFIX(f0)
-#define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f2 CASADI_PREFIX(f2)
-#define casadi_s0 CASADI_PREFIX(s0)
-#define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s2 CASADI_PREFIX(s2)
-#define casadi_s3 CASADI_PREFIX(s3)
-#define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_sq CASADI_PREFIX(sq)
-
-casadi_real casadi_sq(casadi_real x) { return x*x;}
-
-/* Configuration this file was compiled with */
-void rbs_fast_steering_casadi_casadi_version(int* major, int* minor, int* patch) {
-  *major = 3;
-  *minor = 8;
-  *patch = 2;
-}
-int rbs_fast_steering_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int rbs_fast_steering_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
-
-static const casadi_int casadi_s0[3] = {3, 1, 1};
-static const casadi_int casadi_s1[3] = {0, 1, 1};
-static const casadi_int casadi_s2[3] = {7, 1, 1};
-static const casadi_int casadi_s3[3] = {2, 1, 1};
-static const casadi_int casadi_s4[3] = {1, 1, 1};
+static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
 
 /* rbs_fast_steering_casadi_control:(x[3],xi[0],p[7])->(u[2],tau[2]) */
-static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17;
+static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  rbsteer_real a12, a13, a14, a15, a16, a17;
+  (void)iw; (void)w; (void)mem;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[2]? arg[2][1] : 0;
   a02=(a00-a01);
@@ -76,7 +30,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a09=arg[2]? arg[2][6] : 0;
   a10=casadi_sq(a09);
   a10=(a08+a10);
-  a11=1.6666666666666666e-01;
+  a11=((rbsteer_real)1.6666666666666666e-01);
   a11=pow(a10,a11);
   a12=casadi_sq(a11);
   a07=(a07/a12);
@@ -85,7 +39,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a14/a11);
   a15=arg[0]? arg[0][0] : 0;
   a16=arg[2]? arg[2][3] : 0;
-  a17=3.3333333333333331e-01;
+  a17=((rbsteer_real)3.3333333333333331e-01);
   a09=pow(a09,a17);
   a09=(a11-a09);
   a09=(a16*a09);
@@ -94,7 +48,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13-a09);
   a16=(a16*a04);
   a16=(a16*a11);
-  a11=3.;
+  a11=((rbsteer_real)3.);
   a11=(a11*a10);
   a16=(a16/a11);
   a02=(a02*a15);
@@ -112,8 +66,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a14*a10);
   a05=(a05*a15);
   a14=(a14+a05);
-  a05=1.;
-  a08=(2.*a08);
+  a05=((rbsteer_real)1.);
+  a08=(((rbsteer_real)2.)*a08);
   a08=(a08/a11);
   a05=(a05-a08);
   a06=(a06*a05);
@@ -135,167 +89,25 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_fast_steering_casadi_control(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_fast_steering_casadi_control(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int rbs_fast_steering_casadi_control_checkout(void) {
-  return 0;
-}
-
-void rbs_fast_steering_casadi_control_release(int mem) {
-}
-
-void rbs_fast_steering_casadi_control_incref(void) {
-}
-
-void rbs_fast_steering_casadi_control_decref(void) {
-}
-
-casadi_int rbs_fast_steering_casadi_control_n_in(void) { return 3;}
-
-casadi_int rbs_fast_steering_casadi_control_n_out(void) { return 2;}
-
-casadi_real rbs_fast_steering_casadi_control_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_fast_steering_casadi_control_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_fast_steering_casadi_control_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "u";
-    case 1: return "tau";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_fast_steering_casadi_control_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_fast_steering_casadi_control_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s3;
-    default: return 0;
-  }
-}
-
-int rbs_fast_steering_casadi_control_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_fast_steering_casadi_control_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_fast_steering_casadi_update:(x[3],xi[0],p[7])->(xi_dot[0]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   return 0;
 }
 
-int rbs_fast_steering_casadi_update(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_fast_steering_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int rbs_fast_steering_casadi_update_checkout(void) {
-  return 0;
-}
-
-void rbs_fast_steering_casadi_update_release(int mem) {
-}
-
-void rbs_fast_steering_casadi_update_incref(void) {
-}
-
-void rbs_fast_steering_casadi_update_decref(void) {
-}
-
-casadi_int rbs_fast_steering_casadi_update_n_in(void) { return 3;}
-
-casadi_int rbs_fast_steering_casadi_update_n_out(void) { return 1;}
-
-casadi_real rbs_fast_steering_casadi_update_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_fast_steering_casadi_update_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    default: return 0;
-  }
-}
-
-const char* rbs_fast_steering_casadi_update_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "xi_dot";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_fast_steering_casadi_update_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_fast_steering_casadi_update_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_fast_steering_casadi_update_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3;
-  if (sz_res) *sz_res = 1;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_fast_steering_casadi_update_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
 /* rbs_fast_steering_casadi_step:(x[3],xi[0],p[7],dt)->(tau[2],xi_next[0]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17;
+static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  rbsteer_real a12, a13, a14, a15, a16, a17;
+  (void)iw; (void)w; (void)mem;
   a00=arg[2]? arg[2][0] : 0;
   a01=arg[2]? arg[2][1] : 0;
   a02=(a00-a01);
@@ -310,7 +122,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a09=arg[2]? arg[2][6] : 0;
   a10=casadi_sq(a09);
   a10=(a08+a10);
-  a11=1.6666666666666666e-01;
+  a11=((rbsteer_real)1.6666666666666666e-01);
   a11=pow(a10,a11);
   a12=casadi_sq(a11);
   a07=(a07/a12);
@@ -319,7 +131,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a14/a11);
   a15=arg[0]? arg[0][0] : 0;
   a16=arg[2]? arg[2][3] : 0;
-  a17=3.3333333333333331e-01;
+  a17=((rbsteer_real)3.3333333333333331e-01);
   a09=pow(a09,a17);
   a09=(a11-a09);
   a09=(a16*a09);
@@ -328,7 +140,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13-a09);
   a16=(a16*a04);
   a16=(a16*a11);
-  a11=3.;
+  a11=((rbsteer_real)3.);
   a11=(a11*a10);
   a16=(a16/a11);
   a02=(a02*a15);
@@ -347,8 +159,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a14*a10);
   a05=(a05*a15);
   a14=(a14+a05);
-  a05=1.;
-  a08=(2.*a08);
+  a05=((rbsteer_real)1.);
+  a08=(((rbsteer_real)2.)*a08);
   a08=(a08/a11);
   a05=(a05-a08);
   a06=(a06*a05);
@@ -366,86 +178,85 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int rbs_fast_steering_casadi_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+int rbs_fast_steering_casadi_step(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-int rbs_fast_steering_casadi_step_checkout(void) {
+/* rbs_fast_steering_casadi_step_increment:(x[3],xi[0],p[7],dt)->(tau[2],delta[0]) */
+static int casadi_f3(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  rbsteer_real a12, a13, a14, a15, a16, a17;
+  (void)iw; (void)w; (void)mem;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=arg[2]? arg[2][1] : 0;
+  a02=(a00-a01);
+  a03=arg[2]? arg[2][2] : 0;
+  a02=(a02/a03);
+  a04=arg[0]? arg[0][2] : 0;
+  a05=(a02*a04);
+  a06=arg[2]? arg[2][4] : 0;
+  a06=(a06/a02);
+  a07=(a06*a04);
+  a08=casadi_sq(a04);
+  a09=arg[2]? arg[2][6] : 0;
+  a10=casadi_sq(a09);
+  a10=(a08+a10);
+  a11=((rbsteer_real)1.6666666666666666e-01);
+  a11=pow(a10,a11);
+  a12=casadi_sq(a11);
+  a07=(a07/a12);
+  a13=(a05*a07);
+  a14=arg[2]? arg[2][5] : 0;
+  a14=(a14/a11);
+  a15=arg[0]? arg[0][0] : 0;
+  a16=arg[2]? arg[2][3] : 0;
+  a17=((rbsteer_real)3.3333333333333331e-01);
+  a09=pow(a09,a17);
+  a09=(a11-a09);
+  a09=(a16*a09);
+  a09=(a15-a09);
+  a09=(a14*a09);
+  a13=(a13-a09);
+  a16=(a16*a04);
+  a16=(a16*a11);
+  a11=((rbsteer_real)3.);
+  a11=(a11*a10);
+  a16=(a16/a11);
+  a02=(a02*a15);
+  a10=arg[0]? arg[0][1] : 0;
+  a02=(a02*a10);
+  a16=(a16*a02);
+  a13=(a13+a16);
+  a16=(a01-a03);
+  a16=(a16/a00);
+  a16=(a16*a10);
+  a16=(a16*a04);
+  a13=(a13-a16);
+  a13=(a00*a13);
+  if (res[0]!=0) res[0][0]=a13;
+  a10=(a10+a07);
+  a14=(a14*a10);
+  a05=(a05*a15);
+  a14=(a14+a05);
+  a05=((rbsteer_real)1.);
+  a08=(((rbsteer_real)2.)*a08);
+  a08=(a08/a11);
+  a05=(a05-a08);
+  a06=(a06*a05);
+  a06=(a06/a12);
+  a06=(a06*a02);
+  a14=(a14+a06);
+  a03=(a03-a00);
+  a03=(a03/a01);
+  a03=(a03*a15);
+  a03=(a03*a04);
+  a14=(a14+a03);
+  a01=(a01*a14);
+  a01=(-a01);
+  if (res[0]!=0) res[0][1]=a01;
   return 0;
 }
 
-void rbs_fast_steering_casadi_step_release(int mem) {
+int rbs_fast_steering_casadi_step_increment(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
+  return casadi_f3(arg, res, iw, w, mem);
 }
-
-void rbs_fast_steering_casadi_step_incref(void) {
-}
-
-void rbs_fast_steering_casadi_step_decref(void) {
-}
-
-casadi_int rbs_fast_steering_casadi_step_n_in(void) { return 4;}
-
-casadi_int rbs_fast_steering_casadi_step_n_out(void) { return 2;}
-
-casadi_real rbs_fast_steering_casadi_step_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* rbs_fast_steering_casadi_step_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "x";
-    case 1: return "xi";
-    case 2: return "p";
-    case 3: return "dt";
-    default: return 0;
-  }
-}
-
-const char* rbs_fast_steering_casadi_step_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "tau";
-    case 1: return "xi_next";
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_fast_steering_casadi_step_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s0;
-    case 1: return casadi_s1;
-    case 2: return casadi_s2;
-    case 3: return casadi_s4;
-    default: return 0;
-  }
-}
-
-const casadi_int* rbs_fast_steering_casadi_step_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s1;
-    default: return 0;
-  }
-}
-
-int rbs_fast_steering_casadi_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 2;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 0;
-  return 0;
-}
-
-int rbs_fast_steering_casadi_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 0*sizeof(casadi_real);
-  return 0;
-}
-
-
-#ifdef __cplusplus
-} /* extern "C" */
-#endif

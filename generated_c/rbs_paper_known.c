@@ -5,12 +5,17 @@
 #include "rbs_paper_known.h"
 #include "rbs_paper_known_casadi.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
 /* The input checks rely on IEEE-754 NaN and infinity. */
 #if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
 #error "rbsteer controllers must not be built with -ffast-math or -ffinite-math-only"
+#endif
+/* Each operation rounds to the working precision (no excess precision, as on x87). */
+#if defined(FLT_EVAL_METHOD) && (FLT_EVAL_METHOD == 1 || FLT_EVAL_METHOD == 2)
+#error "rbsteer controllers need FLT_EVAL_METHOD 0 (e.g. SSE2 or a single-precision FPU, not x87)"
 #endif
 
 #define NX RBS_PAPER_KNOWN_NX
@@ -23,7 +28,7 @@
  * for a NaN or an infinity. Branch-free, so the common case costs two operations a value. */
 static inline rbsteer_real nonfinite(const rbsteer_real *v, int n)
 {
-    rbsteer_real s = 0;
+    rbsteer_real s = (rbsteer_real)0;
     int i;
     for (i = 0; i < n; ++i) {
         s += v[i] - v[i];
@@ -33,36 +38,52 @@ static inline rbsteer_real nonfinite(const rbsteer_real *v, int n)
 
 static int finite_all(const rbsteer_real *v, int n)
 {
-    return nonfinite(v, n) == 0;
+    return nonfinite(v, n) == (rbsteer_real)0;
 }
 
 static void zero(rbsteer_real *v, int n)
 {
     int i;
     for (i = 0; i < n; ++i) {
-        v[i] = 0;
+        v[i] = (rbsteer_real)0;
     }
+}
+
+/* a + b >= c as Python's Rule.holds decides it: with the sum rounded to double. The
+ * double build rounds the same sum. In the float build the double sum of two floats decides
+ * exactly (for a, b >= 0, which the sign rules require), and so does TwoSum in float:
+ * s + e == a + b without rounding (FLT_EVAL_METHOD 0), and no double arithmetic. */
+static int sum_ge(rbsteer_real a, rbsteer_real b, rbsteer_real c)
+{
+    rbsteer_real s = a + b;
+    rbsteer_real bb, e;
+    if ((sizeof(rbsteer_real) > sizeof(float)) || (s != c)) {
+        return s >= c;
+    }
+    bb = s - a;
+    e = (a - (s - bb)) + (b - bb);
+    return e >= (rbsteer_real)0;
 }
 
 /* The validity rules of the parameters, rendered from the plant's and the gains' rules (v finite). */
 static inline int params_physical(const rbsteer_real v[NP])
 {
-    if (!(v[0] > 0)) { /* j1 > 0 */
+    if (!(v[0] > (rbsteer_real)0)) { /* j1 > 0 */
         return 0;
     }
-    if (!(v[1] > 0)) { /* j2 > 0 */
+    if (!(v[1] > (rbsteer_real)0)) { /* j2 > 0 */
         return 0;
     }
-    if (!(v[2] > 0)) { /* j3 > 0 */
+    if (!(v[2] > (rbsteer_real)0)) { /* j3 > 0 */
         return 0;
     }
-    if (!(v[0] + v[1] >= v[2])) { /* j1 + j2 >= j3 (the triangle inequality) */
+    if (!(sum_ge(v[0], v[1], v[2]) != 0)) { /* j1 + j2 >= j3 (the triangle inequality) */
         return 0;
     }
-    if (!(v[1] + v[2] >= v[0])) { /* j2 + j3 >= j1 (the triangle inequality) */
+    if (!(sum_ge(v[1], v[2], v[0]) != 0)) { /* j2 + j3 >= j1 (the triangle inequality) */
         return 0;
     }
-    if (!(v[2] + v[0] >= v[1])) { /* j3 + j1 >= j2 (the triangle inequality) */
+    if (!(sum_ge(v[2], v[0], v[1]) != 0)) { /* j3 + j1 >= j2 (the triangle inequality) */
         return 0;
     }
     return 1;
@@ -70,7 +91,7 @@ static inline int params_physical(const rbsteer_real v[NP])
 
 static int params_valid(const rbsteer_real v[NP])
 {
-    return finite_all(v, NP) && params_physical(v);
+    return (finite_all(v, NP) != 0) && (params_physical(v) != 0);
 }
 
 static inline void pack(const rbs_paper_known_params *p, rbsteer_real v[NP])
@@ -85,16 +106,16 @@ static inline void pack(const rbs_paper_known_params *p, rbsteer_real v[NP])
 static int classify(const rbs_paper_known_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
                     const rbsteer_real v[NP])
 {
-    if (!finite_all(x, NX)) {
+    if (finite_all(x, NX) == 0) {
         return RBSTEER_ERR_X;
     }
-    if (with_dt && !(isfinite(dt) && dt > 0)) {
+    if ((with_dt != 0) && !(isfinite(dt) && (dt > (rbsteer_real)0))) {
         return RBSTEER_ERR_DT;
     }
-    if (!params_valid(v)) {
+    if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
     }
-    if (!finite_all(s->xi, NXI)) {
+    if ((finite_all(s->xi, NXI) == 0) || ((sizeof(rbsteer_real) < sizeof(double)) && (finite_all(s->xi_err, NXI) == 0))) {
         return RBSTEER_ERR_STATE;
     }
     return RBSTEER_OK;
@@ -105,10 +126,13 @@ static inline int check(const rbs_paper_known_state *s, const rbsteer_real x[NX]
                  const rbsteer_real v[NP])
 {
     rbsteer_real bad = nonfinite(x, NX) + nonfinite(v, NP) + nonfinite(s->xi, NXI);
-    if (with_dt) {
+    if (sizeof(rbsteer_real) < sizeof(double)) { /* xi_err: the float build's compensation */
+        bad += nonfinite(s->xi_err, NXI);
+    }
+    if (with_dt != 0) {
         bad += dt - dt;
     }
-    if (bad == 0 && (!with_dt || dt > 0) && params_physical(v)) {
+    if ((bad == (rbsteer_real)0) && ((with_dt == 0) || (dt > (rbsteer_real)0)) && (params_physical(v) != 0)) {
         return RBSTEER_OK;
     }
     return classify(s, x, with_dt, dt, v);
@@ -117,10 +141,10 @@ static inline int check(const rbs_paper_known_state *s, const rbsteer_real x[NX]
 /* rbs_paper_known_casadi_control: (x, xi, p) -> (u, tau); work sizes from CasADi: arg 3, res 2, iw 0, w 6. */
 static int call_control(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, rbsteer_real *u, rbsteer_real *tau)
 {
-    const rbsteer_real *arg[3];
-    rbsteer_real *res[2];
-    int iw[1];
-    rbsteer_real w[6];
+    const rbsteer_real *arg[rbs_paper_known_casadi_control_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_control_SZ_RES];
+    int iw[(rbs_paper_known_casadi_control_SZ_IW > 0) ? rbs_paper_known_casadi_control_SZ_IW : 1];
+    rbsteer_real w[(rbs_paper_known_casadi_control_SZ_W > 0) ? rbs_paper_known_casadi_control_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -132,10 +156,10 @@ static int call_control(const rbsteer_real *x, const rbsteer_real *xi, const rbs
 /* rbs_paper_known_casadi_update: (x, xi, p) -> (xi_dot); work sizes from CasADi: arg 3, res 1, iw 0, w 6. */
 static int call_update(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, rbsteer_real *xi_dot)
 {
-    const rbsteer_real *arg[3];
-    rbsteer_real *res[1];
-    int iw[1];
-    rbsteer_real w[6];
+    const rbsteer_real *arg[rbs_paper_known_casadi_update_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_update_SZ_RES];
+    int iw[(rbs_paper_known_casadi_update_SZ_IW > 0) ? rbs_paper_known_casadi_update_SZ_IW : 1];
+    rbsteer_real w[(rbs_paper_known_casadi_update_SZ_W > 0) ? rbs_paper_known_casadi_update_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
@@ -143,28 +167,28 @@ static int call_update(const rbsteer_real *x, const rbsteer_real *xi, const rbst
     return rbs_paper_known_casadi_update(arg, res, iw, w, 0);
 }
 
-/* rbs_paper_known_casadi_step: (x, xi, p, dt) -> (tau, xi_next); work sizes from CasADi: arg 4, res 2, iw 0, w 16. */
-static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *xi_next)
+/* rbs_paper_known_casadi_step_increment: (x, xi, p, dt) -> (tau, delta); work sizes from CasADi: arg 4, res 2, iw 0, w 16. */
+static int call_step(const rbsteer_real *x, const rbsteer_real *xi, const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *tau, rbsteer_real *delta)
 {
-    const rbsteer_real *arg[4];
-    rbsteer_real *res[2];
-    int iw[1];
-    rbsteer_real w[16];
+    const rbsteer_real *arg[rbs_paper_known_casadi_step_increment_SZ_ARG];
+    rbsteer_real *res[rbs_paper_known_casadi_step_increment_SZ_RES];
+    int iw[(rbs_paper_known_casadi_step_increment_SZ_IW > 0) ? rbs_paper_known_casadi_step_increment_SZ_IW : 1];
+    rbsteer_real w[(rbs_paper_known_casadi_step_increment_SZ_W > 0) ? rbs_paper_known_casadi_step_increment_SZ_W : 1];
     arg[0] = x;
     arg[1] = xi;
     arg[2] = p;
     arg[3] = dt;
     res[0] = tau;
-    res[1] = xi_next;
-    return rbs_paper_known_casadi_step(arg, res, iw, w, 0);
+    res[1] = delta;
+    return rbs_paper_known_casadi_step_increment(arg, res, iw, w, 0);
 }
 
 static int fail(rbsteer_real *out1, int n1, rbsteer_real *out2, int n2, int rc)
 {
-    if (out1) {
+    if (out1 != NULL) {
         zero(out1, n1);
     }
-    if (out2) {
+    if (out2 != NULL) {
         zero(out2, n2);
     }
     return rc;
@@ -172,31 +196,33 @@ static int fail(rbsteer_real *out1, int n1, rbsteer_real *out2, int n2, int rc)
 
 int rbs_paper_known_init(rbs_paper_known_state *state)
 {
-    if (!state) {
+    if (state == NULL) {
         return RBSTEER_ERR_NULL;
     }
-    state->xi[0] = 0.0;
-    state->xi[1] = 0.0;
+    state->xi[0] = (rbsteer_real)0.0;
+    state->xi_err[0] = (rbsteer_real)0;
+    state->xi[1] = (rbsteer_real)0.0;
+    state->xi_err[1] = (rbsteer_real)0;
     return RBSTEER_OK;
 }
 
 int rbs_paper_known_params_default(rbs_paper_known_params *params)
 {
-    if (!params) {
+    if (params == NULL) {
         return RBSTEER_ERR_NULL;
     }
-    params->j1 = 900.0;
-    params->j2 = 800.0;
-    params->j3 = 600.0;
+    params->j1 = (rbsteer_real)900.0;
+    params->j2 = (rbsteer_real)800.0;
+    params->j3 = (rbsteer_real)600.0;
     return RBSTEER_OK;
 }
 
 int rbs_paper_known_params_set(rbs_paper_known_params *params, const rbsteer_real values[NP])
 {
-    if (!params || !values) {
+    if ((params == NULL) || (values == NULL)) {
         return RBSTEER_ERR_NULL;
     }
-    if (!params_valid(values)) {
+    if (params_valid(values) == 0) {
         return RBSTEER_ERR_PARAM;
     }
     params->j1 = values[0];
@@ -208,9 +234,9 @@ int rbs_paper_known_params_set(rbs_paper_known_params *params, const rbsteer_rea
 int rbs_paper_known_step(rbs_paper_known_state *state, const rbs_paper_known_params *params,
                          const rbsteer_real x[NX], rbsteer_real dt, rbsteer_real tau_out[NU])
 {
-    rbsteer_real v[NP], tau[NU], xi_next[XI_STORAGE];
-    int rc;
-    if (!state || !params || !x || !tau_out) {
+    rbsteer_real v[NP], tau[NU], delta[XI_STORAGE], xi_next[XI_STORAGE], err_next[XI_STORAGE], bad;
+    int rc, i;
+    if ((state == NULL) || (params == NULL) || (x == NULL) || (tau_out == NULL)) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_NULL);
     }
     pack(params, v);
@@ -218,12 +244,33 @@ int rbs_paper_known_step(rbs_paper_known_state *state, const rbs_paper_known_par
     if (rc != RBSTEER_OK) {
         return fail(tau_out, NU, 0, 0, rc);
     }
-    if (call_step(x, state->xi, v, &dt, tau, xi_next) != 0
-        || nonfinite(tau, NU) + nonfinite(xi_next, NXI) != 0) {
+    if (call_step(x, state->xi, v, &dt, tau, delta) != 0) {
         return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
     }
-    memcpy(tau_out, tau, sizeof tau);
-    memcpy(state->xi, xi_next, NXI * sizeof xi_next[0]);
+    /* The commit xi + delta. In double it is the plain sum (CasADi's xi_next, bit for bit).
+     * In float an increment below half an ulp of xi would be lost at every sample, so the
+     * sum is compensated (Kahan): xi_err carries what the last commits rounded away. */
+    if (sizeof(rbsteer_real) < sizeof(double)) {
+        for (i = 0; i < NXI; ++i) {
+            rbsteer_real y = delta[i] - state->xi_err[i];
+            xi_next[i] = state->xi[i] + y;
+            err_next[i] = (xi_next[i] - state->xi[i]) - y;
+        }
+        bad = nonfinite(err_next, NXI);
+    } else {
+        for (i = 0; i < NXI; ++i) {
+            xi_next[i] = state->xi[i] + delta[i];
+        }
+        bad = (rbsteer_real)0;
+    }
+    if ((bad + nonfinite(tau, NU) + nonfinite(xi_next, NXI)) != (rbsteer_real)0) {
+        return fail(tau_out, NU, 0, 0, RBSTEER_ERR_RESULT);
+    }
+    (void)memcpy(tau_out, tau, sizeof tau);
+    (void)memcpy(state->xi, xi_next, (size_t)NXI * sizeof xi_next[0]);
+    if (sizeof(rbsteer_real) < sizeof(double)) {
+        (void)memcpy(state->xi_err, err_next, (size_t)NXI * sizeof err_next[0]);
+    }
     return RBSTEER_OK;
 }
 
@@ -233,7 +280,7 @@ int rbs_paper_known_control(const rbs_paper_known_state *state, const rbs_paper_
 {
     rbsteer_real v[NP], u[NU], tau[NU];
     int rc;
-    if (!state || !params || !x || !u_out || !tau_out) {
+    if ((state == NULL) || (params == NULL) || (x == NULL) || (u_out == NULL) || (tau_out == NULL)) {
         return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_NULL);
     }
     pack(params, v);
@@ -241,11 +288,11 @@ int rbs_paper_known_control(const rbs_paper_known_state *state, const rbs_paper_
     if (rc != RBSTEER_OK) {
         return fail(u_out, NU, tau_out, NU, rc);
     }
-    if (call_control(x, state->xi, v, u, tau) != 0 || nonfinite(u, NU) + nonfinite(tau, NU) != 0) {
+    if ((call_control(x, state->xi, v, u, tau) != 0) || ((nonfinite(u, NU) + nonfinite(tau, NU)) != (rbsteer_real)0)) {
         return fail(u_out, NU, tau_out, NU, RBSTEER_ERR_RESULT);
     }
-    memcpy(u_out, u, sizeof u);
-    memcpy(tau_out, tau, sizeof tau);
+    (void)memcpy(u_out, u, sizeof u);
+    (void)memcpy(tau_out, tau, sizeof tau);
     return RBSTEER_OK;
 }
 
@@ -254,7 +301,7 @@ int rbs_paper_known_update(const rbs_paper_known_state *state, const rbs_paper_k
 {
     rbsteer_real v[NP], xi_dot[XI_STORAGE];
     int rc;
-    if (!state || !params || !x || (NXI > 0 && !xi_dot_out)) {
+    if ((state == NULL) || (params == NULL) || (x == NULL) || ((NXI > 0) && (xi_dot_out == NULL))) {
         return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_NULL);
     }
     pack(params, v);
@@ -262,11 +309,11 @@ int rbs_paper_known_update(const rbs_paper_known_state *state, const rbs_paper_k
     if (rc != RBSTEER_OK) {
         return fail(xi_dot_out, NXI, 0, 0, rc);
     }
-    if (call_update(x, state->xi, v, xi_dot) != 0 || nonfinite(xi_dot, NXI) != 0) {
+    if ((call_update(x, state->xi, v, xi_dot) != 0) || (nonfinite(xi_dot, NXI) != (rbsteer_real)0)) {
         return fail(xi_dot_out, NXI, 0, 0, RBSTEER_ERR_RESULT);
     }
     if (NXI > 0) {
-        memcpy(xi_dot_out, xi_dot, NXI * sizeof xi_dot[0]);
+        (void)memcpy(xi_dot_out, xi_dot, (size_t)NXI * sizeof xi_dot[0]);
     }
     return RBSTEER_OK;
 }

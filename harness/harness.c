@@ -5,9 +5,11 @@
  *   [-DRBSTEER_REAL=float], and linked with rbsteer_plant_rk4.c: the plant's RK4 step,
  *   generated in double by CasADi from the design's Plant.
  *
- *   harness vectors FILE       mode 1: control, update, step and params_set against Python
+ *   harness vectors FILE       mode 1: control, update, step and params_set against Python (the
+ *                              code, the outputs, and every field params_set stores)
  *   harness closed-loop FILE   mode 2: the plant integrated here (its RK4, sub-steps) under the
  *                              generated controller, against Python's run of the same scheme
+ *   harness vectors FILE dump  the same, and each record's outputs as hex bits ("= record rc ...")
  *   harness api                null pointers, defaults, and two controllers side by side
  *
  * Every comparison has an explicit tolerance (see tolerance()); the last line is
@@ -127,6 +129,16 @@ static void fill_params(params_t *p, const double *v)
     (void)i;
 }
 
+/* Every field of p, in the X-macro's order, holds exactly the value v gives for it. */
+static int params_equal(const params_t *p, const double *v)
+{
+    int i = 0, same = 1;
+#define CMP_FIELD(name) same &= p->name == (rbsteer_real)v[i++];
+    M(_PARAM_FIELDS)(CMP_FIELD)
+#undef CMP_FIELD
+    return same;
+}
+
 static void to_real(rbsteer_real *dst, const double *src, int n)
 {
     int i;
@@ -162,7 +174,24 @@ static void report(const char *what, long line, const char *why)
     fprintf(stderr, "FAIL %s (record %ld): %s\n", what, line, why);
 }
 
-static int vectors(const char *path)
+/* "= <record> <rc> <hex> ...": the outputs' bits, for a bit-for-bit comparison of two builds. */
+static void dump(long record, int rc, const rbsteer_real *a, int na, const rbsteer_real *b, int nb)
+{
+    int i;
+    size_t k;
+    printf("= %ld %d", record, rc);
+    for (i = 0; i < na + nb; ++i) {
+        unsigned char bytes[sizeof(rbsteer_real)];
+        memcpy(bytes, i < na ? &a[i] : &b[i - na], sizeof bytes);
+        printf(" ");
+        for (k = sizeof bytes; k-- > 0;) {
+            printf("%02x", bytes[k]);
+        }
+    }
+    printf("\n");
+}
+
+static int vectors(const char *path, int with_dump)
 {
     FILE *f = fopen(path, "r");
     char kind[8];
@@ -207,6 +236,9 @@ static int vectors(const char *path)
                 ok = 0;
             } else if (rc != RBSTEER_OK && memcmp(&p, &q, sizeof p) != 0) {
                 report("params_set", record, "params changed on error");
+                ok = 0;
+            } else if (rc == RBSTEER_OK && !params_equal(&p, out)) {
+                report("params_set", record, "a field does not hold the value given for it");
                 ok = 0;
             }
         } else {
@@ -255,6 +287,11 @@ static int vectors(const char *path)
                         ok = 0;
                     }
                 }
+            }
+            if (with_dump) {
+                int nout_a = kind[0] == 'C' ? NU : kind[0] == 'U' ? NXI : NU;
+                int nout_b = kind[0] == 'C' ? NU : kind[0] == 'U' ? 0 : NXI;
+                dump(record, rc, a, nout_a, kind[0] == 'C' ? b : s.xi, nout_b);
             }
             if (rc != rc_exp) {
                 char why[64];
@@ -329,6 +366,7 @@ static int closed_loop(const char *path)
     substeps = (long)setup[2];
     stride = (long)setup[3];
     tol = setup[4];
+    memset(&st, 0, sizeof st);
     to_real(st.xi, xi0, NXI);
     if (NXI == 0) {
         st.xi[0] = 0;
@@ -447,10 +485,12 @@ int main(int argc, char **argv)
     int rc;
     if (argc == 2 && strcmp(argv[1], "api") == 0) {
         rc = api();
+    } else if (argc == 4 && strcmp(argv[1], "vectors") == 0 && strcmp(argv[3], "dump") == 0) {
+        rc = vectors(argv[2], 1);
     } else if (argc == 3 && (strcmp(argv[1], "vectors") == 0 || strcmp(argv[1], "closed-loop") == 0)) {
-        rc = strcmp(argv[1], "vectors") == 0 ? vectors(argv[2]) : closed_loop(argv[2]);
+        rc = strcmp(argv[1], "vectors") == 0 ? vectors(argv[2], 0) : closed_loop(argv[2]);
     } else {
-        fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api\n", argv[0]);
+        fprintf(stderr, "usage: %s vectors FILE [dump] | closed-loop FILE | api\n", argv[0]);
         return 2;
     }
     if (rc != 0) {

@@ -9,8 +9,8 @@ rewritten here, by rules that touch no operator, operand or evaluation order:
   ``2.`` -> ``((rbsteer_real)2.)``: single precision in the float build, the same
   double in the double build (a cast of a double constant to double is the
   constant), so the double build is bit-identical to CasADi's virtual machine;
-- ``<math.h>`` becomes ``<tgmath.h>`` (C99's type-generic maths: ``sqrt`` of a
-  float is ``sqrtf``, of a double the same ``sqrt``);
+- each call of a ``<math.h>`` function becomes ``RBSTEER_MATH(f)(...)``, the working
+  precision's version (``powf`` in the float build, the same ``pow`` in the double build);
 - a parameter a function does not read is cast to ``void``;
 - only what the entry points need is kept: the entry points (external), the
   arithmetic bodies, and the helpers and constant tables they use (``static``);
@@ -33,6 +33,11 @@ __all__ = ["CleanC", "clean", "clean_header", "clean_source", "strip_typing", "t
 
 _FLOAT = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)(?![\w.])")
 _IDENT = re.compile(r"[A-Za-z_]\w*")
+#: The <math.h> functions CasADi's C calls; each becomes RBSTEER_MATH(f), the working precision's version
+#: (rbsteer_common.h: powf in the float build, pow in the double build). C99's <tgmath.h> would do the
+#: same, but newlib's (arm-none-eabi) cannot handle pow of two variables.
+_MATH_CALL = re.compile(r"(?<![\w.])(pow|sqrt|exp|log|sin|cos|tan|asin|acos|atan|atan2|fabs|fmin|fmax|floor|ceil|"
+                        r"sinh|cosh|tanh|asinh|acosh|atanh|erf|hypot|fmod|copysign|log1p|expm1)\(")
 _FUNC_HEAD = re.compile(r"^\s*(static\s+)?[\w\s\*]*?\b(\w+)\s*\(([^)]*)\)\s*\{", re.S)
 _DATA_HEAD = re.compile(r"^\s*static\s+const\s+[\w\s]+?\b(\w+)\s*\[")
 _DECL_LINE = re.compile(r"^\s*(const\s+)?(rbsteer_real|double|float|int|casadi_real|casadi_int)\s+[^;(]*;\s*$")
@@ -119,7 +124,7 @@ def _spell_types(text: str, real: str) -> str:
 
 
 def _type_literals(body: str, real: str) -> str:
-    return _FLOAT.sub(lambda m: f"(({real}){m.group(1)})", body)
+    return _MATH_CALL.sub(r"RBSTEER_MATH(\1)(", _FLOAT.sub(lambda m: f"(({real}){m.group(1)})", body))
 
 
 def _void_unused(func: str) -> str:
@@ -166,7 +171,7 @@ def clean_source(source: str, entries, own_header: str, real: str) -> str:
     includes = [it.text for it in items if it.kind == "pp" and it.text.startswith("#include")
                 and '"rbsteer_common.h"' not in it.text]
     out = [banner, f'#include "{own_header}"', ""]
-    out += [inc.replace("<math.h>", "<tgmath.h>") for inc in includes] + [""]
+    out += includes + [""]
     for k, it in enumerate(items):
         if it.kind not in ("func", "data") or it.name not in keep:
             continue
@@ -214,5 +219,6 @@ def clean(source: str, header: str, entries, own_header: str, real: str = "rbste
 def strip_typing(text: str, real: str = "rbsteer_real") -> str:
     """Undo the literal typing and the void casts (for tests: what remains is CasADi's arithmetic)."""
     text = re.sub(rf"\(\({re.escape(real)}\)([^()]+)\)", r"\1", text)
+    text = re.sub(r"RBSTEER_MATH\((\w+)\)\(", r"\1(", text)
     text = re.sub(r" ?\(void\)\w+;", "", text)
     return re.sub(r"\n\s*\n", "\n", text)

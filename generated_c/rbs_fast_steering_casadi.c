@@ -7,7 +7,7 @@
  */
 #include "rbs_fast_steering_casadi.h"
 
-#include <tgmath.h>
+#include <math.h>
 
 static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
 
@@ -31,7 +31,7 @@ static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a10=casadi_sq(a09);
   a10=(a08+a10);
   a11=((rbsteer_real)1.6666666666666666e-01);
-  a11=pow(a10,a11);
+  a11=RBSTEER_MATH(pow)(a10,a11);
   a12=casadi_sq(a11);
   a07=(a07/a12);
   a13=(a05*a07);
@@ -40,7 +40,7 @@ static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a15=arg[0]? arg[0][0] : 0;
   a16=arg[2]? arg[2][3] : 0;
   a17=((rbsteer_real)3.3333333333333331e-01);
-  a09=pow(a09,a17);
+  a09=RBSTEER_MATH(pow)(a09,a17);
   a09=(a11-a09);
   a09=(a16*a09);
   a09=(a15-a09);
@@ -123,7 +123,7 @@ static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a10=casadi_sq(a09);
   a10=(a08+a10);
   a11=((rbsteer_real)1.6666666666666666e-01);
-  a11=pow(a10,a11);
+  a11=RBSTEER_MATH(pow)(a10,a11);
   a12=casadi_sq(a11);
   a07=(a07/a12);
   a13=(a05*a07);
@@ -132,7 +132,7 @@ static int casadi_f2(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a15=arg[0]? arg[0][0] : 0;
   a16=arg[2]? arg[2][3] : 0;
   a17=((rbsteer_real)3.3333333333333331e-01);
-  a09=pow(a09,a17);
+  a09=RBSTEER_MATH(pow)(a09,a17);
   a09=(a11-a09);
   a09=(a16*a09);
   a09=(a15-a09);
@@ -202,7 +202,7 @@ static int casadi_f3(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a10=casadi_sq(a09);
   a10=(a08+a10);
   a11=((rbsteer_real)1.6666666666666666e-01);
-  a11=pow(a10,a11);
+  a11=RBSTEER_MATH(pow)(a10,a11);
   a12=casadi_sq(a11);
   a07=(a07/a12);
   a13=(a05*a07);
@@ -211,7 +211,7 @@ static int casadi_f3(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a15=arg[0]? arg[0][0] : 0;
   a16=arg[2]? arg[2][3] : 0;
   a17=((rbsteer_real)3.3333333333333331e-01);
-  a09=pow(a09,a17);
+  a09=RBSTEER_MATH(pow)(a09,a17);
   a09=(a11-a09);
   a09=(a16*a09);
   a09=(a15-a09);

@@ -7,7 +7,7 @@
  */
 #include "rbs_paper_known_casadi.h"
 
-#include <tgmath.h>
+#include <math.h>
 
 /* rbs_paper_known_casadi_control:(x[3],xi[2],p[3])->(u[2],tau[2]) */
 static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {

@@ -7,7 +7,7 @@
  */
 #include "rbs_smooth_steering_casadi.h"
 
-#include <tgmath.h>
+#include <math.h>
 
 static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
 

@@ -34,8 +34,17 @@ __all__ = ["CleanC", "clean", "clean_header", "clean_source", "strip_typing", "t
 _FLOAT = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)(?![\w.])")
 _IDENT = re.compile(r"[A-Za-z_]\w*")
 #: The <math.h> functions CasADi's C calls; each becomes RBSTEER_MATH(f), the working precision's version
-#: (rbsteer_common.h: powf in the float build, pow in the double build). C99's <tgmath.h> would do the
+#: (`MATH_MACROS`: powf in the float build, pow in the double build). C99's <tgmath.h> would do the
 #: same, but newlib's (arm-none-eabi) cannot handle pow of two variables.
+#: Defined in the CasADi file that calls <math.h> (and only there): RBSTEER_MATH(pow) is powf in the float
+#: build and pow in the double build, so no float computation is promoted to double.
+MATH_MACROS = """/* The working precision's <math.h> function: RBSTEER_MATH(pow) is powf for float, pow for double. */
+#define RBSTEER_MATH_double(fn) fn
+#define RBSTEER_MATH_float(fn) fn##f
+#define RBSTEER_MATH_(real, fn) RBSTEER_MATH_##real(fn)
+#define RBSTEER_MATH__(real, fn) RBSTEER_MATH_(real, fn)
+#define RBSTEER_MATH(fn) RBSTEER_MATH__(RBSTEER_REAL, fn)
+"""
 _MATH_CALL = re.compile(r"(?<![\w.])(pow|sqrt|exp|log|sin|cos|tan|asin|acos|atan|atan2|fabs|fmin|fmax|floor|ceil|"
                         r"sinh|cosh|tanh|asinh|acosh|atanh|erf|hypot|fmod|copysign|log1p|expm1)\(")
 _FUNC_HEAD = re.compile(r"^\s*(static\s+)?[\w\s\*]*?\b(\w+)\s*\(([^)]*)\)\s*\{", re.S)
@@ -172,6 +181,7 @@ def clean_source(source: str, entries, own_header: str, real: str) -> str:
                 and '"rbsteer_common.h"' not in it.text]
     out = [banner, f'#include "{own_header}"', ""]
     out += includes + [""]
+    body = []
     for k, it in enumerate(items):
         if it.kind not in ("func", "data") or it.name not in keep:
             continue
@@ -182,8 +192,10 @@ def clean_source(source: str, entries, own_header: str, real: str) -> str:
             text = _void_unused(_type_literals(text, real))
             if it.name not in entries and not text.lstrip().startswith("static"):
                 text = "static " + text.lstrip()
-        out.append(comment + text + "\n")
-    return "\n".join(out)
+        body.append(comment + text + "\n")
+    if any("RBSTEER_MATH(" in b for b in body):
+        out.append(MATH_MACROS)
+    return "\n".join(out + body)
 
 
 def clean_header(header: str, entries, guard: str, includes=(), symbol_macro: str | None = None,

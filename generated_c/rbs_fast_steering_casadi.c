@@ -9,6 +9,13 @@
 
 #include <math.h>
 
+/* The working precision's <math.h> function: RBSTEER_MATH(pow) is powf for float, pow for double. */
+#define RBSTEER_MATH_double(fn) fn
+#define RBSTEER_MATH_float(fn) fn##f
+#define RBSTEER_MATH_(real, fn) RBSTEER_MATH_##real(fn)
+#define RBSTEER_MATH__(real, fn) RBSTEER_MATH_(real, fn)
+#define RBSTEER_MATH(fn) RBSTEER_MATH__(RBSTEER_REAL, fn)
+
 static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
 
 /* rbs_fast_steering_casadi_control:(x[3],xi[0],p[7])->(u[2],tau[2]) */

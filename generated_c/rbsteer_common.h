@@ -20,14 +20,6 @@ typedef RBSTEER_REAL rbsteer_real;
 #define RBSTEER_CAT(a, b) RBSTEER_CAT_(a, b)
 #define RBSTEER_SYMBOL(name) RBSTEER_CAT(name, RBSTEER_REAL)
 
-/* The working precision's <math.h> function: RBSTEER_MATH(pow) is powf in the float build and pow in
- * the double build, so no float computation is promoted to double. */
-#define RBSTEER_MATH_double(fn) fn
-#define RBSTEER_MATH_float(fn) fn##f
-#define RBSTEER_MATH_(real, fn) RBSTEER_MATH_##real(fn)
-#define RBSTEER_MATH__(real, fn) RBSTEER_MATH_(real, fn)
-#define RBSTEER_MATH(fn) RBSTEER_MATH__(RBSTEER_REAL, fn)
-
 /* Return codes of every rbsteer function. On any code but RBSTEER_OK the function
  * leaves the controller state exactly as it was and writes zeros to its outputs. */
 #define RBSTEER_OK 0 /* success */

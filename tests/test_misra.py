@@ -19,12 +19,21 @@ pytestmark = pytest.mark.skipif(shutil.which("cppcheck") is None,
 
 
 def _deviations() -> dict:
-    """rule -> {design: count}, from the table in docs/misra.md."""
-    names = list(BUILTIN)
+    """rule -> {design: count}, from the table in docs/misra.md (its header row names the designs)."""
+    lines = [line for line in DOC.read_text().splitlines() if line.startswith("| ")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    assert header[0] == "rule" and header[-1].startswith("deviation"), header
+    names = header[1:-1]
     out = {}
-    for m in re.finditer(r"^\| (\d+\.\d+) \| (\d+) \| (\d+) \| (\d+) \|", DOC.read_text(), re.M):
-        out[m.group(1)] = dict(zip(names, map(int, m.groups()[1:])))
+    for line in lines[1:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if re.fullmatch(r"\d+\.\d+", cells[0]):
+            out[cells[0]] = dict(zip(names, map(int, cells[1:-1])))
     return out
+
+
+def test_the_table_covers_every_built_in_design():
+    assert all(set(counts) == set(BUILTIN) for counts in _deviations().values())
 
 
 @pytest.mark.parametrize("real", ["float", "double"])
@@ -39,5 +48,5 @@ def test_every_misra_finding_is_a_recorded_deviation(tmp_path, name, real):
     found = {}
     for rule in re.findall(r"misra-c2012-(\d+\.\d+)", run.stderr):
         found[rule] = found.get(rule, 0) + 1
-    recorded = {rule: counts[name] for rule, counts in _deviations().items() if counts[name]}
+    recorded = {rule: counts[name] for rule, counts in _deviations().items() if counts.get(name)}
     assert found == recorded, f"{src.name} ({real}): found {found}, docs/misra.md records {recorded}"

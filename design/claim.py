@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["FAILS", "HOLDS", "HOLDS_IF", "UNDECIDED", "VERDICTS", "Claim"]
+__all__ = ["CERTIFIED", "EXACT", "FAILS", "HOLDS", "HOLDS_IF", "KINDS", "NUMERICAL", "UNDECIDED", "VERDICTS", "Claim"]
 
 HOLDS, FAILS, HOLDS_IF, UNDECIDED = "holds", "fails", "holds-if", "undecided"
 VERDICTS = (HOLDS, FAILS, HOLDS_IF, UNDECIDED)
+#: What a verdict rests on: exact algebra; a bound with a proof (interval arithmetic); numerical evidence.
+EXACT, CERTIFIED, NUMERICAL = "exact", "certified", "numerical"
+KINDS = (EXACT, CERTIFIED, NUMERICAL)
 
 
 @dataclass
@@ -18,7 +21,12 @@ class Claim:
     the parameter condition of a ``holds-if``; ``evidence`` is plain text (the
     computed expression, residual or counterexample); ``math`` holds the same
     evidence as (label, SymPy expression) pairs, typeset in Markdown reports.
-    ``requirement`` marks the claims whose failure fails ``rbsteer verify``.
+    ``requirement`` marks the claims whose failure fails ``rbsteer verify``. ``kind``
+    says what the verdict rests on: ``exact`` (SymPy algebra), ``certified`` (a
+    bound with a proof, e.g. interval arithmetic) or ``numerical`` (sampled or
+    simulated evidence, with the grid and tolerance in the evidence). ``figure``
+    is the claim's measured quantity in a few words (``c* = 0.012``), shown in
+    the generated header.
     """
 
     design: str
@@ -30,12 +38,16 @@ class Claim:
     evidence: str = ""
     math: list = field(default_factory=list)
     requirement: bool = False
+    kind: str = EXACT
+    figure: str = ""
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
             raise ValueError(f"unknown verdict {self.verdict!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown kind {self.kind!r}")
 
     def as_dict(self) -> dict:
-        """The public JSON record (fields: design, id, equation, statement, verdict, condition, evidence)."""
-        return {k: getattr(self, k) for k in ("design", "id", "equation", "statement", "verdict",
-                                               "condition", "evidence")}
+        """The public JSON record (design, id, equation, statement, verdict, kind, condition, evidence, figure)."""
+        return {k: getattr(self, k) for k in ("design", "id", "equation", "statement", "verdict", "kind",
+                                               "condition", "evidence", "figure")}

@@ -32,21 +32,32 @@ def vdot_claim(d, cl, eq="", statement=None, cid="vdot", requirement=True) -> Cl
     res = identity(cl)
     statement = statement or f"V-dot = {fmt(cl.vdot_claimed_e)} along the closed loop, V = {fmt(cl.V_e)}"
     try:
-        kind = _vdot_kind(cl, vdot_class(cl))
+        sign_note = _vdot_kind(cl, vdot_class(cl))
     except Exception as exc:  # the sign classification is a note; it must not cost the verdict
-        kind = f"The claimed V-dot's sign was not classified ({_reason(exc)})."
+        sign_note = f"The claimed V-dot's sign was not classified ({_reason(exc)})."
+    cond = " and ".join(c for c in (conds_text(res.conditions), " and ".join(res.domain)) if c)
+    if not res.decided:
+        return Claim(d.name, cid, eq, statement, UNDECIDED, cond, f"{res.method}. {sign_note}",
+                     requirement=requirement)
     if res.holds:
-        verdict = HOLDS_IF if res.conditions else HOLDS
+        verdict = HOLDS_IF if cond else HOLDS
         via = f", {res.via}" if res.via else ""
-        evidence = (f"exact: expand(V-dot computed - V-dot claimed) = 0 in the state "
-                    f"({_names(cl.s.state)}) with symbolic parameters{via}. {kind}")
+        how = (f"{res.method} in the state ({_names(cl.s.state)}) with symbolic parameters" if res.method else
+               f"exact: expand(V-dot computed - V-dot claimed) = 0 in the state ({_names(cl.s.state)}) "
+               "with symbolic parameters")
+        evidence = f"{how}{via}. {sign_note}"
     else:
         verdict = FAILS
-        evidence = f"residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {kind}"
-    return Claim(d.name, cid, eq, statement, verdict, conds_text(res.conditions), evidence,
-                 math=[("\\dot V_{computed}", sp.factor(cl.vdot)), ("\\dot V_{claimed}", plain(cl.vdot_claimed_e)),
+        found = f"{res.method}; " if res.method else ""
+        evidence = f"{found}residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {sign_note}"
+    try:
+        computed = sp.factor(cl.vdot)
+    except Exception:  # factor gives up on some transcendental forms; the report shows it unfactored
+        computed = cl.vdot
+    return Claim(d.name, cid, eq, statement, verdict, cond, evidence,
+                 math=[("\\dot V_{computed}", computed), ("\\dot V_{claimed}", plain(cl.vdot_claimed_e)),
                        ("residual", res.residual)],
-                 requirement=requirement)
+                 requirement=requirement, kind=res.kind)
 
 
 def _vdot_kind(cl, cls) -> str:

@@ -16,13 +16,19 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from . import functions as _fn
 from .errors import DesignError
+from .functions import sympy_names
 from .ledger import CLAIMS
 from .params import Params
 from .plant import Plant
 from .rigid_body import rigid_body
 from .rules import positive
 from .symbolic import symbols_for
+
+#: How lambdify's printed names map onto the dispatching functions of `design.functions`.
+_NUMERIC_FUNCTIONS = {"sqrt": _fn.sqrt, "tanh": _fn.tanh, "atan": _fn.atan, "exp": _fn.exp, "Abs": _fn.abs_,
+                      "abs": _fn.abs_, "sign": _fn.sign}
 
 __all__ = ["Design", "Gain", "Params"]
 
@@ -41,6 +47,11 @@ class Gain:
 def _expression_function(text: str, names: tuple[str, ...], params: tuple[str, ...], what: str):
     """Turn a string such as ``"-k*e1**2"`` into f(e, p), refusing undeclared symbols."""
     local = {n: sp.Symbol(n, real=True) for n in names + params}
+    functions = sympy_names()
+    clash = sorted(set(local) & set(functions))
+    if clash:
+        raise DesignError(f"{what}: the names {', '.join(clash)} are functions of design.functions; rename them")
+    local.update(functions)
     try:
         expr = sp.parse_expr(text, local_dict=local, evaluate=True)
     except Exception as exc:  # SymPy raises many types for bad text
@@ -55,14 +66,15 @@ def _expression_function(text: str, names: tuple[str, ...], params: tuple[str, .
         )
     syms_e = [local[n] for n in names]
     syms_p = [local[n] for n in params]
+    numeric = [_NUMERIC_FUNCTIONS, "math"]
 
     def evaluate(e, p):
         sub = dict(zip(syms_e, e))
         sub.update({s: p[str(s)] for s in syms_p if s in expr.free_symbols})
         if all(isinstance(v, sp.Basic) or isinstance(v, (int, float)) for v in sub.values()):
             return expr.xreplace({k: sp.sympify(v) for k, v in sub.items()})
-        # CasADi or other numeric types: rebuild by lambdify-free substitution
-        return sp.lambdify(list(sub), expr, modules=[{}, "math"])(*sub.values())
+        # CasADi or floats: the functions of design.functions dispatch on the argument's type
+        return sp.lambdify(list(sub), expr, modules=numeric)(*sub.values())
 
     evaluate.expression = expr
     return evaluate
@@ -280,6 +292,33 @@ def _validate(d: Design) -> None:
         _check_symbols(where, what, [out], s.allowed_e)
         if what == "V":
             _check_not_vacuous(where, sp.sympify(out), s.e)
+    _check_plain_arithmetic(d, where)
+
+
+def _check_plain_arithmetic(d, where):
+    """A law that calls SymPy's functions (sympy.tanh) builds SymPy objects from floats and NaN from CasADi.
+
+    Evaluated once on floats at the plant's values and the default gains: a SymPy object in the result
+    means the law is not plain arithmetic, and generated code and simulations would be wrong.
+    """
+    pl = d.plant
+    try:
+        every = dict(pl.evaluate(pl.numeric_values))
+    except Exception:  # a plant whose derived quantities fail at its defaults is checked elsewhere
+        return
+    every.update(d.default_gains)
+    law = Params({n: every[n] for n in d.law_params + d.gain_names}, f"{where}: control/update law")
+    x = [0.3 + 0.1 * i for i in range(pl.nx)]
+    xi = [0.2 + 0.1 * i for i in range(len(d.xi_names))]
+    for what, call in (("control", lambda: d.control(x, xi, law)), ("update", lambda: d.update(x, xi, law))):
+        try:
+            out = call()
+        except Exception:  # a domain error at this point is not what this check is about
+            continue
+        if any(isinstance(v, sp.Basic) for v in out):
+            raise DesignError(f"{where}: {what} returns SymPy objects for float input: it calls SymPy "
+                              "functions (sympy.tanh, sympy.sqrt, ...), which CasADi cannot evaluate; "
+                              "use the functions of design.functions (" + ", ".join(_fn.FUNCTIONS) + ")")
 
 
 def _check_not_vacuous(where, V, e):

@@ -49,8 +49,8 @@ def test_default_table_covers_every_builtin(capsys):
 def test_json_fields(capsys):
     assert main(["verify", "--design", "paper-known", "--json"]) == 0
     records = json.loads(capsys.readouterr().out)
-    assert records and all(set(r) == {"design", "id", "equation", "statement", "verdict", "condition",
-                                      "evidence"} for r in records)
+    assert records and all(set(r) == {"design", "id", "equation", "statement", "verdict", "kind", "condition",
+                                      "evidence", "figure"} for r in records)
     assert {"P2", "known-convergence", "vdot"} <= {r["id"] for r in records}
 
 

@@ -52,7 +52,14 @@ def classify(expr, variables, want: int) -> Definiteness:
     missing = tuple(v for v in vs if v not in present)
     if expr == 0:
         return Definiteness(None, (), vs, method="identically zero")
-    poly = sp.Poly(expr, *present)
+    try:
+        poly = sp.Poly(expr, *present)
+    except sp.PolynomialError:
+        odd = sorted({sp.sstr(a) for a in expr.atoms(sp.Function, sp.Pow)
+                      if isinstance(a, sp.Function) or not a.exp.is_Integer})
+        what = f"it contains {', '.join(odd)}" if odd else "a rational function"
+        return Definiteness(None, present, missing, method=f"not a polynomial ({what}); "
+                                                           "only polynomial forms are classified")
     if any(c.free_symbols & set(vs) for c in poly.coeffs()):
         return Definiteness(None, present, missing, method="not polynomial in the variables")
     terms = poly.terms()

@@ -8,8 +8,10 @@ from functools import cache
 import sympy as sp
 
 from .definite import Definiteness, classify
+from .transcendental import is_rational, reduce_identity
 
-__all__ = ["ErrorMap", "Identity", "error_map", "identity", "positivity", "rational_identity", "vdot_class"]
+__all__ = ["ErrorMap", "Identity", "error_map", "exact_identity", "identity", "positivity", "rational_identity",
+           "vdot_class"]
 
 
 @dataclass
@@ -20,6 +22,10 @@ class Identity:
     residual: sp.Expr  # expanded numerator of lhs - rhs
     conditions: list = field(default_factory=list)  # denominators that must be != 0
     via: str = ""  # how it was decided when the free symbols alone did not (the definitions used)
+    decided: bool = True  # False: neither proved nor refuted (``method`` says why)
+    domain: list = field(default_factory=list)  # worded conditions for roots of positive quantities
+    method: str = ""  # how it was decided, for the non-rational case
+    kind: str = "exact"  # exact, or numerical for a counterexample found at sampled points
 
 
 def _denominator_factors(*exprs) -> list:
@@ -44,6 +50,15 @@ def rational_identity(lhs, rhs) -> Identity:
                     _denominator_factors(lhs, rhs))
 
 
+def exact_identity(lhs, rhs) -> Identity:
+    """``lhs == rhs``: `rational_identity` for rational functions, `reduce_identity` beyond them."""
+    if is_rational(lhs) and is_rational(rhs):
+        return rational_identity(lhs, rhs)
+    red = reduce_identity(lhs, rhs)
+    return Identity(red.holds, red.residual, red.conditions, decided=red.decided, domain=red.domain,
+                    method=red.method, kind="numerical" if red.counterexample else "exact")
+
+
 @cache
 def identity(cl) -> Identity:
     """The claimed V-dot of a design against V-dot computed from its closed loop.
@@ -54,15 +69,16 @@ def identity(cl) -> Identity:
     definitions substituted, and holds for every body when that residual vanishes.
     """
     claimed = cl.vdot_claimed_e.xreplace(cl.error_subs)
-    res = rational_identity(cl.vdot, claimed)
+    res = exact_identity(cl.vdot, claimed)
     defs = cl.s.definitions
     if res.holds or not defs or not (res.residual.free_symbols & set(defs)):
         return res
-    again = rational_identity(cl.vdot.xreplace(defs), claimed.xreplace(defs))
+    again = exact_identity(cl.vdot.xreplace(defs), claimed.xreplace(defs))
     if not again.holds:
-        return res
+        return again if not again.decided else res
     used = ", ".join(f"{k} = {sp.sstr(v)}" for k, v in defs.items() if k in res.residual.free_symbols)
-    return Identity(True, again.residual, again.conditions, via=f"with the definitions {used} substituted")
+    return Identity(True, again.residual, again.conditions, via=f"with the definitions {used} substituted",
+                    domain=again.domain, method=again.method)
 
 
 @dataclass

@@ -1,0 +1,107 @@
+"""The functions a law, V and V-dot may use beyond + - * / and integer powers: one table, three backends.
+
+Each entry maps a name to its SymPy, CasADi and float form; the public functions
+dispatch on the argument's type (as opengen's ``fmax`` picks numpy or CasADi),
+so a law written once with them builds SymPy expressions for proofs, CasADi SX
+for code generation and floats for spot checks::
+
+    from design.functions import sat, tanh
+
+    def control(x, xi, p):
+        return (-p["c"] * tanh(x[0]), -p["c"] * sat(x[1]))
+
+Real powers ``q**0.5`` and ``q**r`` need no entry: the three backends share
+``**``. They are proved only where ``q > 0`` (the identity check says so). A
+string V or V-dot may name every function of the table.
+
+| name | meaning | how the identity check treats it |
+| --- | --- | --- |
+| ``sqrt(q)`` | q**(1/2), q > 0 | an algebraic symbol r with r**2 = q |
+| ``tanh``, ``atan``, ``exp`` | as usual | transcendental symbols; their derivatives are in the same symbols |
+| ``sat(v)`` | smooth saturation v / sqrt(1 + v**2), in (-1, 1) | algebraic (a sqrt) |
+| ``abs_(v)`` | \\|v\\| | v sign(v) |
+| ``sign(v)`` | -1, 0, 1 | a symbol s with s**2 = 1, valid where v != 0; a V whose V-dot needs d sign/dv is refused |
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import sympy as sp
+
+__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names"]
+
+
+def _casadi():
+    import casadi  # imported on first CasADi use: the proofs need no CasADi
+
+    return casadi
+
+
+def _float_sign(v):
+    return math.copysign(1.0, v) if v != 0 else 0.0
+
+
+@dataclass(frozen=True)
+class Function:
+    """One allowed function: its SymPy, CasADi and float forms, and what it means."""
+
+    name: str
+    sympy: Callable
+    casadi: Callable
+    float: Callable
+    doc: str
+
+
+#: name -> `Function`. Adding a function is one entry (and its treatment in `design.checks.transcendental`).
+FUNCTIONS = {
+    "sqrt": Function("sqrt", sp.sqrt, lambda v: _casadi().sqrt(v), math.sqrt, "square root of a positive quantity"),
+    "tanh": Function("tanh", sp.tanh, lambda v: _casadi().tanh(v), math.tanh, "hyperbolic tangent"),
+    "atan": Function("atan", sp.atan, lambda v: _casadi().atan(v), math.atan, "arc tangent"),
+    "exp": Function("exp", sp.exp, lambda v: _casadi().exp(v), math.exp, "exponential"),
+    "sat": Function("sat", lambda v: v / sp.sqrt(1 + v**2), lambda v: v / _casadi().sqrt(1 + v**2),
+                    lambda v: v / math.sqrt(1.0 + v * v), "smooth saturation v / sqrt(1 + v^2)"),
+    "abs_": Function("abs_", sp.Abs, lambda v: _casadi().fabs(v), abs, "absolute value"),
+    "sign": Function("sign", sp.sign, lambda v: _casadi().sign(v), _float_sign, "sign: -1, 0 or 1"),
+}
+
+
+def _backend(v) -> str:
+    if isinstance(v, sp.Basic):
+        return "sympy"
+    module = type(v).__module__ or ""
+    if module.startswith("casadi"):
+        return "casadi"
+    return "float"
+
+
+def _dispatch(name: str):
+    entry = FUNCTIONS[name]
+
+    def call(v):
+        kind = _backend(v)
+        if kind == "float":
+            return entry.float(float(v))
+        return getattr(entry, kind)(v)
+
+    call.__name__ = name
+    call.__doc__ = f"{entry.doc}, on SymPy, CasADi or float arguments (see `FUNCTIONS`)."
+    return call
+
+
+sqrt = _dispatch("sqrt")
+tanh = _dispatch("tanh")
+atan = _dispatch("atan")
+exp = _dispatch("exp")
+sat = _dispatch("sat")
+abs_ = _dispatch("abs_")
+sign = _dispatch("sign")
+
+
+def sympy_names() -> dict:
+    """The names a V or V-dot string may use, as SymPy callables (``abs`` too, for ``abs_``)."""
+    names = {n: f.sympy for n, f in FUNCTIONS.items()}
+    names["abs"] = sp.Abs
+    return names

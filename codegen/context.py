@@ -57,12 +57,14 @@ def design_ledger(design) -> list:
 
 
 def _claim_lines(claims) -> list:
-    """One entry per claim: 'id: verdict (condition) -- statement', wrapped for a C comment."""
+    """One entry per claim: 'id: verdict condition (kind) -- statement [figure]', wrapped for a C comment."""
     lines = []
     for c in claims:
         cond = f" {c.condition}" if c.condition else ""
         req = " [requirement]" if c.requirement else ""
-        text = f"{c.id}{req}: {c.verdict}{cond} -- {c.statement}"
+        kind = f" ({c.kind})" if c.kind != "exact" else ""
+        figure = f" [{c.figure}]" if c.figure else ""
+        text = f"{c.id}{req}: {c.verdict}{cond}{kind} -- {c.statement}{figure}"
         lines += textwrap.wrap(text, _WIDTH - 4, subsequent_indent="    ", break_on_hyphens=False)
     return lines
 

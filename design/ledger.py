@@ -18,6 +18,7 @@ from .checks.equilibria import branch_text, equilibria, invariant_subset, nonzer
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
 from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
+from .operating import sampled_claim, saturation_claim
 from .plantcheck import condition_in_params, plant_larc
 from .symbolic import closed_loop
 from .text import conds_text, fmt, plain
@@ -206,6 +207,17 @@ CLAIMS = {
         lambda d, cl: larc_claim(d.name, d.plant),
         "the Lie brackets of the plant's fields span the state space at every x (LARC)",
         "The design's plant, checked like P2."),
+    "saturation-region": ClaimCheck(
+        saturation_claim,
+        "on {V <= c*} every input stays within its bound (the region of guaranteed behaviour)",
+        "Under input bounds the V-dot proof holds unchanged on the largest level set of V where no input "
+        "saturates; c* is certified from below by interval arithmetic. It needs V positive definite in the "
+        "state: the paper's V is not, so no bounded region follows from it."),
+    "sampled": ClaimCheck(
+        sampled_claim,
+        "run every dt with the input held, V decreases and the loop converges up to the stated dt",
+        "The C runs the law every dt with the torque held: the largest dt for which V still decreases "
+        "between samples and the loop still converges, found by simulation (numerical evidence)."),
 }
 
 

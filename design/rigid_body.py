@@ -108,30 +108,32 @@ def _input_fields(x, p):
     return input_fields()
 
 
-def rigid_body(inertia=None) -> Plant:
+def rigid_body(inertia=None, torque_bound=None) -> Plant:
     """The rigid body with torques on principal axes 1 and 2, as a `Plant`.
 
     ``inertia=None`` leaves the body free: proofs then treat J23, J31, J12 as
     independent symbols, so a verdict holds for every body. A numeric inertia
-    (kg m^2) is validated here and fixes the J's.
+    (kg m^2) is validated here and fixes the J's. ``torque_bound`` (N m), if
+    given, is the actuator limit |tau1|, |tau2| <= torque_bound (`Input.bound`).
 
     Examples
     --------
     >>> rigid_body((900, 800, 600)).numeric_values
     (900, 800, 600)
     """
-    return _plant(None if inertia is None else _checked(inertia))
+    bound = None if torque_bound is None else float(torque_bound)
+    return _plant(None if inertia is None else _checked(inertia), bound)
 
 
 @cache
-def _plant(values) -> Plant:
+def _plant(values, bound=None) -> Plant:
     axes = ("1", "2", "3")
     return Plant(
         name="rigid-body-2",
         description="rigid body, angular velocity in principal axes, torques on principal axes 1 and 2",
         states=tuple(Signal(f"x{a}", "rad/s", f"angular velocity about principal axis {a}") for a in axes),
-        inputs=tuple(Input(f"tau{a}", "N m", f"u{a}", "rad/s^2", f"j{a}", f"torque about principal axis {a}")
-                     for a in axes[:2]),
+        inputs=tuple(Input(f"tau{a}", "N m", f"u{a}", "rad/s^2", f"j{a}", f"torque about principal axis {a}",
+                           bound=bound) for a in axes[:2]),
         params=tuple(Parameter(f"j{a}", d, "kg m^2", f"principal moment of inertia about axis {a}")
                      for a, d in zip(axes, DEFAULT_INERTIA)),
         derived=(Derived("J23", _J23, "(j2 - j3)/j1"), Derived("J31", _J31, "(j3 - j1)/j2"),

@@ -27,6 +27,12 @@
  *     convergence: fails -- x -> 0 as t -> infinity from every initial state
  *     larc: holds-if J12 != 0 (j1 != j2) -- the brackets of {f, g1, g2} span R^3 at
  *         every x (LARC)
+ *     saturation-region: fails -- on {V <= c*} every input stays within its bound, so
+ *         the unbounded V-dot proof holds unchanged there (the region of guaranteed
+ *         behaviour) [c* = 0: V not definite in the state]
+ *     sampled: holds (numerical) -- with the law run every dt and its input held, V
+ *         decreases between samples for dt <= dt_V and the loop converges (stays
+ *         bounded, V settles) for dt <= dt_conv [dt_V = 0.113 s, dt_conv = 0.143 s]
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.

@@ -66,7 +66,8 @@ def test_user_design_file(capsys):
     assert main(["verify", "--design", RATE_DAMPER, "--json"]) == 0
     got = {r["id"]: r["verdict"] for r in json.loads(capsys.readouterr().out)}
     # V-dot = -c x1^2 - c x2^2 holds exactly; V ignores x3, whose equilibria x1 = x2 = 0 are a line.
-    assert got == {"vdot": "holds", "v-positive": "fails", "convergence": "fails", "larc": "holds-if"}
+    assert got == {"vdot": "holds", "v-positive": "fails", "convergence": "fails", "larc": "holds-if",
+                   "saturation-region": "fails", "sampled": "holds"}
 
 
 def test_failing_requirement_exits_1(tmp_path, capsys):

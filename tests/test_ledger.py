@@ -35,6 +35,8 @@ EXPECTED = {
     ("paper-known", "v-positive"): "fails",
     ("paper-known", "convergence"): "fails",
     ("paper-known", "larc"): "holds-if",
+    ("paper-known", "saturation-region"): "fails",
+    ("paper-known", "sampled"): "holds",
     ("paper-adaptive", "adaptive-vdot-steps"): "fails",
     ("paper-adaptive", "adaptive-vdot"): "holds",
     ("paper-adaptive", "adaptive-closed-loop"): "holds",
@@ -44,10 +46,14 @@ EXPECTED = {
     ("paper-adaptive", "v-positive"): "fails",
     ("paper-adaptive", "convergence"): "fails",
     ("paper-adaptive", "larc"): "holds-if",
+    ("paper-adaptive", "saturation-region"): "fails",
+    ("paper-adaptive", "sampled"): "holds",
     ("smooth-steering", "vdot"): "holds-if",
     ("smooth-steering", "v-positive"): "holds",
     ("smooth-steering", "convergence"): "holds-if",
     ("smooth-steering", "larc"): "holds-if",
+    ("smooth-steering", "saturation-region"): "holds",
+    ("smooth-steering", "sampled"): "holds",
 }
 
 

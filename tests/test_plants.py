@@ -19,9 +19,11 @@ THREE = str(HERE / "rigid_body_three_torques.py")
 DUFFING = str(HERE / "duffing.py")
 #: file -> (design name, nx, nu, every claim's verdict)
 PLANTS = {
-    THREE: ("detumble-3", 3, 3, {"vdot": "holds", "v-positive": "holds", "convergence": "holds", "larc": "holds"}),
+    THREE: ("detumble-3", 3, 3, {"vdot": "holds", "v-positive": "holds", "convergence": "holds", "larc": "holds",
+                                 "saturation-region": "holds", "sampled": "holds"}),
     DUFFING: ("duffing-backstepping", 2, 1,
-              {"vdot": "holds", "v-positive": "holds", "convergence": "holds", "larc": "holds"}),
+              {"vdot": "holds", "v-positive": "holds", "convergence": "holds", "larc": "holds",
+               "saturation-region": "holds", "sampled": "holds"}),
 }
 
 

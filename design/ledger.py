@@ -17,6 +17,8 @@ import sympy as sp
 from .checks.equilibria import branch_text, equilibria, invariant_subset, nonzero_x
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
+from .checks.saturation import numeric_values
+from .checks.ultimate import ultimate_bound
 from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
 from .operating import sampled_claim, saturation_claim
 from .plantcheck import condition_in_params, plant_larc
@@ -178,12 +180,37 @@ def _convergence(d, cl) -> Claim:
 
 @dataclass(frozen=True)
 class ClaimCheck:
-    """One registry entry: the check ``(design, closed_loop) -> Claim``, its statement, its explanation."""
+    """One registry entry: the check ``(design, closed_loop) -> Claim``, its statement, its explanation.
+
+    ``default``: whether a design that does not list its claims makes this one.
+    """
 
     check: Callable
     statement: str
     explanation: str
     requirement: bool = False
+    default: bool = True
+
+
+def _ultimate(d, cl) -> Claim:
+    res = ultimate_bound(cl.V_e, cl.vdot_claimed_e, cl.s.e)
+    statement = "V is uniformly ultimately bounded: V-dot <= -2 lam V + beta, so limsup V <= beta / (2 lam)"
+    if res.holds is None:
+        return Claim(d.name, "ultimate-bound", "", statement, UNDECIDED, "", f"form not recognised: {res.method}.")
+    if not res.holds:
+        why = (f"the claimed V-dot = {fmt(cl.vdot_claimed_e)} does not decrease in {_names(res.missing)}: "
+               "no lam > 0 bounds it by -2 lam V + beta, and V may grow along those coordinates"
+               if res.missing else res.method)
+        return Claim(d.name, "ultimate-bound", "", statement, FAILS, "", why + ".")
+    ident = identity(cl)
+    verdict = HOLDS if ident.holds else UNDECIDED
+    at = sp.nsimplify(res.bound.xreplace(numeric_values(cl)))
+    return Claim(d.name, "ultimate-bound", "", statement, verdict, "",
+                 f"exact: {res.method}: V-dot + 2 lam V - beta is minus a sum of squares with lam = {fmt(res.lam)}, "
+                 f"beta = {fmt(res.beta)}; so V(t) <= max(V(0), beta/(2 lam)) and limsup V <= {fmt(res.bound)}, "
+                 f"= {fmt(at)} = {float(at):.4g} at the plant's values and the default gains"
+                 + ("" if ident.holds else "; but the claimed V-dot is not shown to be the closed loop's") + ".",
+                 figure=f"limsup V <= {float(at):.4g}")
 
 
 #: The claim registry: id -> check. ``vdot`` is the requirement every design makes.
@@ -218,6 +245,12 @@ CLAIMS = {
         "run every dt with the input held, V decreases and the loop converges up to the stated dt",
         "The C runs the law every dt with the torque held: the largest dt for which V still decreases "
         "between samples and the loop still converges, found by simulation (numerical evidence)."),
+    "ultimate-bound": ClaimCheck(
+        _ultimate,
+        "V is uniformly ultimately bounded: V-dot <= -2 lam V + beta",
+        "A V-dot with a constant forcing term (sigma-modification) still bounds V, hence every estimate, "
+        "ultimately; proved by completing the square. Claimed only by designs that list it.",
+        default=False),
 }
 
 

@@ -9,7 +9,7 @@ which V still decreases between samples, and the loop still converges).
 from __future__ import annotations
 
 from .checks import sampling
-from .checks.lyapunov import positivity
+from .checks.lyapunov import positivity, vdot_class
 from .checks.saturation import REFERENCE_BOUNDS, no_region_witness, saturation_region
 from .claim import CERTIFIED, EXACT, FAILS, HOLDS, NUMERICAL, UNDECIDED, Claim
 from .text import fmt
@@ -91,7 +91,8 @@ SAMPLED_STATEMENT = ("with the law run every dt and its input held, V decreases 
 
 def sampled_claim(d, cl) -> Claim:
     """The largest sample periods found by simulation: numerical evidence, with its grid and tolerances."""
-    r = sampling.sampled_bounds(d)
+    signed = vdot_class(cl).sign is not None
+    r = sampling.sampled_bounds(d, decrease=signed)
     st = "; ".join("(" + ", ".join(f"{v + 0.0:g}" for v in x) + ")" for x in r.starts)
     xi0 = ", ".join(f"{v:g}" for v in d.xi0)
     how = (f"numerical: {r.runs} sampled runs over {r.horizon:g} s (at least {sampling.MIN_SAMPLES} samples) "
@@ -103,8 +104,11 @@ def sampled_claim(d, cl) -> Claim:
            f"'V decreases': V(k+1) <= V(k) + {sampling.V_TOL:g} V(0) at every sample; 'converges': finite, "
            f"|x_i| <= {sampling.BOUNDED:g} max |x_i(0)|, V(end) <= {sampling.CONVERGED:g} V(0). A dt found passes "
            "and the next one above fails; smaller dt are not all simulated")
-    verdict = HOLDS if r.dt_decrease > 0 and r.dt_converge > 0 else FAILS
+    verdict = HOLDS if (r.dt_decrease is None or r.dt_decrease > 0) and r.dt_converge > 0 else FAILS
+
     def bound(name, dt):  # the scan starts at DT_MAX: a pass there is only a lower bound
+        if dt is None:
+            return f"{name} not searched (V-dot not shown <= 0)"
         return f"{name} >= {dt:.3g} s" if dt >= sampling.DT_MAX else f"{name} = {dt:.3g} s"
 
     figure = f"{bound('dt_V', r.dt_decrease)}, {bound('dt_conv', r.dt_converge)}"

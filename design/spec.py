@@ -210,7 +210,7 @@ def _validate(d: Design) -> None:
     if d.law_params is None:
         object.__setattr__(d, "law_params", pl.param_names + pl.derived_names)
     if d.claims is None:
-        object.__setattr__(d, "claims", tuple(CLAIMS))
+        object.__setattr__(d, "claims", tuple(cid for cid, c in CLAIMS.items() if c.default))
     if d.x0 is None:
         object.__setattr__(d, "x0", tuple(pl.x0) if pl.x0 is not None else (0.0,) * pl.nx)
     for what, names in (("xi_names", d.xi_names), ("error_names", d.error_names)):

@@ -31,7 +31,7 @@ def test_an_unstable_loop_fails_at_every_dt():
     d = Design(name="anti-damper", description="pushes x1 away", xi_names=(), xi0=(), control=control,
                update=lambda x, xi, p: (), error_names=("x1", "x2"), errors=lambda x, xi, p: (x[0], x[1]),
                V="(x1**2 + x2**2)/2", vdot="c*x1**2 - c*x2**2", gains=(Gain("c", 2.0),), t_final=2.0)
-    r = sampled_bounds(d)
+    r = sampled_bounds(d)  # searched for V decrease although its claimed V-dot is not <= 0
     assert r.dt_decrease == 0 and r.dt_converge == 0
     claim = decide("sampled", d)
-    assert claim.verdict == "fails" and claim.kind == "numerical"
+    assert claim.verdict == "fails" and claim.kind == "numerical" and "dt_conv = 0 s" in claim.figure

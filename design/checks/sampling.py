@@ -42,7 +42,7 @@ BOUNDED = 10.0  # |x_i| <= BOUNDED max|x_i(0)| at every sample
 class SampledBounds:
     """The largest dt (s) found for V decrease and for convergence, and how they were found."""
 
-    dt_decrease: float
+    dt_decrease: float | None
     dt_converge: float
     horizon: float
     starts: tuple
@@ -153,8 +153,12 @@ def _largest(test, counter):
     return lo
 
 
-def sampled_bounds(design) -> SampledBounds:
-    """The largest dt for V decrease and for convergence over the design's t_final, from `starts`."""
+def sampled_bounds(design, decrease=True) -> SampledBounds:
+    """The largest dt for V decrease and for convergence over the design's t_final, from `starts`.
+
+    ``decrease=False`` skips the V-decrease search (dt_decrease is then None): for a design whose
+    continuous V-dot is not nonpositive, V need not decrease at any dt.
+    """
     st = starts(design)
     s0 = np.array([list(x) + [float(v) for v in design.xi0] for x in st]).T
     horizon = float(design.t_final)
@@ -167,6 +171,6 @@ def sampled_bounds(design) -> SampledBounds:
             cache[dt] = _passes(design, parts, dt, horizon, s0)
         return cache[dt]
 
-    dt_dec = _largest(lambda dt: result(dt)[0], counter)
+    dt_dec = _largest(lambda dt: result(dt)[0], counter) if decrease else None
     dt_conv = _largest(lambda dt: result(dt)[1], counter)
     return SampledBounds(dt_dec, dt_conv, horizon, st, len(cache))

@@ -58,10 +58,15 @@ def ultimate_bound(V, vdot, e) -> UltimateBound:
         return UltimateBound(False, missing=missing, method="V-dot does not decrease in every error coordinate")
     if not all(a[i].is_positive and Vd[i][0].is_positive for i in a):
         return UltimateBound(None, method="the signs of the coefficients are not fixed by the symbols' assumptions")
-    lam = sp.Min(*[a[i] / Vd[i][0] for i in a]) / 4
-    beta = sum((Dd[i][1] ** 2 / (4 * (a[i] - 2 * lam * Vd[i][0])) for i in a), sp.Integer(0))
-    centre = {e[i]: Dd[i][1] / (2 * (a[i] - 2 * lam * Vd[i][0])) for i in a}
-    square = -sum(((a[i] - 2 * lam * Vd[i][0]) * (e[i] - centre[e[i]]) ** 2 for i in a), sp.Integer(0))
-    ok = sp.simplify(sp.expand(vdot + 2 * lam * V - beta - square)) == 0
-    return UltimateBound(bool(ok), lam, sp.simplify(beta), sp.simplify(beta / (2 * lam)),
+    # m stands for min_i(a_i / v_i): the square completes for any value of it, so check with a symbol
+    m = sp.Dummy("m", positive=True)
+    lam_m = m / 4
+    beta = sum((Dd[i][1] ** 2 / (4 * (a[i] - 2 * lam_m * Vd[i][0])) for i in a), sp.Integer(0))
+    centre = {e[i]: Dd[i][1] / (2 * (a[i] - 2 * lam_m * Vd[i][0])) for i in a}
+    square = -sum(((a[i] - 2 * lam_m * Vd[i][0]) * (e[i] - centre[e[i]]) ** 2 for i in a), sp.Integer(0))
+    ok = sp.expand(sp.together(vdot + 2 * lam_m * V - beta - square).as_numer_denom()[0]) == 0
+    minimum = sp.Min(*[a[i] / Vd[i][0] for i in a])
+    lam = minimum / 4
+    return UltimateBound(bool(ok), lam, sp.factor(beta).xreplace({m: minimum}),
+                         sp.factor(beta / (2 * lam_m)).xreplace({m: minimum}),
                          method="completing the square, checked by expansion")

@@ -22,7 +22,7 @@ CASADI_CFLAGS += $(shell $(CC) -fsingle-precision-constant -Werror -E -x c /dev/
 endif
 ALL_CFLAGS = $(CFLAGS) -DRBSTEER_REAL=$(REAL)
 
-LIBS = $(BUILD)/librbs_paper_known.a $(BUILD)/librbs_paper_adaptive.a $(BUILD)/librbs_smooth_steering.a $(BUILD)/librbs_paper_adaptive_robust.a
+LIBS = $(BUILD)/librbs_paper_known.a $(BUILD)/librbs_paper_adaptive.a $(BUILD)/librbs_smooth_steering.a $(BUILD)/librbs_paper_adaptive_robust.a $(BUILD)/librbs_adaptive_steering.a
 
 all: $(LIBS)
 
@@ -63,6 +63,15 @@ $(BUILD)/rbs_paper_adaptive_robust.o: rbs_paper_adaptive_robust.c rbs_paper_adap
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(BUILD)/rbs_paper_adaptive_robust_casadi.o: rbs_paper_adaptive_robust_casadi.c rbsteer_common.h | $(BUILD)
+	$(CC) $(ALL_CFLAGS) $(CASADI_CFLAGS) -c $< -o $@
+
+$(BUILD)/librbs_adaptive_steering.a: $(BUILD)/rbs_adaptive_steering.o $(BUILD)/rbs_adaptive_steering_casadi.o
+	$(AR) rcs $@ $^
+
+$(BUILD)/rbs_adaptive_steering.o: rbs_adaptive_steering.c rbs_adaptive_steering.h rbs_adaptive_steering_casadi.h rbsteer_common.h | $(BUILD)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(BUILD)/rbs_adaptive_steering_casadi.o: rbs_adaptive_steering_casadi.c rbsteer_common.h | $(BUILD)
 	$(CC) $(ALL_CFLAGS) $(CASADI_CFLAGS) -c $< -o $@
 
 clean:

@@ -142,7 +142,8 @@ def test_hand_written_reference_and_sympy_agree_with_the_generated_c(tmp_path, n
 
     res = bench_design(builtin(name), method, tmp_path, calls=2000, runs=1, callgrind=False)
     assert res.check.startswith("check against (b): (a) worst 0,")  # bench raises if any disagrees
-    assert [r.impl for r in res.rows] == list(IMPLS)
+    # row (d) is absent, and says why, for a design harness/reference.c has no hand-written law for
+    assert [r.impl for r in res.rows] == [i for i in IMPLS if i not in res.absent]
     assert all(r.ns_median > 0 and (r.text_bytes is None or r.text_bytes > 0) for r in res.rows)
     assert res.graph_ops > 0
 

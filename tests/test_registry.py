@@ -21,7 +21,8 @@ def _damper(**over):
 
 
 def test_every_claim_is_one_entry_with_a_check_and_an_explanation():
-    assert list(CLAIMS) == ["vdot", "v-positive", "convergence", "larc", "saturation-region", "sampled"]
+    assert list(CLAIMS) == ["vdot", "v-positive", "convergence", "larc", "saturation-region", "sampled",
+                           "ultimate-bound"]
     assert all(isinstance(c, ClaimCheck) and callable(c.check) and c.explanation for c in CLAIMS.values())
     assert [cid for cid, c in CLAIMS.items() if c.requirement] == ["vdot"]
 

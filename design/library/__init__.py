@@ -1,6 +1,6 @@
 """The built-in designs, by name."""
 
-from . import paper_adaptive, paper_adaptive_robust, paper_known, smooth_steering
+from . import adaptive_steering, paper_adaptive, paper_adaptive_robust, paper_known, smooth_steering
 
 __all__ = ["BUILTIN", "builtin"]
 
@@ -10,6 +10,7 @@ BUILTIN = {
     "paper-adaptive": paper_adaptive.make,
     "smooth-steering": smooth_steering.make,
     "paper-adaptive-robust": paper_adaptive_robust.make,
+    "adaptive-steering": adaptive_steering.make,
 }
 
 

@@ -17,7 +17,10 @@ import sympy as sp
 from .checks.equilibria import branch_text, equilibria, invariant_subset, nonzero_x
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
+from .checks.saturation import numeric_values
+from .checks.ultimate import ultimate_bound
 from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
+from .operating import sampled_claim, saturation_claim
 from .plantcheck import condition_in_params, plant_larc
 from .symbolic import closed_loop
 from .text import conds_text, fmt, plain
@@ -32,22 +35,33 @@ def vdot_claim(d, cl, eq="", statement=None, cid="vdot", requirement=True) -> Cl
     res = identity(cl)
     statement = statement or f"V-dot = {fmt(cl.vdot_claimed_e)} along the closed loop, V = {fmt(cl.V_e)}"
     try:
-        kind = _vdot_kind(cl, vdot_class(cl))
+        sign_note = _vdot_kind(cl, vdot_class(cl))
     except Exception as exc:  # the sign classification is a note; it must not cost the verdict
-        kind = f"The claimed V-dot's sign was not classified ({_reason(exc)})."
+        sign_note = f"The claimed V-dot's sign was not classified ({_reason(exc)})."
+    cond = " and ".join(c for c in (conds_text(res.conditions), " and ".join(res.domain)) if c)
+    if not res.decided:
+        return Claim(d.name, cid, eq, statement, UNDECIDED, cond, f"{res.method}. {sign_note}",
+                     requirement=requirement)
     if res.holds:
-        verdict = HOLDS_IF if res.conditions else HOLDS
+        verdict = HOLDS_IF if cond else HOLDS
         via = f", {res.via}" if res.via else ""
-        evidence = (f"exact: expand(V-dot computed - V-dot claimed) = 0 in the state "
-                    f"({_names(cl.s.state)}) with symbolic parameters{via}. {kind}")
+        how = (f"{res.method} in the state ({_names(cl.s.state)}) with symbolic parameters" if res.method else
+               f"exact: expand(V-dot computed - V-dot claimed) = 0 in the state ({_names(cl.s.state)}) "
+               "with symbolic parameters")
+        evidence = f"{how}{via}. {sign_note}"
     else:
         verdict = FAILS
-        evidence = (f"{res.via}. {kind}" if res.via else
-                    f"residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {kind}")
-    return Claim(d.name, cid, eq, statement, verdict, conds_text(res.conditions) if res.holds else "", evidence,
-                 math=[("\\dot V_{computed}", sp.factor(cl.vdot)), ("\\dot V_{claimed}", plain(cl.vdot_claimed_e)),
+        found = f"{res.method}; " if res.method else ""
+        evidence = (f"{res.via}. {sign_note}" if res.via else
+                    f"{found}residual V-dot computed - V-dot claimed = {fmt(res.residual)}. {sign_note}")
+    try:
+        computed = sp.factor(cl.vdot)
+    except Exception:  # factor gives up on some transcendental forms; the report shows it unfactored
+        computed = cl.vdot
+    return Claim(d.name, cid, eq, statement, verdict, cond if res.holds or not res.decided else "", evidence,
+                 math=[("\\dot V_{computed}", computed), ("\\dot V_{claimed}", plain(cl.vdot_claimed_e)),
                        ("residual", res.residual)],
-                 requirement=requirement)
+                 requirement=requirement, kind=res.kind)
 
 
 def _vdot_kind(cl, cls) -> str:
@@ -186,12 +200,37 @@ def _convergence(d, cl) -> Claim:
 
 @dataclass(frozen=True)
 class ClaimCheck:
-    """One registry entry: the check ``(design, closed_loop) -> Claim``, its statement, its explanation."""
+    """One registry entry: the check ``(design, closed_loop) -> Claim``, its statement, its explanation.
+
+    ``default``: whether a design that does not list its claims makes this one.
+    """
 
     check: Callable
     statement: str
     explanation: str
     requirement: bool = False
+    default: bool = True
+
+
+def _ultimate(d, cl) -> Claim:
+    res = ultimate_bound(cl.V_e, cl.vdot_claimed_e, cl.s.e)
+    statement = "V is uniformly ultimately bounded: V-dot <= -2 lam V + beta, so limsup V <= beta / (2 lam)"
+    if res.holds is None:
+        return Claim(d.name, "ultimate-bound", "", statement, UNDECIDED, "", f"form not recognised: {res.method}.")
+    if not res.holds:
+        why = (f"the claimed V-dot = {fmt(cl.vdot_claimed_e)} does not decrease in {_names(res.missing)}: "
+               "no lam > 0 bounds it by -2 lam V + beta, and V may grow along those coordinates"
+               if res.missing else res.method)
+        return Claim(d.name, "ultimate-bound", "", statement, FAILS, "", why + ".")
+    ident = identity(cl)
+    verdict = HOLDS if ident.holds else UNDECIDED
+    at = sp.nsimplify(res.bound.xreplace(numeric_values(cl)))
+    return Claim(d.name, "ultimate-bound", "", statement, verdict, "",
+                 f"exact: {res.method}: V-dot + 2 lam V - beta is minus a sum of squares with lam = {fmt(res.lam)}, "
+                 f"beta = {fmt(res.beta)}; so V(t) <= max(V(0), beta/(2 lam)) and limsup V <= {fmt(res.bound)}, "
+                 f"= {fmt(at)} = {float(at):.4g} at the plant's values and the default gains"
+                 + ("" if ident.holds else "; but the claimed V-dot is not shown to be the closed loop's") + ".",
+                 figure=f"limsup V <= {float(at):.4g}")
 
 
 #: The claim registry: id -> check. ``vdot`` is the requirement every design makes.
@@ -215,6 +254,23 @@ CLAIMS = {
         lambda d, cl: larc_claim(d.name, d.plant),
         "the Lie brackets of the plant's fields span the state space at every x (LARC)",
         "The design's plant, checked like P2."),
+    "saturation-region": ClaimCheck(
+        saturation_claim,
+        "on {V <= c*} every input stays within its bound (the region of guaranteed behaviour)",
+        "Under input bounds the V-dot proof holds unchanged on the largest level set of V where no input "
+        "saturates; c* is certified from below by interval arithmetic. It needs V positive definite in the "
+        "state: the paper's V is not, so no bounded region follows from it."),
+    "sampled": ClaimCheck(
+        sampled_claim,
+        "run every dt with the input held, V decreases and the loop converges up to the stated dt",
+        "The C runs the law every dt with the torque held: the largest dt for which V still decreases "
+        "between samples and the loop still converges, found by simulation (numerical evidence)."),
+    "ultimate-bound": ClaimCheck(
+        _ultimate,
+        "V is uniformly ultimately bounded: V-dot <= -2 lam V + beta",
+        "A V-dot with a constant forcing term (sigma-modification) still bounds V, hence every estimate, "
+        "ultimately; proved by completing the square. Claimed only by designs that list it.",
+        default=False),
 }
 
 

@@ -89,6 +89,40 @@ install(TARGETS rbs_fast_steering EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 
+add_library(rbs_paper_adaptive_robust STATIC rbs_paper_adaptive_robust.c rbs_paper_adaptive_robust_casadi.c)
+add_library(rbsteer::rbs_paper_adaptive_robust ALIAS rbs_paper_adaptive_robust)
+set_target_properties(rbs_paper_adaptive_robust PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_paper_adaptive_robust.h;rbs_paper_adaptive_robust_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_paper_adaptive_robust PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_paper_adaptive_robust PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_paper_adaptive_robust PUBLIC ${RBSTEER_LIBM})
+endif()
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_paper_adaptive_robust PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_paper_adaptive_robust EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
+add_library(rbs_adaptive_steering STATIC rbs_adaptive_steering.c rbs_adaptive_steering_casadi.c)
+add_library(rbsteer::rbs_adaptive_steering ALIAS rbs_adaptive_steering)
+set_target_properties(rbs_adaptive_steering PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_adaptive_steering.h;rbs_adaptive_steering_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_adaptive_steering PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_adaptive_steering PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_adaptive_steering PUBLIC ${RBSTEER_LIBM})
+endif()
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_adaptive_steering PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_adaptive_steering EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
 install(EXPORT rbsteerTargets NAMESPACE rbsteer:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rbsteer)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/rbsteerConfig.cmake
   "include(\"\${CMAKE_CURRENT_LIST_DIR}/rbsteerTargets.cmake\")\n")

@@ -21,7 +21,7 @@ ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_
 # One folder per precision: switching REAL never reuses the other precision's objects.
 OUT = $(BUILD)/$(REAL)
 
-LIBS = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a
+LIBS = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a
 
 all: $(LIBS)
 
@@ -62,6 +62,24 @@ $(OUT)/rbs_fast_steering.o: rbs_fast_steering.c rbs_fast_steering.h rbs_fast_ste
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/rbs_fast_steering_casadi.o: rbs_fast_steering_casadi.c rbs_fast_steering_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_paper_adaptive_robust.a: $(OUT)/rbs_paper_adaptive_robust.o $(OUT)/rbs_paper_adaptive_robust_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_paper_adaptive_robust.o: rbs_paper_adaptive_robust.c rbs_paper_adaptive_robust.h rbs_paper_adaptive_robust_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_paper_adaptive_robust_casadi.o: rbs_paper_adaptive_robust_casadi.c rbs_paper_adaptive_robust_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_adaptive_steering.a: $(OUT)/rbs_adaptive_steering.o $(OUT)/rbs_adaptive_steering_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_adaptive_steering.o: rbs_adaptive_steering.c rbs_adaptive_steering.h rbs_adaptive_steering_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_adaptive_steering_casadi.o: rbs_adaptive_steering_casadi.c rbs_adaptive_steering_casadi.h rbsteer_common.h | $(OUT)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 clean:

@@ -8,8 +8,10 @@ from functools import cache
 import sympy as sp
 
 from .definite import Definiteness, classify
+from .transcendental import is_rational, reduce_identity
 
-__all__ = ["ErrorMap", "Identity", "error_map", "identity", "positivity", "rational_identity", "vdot_class"]
+__all__ = ["ErrorMap", "Identity", "error_map", "exact_identity", "identity", "positivity", "rational_identity",
+           "vdot_class"]
 
 
 @dataclass
@@ -20,6 +22,10 @@ class Identity:
     residual: sp.Expr  # expanded numerator of lhs - rhs
     conditions: list = field(default_factory=list)  # denominators that must be != 0
     via: str = ""  # how it was decided when the free symbols alone did not (the definitions used)
+    decided: bool = True  # False: neither proved nor refuted (``method`` says why)
+    domain: list = field(default_factory=list)  # worded conditions for roots of positive quantities
+    method: str = ""  # how it was decided, for the non-rational case
+    kind: str = "exact"  # exact, or numerical for a counterexample found at sampled points
 
 
 def _denominator_factors(*exprs) -> list:
@@ -37,7 +43,7 @@ def _factors(den) -> list:
     its multiplicative terms (a rational power such as (x3**2 + eps**2)**(1/6) is nonzero where its base is)."""
     try:
         return [f for f, _ in sp.factor_list(den)[1]]
-    except sp.PolynomialError:
+    except Exception:  # PolynomialError, or a transcendental base factor_list cannot handle
         return [sp.Pow(*t.as_base_exp()).base if t.is_Pow else t for t in sp.Mul.make_args(den)
                 if t.free_symbols]
 
@@ -67,6 +73,15 @@ def rational_identity(lhs, rhs) -> Identity:
                     _denominator_factors(lhs, rhs))
 
 
+def exact_identity(lhs, rhs) -> Identity:
+    """``lhs == rhs``: `rational_identity` for rational functions, `reduce_identity` beyond them."""
+    if is_rational(lhs) and is_rational(rhs):
+        return rational_identity(lhs, rhs)
+    red = reduce_identity(lhs, rhs)
+    return Identity(red.holds, red.residual, red.conditions, decided=red.decided, domain=red.domain,
+                    method=red.method, kind="numerical" if red.counterexample else "exact")
+
+
 @cache
 def identity(cl) -> Identity:
     """The claimed V-dot of a design against V-dot computed from its closed loop.
@@ -77,7 +92,7 @@ def identity(cl) -> Identity:
     definitions substituted, and holds for every body when that residual vanishes.
     """
     claimed = cl.vdot_claimed_e.xreplace(cl.error_subs)
-    res = rational_identity(cl.vdot, claimed)
+    res = exact_identity(cl.vdot, claimed)
     # The laws' own denominators, as written: where they vanish the closed loop is not defined at all.
     for f in written_denominators(*cl.u, *cl.xi_dot):
         if f not in res.conditions:
@@ -92,12 +107,13 @@ def identity(cl) -> Identity:
                                 "every plant once the derived quantities' definitions are substituted")
     if res.holds or not defs or not (res.residual.free_symbols & set(defs)):
         return res
-    again = rational_identity(cl.vdot.xreplace(defs), claimed.xreplace(defs))
+    again = exact_identity(cl.vdot.xreplace(defs), claimed.xreplace(defs))
     if not again.holds:
-        return res
+        return again if not again.decided else res
     used = ", ".join(f"{k} = {sp.sstr(v)}" for k, v in defs.items() if k in res.residual.free_symbols)
     conds = again.conditions + [c for c in res.conditions if c not in again.conditions]
-    return Identity(True, again.residual, conds, via=f"with the definitions {used} substituted")
+    return Identity(True, again.residual, conds, via=f"with the definitions {used} substituted",
+                    domain=again.domain, method=again.method)
 
 
 @dataclass

@@ -23,7 +23,7 @@ from importlib import resources
 from pathlib import Path
 
 from codegen.lowering import c_prefix
-from codegen.toolchain import CASADI_FLAGS, STD_FLAGS, WARN_FLAGS
+from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.library import builtin
 
 from .build import PLANT_FUNCTION, find_compiler, write_plant_c
@@ -42,8 +42,8 @@ def build(name: str, c_dir: Path, out_dir: Path) -> Path:
     npp = write_plant_c(d.plant, out_dir)
     common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", "-O2", "-DRBSTEER_REAL=double", f"-I{c_dir}", f"-I{out_dir}"]
     soak_c = Path(str(resources.files("harness").joinpath("soak.c")))
-    units = [(c_dir / f"{prefix}.c", []), (c_dir / f"{prefix}_casadi.c", list(CASADI_FLAGS)),
-             (out_dir / f"{PLANT_FUNCTION}.c", list(CASADI_FLAGS)),
+    units = [(c_dir / f"{prefix}.c", []), (c_dir / f"{prefix}_casadi.c", []),  # clean C: no per-file flags
+             (out_dir / f"{PLANT_FUNCTION}.c", []),
              (soak_c, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
                        f"-DRBS_NPP={npp}"])]
     objects = []

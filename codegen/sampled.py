@@ -12,7 +12,7 @@ import casadi as ca
 
 from .lowering import Lowered
 
-__all__ = ["clip", "plant_rk4", "sample_function"]
+__all__ = ["clip", "plant_rk4", "sample_function", "delayed_sample_function"]
 
 
 def plant_rk4(plant, substeps: int, name: str = "plant_rk4") -> ca.Function:
@@ -68,3 +68,25 @@ def sample_function(low: Lowered, substeps: int = 4, bound=None, noise: bool = F
     x_next = plant_rk4(plant, substeps)(x, tau, pp, dt)
     ins, names = [x, xi, p, pp, dt] + ([n] if noise else []), ["x", "xi", "p", "pp", "dt"] + (["n"] if noise else [])
     return ca.Function("sample", ins, [x_next, xi_next, tau], names, ["x_next", "xi_next", "tau"])
+
+
+def delayed_sample_function(low: Lowered, substeps: int = 4, bound=None, delay: int = 0) -> ca.Function:
+    """(x, xi, buf, p, pp, dt, n) -> (x_next, xi_next, buf_next, tau): one sample with the measurement
+    ``delay`` whole samples old.
+
+    ``buf`` holds the last ``delay`` true states, oldest first (``delay * nx`` values); the controller
+    sees the oldest plus the noise ``n`` (with ``delay = 0``: x + n, as `sample_function` with noise).
+    """
+    plant = low.design.plant
+    nx = plant.nx
+    x, xi = ca.SX.sym("x", nx), ca.SX.sym("xi", low.nxi)
+    buf = ca.SX.sym("buf", delay * nx)
+    p, pp = ca.SX.sym("p", low.np), ca.SX.sym("pp", len(plant.params))
+    dt, n = ca.SX.sym("dt"), ca.SX.sym("n", nx)
+    seen = (buf[:nx] if delay else x) + n
+    tau, xi_next = low.step(seen, xi, p, dt)
+    tau = clip(tau, bound)
+    x_next = plant_rk4(plant, substeps)(x, tau, pp, dt)
+    buf_next = ca.vertcat(buf[nx:], x) if delay else buf
+    return ca.Function("delayed_sample", [x, xi, buf, p, pp, dt, n], [x_next, xi_next, buf_next, tau],
+                       ["x", "xi", "buf", "p", "pp", "dt", "n"], ["x_next", "xi_next", "buf_next", "tau"])

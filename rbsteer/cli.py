@@ -13,6 +13,8 @@ from rbsteer import __version__
 __all__ = ["main", "build_parser", "parse_args"]
 
 DEFAULT_OUT = "generated_c"
+#: rbsteer.campaign.MAX_DELAY, here so that building the parser imports no CasADi (a test ties them)
+MAX_DELAY = 1000
 #: bench.c keeps at most this many timing runs
 MAX_BENCH_RUNS = 64
 
@@ -115,7 +117,7 @@ def _simulate(args) -> int:
         plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"), gains=parse_gains(args.gains, d),
         t_final=args.t_final, mode=args.mode, dt=args.dt)
     setup = with_true_plant(setup, body=parse_vector(args.body, len(d.plant.params), "--body"),
-                            tau_max=args.tau_max, noise=args.noise, tol=args.tol)
+                            tau_max=args.tau_max, noise=args.noise, seed=args.seed, tol=args.tol, delay=args.delay)
     traj = simulate(setup)
     if args.plot:
         from rbsteer.plots import plot_trajectory
@@ -142,32 +144,16 @@ def _figures(args) -> int:
 def _sweep(args) -> int:
     import json
 
+    from rbsteer.campaign import format_report, run_campaign
     from rbsteer.simulate import parse_vector
-    from rbsteer.sweep import sweep
 
     d = _one_design(args)
-    rep = sweep(d, samples=args.samples, radius=args.radius, seed=args.seed,
-                t_final=args.t_final, dt=args.dt, tol=args.tol, progress=not args.json, tau_max=args.tau_max,
-                body=parse_vector(args.body, len(d.plant.params), "--body"))
-    if args.json:
-        print(json.dumps(rep.as_dict(), indent=2))
-        return 0
-    print(f"{rep.design}: {rep.samples} runs, x(0) uniform in |x| <= {rep.radius} (seed {rep.seed}), "
-          f"{rep.t_final:g} s at dt = {rep.dt:g} s, {rep.samples / rep.seconds:.1f} runs/s")
-    if rep.tau_max is not None or rep.body is not None:
-        print(f"  torque clipped to {rep.tau_max if rep.tau_max is not None else 'the plant bounds'}; "
-              "true body " + (str(rep.body) if rep.body is not None else "the controller's"))
-    print(f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm))
-    print(f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values()))
-    for name, qs in rep.final_states.items():
-        print(f"  {'|' + name + '|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in qs.values()))
-    print(f"  ended within |x| < {rep.tol:g} of the origin: {100 * rep.fraction_converged:.1f}%")
-    print(f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%")
-    if rep.settle_time:
-        print(f"  {'settled at':<13}" + "  ".join(f"{v:9.4g}" for v in rep.settle_time.values())
-              + f"  s (quantiles over the {100 * rep.fraction_converged:.1f}% of runs that stay below --tol)")
-    print(f"  worst: x(0) = {tuple(round(v, 4) for v in rep.worst['x0'])} ends at |x| = "
-          f"{rep.worst['norm_final']:.4g}")
+    rep = run_campaign(d, samples=args.samples, radius=args.radius, seed=args.seed, t_final=args.t_final,
+                       dt=args.dt, tol=args.tol, tau_max=args.tau_max,
+                       body=parse_vector(args.body, len(d.plant.params), "--body"), body_spread=args.body_spread,
+                       noise=args.noise, delay=args.delay, backend=args.backend, progress=not args.json,
+                       out=args.out, design_arg=args.design)
+    print(json.dumps(rep.as_dict(), indent=2) if args.json else format_report(rep))
     return 0
 
 
@@ -314,6 +300,11 @@ def _reality_args(p):
                                                       "--inertia (default: the same)")
 
 
+def _delay_arg(p):
+    _int_arg(p, "--delay", 0, MAX_DELAY, default=0, metavar="K",
+             help="the controller measures x K whole samples late (--mode sampled; default 0)")
+
+
 def _method_arg(p):
     p.add_argument("--method", choices=("rk4", "euler"), default="rk4",
                    help="fixed-step method that advances xi over one sample in step (default rk4)")
@@ -392,7 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
     _reality_args(s)
     s.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
-                   help="Gaussian noise of std SIGMA on the measured x, fixed seed 0 (--mode sampled; default 0)")
+                   help="Gaussian noise of std SIGMA on the measured x, seeded by --seed (--mode sampled; default 0)")
+    _int_arg(s, "--seed", 0, default=0, metavar="S", help="seed of the --noise (default 0)")
+    _delay_arg(s)
     _positive_arg(s, "--tol", default=1e-3, metavar="TOL",
                   help="report the time from which |x| < TOL to the end (default 1e-3)")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
@@ -406,10 +399,12 @@ def build_parser() -> argparse.ArgumentParser:
     f.set_defaults(run=_figures)
 
     w = sub.add_parser(
-        "sweep", help="Monte Carlo closed-loop runs from random initial states",
-        description="Sampled closed-loop runs (dt as in --dt) from x(0) uniform in a ball; the quantiles of "
-                    "the final |x| and of each |x_i|, how many end near the origin, how many have V "
-                    "non-increasing at every sample, and the worst run. Runs in parallel over the cores.")
+        "sweep", help="Monte Carlo campaigns: closed-loop runs over x(0), body, noise, torque bound and delay",
+        description="Sampled closed-loop runs (dt as in --dt), each drawn from --seed: x(0) uniform in a ball, "
+                    "the true body (--body-spread), its noise seed; the campaign's --noise, --tau-max and --delay. "
+                    "Reports the fraction that settles, quantiles of the settling time and final |x|, the fraction "
+                    "with V never increasing, the peak torque, non-OK return codes, and the worst run with the "
+                    "rbsteer simulate command that reproduces it. Runs the generated C over the cores.")
     _run_args(w, "of the controller")
     _int_arg(w, "--samples", 1, default=100, metavar="N", help="number of runs (default 100)")
     w.add_argument("--radius", type=float, default=0.5, metavar="R",
@@ -418,6 +413,16 @@ def build_parser() -> argparse.ArgumentParser:
     _positive_arg(w, "--tol", default=1e-3, metavar="TOL",
                   help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
     _reality_args(w)
+    w.add_argument("--body-spread", type=float, default=0.0, metavar="S",
+                   help="each run's true body: each plant parameter x (1 + U(-S, S)), redrawn until the plant's "
+                        "rules hold (the rigid body: triangle inequalities; default 0)")
+    w.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
+                   help="Gaussian noise of std SIGMA on the measured x, each run its own seed (default 0)")
+    _delay_arg(w)
+    w.add_argument("--backend", choices=("c", "casadi"), default="c",
+                   help="c: the generated C controller and the plant's C, built once (default); casadi: the "
+                        "reference, CasADi fold and map over threads")
+    w.add_argument("--out", metavar="FILE", help="write one JSON line per run (its inputs and results)")
     w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
     w.set_defaults(run=_sweep)
 

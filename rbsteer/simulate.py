@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from codegen.lowering import control_tau, lower, update
-from codegen.sampled import clip, sample_function
+from codegen.sampled import clip, delayed_sample_function, sample_function
 from design.checks.lyapunov import identity
 from design.errors import DesignError, RbsteerError
 from design.spec import Params
@@ -54,6 +54,7 @@ class Setup:
     tau_max: float | None = None  # every physical input clipped to |tau| <= tau_max (else the plant's bounds)
     noise: float = 0.0  # standard deviation of Gaussian noise on the measured x (sampled mode)
     seed: int = 0  # of that noise
+    delay: int = 0  # the controller measures x this many whole samples late (sampled mode)
     tol: float = 1e-3  # settled once |x| stays below tol to the end
 
     @property
@@ -187,9 +188,10 @@ def make_setup(design, x0=None, xi0=None, plant_params=None, gains=None, t_final
 
 
 def with_true_plant(setup: Setup, body=None, tau_max=None, noise: float = 0.0, seed: int = 0,
-                    tol: float = 1e-3) -> Setup:
+                    tol: float = 1e-3, delay: int = 0) -> Setup:
     """``setup`` with the world made less ideal: a true body apart from the controller's parameters,
-    the torque clipped per axis to ``tau_max``, Gaussian noise of std ``noise`` on the measured x."""
+    the torque clipped per axis to ``tau_max``, Gaussian noise of std ``noise`` (seeded by ``seed``) on
+    the measured x, the measurement ``delay`` whole samples old."""
     pl = setup.design.plant
     body = tuple(pl.check(body)) if body is not None else None
     if tau_max is not None and not (math.isfinite(tau_max) and tau_max > 0):
@@ -200,8 +202,12 @@ def with_true_plant(setup: Setup, body=None, tau_max=None, noise: float = 0.0, s
         raise RbsteerError("--noise needs --mode sampled (the controller measures x at each sample)")
     if not (math.isfinite(tol) and tol > 0):
         raise RbsteerError(f"--tol must be > 0, got {tol}")
+    if int(delay) != delay or delay < 0:
+        raise RbsteerError(f"--delay must be a whole number of samples >= 0, got {delay}")
+    if delay and setup.mode != "sampled":
+        raise RbsteerError("--delay needs --mode sampled (it counts samples)")
     return dataclasses.replace(setup, body=body, tau_max=None if tau_max is None else float(tau_max),
-                               noise=float(noise), seed=int(seed), tol=float(tol))
+                               noise=float(noise), seed=int(seed), tol=float(tol), delay=int(delay))
 
 
 def settle_time(t, norms, tol) -> float | None:
@@ -289,14 +295,22 @@ def _sampled(setup: Setup) -> Trajectory:
     nx = setup.design.plant.nx
     steps = int(round(setup.t_final / setup.dt))
     noisy = setup.noise > 0
-    acc = sample_function(low, setup.substeps, setup.bound, noisy).mapaccum("run", steps, [0, 1], [0, 1])
     n = steps
     args = [np.array(setup.x0, float), np.array(setup.xi0, float),
             np.tile(np.array(setup.pvec, float)[:, None], (1, n)),
             np.tile(np.array(setup.true_params, float)[:, None], (1, n)), np.full((1, n), setup.dt)]
-    if noisy:  # one fixed seed: the same run every time
-        args.append(np.random.default_rng(setup.seed).normal(0.0, setup.noise, size=(nx, n)))
-    X, XI, TAU = acc(*args)
+    noise = np.random.default_rng(setup.seed).normal(0.0, setup.noise, size=(nx, n)) if noisy else None
+    if setup.delay:
+        acc = delayed_sample_function(low, setup.substeps, setup.bound, setup.delay).mapaccum(
+            "run", steps, [0, 1, 2], [0, 1, 2])
+        buf = np.tile(np.array(setup.x0, float), setup.delay)  # before the first sample, x(0) was measured
+        args = args[:2] + [buf] + args[2:] + [noise if noisy else np.zeros((nx, n))]
+        X, XI, _, TAU = acc(*args)
+    else:
+        acc = sample_function(low, setup.substeps, setup.bound, noisy).mapaccum("run", steps, [0, 1], [0, 1])
+        if noisy:  # one seed: the same run every time
+            args.append(noise)
+        X, XI, TAU = acc(*args)
     xs = np.hstack([np.array(setup.x0, float)[:, None], X.full()]).T
     xis = np.hstack([np.array(setup.xi0, float)[:, None], XI.full()]).T if low.nxi else np.zeros((n + 1, 0))
     taus = TAU.full().T  # the torque applied over each sample (the final state's is the law's, in _finish)

@@ -1,0 +1,315 @@
+"""Monte Carlo campaigns: runs drawn from one seed (x(0), true body, noise, delay), run in C or CasADi.
+
+Each run is drawn reproducibly from ``--seed``: x(0) uniform in a ball (as
+`rbsteer.sweep.initial_states`), the true body (each plant parameter x (1 + U(-s, s)),
+redrawn until the plant's rules hold: the rigid body's triangle inequalities), and the
+seed of its measurement noise. The torque bound and the delay are the campaign's.
+A run is the scheme of `codegen.sampled.delayed_sample_function`; ``backend="c"`` runs
+it through the generated C (`harness.compiled`), ``backend="casadi"`` (the reference)
+folds it with CasADi and maps the runs over threads. The worst run comes with the
+``rbsteer simulate`` command that reproduces it alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from codegen.lowering import lower
+from codegen.sampled import delayed_sample_function
+from design.errors import RbsteerError
+
+from .simulate import make_setup, with_true_plant
+from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
+
+__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command", "BACKENDS",
+           "MAX_DELAY", "format_report"]
+
+BACKENDS = ("c", "casadi")
+#: The longest --delay, in samples (harness/campaign.c keeps the buffer on the stack).
+MAX_DELAY = 1000
+
+
+@dataclass(frozen=True)
+class Run:
+    index: int
+    x0: tuple
+    body: tuple  # the true plant's parameters
+    seed: int  # of this run's measurement noise
+
+
+@dataclass
+class Outcome:
+    x_final: list
+    norm_final: float
+    settle_time: float | None  # from then to the end |x| < tol; None: not settled by the end
+    v_nonincreasing: bool
+    peak_tau: float
+    bad_rc: int  # steps whose return code was not RBSTEER_OK (the C path; 0 for CasADi's)
+
+
+@dataclass
+class CampaignReport:
+    design: str
+    backend: str
+    samples: int
+    radius: float
+    seed: int
+    t_final: float
+    dt: float
+    tol: float
+    body_spread: float
+    noise: float
+    tau_max: float | None
+    delay: int
+    body: list | None
+    fraction_settled: float
+    settle_time: dict | None  # quantile -> s, over the runs that settle
+    final_norm: dict  # quantile -> |x(T)|
+    fraction_v_nonincreasing: float
+    peak_tau: float
+    bad_rc: int
+    worst: dict
+    seconds: float  # running the runs (not building the C or CasADi's Functions)
+    runs_per_second: float
+    extra: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        d = dict(self.__dict__)
+        d.pop("extra")
+        return d
+
+
+def draw_runs(setup, samples: int, radius: float, seed: int, body_spread: float = 0.0) -> list[Run]:
+    """The campaign's runs, the same for the same arguments (three streams of ``seed``)."""
+    pl = setup.design.plant
+    x0s = initial_states(samples, radius, seed, pl.nx)
+    base = np.array(setup.true_params, float)
+    rng_body = np.random.default_rng([seed, 1])
+    seeds = np.random.default_rng([seed, 2]).integers(0, 2**31 - 1, size=samples)
+    runs = []
+    for i in range(samples):
+        body = tuple(float(v) for v in base)
+        if body_spread > 0:
+            for _ in range(1000):
+                cand = tuple(float(v) for v in base * (1 + rng_body.uniform(-body_spread, body_spread, base.size)))
+                if pl.valid(cand):
+                    body = cand
+                    break
+            else:
+                raise RbsteerError(f"--body-spread {body_spread}: 1000 draws broke the plant's rules")
+        runs.append(Run(i, tuple(float(v) for v in x0s[i]), body, int(seeds[i])))
+    return runs
+
+
+def _noise(setup, run: Run, steps: int):
+    if setup.noise <= 0:
+        return None
+    return np.random.default_rng(run.seed).normal(0.0, setup.noise, size=(setup.design.plant.nx, steps))
+
+
+def _casadi_fold(setup, steps: int) -> ca.Function:
+    low = lower(setup.design)
+    d = setup.design
+    nx, nxi, K = d.plant.nx, low.nxi, setup.delay
+    samp = delayed_sample_function(low, setup.substeps, setup.bound, K)
+    x, xi, buf = ca.SX.sym("x", nx), ca.SX.sym("xi", nxi), ca.SX.sym("buf", K * nx)
+    V, inc, k, last, peak = (ca.SX.sym(n) for n in ("V", "inc", "k", "last", "peak"))
+    p, pp, dt, n = ca.SX.sym("p", low.np), ca.SX.sym("pp", len(d.plant.params)), ca.SX.sym("dt"), ca.SX.sym("n", nx)
+    x_next, xi_next, buf_next, tau = samp(x, xi, buf, p, pp, dt, n)
+    params = setup.params
+    e = d.errors([x_next[i] for i in range(nx)], [xi_next[i] for i in range(nxi)], params)
+    V_next = d.V(list(e), params)
+    z = ca.vertcat(x, xi, buf, V, inc, k, last, peak)
+    z_next = ca.vertcat(x_next, xi_next, buf_next, V_next, ca.fmax(inc, (V_next - V) / ca.fmax(1, V)), k + 1,
+                        ca.if_else(ca.norm_2(x_next) >= setup.tol, k + 1, last), ca.fmax(peak, ca.mmax(ca.fabs(tau))))
+    fold = ca.Function("one", [z, p, pp, dt, n], [z_next]).fold(steps)
+    # One run's inputs as columns (the noise one column a sample, or one zero column), so that `map`
+    # over runs gives each run its own body rather than spreading the bodies over the samples.
+    Z, P, PP, DT = (ca.MX.sym(name, s.shape[0]) for name, s in zip(("z", "p", "pp", "dt"), (z, p, pp, dt)))
+    N = ca.MX.sym("n", nx, steps if setup.noise > 0 else 1)
+    return ca.Function("run", [Z, P, PP, DT, N], [fold(Z, P, PP, DT, N)])
+
+
+def _run_casadi(setup, runs, steps, threads, progress):
+    d = setup.design
+    nx, nxi, K = d.plant.nx, len(d.xi_names), setup.delay
+    fold = _casadi_fold(setup, steps)
+    params = setup.params
+    xi0 = np.array(setup.xi0, float)
+
+    def z0(run):
+        V0 = float(d.V(list(d.errors(list(run.x0), list(setup.xi0), params)), params))
+        return np.concatenate([run.x0, xi0, np.tile(run.x0, K), [V0, -np.inf, 0.0,
+                               0.0 if np.linalg.norm(run.x0) >= setup.tol else -1.0, 0.0]])
+
+    chunk = max(threads, min(64, len(runs)))
+    out, mapped = [], {}
+    t0 = time.perf_counter()
+    for start in range(0, len(runs), chunk):
+        block = runs[start:start + chunk]
+        m = len(block)
+        if m not in mapped:
+            mapped[m] = fold.map(m, "thread", threads)
+        Z0 = np.array([z0(r) for r in block]).T
+        P = np.tile(np.array(setup.pvec, float)[:, None], (1, m))
+        PP = np.array([r.body for r in block], float).T
+        N = (np.hstack([_noise(setup, r, steps) for r in block]) if setup.noise > 0 else np.zeros((nx, m)))
+        Z = mapped[m](Z0, P, PP, np.full((1, m), setup.dt), N).full().T
+        for z in Z:
+            out.append((z[:nx], z[nx + nxi + K * nx + 1], z[nx + nxi + K * nx + 3], z[nx + nxi + K * nx + 4], 0))
+        _progress(progress, start + m, len(runs), t0)
+    return out, time.perf_counter() - t0
+
+
+def _run_c(setup, runs, steps, threads, progress, work=None):
+    from harness.compiled import build_runner
+
+    nx, nxi = setup.design.plant.nx, len(setup.design.xi_names)
+    with tempfile.TemporaryDirectory() as tmp:
+        runner = build_runner(setup, Path(work or tmp))
+        t0 = time.perf_counter()
+
+        def one(run):
+            o = runner.run(run.x0, run.body, _noise(setup, run, steps))
+            return o[:nx], o[nx + nxi], o[nx + nxi + 1], o[nx + nxi + 2], int(o[nx + nxi + 3])
+
+        out = []
+        with ThreadPoolExecutor(threads) as pool:
+            for i, r in enumerate(pool.map(one, runs)):
+                out.append(r)
+                if i % 50 == 0 or i + 1 == len(runs):
+                    _progress(progress, i + 1, len(runs), t0)
+        return out, time.perf_counter() - t0
+
+
+def _outcome(raw, setup, steps) -> Outcome:
+    xf, worst_inc, last, peak, bad = raw
+    norm = float(np.linalg.norm(xf))
+    if not math.isfinite(norm):
+        norm = math.inf
+    settled = math.isfinite(norm) and last < steps and norm < setup.tol
+    return Outcome([float(v) for v in xf], norm, float((last + 1) * setup.dt) if settled else None,
+                   bool(worst_inc <= V_INCREASE_TOL), float(peak), int(bad))
+
+
+def reproduce_command(setup, design_arg: str, run: Run) -> str:
+    """The `rbsteer simulate` command that runs ``run`` alone (its x(0), body, noise seed; the campaign's rest)."""
+    def vec(v):
+        return ",".join(repr(float(a)) for a in v)
+
+    cmd = ["rbsteer", "simulate", "--design", design_arg, "--mode", "sampled", "--t-final", repr(setup.t_final),
+           "--dt", repr(setup.dt), "--tol", repr(setup.tol), "--x0", vec(run.x0), "--body", vec(run.body)]
+    if setup.tau_max is not None:
+        cmd += ["--tau-max", repr(setup.tau_max)]
+    if setup.noise > 0:
+        cmd += ["--noise", repr(setup.noise), "--seed", str(run.seed)]
+    if setup.delay:
+        cmd += ["--delay", str(setup.delay)]
+    return shlex.join(cmd)
+
+
+def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_final: float | None = None,
+                 dt: float = 1e-3, tol: float = 1e-3, tau_max: float | None = None, body=None,
+                 body_spread: float = 0.0, noise: float = 0.0, delay: int = 0, backend: str = "c",
+                 threads: int | None = None, progress: bool = False, out=None, design_arg: str | None = None,
+                 keep_outcomes: bool = False) -> CampaignReport:
+    """Run ``samples`` closed loops and summarise them; ``out`` (a path) gets one JSON line a run."""
+    if samples < 1:
+        raise RbsteerError(f"--samples must be >= 1, got {samples}")
+    if not (math.isfinite(radius) and radius > 0):
+        raise RbsteerError(f"--radius must be > 0, got {radius}")
+    if not (math.isfinite(body_spread) and 0 <= body_spread < 1):
+        raise RbsteerError(f"--body-spread must be in [0, 1), got {body_spread}")
+    if not 0 <= delay <= MAX_DELAY:
+        raise RbsteerError(f"--delay must be in 0..{MAX_DELAY} samples, got {delay}")
+    if backend not in BACKENDS:
+        raise RbsteerError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    setup = with_true_plant(make_setup(design, t_final=t_final, mode="sampled", dt=dt), body=body,
+                            tau_max=tau_max, noise=noise, tol=tol, delay=delay)
+    steps = int(round(setup.t_final / dt))
+    runs = draw_runs(setup, samples, radius, seed, body_spread)
+    threads = threads or os.cpu_count() or 1
+    raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
+    if progress and sys.stderr.isatty():
+        sys.stderr.write("\n")
+    outcomes = [_outcome(r, setup, steps) for r in raw]
+    if out is not None:
+        _write_runs(out, setup, runs, outcomes)
+    return _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread,
+                    seconds, keep_outcomes)
+
+
+def _write_runs(path, setup, runs, outcomes):
+    with open(path, "w", encoding="utf-8") as fh:
+        for r, o in zip(runs, outcomes):
+            row = {"run": r.index, "x0": list(r.x0), "body": list(r.body), "seed": r.seed, "noise": setup.noise,
+                   "tau_max": setup.tau_max, "delay": setup.delay, **o.__dict__}
+            fh.write(json.dumps(row, allow_nan=False, default=str) + "\n" if math.isfinite(o.norm_final)
+                     else json.dumps({**row, "norm_final": None, "x_final": None}) + "\n")
+
+
+def _summary(setup, design_arg, backend, runs, outcomes, radius, seed, body_spread, seconds, keep):
+    def quantiles(v):
+        return {str(q): float(np.quantile(v, q)) for q in QUANTILES}
+
+    norms = np.array([o.norm_final for o in outcomes])
+    settles = np.array([o.settle_time for o in outcomes if o.settle_time is not None])
+    w = int(np.argmax(norms))
+    worst = {"run": w, "x0": list(runs[w].x0), "body": list(runs[w].body), "seed": runs[w].seed,
+             "x_final": outcomes[w].x_final, "norm_final": outcomes[w].norm_final,
+             "command": reproduce_command(setup, design_arg, runs[w])}
+    rep = CampaignReport(
+        setup.design.name, backend, len(runs), radius, seed, setup.t_final, setup.dt, setup.tol, body_spread,
+        setup.noise, setup.tau_max, setup.delay, None if setup.body is None else list(setup.body),
+        float(np.mean([o.settle_time is not None for o in outcomes])),
+        quantiles(settles) if settles.size else None,
+        quantiles(np.where(np.isfinite(norms), norms, np.finfo(float).max)),
+        float(np.mean([o.v_nonincreasing for o in outcomes])), float(max(o.peak_tau for o in outcomes)),
+        int(sum(o.bad_rc for o in outcomes)), worst, seconds, len(runs) / seconds if seconds > 0 else math.inf)
+    if keep:
+        rep.extra["runs"], rep.extra["outcomes"] = runs, outcomes
+    return rep
+
+
+def _progress(enabled, done, total, t0):
+    elapsed = time.perf_counter() - t0
+    if not enabled or not sys.stderr.isatty() or elapsed < 1.0:
+        return
+    rate = done / elapsed
+    left = (total - done) / rate if rate > 0 else math.inf
+    width = 30
+    filled = int(width * done / total)
+    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {rate:.0f} runs/s, "
+                     f"{left:.0f} s left")
+    sys.stderr.flush()
+
+
+def format_report(rep: CampaignReport) -> str:
+    """The report as text, for a terminal."""
+    bound = rep.tau_max if rep.tau_max is not None else "the plant's"
+    lines = [f"{rep.design}: {rep.samples} runs ({rep.backend}), x(0) uniform in |x| <= {rep.radius} (seed "
+             f"{rep.seed}), {rep.t_final:g} s at dt = {rep.dt:g} s, {rep.runs_per_second:.1f} runs/s",
+             f"  body spread {rep.body_spread:g}" + (f" about {rep.body}" if rep.body else "")
+             + f", noise {rep.noise:g}, torque bound {bound}, delay {rep.delay} samples",
+             f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm),
+             f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values())]
+    if rep.settle_time:
+        lines.append(f"  {'settled at':<13}" + "  ".join(f"{v:9.4g}" for v in rep.settle_time.values()) + "  s")
+    lines += [f"  settled (|x| < {rep.tol:g} to the end): {100 * rep.fraction_settled:.1f}%",
+              f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%",
+              f"  peak torque: {rep.peak_tau:.4g}; non-OK return codes: {rep.bad_rc}",
+              f"  worst: run {rep.worst['run']} ends at |x| = {rep.worst['norm_final']:.4g}; alone:",
+              f"    {rep.worst['command']}"]
+    return "\n".join(lines)

@@ -1,0 +1,77 @@
+"""Monte Carlo campaigns: the draws, the compiled runs against CasADi's, the worst run's command."""
+
+from __future__ import annotations
+
+import json
+import shlex
+
+import numpy as np
+import pytest
+
+from design.library import builtin
+from harness.run import CLOSED_LOOP_TOL
+from rbsteer import cli
+from rbsteer.campaign import MAX_DELAY, draw_runs, run_campaign
+from rbsteer.cli import main
+from rbsteer.simulate import make_setup, read_csv
+
+pytestmark = pytest.mark.c
+
+WORLD = dict(body_spread=0.1, noise=1e-3, tau_max=50.0, delay=1)
+
+
+def test_the_draws_are_reproducible_and_keep_the_triangle_inequalities():
+    d = builtin("smooth-steering")
+    setup = make_setup(d, mode="sampled")
+    a, b = draw_runs(setup, 200, 0.5, 4, 0.1), draw_runs(setup, 200, 0.5, 4, 0.1)
+    assert a == b and a != draw_runs(setup, 200, 0.5, 5, 0.1)
+    base = np.array(setup.plant_params)
+    for r in a:
+        ratio = np.array(r.body) / base
+        assert np.all(np.abs(ratio - 1) <= 0.1) and d.plant.valid(r.body)
+    assert len({r.seed for r in a}) == 200
+
+
+@pytest.mark.parametrize("name", ["smooth-steering", "paper-adaptive"])
+def test_the_compiled_runs_follow_casadis(name):
+    """The same 20 runs both ways, the state compared at 0.5, 1 and 2 s within the harness's tolerance."""
+    d = builtin(name)
+    tol = CLOSED_LOOP_TOL["double"]
+    for t_final in (0.5, 1.0, 2.0):
+        kw = dict(samples=20, seed=11, t_final=t_final, keep_outcomes=True, **WORLD)
+        c, ref = run_campaign(d, backend="c", **kw), run_campaign(d, backend="casadi", **kw)
+        for oc, oref in zip(c.extra["outcomes"], ref.extra["outcomes"]):
+            err = np.abs(np.array(oc.x_final) - oref.x_final) / np.maximum(1, np.abs(oref.x_final))
+            assert np.max(err) <= tol
+            assert oc.v_nonincreasing == oref.v_nonincreasing and oc.bad_rc == 0
+            assert oc.peak_tau == pytest.approx(oref.peak_tau, rel=tol)
+        assert c.fraction_settled == ref.fraction_settled
+
+
+def test_the_worst_runs_command_reproduces_it_alone(tmp_path):
+    d = builtin("smooth-steering")
+    rep = run_campaign(d, samples=6, seed=2, t_final=1.0, tol=0.2, **WORLD)
+    argv = shlex.split(rep.worst["command"])
+    assert argv[:2] == ["rbsteer", "simulate"]
+    csv = tmp_path / "worst.csv"
+    assert main(argv[1:] + ["--csv", str(csv)]) == 0
+    headers, data = read_csv(csv)
+    x = data[-1, 1:1 + d.plant.nx]
+    assert np.max(np.abs(x - rep.worst["x_final"])) <= CLOSED_LOOP_TOL["double"]
+    assert np.linalg.norm(x) == pytest.approx(rep.final_norm["1.0"], rel=1e-9)
+
+
+def test_sweep_writes_one_json_line_a_run_and_a_summary(tmp_path, capsys):
+    out = tmp_path / "runs.jsonl"
+    assert main(["sweep", "--design", "paper-known", "--samples", "5", "--t-final", "0.5", "--body-spread", "0.1",
+                 "--noise", "1e-3", "--tau-max", "50", "--delay", "2", "--out", str(out), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    rows = [json.loads(line) for line in out.read_text().splitlines()]
+    assert len(rows) == 5 and [r["run"] for r in rows] == list(range(5))
+    assert {"x0", "body", "seed", "delay", "x_final", "settle_time", "v_nonincreasing", "peak_tau"} <= set(rows[0])
+    assert rep["bad_rc"] == 0 and rep["delay"] == 2 and rep["peak_tau"] <= 50.0
+    assert "--delay 2" in rep["worst"]["command"] and "--seed" in rep["worst"]["command"]
+
+
+def test_the_delay_bound_is_one_number():
+    assert cli.MAX_DELAY == MAX_DELAY

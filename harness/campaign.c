@@ -2,15 +2,15 @@
  *
  * Built once per campaign as a shared library with
  *   -DRBS=<prefix> -DRBS_UP=<PREFIX> -DRBS_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters>
- * and linked with the design's generated C (double), rbsteer_plant_rk4.c (the plant's RK4 step,
- * CasADi's C of codegen.sampled.plant_rk4) and rbsteer_campaign_v.c (V at the true state).
+ * and linked with the design's generated C (double), rbsteer_campaign_plant.c (the plant over one sample,
+ * CasADi's C of codegen.sampled.plant_rk4 with its sub-steps) and rbsteer_campaign_v.c (V at the true state).
  * Each sample is the scheme of codegen.sampled.delayed_sample_function: the controller's step on
  * the measurement (x from `delay` samples ago, plus noise), the torque clipped, the plant by RK4
- * with `substeps` sub-steps, the torque held.
+ * over the sample, the torque held.
  */
 #include RBS_HEADER
 #include "rbsteer_campaign_v.h"
-#include "rbsteer_plant_rk4.h"
+#include "rbsteer_campaign_plant.h"
 
 #include <math.h>
 #include <string.h>
@@ -35,7 +35,7 @@ enum { OUT_WORST_INC, OUT_LAST, OUT_PEAK, OUT_BAD_RC, OUT_EXTRA };
 int rbsteer_campaign_outputs(void);
 int rbsteer_campaign_max_delay(void);
 int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], const double pv[NP],
-                         const double pp[NPP_STORAGE], double dt, long steps, long substeps,
+                         const double pp[NPP_STORAGE], double dt, long steps,
                          const double bound[NU], long delay, const double *noise, double tol, double *out);
 
 int rbsteer_campaign_outputs(void) { return NX + NXI + OUT_EXTRA; }
@@ -44,17 +44,17 @@ int rbsteer_campaign_max_delay(void) { return RBSTEER_MAX_DELAY; }
 
 static void plant_step(double x[NX], const double tau[NU], const double pp[NPP_STORAGE], double h)
 {
-    const double *arg[rbsteer_plant_rk4_SZ_ARG + 1];
-    double *res[rbsteer_plant_rk4_SZ_RES + 1];
-    int iw[rbsteer_plant_rk4_SZ_IW + 1];
-    double w[rbsteer_plant_rk4_SZ_W + 1];
+    const double *arg[rbsteer_campaign_plant_SZ_ARG + 1];
+    double *res[rbsteer_campaign_plant_SZ_RES + 1];
+    int iw[rbsteer_campaign_plant_SZ_IW + 1];
+    double w[rbsteer_campaign_plant_SZ_W + 1];
     double next[NX];
     arg[0] = x;
     arg[1] = tau;
     arg[2] = pp;
     arg[3] = &h;
     res[0] = next;
-    rbsteer_plant_rk4(arg, res, iw, w, 0);
+    rbsteer_campaign_plant(arg, res, iw, w, 0);
     memcpy(x, next, sizeof next);
 }
 
@@ -86,7 +86,7 @@ static double norm(const double x[NX])
  * out: x(T), xi(T), the largest (V_next - V) / max(1, V), the last sample with |x| >= tol (-1: none),
  * the largest |tau| applied, the number of steps that did not return RBSTEER_OK (their torque is 0). */
 int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], const double pv[NP],
-                         const double pp[NPP_STORAGE], double dt, long steps, long substeps,
+                         const double pp[NPP_STORAGE], double dt, long steps,
                          const double bound[NU], long delay, const double *noise, double tol, double *out)
 {
     double x[NX], ring[RBSTEER_MAX_DELAY * NX + 1], xi[NXI_STORAGE], seen[NX], taud[NU];
@@ -94,9 +94,9 @@ int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], con
     rbsteer_real xr[NX], tau[NU];
     FN(_state) st;
     FN(_params) p;
-    long k, s, head = 0;
+    long k, head = 0;
     int i;
-    if (delay < 0 || delay > RBSTEER_MAX_DELAY || substeps < 1 || steps < 0) {
+    if (delay < 0 || delay > RBSTEER_MAX_DELAY || steps < 0) {
         return -1;
     }
     if (FN(_params_set)(&p, pv) != RBSTEER_OK || FN(_init)(&st) != RBSTEER_OK) {
@@ -135,9 +135,7 @@ int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], con
             taud[i] = fmin(fmax(tau[i], -bound[i]), bound[i]);
             peak = fmax(peak, fabs(taud[i]));
         }
-        for (s = 0; s < substeps; ++s) {
-            plant_step(x, taud, pp, dt / (double)substeps);
-        }
+        plant_step(x, taud, pp, dt);
         for (i = 0; i < NXI; ++i) {
             xi[i] = st.xi[i];
         }

@@ -23,9 +23,8 @@ import numpy as np
 from codegen.casadi_c import clean
 from codegen.generate import generate
 from codegen.lowering import lower
-from codegen.toolchain import STD_FLAGS, WARN_FLAGS
-
 from codegen.sampled import plant_rk4
+from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 
 from .build import HarnessBuildError, find_compiler
 

@@ -75,3 +75,16 @@ def test_sweep_writes_one_json_line_a_run_and_a_summary(tmp_path, capsys):
 
 def test_the_delay_bound_is_one_number():
     assert cli.MAX_DELAY == MAX_DELAY
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "--design", "paper-known", "--delay", "1"], "--delay needs --mode sampled"),
+    (["simulate", "--design", "paper-known", "--mode", "sampled", "--delay", "-1"], "--delay must be >= 0"),
+    (["sweep", "--design", "paper-known", "--delay", "1001"], "--delay must be <= 1000"),
+    (["sweep", "--design", "paper-known", "--body-spread", "1"], "--body-spread must be in [0, 1)"),
+    (["sweep", "--design", "paper-known", "--noise", "-1"], "--noise must be >= 0"),
+])
+def test_campaign_options_are_refused_in_one_line(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err

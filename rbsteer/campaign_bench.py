@@ -1,6 +1,6 @@
 """Campaign throughput: compiled runs (harness.compiled) beside the CasADi reference, same runs.
 
-    python -m harness.campaign_bench [--samples N] [--threads T] [--design NAME ...]
+    python -m rbsteer.campaign_bench [--samples N] [--threads T] [--design NAME ...]
 
 Runs of 20 s at 1 ms, under the issue's world (body spread 0.1, noise 1e-3, tau_max
 50 N m, delay 1) and without it; prints runs per second in all and per thread, for
@@ -13,7 +13,8 @@ import argparse
 import os
 
 from design.library import builtin
-from rbsteer.campaign import run_campaign
+
+from .campaign import run_campaign
 
 __all__ = ["bench", "main", "WORLD"]
 

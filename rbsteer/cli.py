@@ -300,9 +300,9 @@ def _reality_args(p):
                                                       "--inertia (default: the same)")
 
 
-def _delay_arg(p):
+def _delay_arg(p, note: str = ""):
     _int_arg(p, "--delay", 0, MAX_DELAY, default=0, metavar="K",
-             help="the controller measures x K whole samples late (--mode sampled; default 0)")
+             help=f"the controller measures x K whole samples late ({note}default 0)")
 
 
 def _method_arg(p):
@@ -385,7 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
                    help="Gaussian noise of std SIGMA on the measured x, seeded by --seed (--mode sampled; default 0)")
     _int_arg(s, "--seed", 0, default=0, metavar="S", help="seed of the --noise (default 0)")
-    _delay_arg(s)
+    _delay_arg(s, "--mode sampled; ")
     _positive_arg(s, "--tol", default=1e-3, metavar="TOL",
                   help="report the time from which |x| < TOL to the end (default 1e-3)")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
@@ -411,7 +411,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ball radius, in the plant's state units (default 0.5)")
     _int_arg(w, "--seed", 0, default=0, metavar="S", help="random seed (default 0)")
     _positive_arg(w, "--tol", default=1e-3, metavar="TOL",
-                  help="a run has converged when |x(T)| < TOL, in the state units (default 1e-3)")
+                  help="a run has settled when |x| < TOL from some sample to the end, in the state units "
+                       "(default 1e-3)")
     _reality_args(w)
     w.add_argument("--body-spread", type=float, default=0.0, metavar="S",
                    help="each run's true body: each plant parameter x (1 + U(-S, S)), redrawn until the plant's "

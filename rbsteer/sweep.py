@@ -1,4 +1,11 @@
-"""`rbsteer sweep`: Monte Carlo closed-loop runs from random initial states in a ball.
+"""Monte Carlo closed-loop runs from random initial states in a ball, all in CasADi (x(0) varies only).
+
+`rbsteer sweep` now runs `rbsteer.campaign` (body, noise, delay, the generated C); this
+module keeps the x(0)-only sweep, `initial_states` and the report's constants, which the
+campaign shares. The controller's and the body's parameters go to ``map(fold)`` as one
+column a run, which is safe only because every run has the same ones: with bodies that
+differ per run those columns did not reach their runs (the C and CasADi paths parted at
+1e-3), so the campaign wraps its fold in a Function of one run's columns before mapping.
 
 Each run is the sampled closed loop of `codegen.sampled` (the controller through
 the `step` Function exported to C, the plant by RK4 between samples), folded

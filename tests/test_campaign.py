@@ -48,9 +48,10 @@ def test_the_compiled_runs_follow_casadis(name):
         assert c.fraction_settled == ref.fraction_settled
 
 
-def test_the_worst_runs_command_reproduces_it_alone(tmp_path):
+@pytest.mark.parametrize("delay", [0, 1])  # simulate's two sampled paths: without and with a delay
+def test_the_worst_runs_command_reproduces_it_alone(tmp_path, delay):
     d = builtin("smooth-steering")
-    rep = run_campaign(d, samples=6, seed=2, t_final=1.0, tol=0.2, **WORLD)
+    rep = run_campaign(d, samples=6, seed=2, t_final=1.0, tol=0.2, **{**WORLD, "delay": delay})
     argv = shlex.split(rep.worst["command"])
     assert argv[:2] == ["rbsteer", "simulate"]
     csv = tmp_path / "worst.csv"

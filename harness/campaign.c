@@ -42,21 +42,8 @@ int rbsteer_campaign_outputs(void) { return NX + NXI + OUT_EXTRA; }
 
 int rbsteer_campaign_max_delay(void) { return RBSTEER_MAX_DELAY; }
 
-static void plant_step(double x[NX], const double tau[NU], const double pp[NPP_STORAGE], double h)
-{
-    const double *arg[rbsteer_campaign_plant_SZ_ARG + 1];
-    double *res[rbsteer_campaign_plant_SZ_RES + 1];
-    int iw[rbsteer_campaign_plant_SZ_IW + 1];
-    double w[rbsteer_campaign_plant_SZ_W + 1];
-    double next[NX];
-    arg[0] = x;
-    arg[1] = tau;
-    arg[2] = pp;
-    arg[3] = &h;
-    res[0] = next;
-    rbsteer_campaign_plant(arg, res, iw, w, 0);
-    memcpy(x, next, sizeof next);
-}
+#define PLANT_FN rbsteer_campaign_plant
+#include "plant_step.h"
 
 static double lyapunov(const double x[NX], const double xi[NXI_STORAGE])
 {

@@ -325,23 +325,7 @@ static int vectors(const char *path, int with_dump)
     return 0;
 }
 
-/* The plant, one RK4 step of h with the input held, in double: CasADi's C of
- * codegen.sampled.plant_rk4, the same operations as the Python reference. */
-static void plant_step(double x[NX], const double tau[NU], const double pp[NPP_STORAGE], double h)
-{
-    const double *arg[rbsteer_plant_rk4_SZ_ARG + 1];
-    double *res[rbsteer_plant_rk4_SZ_RES + 1];
-    int iw[rbsteer_plant_rk4_SZ_IW + 1];
-    double w[rbsteer_plant_rk4_SZ_W + 1];
-    double next[NX];
-    arg[0] = x;
-    arg[1] = tau;
-    arg[2] = pp;
-    arg[3] = &h;
-    res[0] = next;
-    rbsteer_plant_rk4(arg, res, iw, w, 0);
-    memcpy(x, next, sizeof next);
-}
+#include "plant_step.h"
 
 static int closed_loop(const char *path)
 {

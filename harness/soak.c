@@ -41,21 +41,7 @@ static double gauss(void) /* Box-Muller */
     return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
 }
 
-static void plant_step(double x[NX], const double tau[NU], const double pp[NPP], double h)
-{
-    const double *arg[rbsteer_plant_rk4_SZ_ARG + 1];
-    double *res[rbsteer_plant_rk4_SZ_RES + 1];
-    int iw[rbsteer_plant_rk4_SZ_IW + 1];
-    double w[rbsteer_plant_rk4_SZ_W + 1];
-    double next[NX];
-    arg[0] = x;
-    arg[1] = tau;
-    arg[2] = pp;
-    arg[3] = &h;
-    res[0] = next;
-    rbsteer_plant_rk4(arg, res, iw, w, 0);
-    memcpy(x, next, sizeof next);
-}
+#include "plant_step.h"
 
 int main(int argc, char **argv)
 {

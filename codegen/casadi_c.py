@@ -162,6 +162,35 @@ def _referenced(text: str) -> set:
     return set(_IDENT.findall(re.sub(r"/\*.*?\*/", "", text, flags=re.S)))
 
 
+#: CasADi's runtime constants (its QP solvers use them), defined for rbsteer's scalar type.
+RUNTIME_CONSTANTS = {
+    "casadi_inf": "#define casadi_inf ((rbsteer_real)INFINITY)",
+    "casadi_nan": "#define casadi_nan ((rbsteer_real)NAN)",
+    "casadi_real_min": "#include <float.h>\n#define casadi_real_min ((sizeof(rbsteer_real) < sizeof(double)) ? "
+                       "(rbsteer_real)FLT_MIN : (rbsteer_real)DBL_MIN)",
+    "CASADI_CAST": "#define CASADI_CAST(x, y) ((x) (y))",
+}
+
+
+def _runtime_types(items, real: str) -> list:
+    """The struct and typedef definitions of CasADi's runtime (its QP solvers' data), in order.
+
+    A ``typedef enum {...} name;`` arrives as two items (the brace closes before the name).
+    """
+    out, k = [], 0
+    while k < len(items):
+        it = items[k]
+        text = it.text.lstrip()
+        if it.kind == "other" and text.startswith("typedef") and k + 1 < len(items):
+            out.append(_spell_types(text + " " + items[k + 1].text.strip(), real) + "\n")
+            k += 2
+            continue
+        if it.kind == "other" and text.startswith("struct") and text.rstrip().endswith("};"):
+            out.append(_spell_types(text, real) + "\n")
+        k += 1
+    return out
+
+
 def clean_source(source: str, entries, own_header: str, real: str) -> str:
     """CasADi's .c reduced to ``entries`` (the entry-point names) and what they use; see the module doc."""
     items = top_level_items(source)
@@ -181,6 +210,7 @@ def clean_source(source: str, entries, own_header: str, real: str) -> str:
                 and '"rbsteer_common.h"' not in it.text]
     out = [banner, f'#include "{own_header}"', ""]
     out += includes + [""]
+    types = _runtime_types(items, real)
     body = []
     for k, it in enumerate(items):
         if it.kind not in ("func", "data") or it.name not in keep:
@@ -195,7 +225,12 @@ def clean_source(source: str, entries, own_header: str, real: str) -> str:
         body.append(comment + text + "\n")
     if any("RBSTEER_MATH(" in b for b in body):
         out.append(MATH_MACROS)
-    return "\n".join(out + body)
+    used = _referenced("\n".join(body))
+    constants = [text for name, text in RUNTIME_CONSTANTS.items() if name in used]
+    if constants:
+        out += ["/* CasADi's runtime constants in the working precision (its own definitions leave the",
+                " * smallest normal number unspecified for a user-named scalar type). */", *constants, ""]
+    return "\n".join(out + types + body)
 
 
 def clean_header(header: str, entries, guard: str, includes=(), symbol_macro: str | None = None,

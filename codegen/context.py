@@ -83,8 +83,9 @@ def design_ledger(design) -> list:
     claims = (paper_claims(design) if design.paper else []) + design_claims(design)
     (req,) = [c for c in claims if c.requirement]
     if req.verdict in (FAILS, UNDECIDED):
-        why = ("its claimed V-dot is not an identity of its closed loop" if req.verdict == FAILS else
-               "the checks cannot decide its claimed V-dot")
+        what = {"vdot": "its claimed V-dot", "torque-bound": "its torque bound"}.get(req.id, f"its claim {req.id}")
+        why = (f"{what} does not hold ({req.statement})" if req.verdict == FAILS else
+               f"the checks cannot decide {what}")
         raise DesignError(f"design {design.name!r} is not generated: {why} ({req.evidence}); run "
                           f"`rbsteer verify --design {design.source or design.name}`")
     return claims

@@ -16,10 +16,12 @@ from .atomic import TEMP_PREFIX, commit
 from .casadi_c import clean
 from .context import design_context, global_context
 from .increment import step_increment
-from .lowering import Lowered, lower
-from .render import MANIFEST, render
+from .lowering import Lowered, c_prefix, lower
+from .nmpc_context import nmpc_context
+from .render import MANIFEST, render, template_for
 
-__all__ = ["casadi_outputs", "generate", "check", "CheckResult", "MARKER", "written_by_rbsteer"]
+__all__ = ["casadi_outputs", "generate", "check", "CheckResult", "MARKER", "written_by_rbsteer", "lower_any",
+           "context_any"]
 
 #: CasADi code generator options: our scalar type, plain int indices, no DLL export noise.
 CASADI_OPTIONS = {"with_header": True, "casadi_real": "rbsteer_real", "casadi_int": "int", "with_export": False}
@@ -30,11 +32,30 @@ def casadi_outputs(low: Lowered) -> tuple[str, str]:
     return f"{low.prefix}_casadi.c", f"{low.prefix}_casadi.h"
 
 
+def _kind(low) -> str:
+    return getattr(low.design, "kind", "design")
+
+
+def lower_any(design, method: str = "rk4"):
+    """A closed-form design by `codegen.lowering.lower`, an NMPC design by `design.rti.lower_nmpc`."""
+    if getattr(design, "kind", "") == "nmpc":
+        from design.rti import lower_nmpc
+
+        return lower_nmpc(design, c_prefix(design))
+    return lower(design, method)
+
+
+def context_any(low) -> dict:
+    """The templates' values for one lowered design, of either kind."""
+    return nmpc_context(low) if _kind(low) == "nmpc" else design_context(low)
+
+
 def _emit_casadi(low: Lowered, out: Path) -> list[Path]:
     """CasADi's code generator for the design's Functions, then `codegen.casadi_c.clean` on its output."""
     c_name, h_name = casadi_outputs(low)
     cg = ca.CodeGenerator(c_name, CASADI_OPTIONS)
-    functions = (*low.functions, step_increment(low))  # the API's step commits the increment itself
+    # a closed-form design's API step commits the increment itself
+    functions = low.functions if _kind(low) == "nmpc" else (*low.functions, step_increment(low))
     for f in functions:
         cg.add(f)
     with tempfile.TemporaryDirectory() as tmp:
@@ -115,8 +136,8 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
     a file without rbsteer's marker (`MARKER`) unless ``force``.
     """
     out = _out_folder(out)
-    lowered = [lower(d, method) for d in designs]
-    contexts = [design_context(low) for low in lowered]  # decides the requirements first
+    lowered = [lower_any(d, method) for d in designs]
+    contexts = [context_any(low) for low in lowered]  # decides the requirements first
     prefixes = [low.prefix for low in lowered]
     if len(set(prefixes)) != len(prefixes):
         raise RbsteerError(f"two designs share a C prefix: {prefixes}")
@@ -132,7 +153,8 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
             _emit_casadi(low, stage)
             for template, pattern in MANIFEST:
                 if "{prefix}" in pattern:
-                    (stage / pattern.format(prefix=low.prefix)).write_text(render(template, ctx), encoding="utf-8")
+                    (stage / pattern.format(prefix=low.prefix)).write_text(
+                        render(template_for(_kind(low), template), ctx), encoding="utf-8")
         gctx = global_context(lowered)
         for template, name in MANIFEST:
             if "{prefix}" not in name:

@@ -7,7 +7,7 @@ from importlib import resources
 import jinja2
 
 __all__ = ["COMMON_HEADER", "BUILD_FILE", "CMAKE_FILE", "CMAKE_TOOLCHAIN", "DESIGN_HEADER", "DESIGN_SOURCE",
-           "MANIFEST", "environment", "render"]
+           "MANIFEST", "TEMPLATES_BY_KIND", "environment", "render", "template_for"]
 
 COMMON_HEADER = "rbsteer_common.h"
 BUILD_FILE = "Makefile"
@@ -25,6 +25,15 @@ MANIFEST = (
     ("CMakeLists.txt.j2", CMAKE_FILE),
     ("arm-none-eabi.cmake.j2", CMAKE_TOOLCHAIN),
 )
+
+
+#: A kind of design whose per-design files come from other templates: kind -> {template: its template}.
+TEMPLATES_BY_KIND = {"nmpc": {"design.h.j2": "nmpc.h.j2", "design.c.j2": "nmpc.c.j2"}}
+
+
+def template_for(kind: str, template: str) -> str:
+    """The template that renders ``template``'s output for a design of ``kind``."""
+    return TEMPLATES_BY_KIND.get(kind, {}).get(template, template)
 
 
 class _PackageLoader(jinja2.BaseLoader):

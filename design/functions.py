@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names"]
+__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names", "clip"]
 
 
 def _casadi():
@@ -98,6 +98,21 @@ exp = _dispatch("exp")
 sat = _dispatch("sat")
 abs_ = _dispatch("abs_")
 sign = _dispatch("sign")
+
+
+def clip(v, bound):
+    """v clamped to [-bound, bound] exactly (min and max round nothing), on SymPy, CasADi or floats.
+
+    Not one of `FUNCTIONS` (it takes two arguments, and a law's V-dot proof has no use for
+    it): the NMPC's output map, where |clip(v, b)| <= b holds by construction for b > 0.
+    """
+    kind = _backend(v) if _backend(v) != "float" else _backend(bound)
+    if kind == "sympy":
+        return sp.Min(sp.Max(v, -bound), bound)
+    if kind == "casadi":
+        ca = _casadi()
+        return ca.fmin(ca.fmax(v, -bound), bound)
+    return min(max(float(v), -float(bound)), float(bound))
 
 
 def sympy_names() -> dict:

@@ -287,7 +287,11 @@ def decide(cid: str, d, cl=None) -> Claim:
 
 
 def design_claims(d) -> list[Claim]:
-    """The design's own claims, in the order of ``d.claims``."""
+    """The design's own claims, in the order of ``d.claims`` (an NMPC design's from `design.nmpc_claims`)."""
+    if getattr(d, "kind", "") == "nmpc":
+        from .nmpc_claims import nmpc_claims
+
+        return nmpc_claims(d)
     try:
         cl = closed_loop(d)
     except Exception:

@@ -13,7 +13,8 @@ import time
 from pathlib import Path
 
 from .errors import DesignError, RbsteerError
-from .library import BUILTIN, builtin
+from .library import ALL, builtin
+from .nmpc import Nmpc
 from .spec import Design
 
 __all__ = ["DEFAULT_LOAD_TIMEOUT", "load_design", "load_designs", "one_line"]
@@ -168,7 +169,7 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
         ``timeout``, defines no design, defines a malformed one, or defines one named
         like a built-in design (up to '-' and '_', as in its C symbols).
     """
-    if name_or_file in BUILTIN:
+    if name_or_file in ALL:
         return builtin(name_or_file)
     if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
         raise DesignError(f"--load-timeout must be a number of seconds > 0, got {timeout}")
@@ -179,7 +180,7 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
         why = getattr(exc, "strerror", None) or one_line(str(exc))
         raise DesignError(f"design file {one_line(name_or_file, 120)}: {why}") from None
     if path.suffix != ".py" and not exists:
-        raise DesignError(f"unknown design {name_or_file!r}: not a built-in ({', '.join(BUILTIN)}) "
+        raise DesignError(f"unknown design {name_or_file!r}: not a built-in ({', '.join(ALL)}) "
                           "and not a design file")
     if not exists:
         raise DesignError(f"design file {name_or_file} does not exist")
@@ -188,10 +189,10 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
     value = _run(path, timeout, on_stuck)
     if value is _MISSING:
         raise DesignError(f"design file {path} defines no `design` (a Design, or a function returning one)")
-    if not isinstance(value, Design):
-        raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design")
+    if not isinstance(value, (Design, Nmpc)):
+        raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design or an Nmpc")
     clash = value.name.replace("_", "-")  # '-' and '_' give the same C symbols (rbs_paper_known)
-    if clash in BUILTIN:
+    if clash in ALL:
         raise DesignError(f"design file {path}: name {value.name!r} clashes with the built-in design "
                           f"{clash}; give the design another name")
     object.__setattr__(value, "source", name_or_file)  # how the user named it, for headers and hints
@@ -200,4 +201,4 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
 
 def load_designs(names, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> list[Design]:
     """Each of ``names`` loaded; every built-in design when ``names`` is empty."""
-    return [load_design(n, timeout, on_stuck) for n in (names or list(BUILTIN))]
+    return [load_design(n, timeout, on_stuck) for n in (names or list(ALL))]

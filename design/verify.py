@@ -24,6 +24,7 @@ def verify(designs) -> list[Claim]:
 def explanations() -> dict:
     """Plain-words explanation of every claim id: the paper's notes and the registry's entries."""
     from .ledger import CLAIMS
+    from .nmpc_claims import NMPC_REGISTRY
     from .paper.notes import EXPLANATIONS
 
-    return {**EXPLANATIONS, **{cid: c.explanation for cid, c in CLAIMS.items()}}
+    return {**EXPLANATIONS, **{cid: c.explanation for cid, c in {**CLAIMS, **NMPC_REGISTRY}.items()}}

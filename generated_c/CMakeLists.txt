@@ -123,6 +123,40 @@ install(TARGETS rbs_adaptive_steering EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 
+add_library(rbs_nmpc_detumble STATIC rbs_nmpc_detumble.c rbs_nmpc_detumble_casadi.c)
+add_library(rbsteer::rbs_nmpc_detumble ALIAS rbs_nmpc_detumble)
+set_target_properties(rbs_nmpc_detumble PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_nmpc_detumble.h;rbs_nmpc_detumble_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_nmpc_detumble PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_nmpc_detumble PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_nmpc_detumble PUBLIC ${RBSTEER_LIBM})
+endif()
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_nmpc_detumble PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_nmpc_detumble EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
+add_library(rbs_nmpc_detumble_m4f STATIC rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f_casadi.c)
+add_library(rbsteer::rbs_nmpc_detumble_m4f ALIAS rbs_nmpc_detumble_m4f)
+set_target_properties(rbs_nmpc_detumble_m4f PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_nmpc_detumble_m4f.h;rbs_nmpc_detumble_m4f_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_nmpc_detumble_m4f PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_nmpc_detumble_m4f PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_nmpc_detumble_m4f PUBLIC ${RBSTEER_LIBM})
+endif()
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_nmpc_detumble_m4f PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_nmpc_detumble_m4f EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
 install(EXPORT rbsteerTargets NAMESPACE rbsteer:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rbsteer)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/rbsteerConfig.cmake
   "include(\"\${CMAKE_CURRENT_LIST_DIR}/rbsteerTargets.cmake\")\n")

@@ -21,7 +21,7 @@ ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_
 # One folder per precision: switching REAL never reuses the other precision's objects.
 OUT = $(BUILD)/$(REAL)
 
-LIBS = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a
+LIBS = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a
 
 all: $(LIBS)
 
@@ -80,6 +80,24 @@ $(OUT)/rbs_adaptive_steering.o: rbs_adaptive_steering.c rbs_adaptive_steering.h 
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/rbs_adaptive_steering_casadi.o: rbs_adaptive_steering_casadi.c rbs_adaptive_steering_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_nmpc_detumble.a: $(OUT)/rbs_nmpc_detumble.o $(OUT)/rbs_nmpc_detumble_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_nmpc_detumble.o: rbs_nmpc_detumble.c rbs_nmpc_detumble.h rbs_nmpc_detumble_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_nmpc_detumble_casadi.o: rbs_nmpc_detumble_casadi.c rbs_nmpc_detumble_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_nmpc_detumble_m4f.a: $(OUT)/rbs_nmpc_detumble_m4f.o $(OUT)/rbs_nmpc_detumble_m4f_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_nmpc_detumble_m4f.o: rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f.h rbs_nmpc_detumble_m4f_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_nmpc_detumble_m4f_casadi.o: rbs_nmpc_detumble_m4f_casadi.c rbs_nmpc_detumble_m4f_casadi.h rbsteer_common.h | $(OUT)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 clean:

@@ -13,6 +13,8 @@ from rbsteer import __version__
 __all__ = ["main", "build_parser", "parse_args"]
 
 DEFAULT_OUT = "generated_c"
+#: --dt's default for the closed-form designs (an NMPC design runs at its own sample period)
+DEFAULT_DT = 1e-3
 #: rbsteer.campaign.MAX_DELAY, here so that building the parser imports no CasADi (a test ties them)
 MAX_DELAY = 1000
 #: bench.c keeps at most this many timing runs
@@ -40,11 +42,11 @@ def _verify(args) -> int:
 
 def _generate(args) -> int:
     from codegen.generate import check, generate
-    from design.library import BUILTIN
+    from design.library import ALL
 
     designs = _designs(args)
     if args.out is None:
-        user = [d.name for d in designs if d.name not in BUILTIN]
+        user = [d.name for d in designs if d.name not in ALL]
         if user:
             return _fail(f"design {user[0]} is from a file: pass --out DIR ({DEFAULT_OUT}/ holds the committed C "
                          "of the built-in designs only)")
@@ -71,10 +73,19 @@ def _harness(args) -> int:
 
     if args.target:
         return _harness_target(args)
+    from harness.nmpc import run_nmpc_harness
+
     failed = False
     for d in _designs(args):
         for real in args.real:
-            res = run_harness(d, real, args.method, sanitize=args.sanitize)
+            if getattr(d, "kind", "") == "nmpc":
+                if real not in d.precisions:
+                    print(f"== {d.name} ({real}) ==\nnot built: {d.name} is validated in "
+                          f"{', '.join(d.precisions)} only, and its C refuses a {real} build (see its header)")
+                    continue
+                res = run_nmpc_harness(d, real, sanitize=args.sanitize)
+            else:
+                res = run_harness(d, real, args.method, sanitize=args.sanitize)
             print(f"== {d.name} ({real}) ==")
             for m in res.modes:
                 print(m.output)
@@ -83,11 +94,15 @@ def _harness(args) -> int:
 
 
 def _harness_target(args) -> int:
+    from harness.nmpc_target import run_nmpc_target
     from harness.target import run_target_harness
 
     passed = failed = 0
     for d in _designs(args):
-        res = run_target_harness(d, args.target, method=args.method)
+        if getattr(d, "kind", "") == "nmpc":
+            res = run_nmpc_target(d, args.target)
+        else:
+            res = run_target_harness(d, args.target, method=args.method)
         print(f"== {d.name} ({res.real}) ==")
         for m in res.modes:
             print(m.output)
@@ -108,10 +123,36 @@ def _one_design(args):
     return load_design(args.design, args.load_timeout, on_stuck=_give_up)
 
 
+def _simulate_nmpc(args, d) -> int:
+    from rbsteer.nmpc_sim import simulate_nmpc
+    from rbsteer.simulate import parse_gains, parse_vector
+
+    if args.mode == "continuous" or args.xi0 or args.delay or args.plot or args.csv:
+        return _fail(f"design {d.name} is an NMPC controller: it runs sampled only, and --xi0, --delay, --plot "
+                     "and --csv are for the closed-form designs")
+    r = simulate_nmpc(d, x0=parse_vector(args.x0, d.plant.nx, "--x0"),
+                      plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"),
+                      gains=parse_gains(args.gains, d), t_final=args.t_final, dt=args.dt,
+                      body=parse_vector(args.body, len(d.plant.params), "--body"), tau_max=args.tau_max,
+                      noise=args.noise, seed=args.seed, tol=args.tol)
+    names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, r.run.x[-1]))
+    print(f"{d.name}, sampled every {r.dt:g} s, t = {r.run.t[-1]:g} s: {names}; peak |tau| = "
+          f"{float(abs(r.run.tau).max()):.6g}, {sum(r.run.taken)} QPs")
+    settled = "never (not by the end)" if r.settled_at is None else f"at t = {r.settled_at:g} s"
+    print(f"  |x| < {r.tol:g} from then to the end: {settled}")
+    return 0
+
+
 def _simulate(args) -> int:
     from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, with_true_plant, write_csv
 
     d = _one_design(args)
+    if getattr(d, "kind", "") == "nmpc":
+        return _simulate_nmpc(args, d)
+    if args.dt is None:
+        args.dt = DEFAULT_DT
+    if args.mode is None:
+        args.mode = "continuous"
     setup = make_setup(
         d, x0=parse_vector(args.x0, d.plant.nx, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
         plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"), gains=parse_gains(args.gains, d),
@@ -148,8 +189,10 @@ def _sweep(args) -> int:
     from rbsteer.simulate import parse_vector
 
     d = _one_design(args)
+    if getattr(d, "kind", "") == "nmpc":
+        return _fail(f"design {d.name} is an NMPC controller; campaigns run the closed-form designs")
     rep = run_campaign(d, samples=args.samples, radius=args.radius, seed=args.seed, t_final=args.t_final,
-                       dt=args.dt, tol=args.tol, tau_max=args.tau_max,
+                       dt=DEFAULT_DT if args.dt is None else args.dt, tol=args.tol, tau_max=args.tau_max,
                        body=parse_vector(args.body, len(d.plant.params), "--body"), body_spread=args.body_spread,
                        noise=args.noise, delay=args.delay, backend=args.backend, progress=not args.json,
                        out=args.out, design_arg=args.design)
@@ -188,12 +231,16 @@ def _robustness(args) -> int:
     from dataclasses import asdict
 
     from design.loader import load_designs
+    from rbsteer.nmpc_sim import robustness_nmpc
     from rbsteer.robustness import format_table, robustness
 
     rows = []
-    for d in load_designs(args.design or ["fast-steering", "smooth-steering"]):
+    for d in load_designs(args.design or ["nmpc-detumble", "fast-steering", "smooth-steering"]):
         for bound in args.tau_max or [50.0, 500.0]:
-            rows += robustness(d, bound, t_final=args.t_final, dt=args.dt, tol=args.tol)
+            if getattr(d, "kind", "") == "nmpc":
+                rows += robustness_nmpc(d, bound, t_final=args.t_final, tol=args.tol)
+            else:
+                rows += robustness(d, bound, t_final=args.t_final, dt=args.dt, tol=args.tol)
     print(json.dumps([asdict(r) for r in rows], indent=2) if args.json else format_table(rows, args.t_final))
     return 0
 
@@ -288,7 +335,8 @@ def _run_args(p, what: str):
     p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
     _load_timeout_arg(p)
     p.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help=f"sample period {what} [s] (default 1e-3)")
+    p.add_argument("--dt", type=float, default=None, metavar="DT",
+                   help=f"sample period {what} [s] (default {DEFAULT_DT:g}; an NMPC design: its own, 0.2 s)")
 
 
 def _reality_args(p):
@@ -345,15 +393,16 @@ def build_parser() -> argparse.ArgumentParser:
     h = sub.add_parser(
         "harness", help="build and run the C harness against Python",
         description="Generate each design's C afresh, compile it with the system C compiler (warnings are "
-                    "errors), and run mode 1 (vectors) and mode 2 (closed loop). Exit 1 on any failure.")
+                    "errors), and run mode 1 (vectors) and mode 2 (closed loop). Exit 1 on any failure. An NMPC "
+                    "design runs harness/nmpc_harness.c, in the precisions it is validated in.")
     _design_arg(h)
     _method_arg(h)
     h.add_argument("--real", action="append", choices=("double", "float"), default=None,
                    help="precision of the C build (repeatable; default double)")
     h.add_argument("--sanitize", action="store_true", help="build with -fsanitize=address,undefined")
     h.add_argument("--target", choices=("cortex-m4f", "cortex-m0"), default=None,
-                   help="cross-compile the float build and run it on QEMU (mps2-an386, microbit) with "
-                        "semihosting, against Python and the host float build")
+                   help="cross-compile the float build (an NMPC design: its double build) and run it on QEMU "
+                        "(mps2-an386, microbit) with semihosting, against Python and the host float build")
     h.set_defaults(run=_harness)
 
     b = sub.add_parser(
@@ -380,7 +429,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--inertia", metavar="P1,P2,...", help="the plant's parameters in order, for body and controller "
                                                         "(the rigid body: principal inertia [kg m^2])")
     s.add_argument("--gains", metavar="k=v,...", help="gain values by name")
-    s.add_argument("--mode", choices=("continuous", "sampled"), default="continuous")
+    s.add_argument("--mode", choices=("continuous", "sampled"), default=None,
+                   help="default continuous; an NMPC design runs sampled only")
     _reality_args(s)
     s.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
                    help="Gaussian noise of std SIGMA on the measured x, seeded by --seed (--mode sampled; default 0)")
@@ -447,12 +497,16 @@ def build_parser() -> argparse.ArgumentParser:
         "robustness", help="time to settle at the torque limit with a wrong body and measurement noise",
         description="For each design and torque bound, sampled closed loops from the design's x0 with the "
                     "torque clipped: the exact body, 10%% heavier, the eight per-axis +-10%% errors, noise "
-                    "sigma 1e-3 rad/s; the time from which |x| < --tol to the end. Prints a Markdown table.")
+                    "sigma 1e-3 rad/s; the time from which |x| < --tol to the end. An NMPC design gets the "
+                    "bound as its own gain tau_max too. Default designs: nmpc-detumble, fast-steering, "
+                    "smooth-steering. Prints a Markdown table.")
     _design_arg(r)
     r.add_argument("--tau-max", type=float, action="append", metavar="T",
                    help="torque bound [N m] (repeatable; default 50 and 500)")
     r.add_argument("--t-final", type=float, default=100.0, metavar="T", help="run length [s] (default 100)")
-    r.add_argument("--dt", type=float, default=1e-3, metavar="DT", help="sample period [s] (default 1e-3)")
+    r.add_argument("--dt", type=float, default=1e-3, metavar="DT",
+                   help="sample period [s] of the closed-form designs (default 1e-3; an NMPC design runs at its "
+                        "own, 0.2 s)")
     r.add_argument("--tol", type=float, default=1e-3, metavar="TOL", help="settling threshold (default 1e-3)")
     r.add_argument("--json", action="store_true", help="print every case as JSON")
     r.set_defaults(run=_robustness)

@@ -9,10 +9,11 @@ from pathlib import Path
 from codegen.generate import generate
 from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.claim import FAILS
-from design.library import BUILTIN, builtin
+from design.library import ALL, builtin
 from design.paper.printed import STATEMENTS
 from design.verify import verify
 from harness.build import find_compiler
+from harness.nmpc import run_nmpc_harness
 from harness.run import run_harness
 
 __all__ = ["build"]
@@ -37,7 +38,7 @@ def _compile_folder(out: Path, cc: str) -> tuple[bool, str]:
 def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",)) -> int:
     """Every stage for every built-in design; prints the summary and returns the exit status."""
     out = Path(out)
-    designs = [builtin(n) for n in BUILTIN]
+    designs = [builtin(n) for n in ALL]
     ok = True
     print("rbsteer build")
     claims = verify(designs)
@@ -56,7 +57,13 @@ def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",
     print(f"  compile:  {out}/Makefile: {note}")
     for d in designs:
         for real in reals:
-            res = run_harness(d, real, method)
+            if getattr(d, "kind", "") == "nmpc":
+                if real not in d.precisions:
+                    print(f"  harness:  {d.name} ({real}): not built (validated in {', '.join(d.precisions)} only)")
+                    continue
+                res = run_nmpc_harness(d, real)
+            else:
+                res = run_harness(d, real, method)
             ok &= res.ok
             modes = ", ".join(f"{m.mode} {m.passed} passed {m.failed} failed" for m in res.modes)
             print(f"  harness:  {d.name} ({real}): {modes}")

@@ -1,10 +1,18 @@
 """The built-in designs, by name."""
 
-from . import adaptive_steering, fast_steering, paper_adaptive, paper_adaptive_robust, paper_known, smooth_steering
+from . import (
+    adaptive_steering,
+    fast_steering,
+    nmpc_detumble,
+    paper_adaptive,
+    paper_adaptive_robust,
+    paper_known,
+    smooth_steering,
+)
 
-__all__ = ["BUILTIN", "builtin"]
+__all__ = ["ALL", "BUILTIN", "NMPC", "builtin"]
 
-#: name -> factory ``make(plant=None)``
+#: The closed-form laws (`design.spec.Design`), name -> factory ``make(plant=None)``
 BUILTIN = {
     "paper-known": paper_known.make,
     "paper-adaptive": paper_adaptive.make,
@@ -15,6 +23,15 @@ BUILTIN = {
 }
 
 
+#: The NMPC designs (`design.nmpc.Nmpc`): an optimisation per sample instead of a closed-form law.
+NMPC = {
+    "nmpc-detumble": nmpc_detumble.make,
+    "nmpc-detumble-m4f": nmpc_detumble.make_m4f,
+}
+#: Every built-in design: the closed-form laws (`BUILTIN`), then the NMPC designs.
+ALL = {**BUILTIN, **NMPC}
+
+
 def builtin(name: str, plant=None):
-    """Build the built-in design ``name`` (see `BUILTIN`)."""
-    return BUILTIN[name](plant)
+    """Build the built-in design ``name`` (see `ALL`)."""
+    return ALL[name](plant)

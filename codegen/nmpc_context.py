@@ -1,0 +1,123 @@
+"""Every value the NMPC templates (nmpc.h.j2, nmpc.c.j2) print, computed here: templates only lay them out."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .context import (
+    _SUM_HELPERS,
+    RBSTEER_VERSION,
+    _claim_lines,
+    _function_entry,
+    _indent,
+    _param_entries,
+    _wrap,
+    comment_safe,
+    design_ledger,
+    rule_c,
+    spec_hash,
+)
+
+__all__ = ["nmpc_context", "NMPC_API_FUNCTIONS"]
+
+#: The public functions of an NMPC controller, in header order.
+NMPC_API_FUNCTIONS = ("init", "params_default", "params_set", "step")
+
+
+def _stack_doc(low) -> str:
+    worst = max(low.functions, key=lambda f: f.sz_w())
+    nw = low.nw
+    own = nw * nw + 11 * nw + low.np + low.design.plant.nu + 1
+    return (f"Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the largest, "
+            f"{worst.name()}'s, {worst.sz_w()} reals and {worst.sz_iw()} ints, plus the step's own {own} reals "
+            "(measured figures in docs/performance.md).")
+
+
+def _precision_doc(d) -> str:
+    if tuple(d.precisions) != ("double",):
+        return f"Precision: validated in {', '.join(d.precisions)}."
+    return ("Precision: double only. The QP's Hessian J_r'J_r + mu I has a condition number near 1e8 (measured "
+            "4.6e7 to 8.8e7 along the run from x0), so float's 6e-8 leaves no correct digit in the solve: a float "
+            "build takes other QP steps and does not steer the body to rest (docs/performance.md), so it does not "
+            "compile.")
+
+
+def nmpc_context(low) -> dict:
+    d = low.design
+    pl = d.plant
+    prefix = low.prefix
+    claims = design_ledger(d)
+    params = _param_entries(d)
+    index = {q["name"]: q["index"] for q in params}
+    rules = [{"c": rule_c(r, index), "text": comment_safe(r.text() + (f" ({r.label})" if r.label else ""))}
+             for r in d.rules]
+    in_units = sorted({i.unit for i in pl.inputs})
+    lay = d.layout
+    plant = [f"Plant {pl.name}: {pl.description}.",
+             f"State x = ({', '.join(pl.state_names)}), {pl.state_quantity}: "
+             f"{', '.join(f'{s.name} [{s.unit}]' for s in pl.states)}.",
+             f"Inputs: {', '.join(f'{i.name} [{i.unit}]' for i in pl.inputs)}, computed directly (the plan is in "
+             f"physical inputs) and clipped to |tau_i| <= tau_max."]
+    if pl.notes:
+        plant.append(pl.notes)
+    algorithm = [
+        f"Algorithm: minimum-time NMPC over N = {lay.N} intervals (the first of dt, then N - 1 of Tr/(N - 1)), "
+        f"single shooting with the plant's RK4; each sample {d.iterations} Gauss-Newton QP(s) ({d.cold_iterations} "
+        "on a cold state) solved by CasADi's qrqp with at most {d.qp_max_iter} iterations, warm-started "
+        "from the previous plan shifted by dt; the QP's answer is projected onto its bounds. The parameters j1, "
+        "j2, j3 are the controller's model of the body.",
+        d.notes,
+    ]
+    return {
+        "design": d.name,
+        "description": comment_safe(d.description),
+        "target": comment_safe(d.target),
+        "prefix": prefix,
+        "PREFIX": prefix.upper(),
+        "guard": f"{prefix.upper()}_H",
+        "casadi_version": ca.__version__,
+        "rbsteer_version": RBSTEER_VERSION,
+        "spec_hash": spec_hash(low),
+        "verify_hint": f"rbsteer verify --design {d.source or d.name}",
+        "claim_lines": _claim_lines(claims),
+        "plant_lines": _wrap(plant),
+        "algorithm_lines": _wrap([a for a in algorithm if a]),
+        "rules": rules,
+        "exact_sum_ops": [{"name": name, "sym": op} for op, name in _SUM_HELPERS.items()
+                          if any(r["c"].startswith(f"{name}(") for r in rules)],
+        "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
+                             "break one, with RBSTEER_ERR_PARAM): every value finite; "
+                             + "; ".join(r["text"] for r in rules) + "."]),
+        "nx": pl.nx, "nu": pl.nu, "np": low.np, "nw": lay.nw, "horizon": lay.N,
+        "cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter,
+        "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),
+        "tau_doc": comment_safe(f"{pl.input_quantity} {', '.join(pl.input_names)} [{', '.join(in_units)}]"),
+        "stack_lines": _wrap([_stack_doc(low)]),
+        "params": params,
+        "param_fields": " ".join(f"X({q['name']})" for q in params),
+        "default_params": ", ".join(f"{n} = {v:g}" for n, v in zip(pl.param_names, pl.numeric_values)),
+        "functions": [
+            _function_entry("guess", low.guess, "const rbsteer_real *x, const rbsteer_real *p, "
+                            "const rbsteer_real *dt, rbsteer_real *w_out", ["x", "p", "dt"], ["w_out"]),
+            _function_entry("qp_data", low.qp_data, "const rbsteer_real *plan, const rbsteer_real *x, "
+                            "const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *h, rbsteer_real *g, "
+                            "rbsteer_real *lbx, rbsteer_real *ubx", ["plan", "x", "p", "dt"], ["h", "g", "lbx", "ubx"]),
+            _function_entry("qp", low.qp, "const rbsteer_real *h, const rbsteer_real *g, const rbsteer_real *lbx, "
+                            "const rbsteer_real *ubx, const rbsteer_real *lam_x, rbsteer_real *dw, "
+                            "rbsteer_real *lam_out",
+                            ["h", "g", "NULL", "NULL", "NULL", "lbx", "ubx", "NULL", "lam_x", "NULL"],
+                            ["dw", "NULL", "NULL", "lam_out"]),
+            _function_entry("update", low.update, "const rbsteer_real *plan, const rbsteer_real *dw, "
+                            "const rbsteer_real *lbx, const rbsteer_real *ubx, rbsteer_real *w_out, "
+                            "rbsteer_real *viol", ["plan", "dw", "lbx", "ubx"], ["w_out", "viol"]),
+            _function_entry("shift", low.shift, "const rbsteer_real *plan, const rbsteer_real *lam_x, "
+                            "const rbsteer_real *dt, rbsteer_real *w_out, rbsteer_real *lam_out",
+                            ["plan", "lam_x", "dt"], ["w_out", "lam_out"]),
+            _function_entry("output", low.output, "const rbsteer_real *plan, const rbsteer_real *p, "
+                            "rbsteer_real *tau", ["plan", "p"], ["tau"]),
+        ],
+        "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
+        "step_indent": _indent(prefix, "step"),
+        "double_only": tuple(d.precisions) == ("double",),
+        "precision_lines": _wrap([_precision_doc(d)]),
+    }

@@ -1,0 +1,45 @@
+"""`nmpc-detumble`: minimum-time NMPC by real-time iteration, generated to C with the same contract.
+
+rbsteer's own, not in the paper. The controller re-plans the minimum-time steering of
+`rbsteer mintime` at every sample (design.nmpc) with one Gauss-Newton QP (codegen.nmpc,
+CasADi's qrqp), warm-started from the previous plan shifted by one sample. Two
+configurations, both for double precision (the float build is not recommended: see
+harness/nmpc.py): ``nmpc-detumble`` (N = 20 intervals, for a host or an application
+processor) and ``nmpc-detumble-m4f`` (N = 12, sized for a Cortex-M4F: code, state and
+stack within 256 KB of flash and 64 KB of RAM; figures in docs/performance.md).
+"""
+
+from __future__ import annotations
+
+from ..nmpc import Nmpc
+from ..rigid_body import rigid_body
+from ..spec import Gain
+
+__all__ = ["make", "make_m4f", "GAINS"]
+
+GAINS = (
+    Gain("tau_max", 50.0, doc="torque bound, a hard constraint of every QP and a clip of the output", unit="N m"),
+    Gain("rho", 1e6, doc="weight of the terminal error |x_N|^2/2 against the time", unit="s^3/rad^2"),
+    Gain("mu", 1e-4, doc="damping added to the QP's Hessian (Levenberg-Marquardt)", unit="1"),
+    Gain("eps", 1e-6, doc="weight of the input regularisation |tau/tau_max|^2/2", unit="s"),
+    Gain("t_guess", 20.0, doc="the cold start's guess of the time the steering needs", unit="s"),
+)
+
+_NOTES = ("Minimum-time objective with a terminal least-squares term and a free remaining time: no "
+          "terminal equality constraint, so the QP stays regular near the origin.")
+
+
+def make(plant=None) -> Nmpc:
+    return Nmpc(
+        name="nmpc-detumble",
+        description="Minimum-time NMPC by real-time iteration (qrqp), steering x to rest under |tau| <= tau_max",
+        horizon=20, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
+        plant=plant if plant is not None else rigid_body(), notes=_NOTES)
+
+
+def make_m4f(plant=None) -> Nmpc:
+    return Nmpc(
+        name="nmpc-detumble-m4f",
+        description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
+        horizon=12, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
+        plant=plant if plant is not None else rigid_body(), target="cortex-m4f", notes=_NOTES)

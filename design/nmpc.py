@@ -1,0 +1,265 @@
+"""An NMPC design as a value: a minimum-time optimal control problem on the plant, solved in real time.
+
+Each sample the controller solves, approximately, the free-final-time problem
+
+    minimise  Tr + (rho/2) |x_N|^2 + (eps/2) sum_k |tau_k / tau_max|^2
+    subject   x_0 = x (measured),  x_{k+1} = RK4(x_k, tau_k, h_k),  |tau_k,i| <= tau_max,  0 <= Tr <= t_cap,
+
+with h_0 = dt (the sample the first input is held for) and h_k = Tr / (N - 1)
+for the N - 1 later intervals: Tr is the time the plan needs after this sample.
+The plant's own dynamics and input map give x' (tau is the physical input).
+
+Why this shape. A quadratic tracking cost is myopic here: over any horizon it is
+cheaper to cancel the actuated rates x1, x2 and leave x3, which only their
+product moves, so the body never comes to rest. Minimum time is the objective
+the job has. A hard terminal constraint x_N = 0 makes the linearised problem
+degenerate near the origin (the linearisation cannot move x3 when x1 = x2 = 0);
+the terminal least-squares term instead trades time against the end error, so
+the plan ends at |x_N| of the order of 1 / (rho |x'|) and Tr shrinks to 0 there
+without a degenerate constraint.
+
+Written as plain arithmetic over what is passed in, like the plant and the
+laws: `codegen.nmpc` builds the real-time iteration (one Gauss-Newton QP per
+sample, CasADi's ``qrqp``) from these functions. The decision vector is
+w = (tau_0, ..., tau_{N-1}, Tr); the states follow from it by the shooting map
+(single shooting), so the QP has bounds only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from . import functions as _fn
+from .errors import DesignError
+from .plant import Plant
+from .rigid_body import rigid_body
+from .rules import positive
+from .spec import Gain
+
+__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout"]
+
+#: The claims an NMPC design makes (design.nmpc_claims decides them).
+NMPC_CLAIMS = ("torque-bound", "closed-loop-time")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each block of the decision vector w = (tau_0, ..., tau_{N-1}, Tr) lives."""
+
+    nx: int
+    nu: int
+    N: int
+
+    @property
+    def nw(self) -> int:
+        return self.nu * self.N + 1
+
+    @property
+    def tr(self) -> int:
+        """Index of Tr in w."""
+        return self.nw - 1
+
+    def split(self, w):
+        """(U, Tr): the inputs of each interval and the remaining time."""
+        U = [[w[self.nu * k + i] for i in range(self.nu)] for k in range(self.N)]
+        return U, w[self.tr]
+
+
+@dataclass(frozen=True)
+class Nmpc:
+    """A real-time-iteration NMPC of minimum time, with its sizes, gains and iteration caps.
+
+    Parameters
+    ----------
+    name, description : identifier and one line.
+    horizon : N, the shooting intervals (the first of length dt, the rest of Tr / (N - 1)).
+    gains : run-time parameters after the plant's: ``tau_max`` (the input bound, a hard constraint
+        of the QP and a clip of the output), ``rho`` (terminal weight), ``mu`` (damping of the QP step),
+        ``eps`` (input regularisation) and ``t_guess`` (the cold start's guess of the time needed).
+    cold_iterations : Gauss-Newton QPs on the first sample (from the cold guess).
+    iterations : QPs on every later sample (1: the real-time iteration).
+    qp_max_iter : the cap on qrqp's active-set iterations per QP.
+    qp_tol : qrqp's primal and dual tolerances (``constr_viol_tol``, ``dual_inf_tol``): its default 1e-8
+        for a double-precision target, about 1e-5 for single precision (float cannot meet 1e-8).
+    precisions : the C builds the design is validated for; the generated C refuses to compile in
+        another (the float build of nmpc-detumble takes other QP steps and does not settle).
+    t_cap : upper bound on Tr in seconds (keeps the QP bounded).
+    sample : the sample period the design is tuned for (dt of the harness and benchmarks), s.
+    target : the hardware the sizes are chosen for, said in the header.
+    """
+
+    name: str
+    description: str
+    horizon: int = 40
+    gains: tuple = ()
+    cold_iterations: int = 30
+    iterations: int = 1
+    qp_max_iter: int = 100
+    qp_tol: float = 1e-8
+    precisions: tuple = ("double",)
+    t_cap: float = 1000.0
+    sample: float = 0.2
+    plant: Plant = field(default_factory=rigid_body)
+    x0: tuple | None = None
+    t_final: float = 30.0
+    claims: tuple = NMPC_CLAIMS
+    target: str = "host"
+    notes: str = ""
+    source: str = field(default="", compare=False)
+
+    #: What the CLI, the ledger and the code generator ask of every design.
+    paper = None
+    xi_names = ()
+    kind = "nmpc"
+
+    def __post_init__(self):
+        _validate(self)
+
+    @property
+    def layout(self) -> Layout:
+        return Layout(self.plant.nx, self.plant.nu, self.horizon)
+
+    @property
+    def gain_names(self) -> tuple:
+        return tuple(g.name for g in self.gains)
+
+    @property
+    def default_gains(self) -> dict:
+        return {g.name: g.default for g in self.gains}
+
+    @property
+    def param_names(self) -> tuple:
+        return self.plant.param_names + self.gain_names
+
+    @property
+    def vector_names(self) -> tuple:
+        return self.plant.param_names + self.gain_names
+
+    @property
+    def vector_defaults(self) -> tuple:
+        return tuple(self.plant.numeric_values) + tuple(g.default for g in self.gains)
+
+    @property
+    def vector_units(self) -> dict:
+        return dict(self.plant.param_units, **{g.name: g.unit for g in self.gains})
+
+    @property
+    def rules(self) -> tuple:
+        return tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)
+
+    def vector_valid(self, values) -> bool:
+        values = [float(v) for v in values]
+        if len(values) != len(self.vector_names) or not all(math.isfinite(v) for v in values):
+            return False
+        mapping = dict(zip(self.vector_names, values))
+        return all(r.holds(mapping) for r in self.rules)
+
+    def with_plant(self, plant: Plant) -> Nmpc:
+        return dataclasses.replace(self, plant=plant)
+
+    # -- the optimal control problem, as plain arithmetic on w, x, p, dt ----------------------------
+
+    def _split_p(self, p):
+        pl = self.plant
+        base = dict(zip(pl.param_names, p[:len(pl.params)]))
+        gains = dict(zip(self.gain_names, p[len(pl.params):]))
+        return base, gains
+
+    def ode(self, x, tau, p):
+        """x' of the plant for the physical input tau, the parameter vector p (plant's, then gains)."""
+        base, _ = self._split_p(p)
+        u = self.plant.normalised(list(tau), base)
+        return list(self.plant.dynamics(list(x), u, self.plant.evaluate(base)))
+
+    def rk4(self, x, tau, h, p):
+        """One RK4 step of h with tau held: the shooting map."""
+        k1 = self.ode(x, tau, p)
+        k2 = self.ode([a + h / 2 * b for a, b in zip(x, k1)], tau, p)
+        k3 = self.ode([a + h / 2 * b for a, b in zip(x, k2)], tau, p)
+        k4 = self.ode([a + h * b for a, b in zip(x, k3)], tau, p)
+        return [a + h / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+
+    def intervals(self, Tr, dt) -> list:
+        """The N interval lengths: dt, then N - 1 of Tr / (N - 1)."""
+        return [dt] + [Tr / (self.horizon - 1)] * (self.horizon - 1)
+
+    def rollout(self, w, x, p, dt, step=None) -> list:
+        """The node states x_0 = x, ..., x_N of the plan w, by the shooting map (single shooting).
+
+        ``step(x, tau, h, p)`` is the shooting map, `rk4` by default; code generation passes
+        `rk4` wrapped in one CasADi Function, so the C calls it N times instead of inlining N copies.
+        """
+        step = step or self.rk4
+        U, Tr = self.layout.split(w)
+        X = [list(x)]
+        for k, h in enumerate(self.intervals(Tr, dt)):
+            X.append(step(X[k], U[k], h, p))
+        return X
+
+    def residuals(self, w, x, p, dt, step=None) -> list:
+        """r(w) with objective Tr + |r|^2 / 2: sqrt(rho) x_N, then sqrt(eps) tau_k / tau_max."""
+        _, g = self._split_p(p)
+        U, _ = self.layout.split(w)
+        x_end = self.rollout(w, x, p, dt, step)[-1]
+        return ([_fn.sqrt(g["rho"]) * v for v in x_end]
+                + [_fn.sqrt(g["eps"]) * v / g["tau_max"] for u in U for v in u])
+
+    def objective(self, w, x, p, dt, step=None):
+        """Tr + (rho/2)|x_N|^2 + (eps/2) sum |tau_k/tau_max|^2."""
+        _, Tr = self.layout.split(w)
+        return Tr + sum(r * r for r in self.residuals(w, x, p, dt, step)) / 2
+
+    def bounds(self, p) -> tuple:
+        """(lower, upper) bounds on w: |tau| <= tau_max, 0 <= Tr <= t_cap."""
+        _, g = self._split_p(p)
+        lay, T = self.layout, g["tau_max"]
+        return [-T] * (lay.nu * lay.N) + [0.0], [T] * (lay.nu * lay.N) + [self.t_cap]
+
+    def output(self, tau0, p) -> list:
+        """The torque applied: tau_0 clipped to [-tau_max, tau_max] (the bound holds by construction)."""
+        _, g = self._split_p(p)
+        T = g["tau_max"]
+        return [_fn.clip(v, T) for v in tau0]
+
+    def cold_guess(self, x, p, dt) -> list:
+        """The first sample's starting plan: full input against the actuated states, reversing as a
+        cosine over t_guess (as `rbsteer mintime` starts)."""
+        _, g = self._split_p(p)
+        lay = self.layout
+        T = g["tau_max"]
+        U = [-T * _fn.sign(x[i]) * math.cos(math.pi * k / lay.N) for k in range(lay.N) for i in range(lay.nu)]
+        return U + [g["t_guess"]]
+
+
+def _validate(d: Nmpc) -> None:
+    where = f"design {d.name!r}"
+    if not isinstance(d.name, str) or not d.name or any(c.isspace() for c in d.name):
+        raise DesignError(f"design name {d.name!r} must be a non-empty string without spaces")
+    if not isinstance(d.plant, Plant):
+        raise DesignError(f"{where}: plant must be a Plant, got {type(d.plant).__name__}")
+    if d.x0 is None:
+        object.__setattr__(d, "x0", tuple(d.plant.x0) if d.plant.x0 is not None else (0.0,) * d.plant.nx)
+    for what, n, least in (("horizon", d.horizon, 2), ("cold_iterations", d.cold_iterations, 1),
+                           ("iterations", d.iterations, 1), ("qp_max_iter", d.qp_max_iter, 1)):
+        if not isinstance(n, int) or isinstance(n, bool) or n < least:
+            raise DesignError(f"{where}: {what} must be an integer >= {least}, got {n!r}")
+    need = {"tau_max", "rho", "mu", "eps", "t_guess"}
+    have = {g.name for g in d.gains}
+    if have != need or len(d.gains) != len(need):
+        raise DesignError(f"{where}: an NMPC design has the gains {sorted(need)}, got {sorted(have)}")
+    for g in d.gains:
+        if not (isinstance(g, Gain) and g.positive and g.default > 0):
+            raise DesignError(f"{where}: gain {g!r} must be a positive Gain with a default > 0")
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
+               for v in (d.t_cap, d.sample, d.t_final, d.qp_tol)):
+        raise DesignError(f"{where}: t_cap, sample, t_final and qp_tol must be finite and > 0")
+    bad = [c for c in d.claims if c not in NMPC_CLAIMS]
+    if bad or "torque-bound" not in d.claims:
+        raise DesignError(f"{where}: an NMPC design claims from {list(NMPC_CLAIMS)}, with 'torque-bound' "
+                          f"(the requirement); got {list(d.claims)}")
+    if not d.precisions or any(r not in ("double", "float") for r in d.precisions):
+        raise DesignError(f"{where}: precisions must name 'double' and/or 'float', got {d.precisions!r}")
+    if len(d.x0) != d.plant.nx:
+        raise DesignError(f"{where}: x0 must have {d.plant.nx} components, got {len(d.x0)}")

@@ -1,0 +1,258 @@
+"""The real-time iteration of an NMPC design as CasADi Functions: its QP by qrqp, the shift, the reference.
+
+One sample of the controller (the same in the generated C and in `NmpcReference`):
+
+1. start: on the first sample the cold guess (`design.nmpc.Nmpc.cold_guess`) from the
+   measured x, with zero multipliers; later, the previous plan shifted by one sample;
+2. ``cold_iterations`` (first sample) or ``iterations`` (later) Gauss-Newton QPs:
+   linearise the residuals r(w) of `design.nmpc.Nmpc.residuals` at w (states by
+   single shooting, so J_r holds the shooting sensitivities) and solve the box QP
+
+       min  1/2 dw' (J_r' J_r + mu I) dw + (J_r' r + e_Tr)' dw   s.t.  lbw <= w + dw <= ubw
+
+   with CasADi's active-set solver ``qrqp`` (at most ``qp_max_iter`` iterations,
+   warm-started with the previous bound multipliers; Gauss-Newton: the residuals'
+   curvature is dropped, mu is the damping), and w + dw projected onto the bounds.
+   The projection matters: from a cold start qrqp can stop ("Converged") at a point
+   outside its own box (by 238 N m on the first QP of nmpc-detumble-m4f; CasADi
+   issue 3141 lists qrqp's failure cases). The QP's bound violation before the
+   projection is an output (``viol``) that the benchmarks report. A step whose
+   QP qrqp does not finish (max_iter, no search direction) or whose outputs are not
+   all finite is refused (w stays, and the iteration stops);
+3. the torque: tau_0 of w clipped to the bound;
+4. the next start: w and the multipliers shifted by dt (`shift`) onto the plan's
+   new time grid.
+
+Every buffer is sized at generation: the Functions have fixed sparsity, and the
+C calls them with work arrays from CasADi's size macros.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["LoweredNmpc", "lower_nmpc", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop"]
+
+#: qrqp quiet, returning its last iterate instead of raising (its return code decides).
+QP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
+
+
+def _vec(items):
+    return ca.vertcat(*items)
+
+
+@dataclass(frozen=True)
+class LoweredNmpc:
+    """The CasADi Functions of one NMPC design and the sizes the C API needs."""
+
+    design: object
+    prefix: str
+    guess: ca.Function  # (x, p, dt) -> w
+    qp_data: ca.Function  # (w, x, p, dt) -> (h, g, lbx, ubx)
+    qp: ca.Function  # qrqp: (h, g, a, lba, uba, lbx, ubx, x0, lam_x0, lam_a0) -> (x, cost, lam_a, lam_x)
+    update: ca.Function  # (w, dw, lbx, ubx) -> (w_next, viol)
+    shift: ca.Function  # (w, lam_x, dt) -> (w, lam_x) on the next sample's grid
+    output: ca.Function  # (w, p) -> tau
+    method: str = "rk4"
+
+    @property
+    def functions(self) -> tuple:
+        return (self.guess, self.qp_data, self.qp, self.update, self.shift, self.output)
+
+    def iterate(self, w, lam_x, x, p, dt):
+        """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when qrqp does not finish (as the C)."""
+        h, g, lbx, ubx = self.qp_data(w, x, p, dt)
+        sol = self.qp(h=h, g=g, lbx=lbx, ubx=ubx, lam_x0=lam_x)
+        if not self.qp.stats()["success"]:
+            return None
+        w_next, viol = self.update(w, sol["x"], lbx, ubx)
+        return (np.asarray(w_next.full()).ravel(), np.asarray(sol["lam_x"].full()).ravel(), float(viol))
+
+    @property
+    def nw(self) -> int:
+        return self.design.layout.nw
+
+    @property
+    def np(self) -> int:
+        return len(self.design.vector_names)
+
+
+def _shooting(d, prefix) -> ca.Function:
+    """The shooting map RK4(x, tau, h, p) as one Function, so the C calls it instead of inlining N copies."""
+    nx, nu, npar = d.plant.nx, d.plant.nu, len(d.vector_names)
+    x, tau, h, p = ca.SX.sym("x", nx), ca.SX.sym("tau", nu), ca.SX.sym("h"), ca.SX.sym("p", npar)
+    out = d.rk4([x[i] for i in range(nx)], [tau[i] for i in range(nu)], h, [p[i] for i in range(npar)])
+    return ca.Function(f"{prefix}_casadi_shooting", [x, tau, h, p], [_vec(out)], {"cse": True})
+
+
+def _qp_parts(d, prefix):
+    """(qp_data, qp, update): the Gauss-Newton QP's data, qrqp, and the projected step.
+
+    qp_data: (w, x, p, dt) -> (H, g, lbx, ubx) with H = J_r' J_r + mu I (dense), g = J_r' r + e_Tr,
+    and the bounds on the step dw; qp: CasADi's conic qrqp (h, g, ..., lbx, ubx, ..., lam_x0) ->
+    (x, cost, lam_a, lam_x); update: (w, dw, lbx, ubx) -> (w + dw projected onto the bounds, viol),
+    viol the largest bound violation of dw before the projection. Three Functions, called in
+    sequence by the C and by `NmpcReference`, so that qrqp's return code (its stats in Python)
+    decides the same in both.
+    """
+    lay = d.layout
+    nx, npar, nw = d.plant.nx, len(d.vector_names), lay.nw
+    F = _shooting(d, prefix)
+
+    def step(x, tau, h, p):
+        out = F(_vec(x), _vec(tau), h, _vec(p))
+        return [out[i] for i in range(nx)]
+
+    W, X, P, DT = ca.MX.sym("w", nw), ca.MX.sym("x", nx), ca.MX.sym("p", npar), ca.MX.sym("dt")
+    ws, xs, ps = ca.vertsplit(W), ca.vertsplit(X), ca.vertsplit(P)
+    r = _vec(d.residuals(ws, xs, ps, DT, step))
+    Jr = ca.jacobian(r, W)
+    mu = ps[len(d.plant.params) + d.gain_names.index("mu")]
+    H = ca.densify(ca.mtimes(Jr.T, Jr) + mu * ca.MX.eye(nw))
+    grad = ca.mtimes(Jr.T, r) + ca.DM([0] * lay.tr + [1])  # + the objective's linear term Tr
+    lower, upper = d.bounds(ps)
+    data = ca.Function(f"{prefix}_casadi_qp_data", [W, X, P, DT], [H, grad, _vec(lower) - W, _vec(upper) - W],
+                       ["w", "x", "p", "dt"], ["h", "g", "lbx", "ubx"])
+    qp = ca.conic(f"{prefix}_casadi_qp", "qrqp", {"h": ca.Sparsity.dense(nw, nw), "a": ca.Sparsity(0, nw)},
+                  dict(QP_OPTIONS, max_iter=d.qp_max_iter, constr_viol_tol=d.qp_tol, dual_inf_tol=d.qp_tol))
+    w, dw, lbx, ubx = (ca.SX.sym(n, nw) for n in ("w", "dw", "lbx", "ubx"))
+    viol = ca.mmax(ca.vertcat(lbx - dw, dw - ubx))
+    update = ca.Function(f"{prefix}_casadi_update", [w, dw, lbx, ubx],
+                         [ca.fmin(ca.fmax(w + dw, w + lbx), w + ubx), viol],
+                         ["w", "dw", "lbx", "ubx"], ["w_next", "viol"])
+    return data, qp, update
+
+
+def _shift(d, prefix):
+    """The plan moved on by dt, each new interval's input taken from the old interval holding its midpoint.
+
+    Old interval starts: 0, dt, dt + h, dt + 2h, ... (h = Tr / (N - 1)); the new plan
+    starts dt later and needs Tr - dt after its first sample. The bound multipliers
+    move with their inputs, so the QP starts from the active set it ended with.
+    """
+    lay = d.layout
+    N, nu = lay.N, lay.nu
+    w, lx, dt = ca.SX.sym("w", lay.nw), ca.SX.sym("lam_x", lay.nw), ca.SX.sym("dt")
+    tr = w[lay.tr]
+    h_old = tr / (N - 1)
+    tr_new = ca.fmax(tr - dt, 0)
+    h_new = tr_new / (N - 1)
+
+    def interval(vec, t):
+        """vec's input of the old interval holding old time t (> dt: every new midpoint is later)."""
+        at = ca.floor(ca.fmin(1 + (t - dt) / ca.fmax(h_old, 1e-12), N - 0.5))
+        return [sum((at == j) * vec[nu * j + c] for j in range(N)) for c in range(nu)]
+
+    mids = [1.5 * dt] + [2 * dt + (k - 0.5) * h_new for k in range(1, N)]
+    Un = [v for t in mids for v in interval(w, t)]
+    LXn = [v for t in mids for v in interval(lx, t)] + [lx[lay.tr]]
+    return ca.Function(f"{prefix}_casadi_shift", [w, lx, dt], [_vec(Un + [tr_new]), _vec(LXn)],
+                       ["w", "lam_x", "dt"], ["w_next", "lam_x_next"], {"cse": True})
+
+
+def lower_nmpc(d, prefix: str | None = None) -> LoweredNmpc:
+    """Build the CasADi Functions of NMPC design ``d``, named ``<prefix>_casadi_{guess,qp_data,qp,update,shift,output}``
+    (``prefix`` default: ``rbs_`` and the name, as the C's)."""
+    prefix = prefix or "rbs_" + d.name.replace("-", "_")
+    lay = d.layout
+    nx, npar = d.plant.nx, len(d.vector_names)
+    x, p, dt, w = ca.SX.sym("x", nx), ca.SX.sym("p", npar), ca.SX.sym("dt"), ca.SX.sym("w", lay.nw)
+    xs, ps = [x[i] for i in range(nx)], [p[i] for i in range(npar)]
+    guess = ca.Function(f"{prefix}_casadi_guess", [x, p, dt], [_vec(d.cold_guess(xs, ps, dt))],
+                        ["x", "p", "dt"], ["w"], {"cse": True})
+    tau0 = [w[i] for i in range(lay.nu)]
+    output = ca.Function(f"{prefix}_casadi_output", [w, p], [_vec(d.output(tau0, ps))], ["w", "p"], ["tau"])
+    data, qp, update = _qp_parts(d, prefix)
+    return LoweredNmpc(d, prefix, guess, data, qp, update, _shift(d, prefix), output)
+
+
+class NmpcReference:
+    """The controller's sample in Python, through CasADi's virtual machine: what the C must reproduce.
+
+    ``state`` is a dict with ``w``, ``lam_x`` (numpy arrays) and ``warm`` (bool), as the C's
+    state struct; `init` gives the cold one.
+    """
+
+    def __init__(self, low: LoweredNmpc):
+        self.low = low
+
+    def init(self) -> dict:
+        return {"w": np.zeros(self.low.nw), "lam_x": np.zeros(self.low.nw), "warm": False}
+
+    def step(self, state: dict, x, p, dt) -> tuple[np.ndarray, dict, dict]:
+        """(tau, next state, info): one sample, as the generated C runs it."""
+        low, d = self.low, self.low.design
+        x, p = np.asarray(x, float), np.asarray(p, float)
+        if state["warm"]:
+            w, lx, iters = state["w"], state["lam_x"], d.iterations
+        else:
+            w, lx, iters = low.guess(x, p, dt).full().ravel(), np.zeros(low.nw), d.cold_iterations
+        taken, viol = 0, 0.0
+        for _ in range(iters):
+            out = low.iterate(w, lx, x, p, dt)
+            # as the C: a QP qrqp does not finish (its generated code returns non-zero) is refused
+            if out is None or not (np.all(np.isfinite(out[0])) and np.all(np.isfinite(out[1]))):
+                break
+            w, lx = out[0], out[1]
+            viol = max(viol, out[2])
+            taken += 1
+        tau = low.output(w, p).full().ravel()
+        ws, lxs = (v.full().ravel() for v in low.shift(w, lx, dt))
+        return tau, {"w": ws, "lam_x": lxs, "warm": True}, {"taken": taken, "iterations": iters,
+                                                             "t_remaining": float(w[d.layout.tr]), "viol": viol}
+
+
+@dataclass
+class ClosedLoop:
+    """A sampled closed-loop run of an NMPC design: sample times, states, torques and QP diagnostics."""
+
+    t: np.ndarray  # sample times, s (t[0] = 0)
+    x: np.ndarray  # (n + 1, nx) states at the samples
+    tau: np.ndarray  # (n, nu) torque applied on each sample
+    taken: list  # QPs taken on each sample
+    viol: list  # the worst QP bound violation before projection, per sample
+
+    def settle_time(self, tol: float) -> float | None:
+        """The first sample time from which |x| < tol to the end; None if |x| >= tol at the end."""
+        norms = np.linalg.norm(self.x, axis=1)
+        above = np.nonzero(norms >= tol)[0]
+        if len(above) == 0:
+            return 0.0
+        last = above[-1]
+        return None if last == len(norms) - 1 else float(self.t[last + 1])
+
+
+def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, params=None, true_params=None,
+                tau_max: float | None = None, substeps: int = 20, noise: float = 0.0, seed: int = 0) -> ClosedLoop:
+    """Run the controller every dt on the plant integrated by RK4 (``substeps`` per sample), the torque held.
+
+    ``params``: the controller's run-time vector (default: the design's); ``true_params``: the
+    plant's (default: the controller's); ``tau_max``: the actuator's clip (default: none beyond the
+    controller's own); ``noise``: the standard deviation of Gaussian noise on the measured x.
+    """
+    from .integrate import plant_rk4
+
+    d = low.design
+    dt = d.sample if dt is None else dt
+    p = np.asarray(d.vector_defaults if params is None else params, float)
+    pp = np.asarray(p[:len(d.plant.params)] if true_params is None else true_params, float)
+    F = plant_rk4(d.plant, substeps)
+    ref = NmpcReference(low)
+    rng = np.random.default_rng(seed)
+    n = int(round(t_final / dt))
+    x = np.asarray(x0, float)
+    xs, taus, taken, viol, state = [x], [], [], [], ref.init()
+    for _ in range(n):
+        meas = x + noise * rng.standard_normal(x.shape) if noise > 0 else x
+        tau, state, info = ref.step(state, meas, p, dt)
+        if tau_max is not None:
+            tau = np.clip(tau, -tau_max, tau_max)
+        x = np.asarray(F(x, tau, pp, dt)).ravel()
+        xs.append(x)
+        taus.append(tau)
+        taken.append(info["taken"])
+        viol.append(info["viol"])
+    return ClosedLoop(dt * np.arange(n + 1), np.array(xs), np.array(taus), taken, viol)

@@ -1,0 +1,196 @@
+"""The C harness of an NMPC design: its generated C against CasADi's virtual machine, on vectors and in closed loop.
+
+Vectors: the states, measurements and parameters met along the reference closed
+loop (design.rti.closed_loop, run by CasADi's virtual machine) and from a few other
+initial states, cold and warm, each with the torque and the next plan the VM
+computes; then bad inputs, one per check of the C API, with the code expected.
+Closed loop: the C controller steers the plant (its RK4 in double, `plant_step.h`)
+and every sample's state is compared with the VM's run of the same scheme.
+
+Tolerances (`TOLERANCES`), as |C - VM| <= abs + rel |VM| (abs scaled by 50 N m for the
+torque and the plan):
+
+- double: the C runs CasADi's operations in CasADi's order (the QP data, qrqp's own C,
+  the shift), and the measured difference is 0 on every record and every sample; the
+  tolerance (1e-12 relative) leaves room for a libm that rounds differently, while an
+  active-set decision taken differently, a wrong formula or index is far above it.
+- float: not asserted, reported, for a design that declares float among its precisions
+  (`design.nmpc.Nmpc.precisions`). The built-in designs do not: their QP's Hessian
+  J_r'J_r + mu I has a condition number near 1e8 (measured 4.6e7 to 8.8e7 along the
+  reference run; rho = 1e6 against mu = 1e-4), so float's relative precision 6e-8 leaves
+  no correct digit in the solve. Built in float anyway (docs/performance.md), the plans
+  part from the double ones on the first sample, by up to the whole torque range, and
+  the loop does not come to rest; their generated C refuses a float build. For a
+  float design the harness asserts the contract instead: every return code,
+  |tau| <= tau_max at every sample, zeros and an untouched state on every error.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from codegen.api import CODE
+from codegen.generate import generate
+from codegen.lowering import c_prefix
+from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from design.errors import RbsteerError
+from design.rti import NmpcReference, closed_loop, lower_nmpc
+
+from .build import SANITIZE_FLAGS, _run, find_compiler, write_plant_c
+from .run import HarnessResult, _run_mode
+
+__all__ = ["TOLERANCES", "SUBSTEPS", "build_nmpc_harness", "nmpc_vectors", "run_nmpc_harness", "bench_nmpc"]
+
+#: (abs, rel) per precision and mode; see the module docstring.
+TOLERANCES = {
+    "double": {"vectors": (1e-13, 1e-12), "closed-loop": (1e-12, 1e-12)},
+    "float": {"vectors": (-1.0, -1.0), "closed-loop": (-1.0, -1.0)},
+}
+#: RK4 sub-steps of the plant per sample in the closed-loop mode and the benchmark.
+SUBSTEPS = 20
+
+
+def build_nmpc_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str | None = None,
+                       sanitize: bool = False, opt: str = "-O2") -> Path:
+    """Compile the design's generated C (strict flags), the plant's C and harness/nmpc_harness.c into ``out``."""
+    cc = cc or find_compiler()
+    c_dir, out = Path(c_dir), Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    npp = write_plant_c(low.design.plant, out.parent)
+    src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}",
+              f"-I{src.parent}", *(SANITIZE_FLAGS if sanitize else ())]
+    prefix = low.prefix
+    units = [(c_dir / f"{prefix}.c", list(STRICT_FLAGS)), (c_dir / f"{prefix}_casadi.c", list(STRICT_FLAGS)),
+             (out.parent / "rbsteer_plant_rk4.c", []),
+             (src, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
+                    f"-DRBS_NPP={npp}"])]
+    objects = []
+    for path, extra in units:
+        obj = out.parent / (path.stem + ".o")
+        _run([cc, *common, *extra, "-c", str(path), "-o", str(obj)], path)
+        objects.append(str(obj))
+    _run([cc, *(SANITIZE_FLAGS if sanitize else ()), *objects, "-o", str(out), "-lm"], out)
+    return out
+
+
+def _fmt(values) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def _record(rc, x, dt, p, state, tau, nxt) -> str:
+    return " ".join(["R", str(rc), _fmt(x), repr(float(dt)), _fmt(p), str(int(state["warm"])), _fmt(state["w"]),
+                     _fmt(state["lam_x"]), _fmt(tau), _fmt(nxt["w"]), _fmt(nxt["lam_x"])])
+
+
+def _bad_inputs(d, p, warm_state) -> list:
+    """(x, dt, p, state, code): one record per check of the C API, in its documented order."""
+    x = np.asarray(d.x0, float)
+    out = [(np.array([math.nan, 0.0, 0.0]), 0.2, p, warm_state, CODE["ERR_X"]),
+           (np.array([0.0, math.inf, 0.0]), 0.2, p, warm_state, CODE["ERR_X"]),
+           (x, 0.0, p, warm_state, CODE["ERR_DT"]), (x, -0.2, p, warm_state, CODE["ERR_DT"]),
+           (x, math.nan, p, warm_state, CODE["ERR_DT"]),
+           (np.array([math.nan, 0, 0]), 0.0, p, warm_state, CODE["ERR_X"])]  # x is checked before dt
+    names = list(d.vector_names)
+    for name, value in (("j1", -1.0), ("j3", 2000.0), ("tau_max", 0.0), ("rho", math.nan), ("mu", -1e-4)):
+        q = np.array(p, float)
+        q[names.index(name)] = value
+        out.append((x, 0.2, q, warm_state, CODE["ERR_PARAM"]))
+    bad = dict(warm_state, w=np.array(warm_state["w"], float))
+    bad["w"][0] = math.nan
+    out.append((x, 0.2, p, bad, CODE["ERR_STATE"]))
+    flag = dict(warm_state, warm=2)
+    out.append((x, 0.2, p, flag, CODE["ERR_STATE"]))
+    return out
+
+
+def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list[str]:
+    """The vector file's records: the reference loop's samples, other starts cold and warm, bad inputs."""
+    d = low.design
+    ref = NmpcReference(low)
+    p = np.asarray(d.vector_defaults, float)
+    rng = np.random.default_rng(seed)
+    lines = []
+    run = closed_loop(low, d.x0, samples * d.sample)
+    state = ref.init()
+    warm_state = None
+    for k in range(samples):
+        tau, nxt, _ = ref.step(state, run.x[k], p, d.sample)
+        lines.append(_record(0, run.x[k], d.sample, p, state, tau, nxt))
+        state, warm_state = nxt, warm_state or nxt
+    for _ in range(others):  # other initial states, and the next sample warm from there
+        x = rng.uniform(-0.5, 0.5, d.plant.nx)
+        cold = ref.init()
+        tau, nxt, _ = ref.step(cold, x, p, d.sample)
+        lines.append(_record(0, x, d.sample, p, cold, tau, nxt))
+        tau2, nxt2, _ = ref.step(nxt, x * 0.99, p, d.sample)
+        lines.append(_record(0, x * 0.99, d.sample, p, nxt, tau2, nxt2))
+    zeros_u, zeros_w = np.zeros(d.plant.nu), {"w": np.zeros(low.nw), "lam_x": np.zeros(low.nw)}
+    for x, dt, q, st, code in _bad_inputs(d, p, warm_state):
+        lines.append(_record(code, x, dt, q, st, zeros_u, zeros_w))
+    return lines
+
+
+def _closed_loop_file(low, path: Path, real: str, samples: int) -> None:
+    d = low.design
+    run = closed_loop(low, d.x0, samples * d.sample, substeps=SUBSTEPS)
+    tol = TOLERANCES[real]["closed-loop"]
+    head = [f"tol {tol[0]!r} {tol[1]!r}", f"n {samples}", f"substeps {SUBSTEPS}", f"dt {d.sample!r}",
+            _fmt(d.x0), _fmt(d.vector_defaults), _fmt(d.plant.numeric_values)]
+    path.write_text("\n".join(head + [_fmt(row) for row in run.x[1:]]) + "\n", encoding="utf-8")
+
+
+def run_nmpc_harness(design, real: str = "double", sanitize: bool = False, work: str | Path | None = None,
+                     samples: int | None = None, cc: str | None = None) -> HarnessResult:
+    """Generate the design's C afresh, build the NMPC harness, run vectors, closed loop and the API checks.
+
+    A precision the design is not validated in (`design.nmpc.Nmpc.precisions`) is refused: its C
+    does not compile in it.
+    """
+    if real not in design.precisions:
+        raise RbsteerError(f"design {design.name} is validated in {', '.join(design.precisions)} only: its C "
+                           f"refuses a {real} build (see its header, and harness/nmpc.py for why)")
+    samples = samples or int(round(design.t_final / design.sample))
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(work) if work else Path(tmp)
+        low = lower_nmpc(design, c_prefix(design))
+        c_dir = base / "c"
+        generate([design], c_dir)
+        exe = build_nmpc_harness(low, c_dir, base / f"obj-{real}" / "nmpc_harness", real, cc, sanitize)
+        vec = base / f"vectors-{real}.txt"
+        tol = TOLERANCES[real]["vectors"]
+        vec.write_text(f"tol {tol[0]!r} {tol[1]!r}\n" + "\n".join(nmpc_vectors(low)) + "\n", encoding="utf-8")
+        loop = base / f"closed-loop-{real}.txt"
+        _closed_loop_file(low, loop, real, samples)
+        modes = [_run_mode(exe, "vectors", vec), _run_mode(exe, "closed-loop", loop), _run_mode(exe, "api")]
+        return HarnessResult(design.name, real, modes)
+
+
+def bench_nmpc(design, runs: int = 5, real: str = "double", cc: str | None = None, opt: str = "-O2",
+               work: str | Path | None = None) -> dict:
+    """Time the C step in closed loop: per-step ns (first sample apart) and each run's settle time."""
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(work) if work else Path(tmp)
+        low = lower_nmpc(design, c_prefix(design))
+        c_dir = base / "c"
+        generate([design], c_dir)
+        exe = build_nmpc_harness(low, c_dir, base / f"obj-bench-{real}" / "nmpc_harness", real, cc, opt=opt)
+        loop = base / "bench.txt"
+        _closed_loop_file(low, loop, real, int(round(design.t_final / design.sample)))
+        run = subprocess.run([str(exe), "bench", str(loop), str(runs)], capture_output=True, text=True, check=False)
+        if run.returncode != 0:
+            raise RuntimeError(f"nmpc bench failed: {run.stderr.strip()}")
+        first, rest, settle = [], [], []
+        for line in run.stdout.splitlines():
+            parts = line.split()
+            if parts[0] == "T":
+                (first if parts[1] == "first" else rest).append(float(parts[2]))
+            elif parts[0] == "S":
+                settle.append(float(parts[1]))
+        return {"first_ns": first, "rest_ns": rest, "settle": settle}

@@ -1,0 +1,351 @@
+/* nmpc_harness.c: checks one generated rbsteer NMPC controller against vectors written by Python.
+ *
+ * Built per design by harness/nmpc.py with
+ *   -DRBS=<prefix> -DRBS_UP=<PREFIX> -DRBS_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters>
+ *   [-DRBSTEER_REAL=float], and linked with rbsteer_plant_rk4.c (the plant's RK4, in double).
+ *
+ *   nmpc_harness vectors FILE       step against CasADi's virtual machine, record by record: each
+ *                                   record gives the state before, x, dt and the parameters, and
+ *                                   the expected code, torque and state after
+ *   nmpc_harness closed-loop FILE   the plant integrated here under the controller, against the
+ *                                   Python run of the same scheme, sample by sample
+ *   nmpc_harness api                null pointers, defaults, two controllers side by side
+ *   nmpc_harness bench FILE RUNS    closed-loop runs timed per step (clock_gettime): one line per
+ *                                   step time in ns, "T first|rest ns", and the settle time
+ *                                   (not built with -DNMPC_HARNESS_NO_CLOCK, as on a bare-metal target)
+ *
+ * Tolerances are explicit (the file's header line gives them, see harness/nmpc.py; a negative one
+ * reports the agreement without asserting it, for the float build); the last line
+ * of the checking modes is "N passed, N failed" and the exit status is 1 if anything failed.
+ */
+#define _POSIX_C_SOURCE 199309L
+#include RBS_HEADER
+#include "rbsteer_plant_rk4.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define FN(name) CAT(RBS, name)
+#define M(name) CAT(RBS_UP, name)
+
+#define NX M(_NX)
+#define NU M(_NU)
+#define NP M(_NP)
+#define NW M(_NW)
+#define NPP RBS_NPP
+
+#include "plant_step.h"
+
+typedef FN(_state) state_t;
+typedef FN(_params) params_t;
+
+static long n_passed, n_failed;
+static double worst_tau, worst_w, worst_x;
+
+static void fill_params(params_t *p, const double *v)
+{
+    int i = 0;
+#define SET_FIELD(name) p->name = (rbsteer_real)v[i++];
+    M(_PARAM_FIELDS)(SET_FIELD)
+#undef SET_FIELD
+    (void)i;
+}
+
+static int read_doubles(FILE *f, double *v, int n)
+{
+    int i;
+    char tok[64];
+    for (i = 0; i < n; ++i) {
+        if (fscanf(f, "%63s", tok) != 1) {
+            return 0;
+        }
+        v[i] = strtod(tok, NULL);
+    }
+    return 1;
+}
+
+static void check(int ok, const char *what, long record)
+{
+    if (ok) {
+        n_passed++;
+    } else {
+        n_failed++;
+        fprintf(stderr, "FAIL %s (record %ld)\n", what, record);
+    }
+}
+
+/* |got - exp| <= abs + rel |exp| for every element; the worst error goes to *worst. */
+static int close_all(const rbsteer_real *got, const double *exp, int n, double abs_tol, double rel_tol, double *worst)
+{
+    int i, ok = 1;
+    for (i = 0; i < n; ++i) {
+        double err = fabs((double)got[i] - exp[i]);
+        if (err > *worst) {
+            *worst = err;
+        }
+        if (!(err <= abs_tol + rel_tol * fabs(exp[i]))) {
+            ok = 0;
+        }
+    }
+    return ok;
+}
+
+static int bounded(const rbsteer_real *tau, rbsteer_real bound)
+{
+    int i, ok = 1;
+    for (i = 0; i < NU; ++i) {
+        ok &= (tau[i] <= bound) && (tau[i] >= -bound);
+    }
+    return ok;
+}
+
+static int summary(void)
+{
+    printf("worst |tau error| %.3g N m, |plan error| %.3g, |x error| %.3g\n", worst_tau, worst_w, worst_x);
+    printf("%ld passed, %ld failed\n", n_passed, n_failed);
+    return n_failed ? 1 : 0;
+}
+
+/* Header: "tol ABS REL" then records "R rc x[NX] dt p[NP] warm w[NW] lam[NW] tau[NU] w'[NW] lam'[NW]". */
+static int vectors(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    char tag[8];
+    double tol[2], x[NX], dt, p[NP], w[NW], lam[NW], tau_e[NU], w_e[NW], lam_e[NW];
+    long record = 0;
+    if (f == NULL || fscanf(f, "%7s", tag) != 1 || strcmp(tag, "tol") != 0 || !read_doubles(f, tol, 2)) {
+        fprintf(stderr, "cannot read %s\n", path);
+        return 2;
+    }
+    while (fscanf(f, "%7s", tag) == 1 && strcmp(tag, "R") == 0) {
+        int rc_e, warm, rc, i;
+        state_t s, before;
+        params_t prm;
+        rbsteer_real xr[NX], tau[NU];
+        if (fscanf(f, "%d", &rc_e) != 1 || !read_doubles(f, x, NX) || !read_doubles(f, &dt, 1) ||
+            !read_doubles(f, p, NP) || fscanf(f, "%d", &warm) != 1 || !read_doubles(f, w, NW) ||
+            !read_doubles(f, lam, NW) || !read_doubles(f, tau_e, NU) || !read_doubles(f, w_e, NW) ||
+            !read_doubles(f, lam_e, NW)) {
+            fprintf(stderr, "malformed record %ld in %s\n", record, path);
+            fclose(f);
+            return 2;
+        }
+        record++;
+        memset(&s, 0, sizeof s);
+        for (i = 0; i < NW; ++i) {
+            s.w[i] = (rbsteer_real)w[i];
+            s.lam_x[i] = (rbsteer_real)lam[i];
+        }
+        s.warm = warm;
+        before = s;
+        for (i = 0; i < NX; ++i) {
+            xr[i] = (rbsteer_real)x[i];
+        }
+        fill_params(&prm, p);
+        rc = FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau);
+        check(rc == rc_e, "return code", record);
+        if (rc_e == RBSTEER_OK) {
+            int same_tau = close_all(tau, tau_e, NU, tol[0] * 50.0, tol[1], &worst_tau);
+            int same_w = close_all(s.w, w_e, NW, tol[0] * 50.0, tol[1], &worst_w);
+            if (tol[0] >= 0) { /* a negative tolerance: the agreement is reported, not asserted */
+                check(same_tau, "tau", record);
+                check(same_w, "next plan", record);
+            }
+            check(s.warm == 1, "warm after a step", record);
+            check(bounded(tau, prm.tau_max), "|tau| <= tau_max", record);
+        } else {
+            int zero = 1;
+            for (i = 0; i < NU; ++i) {
+                zero &= tau[i] == 0;
+            }
+            check(zero, "tau zero on error", record);
+            check(memcmp(&s, &before, sizeof s) == 0, "state untouched on error", record);
+        }
+    }
+    fclose(f);
+    return summary();
+}
+
+/* Header: "tol ABS REL" "n SAMPLES substeps K dt DT" x0[NX] p[NP] pp[NPP] then SAMPLES rows of x[NX]. */
+static int closed_loop(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    char tag[16];
+    double tol[2], x0[NX], p[NP], pp[NPP > 0 ? NPP : 1], dt, row[NX];
+    int n, substeps, k, i, j;
+    state_t s;
+    params_t prm;
+    double x[NX];
+    if (f == NULL || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, tol, 2) || fscanf(f, "%15s %d", tag, &n) != 2 ||
+        fscanf(f, "%15s %d", tag, &substeps) != 2 || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, &dt, 1) ||
+        !read_doubles(f, x0, NX) || !read_doubles(f, p, NP) || !read_doubles(f, pp, NPP)) {
+        fprintf(stderr, "cannot read %s\n", path);
+        return 2;
+    }
+    FN(_init)(&s);
+    fill_params(&prm, p);
+    memcpy(x, x0, sizeof x);
+    for (k = 0; k < n; ++k) {
+        rbsteer_real xr[NX], tau[NU];
+        double taud[NU], hstep = dt / substeps;
+        int rc;
+        for (i = 0; i < NX; ++i) {
+            xr[i] = (rbsteer_real)x[i];
+        }
+        rc = FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau);
+        check(rc == RBSTEER_OK, "step code", k);
+        check(bounded(tau, prm.tau_max), "|tau| <= tau_max", k);
+        for (i = 0; i < NU; ++i) {
+            taud[i] = (double)tau[i];
+        }
+        for (j = 0; j < substeps; ++j) {
+            plant_step(x, taud, pp, hstep);
+        }
+        if (!read_doubles(f, row, NX)) {
+            fprintf(stderr, "closed-loop file too short\n");
+            fclose(f);
+            return 2;
+        }
+        {
+            rbsteer_real xs[NX];
+            for (i = 0; i < NX; ++i) {
+                xs[i] = (rbsteer_real)x[i];
+            }
+            int same = close_all(xs, row, NX, tol[0], tol[1], &worst_x);
+            if (tol[0] >= 0) {
+                check(same, "x", k + 1);
+            }
+        }
+    }
+    fclose(f);
+    printf("final |x| %.3e\n", sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]));
+    return summary();
+}
+
+static int api(void)
+{
+    state_t a, b, before;
+    params_t prm, bad;
+    rbsteer_real x[NX] = {(rbsteer_real)0.5, (rbsteer_real)0.5, (rbsteer_real)0.5}, tau[NU], tau_b[NU];
+    rbsteer_real values[NP];
+    int i, k;
+    check(FN(_init)(NULL) == RBSTEER_ERR_NULL, "init(NULL)", 0);
+    check(FN(_params_default)(NULL) == RBSTEER_ERR_NULL, "params_default(NULL)", 0);
+    check(FN(_init)(&a) == RBSTEER_OK && a.warm == 0, "init", 0);
+    check(FN(_params_default)(&prm) == RBSTEER_OK, "params_default", 0);
+    check(FN(_step)(NULL, &prm, x, (rbsteer_real)0.2, tau) == RBSTEER_ERR_NULL, "step(NULL state)", 0);
+    check(FN(_step)(&a, NULL, x, (rbsteer_real)0.2, tau) == RBSTEER_ERR_NULL, "step(NULL params)", 0);
+    check(FN(_step)(&a, &prm, NULL, (rbsteer_real)0.2, tau) == RBSTEER_ERR_NULL, "step(NULL x)", 0);
+    check(FN(_step)(&a, &prm, x, (rbsteer_real)0.2, NULL) == RBSTEER_ERR_NULL, "step(NULL tau)", 0);
+    /* a params_set that fails leaves the struct alone */
+    bad = prm;
+    for (i = 0; i < NP; ++i) {
+        values[i] = (rbsteer_real)-1;
+    }
+    check(FN(_params_set)(&bad, values) == RBSTEER_ERR_PARAM && memcmp(&bad, &prm, sizeof bad) == 0,
+          "params_set refuses and keeps", 0);
+    /* two controllers side by side give the same torques as one alone */
+    FN(_init)(&b);
+    for (k = 0; k < 5; ++k) {
+        check(FN(_step)(&a, &prm, x, (rbsteer_real)0.2, tau) == RBSTEER_OK, "step a", k);
+        check(FN(_step)(&b, &prm, x, (rbsteer_real)0.2, tau_b) == RBSTEER_OK, "step b", k);
+        check(memcmp(tau, tau_b, sizeof tau) == 0, "independent instances", k);
+        for (i = 0; i < NU; ++i) {
+            check(fabs((double)tau[i]) <= (double)prm.tau_max, "|tau| <= tau_max", k);
+        }
+    }
+    /* a bad warm flag is a bad state, refused with the state untouched */
+    before = a;
+    a.warm = 2;
+    before.warm = 2;
+    check(FN(_step)(&a, &prm, x, (rbsteer_real)0.2, tau) == RBSTEER_ERR_STATE && memcmp(&a, &before, sizeof a) == 0,
+          "warm = 2 refused", 0);
+    return summary();
+}
+
+#ifndef NMPC_HARNESS_NO_CLOCK
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+/* Same header as closed-loop (no rows needed); RUNS closed loops, each step timed. */
+static int bench(const char *path, int runs)
+{
+    FILE *f = fopen(path, "r");
+    char tag[16];
+    double tol[2], x0[NX], p[NP], pp[NPP > 0 ? NPP : 1], dt;
+    int n, substeps, r, k, i, j;
+    if (f == NULL || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, tol, 2) || fscanf(f, "%15s %d", tag, &n) != 2 ||
+        fscanf(f, "%15s %d", tag, &substeps) != 2 || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, &dt, 1) ||
+        !read_doubles(f, x0, NX) || !read_doubles(f, p, NP) || !read_doubles(f, pp, NPP)) {
+        fprintf(stderr, "cannot read %s\n", path);
+        return 2;
+    }
+    fclose(f);
+    for (r = 0; r < runs; ++r) {
+        state_t s;
+        params_t prm;
+        double x[NX], settle = -1.0;
+        FN(_init)(&s);
+        fill_params(&prm, p);
+        memcpy(x, x0, sizeof x);
+        for (k = 0; k < n; ++k) {
+            rbsteer_real xr[NX], tau[NU];
+            double taud[NU], hstep = dt / substeps, t0, t1, norm;
+            for (i = 0; i < NX; ++i) {
+                xr[i] = (rbsteer_real)x[i];
+            }
+            t0 = now_ns();
+            if (FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau) != RBSTEER_OK) {
+                fprintf(stderr, "step failed at sample %d\n", k);
+                return 1;
+            }
+            t1 = now_ns();
+            printf("T %s %.0f\n", k == 0 ? "first" : "rest", t1 - t0);
+            for (i = 0; i < NU; ++i) {
+                taud[i] = (double)tau[i];
+            }
+            for (j = 0; j < substeps; ++j) {
+                plant_step(x, taud, pp, hstep);
+            }
+            norm = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+            if (norm >= 1e-3) {
+                settle = -1.0;
+            } else if (settle < 0) {
+                settle = (k + 1) * dt;
+            }
+        }
+        printf("S %.6g\n", settle);
+    }
+    return 0;
+}
+
+#endif /* NMPC_HARNESS_NO_CLOCK */
+
+int main(int argc, char **argv)
+{
+    if (argc >= 3 && strcmp(argv[1], "vectors") == 0) {
+        return vectors(argv[2]);
+    }
+    if (argc >= 3 && strcmp(argv[1], "closed-loop") == 0) {
+        return closed_loop(argv[2]);
+    }
+    if (argc >= 2 && strcmp(argv[1], "api") == 0) {
+        return api();
+    }
+#ifndef NMPC_HARNESS_NO_CLOCK
+    if (argc >= 4 && strcmp(argv[1], "bench") == 0) {
+        return bench(argv[2], atoi(argv[3]));
+    }
+#endif
+    fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api | bench FILE RUNS\n", argv[0]);
+    return 2;
+}

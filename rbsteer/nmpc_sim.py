@@ -1,0 +1,72 @@
+"""`rbsteer simulate` and `rbsteer robustness` for an NMPC design: its real-time iteration on the plant.
+
+The controller (design.rti, CasADi's virtual machine: the C's operations, which the
+harness shows bit-identical in double) runs every dt; the plant is integrated by RK4
+with 20 sub-steps per sample, the torque held and clipped by the actuator. The options
+mean what they mean for a closed-form law: ``--inertia`` the controller's model (and
+the body's), ``--body`` the true body, ``--tau-max`` the actuator's clip, ``--gains``
+the controller's run-time parameters (its own bound is the gain ``tau_max``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.errors import RbsteerError
+from design.rti import ClosedLoop, closed_loop, lower_nmpc
+
+from .robustness import CASES, Row
+from .simulate import MAX_SAMPLES, parse_gains
+
+__all__ = ["NmpcRun", "simulate_nmpc", "robustness_nmpc"]
+
+
+@dataclass
+class NmpcRun:
+    run: ClosedLoop
+    settled_at: float | None
+    tol: float
+    dt: float
+
+
+def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=None, body=None, tau_max=None,
+                  noise: float = 0.0, seed: int = 0, tol: float = 1e-3) -> NmpcRun:
+    """One sampled closed loop of NMPC design ``d``; every value checked, one-line errors."""
+    pl = d.plant
+    plant_params = tuple(pl.check(plant_params if plant_params is not None else pl.numeric_values))
+    body = tuple(pl.check(body)) if body is not None else plant_params
+    t_final = d.t_final if t_final is None else t_final
+    dt = d.sample if dt is None else dt
+    for name, v in (("--t-final", t_final), ("--dt", dt), ("--tol", tol)):
+        if not (math.isfinite(v) and v > 0):
+            raise RbsteerError(f"{name} must be > 0, got {v}")
+    if not t_final / dt <= MAX_SAMPLES:
+        raise RbsteerError(f"--t-final {t_final:g} s at --dt {dt:g} s is {t_final / dt:.3g} samples; a sampled "
+                           f"run takes at most {MAX_SAMPLES:,}")
+    if tau_max is not None and not (math.isfinite(tau_max) and tau_max > 0):
+        raise RbsteerError(f"--tau-max must be > 0, got {tau_max}")
+    if not (math.isfinite(noise) and noise >= 0):
+        raise RbsteerError(f"--noise must be >= 0, got {noise}")
+    x0 = tuple(x0) if x0 is not None else tuple(d.x0)
+    if len(x0) != pl.nx:
+        raise RbsteerError(f"--x0 needs {pl.nx} values ({', '.join(pl.state_names)})")
+    g = dict(d.default_gains, **(gains or {}))
+    p = list(plant_params) + [g[n] for n in d.gain_names]
+    run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max, noise=noise,
+                      seed=seed)
+    return NmpcRun(run, run.settle_time(tol), tol, dt)
+
+
+def robustness_nmpc(d, tau_max: float, t_final: float = 100.0, tol: float = 1e-3, cases=None) -> list[Row]:
+    """`rbsteer.robustness.robustness`'s cases for an NMPC design: its own bound and the actuator's both tau_max."""
+    nominal = d.plant.numeric_values
+    gains = parse_gains(f"tau_max={tau_max!r}", d)
+    rows = []
+    for case in cases or CASES(len(nominal)):
+        body = None if case.scale is None else tuple(v * s for v, s in zip(nominal, case.scale))
+        r = simulate_nmpc(d, gains=gains, t_final=t_final, body=body, tau_max=tau_max, noise=case.noise, tol=tol)
+        rows.append(Row(d.name, tau_max, case.name, r.settled_at, float(np.linalg.norm(r.run.x[-1]))))
+    return rows

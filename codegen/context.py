@@ -84,8 +84,8 @@ def design_ledger(design) -> list:
     (req,) = [c for c in claims if c.requirement]
     if req.verdict in (FAILS, UNDECIDED):
         what = {"vdot": "its claimed V-dot", "torque-bound": "its torque bound"}.get(req.id, f"its claim {req.id}")
-        why = (f"{what} does not hold ({req.statement})" if req.verdict == FAILS else
-               f"the checks cannot decide {what}")
+        failed = ("is not an identity of its closed loop" if req.id == "vdot" else f"does not hold ({req.statement})")
+        why = f"{what} {failed}" if req.verdict == FAILS else f"the checks cannot decide {what}"
         raise DesignError(f"design {design.name!r} is not generated: {why} ({req.evidence}); run "
                           f"`rbsteer verify --design {design.source or design.name}`")
     return claims
@@ -276,6 +276,7 @@ def global_context(lowered: list[Lowered]) -> dict:
         "casadi_version": ca.__version__,
         "rbsteer_version": RBSTEER_VERSION,
         "codes": [{"name": n, "value": v, "doc": doc} for n, v, doc in RETURN_CODES],
-        "designs": [{"prefix": low.prefix} for low in lowered],
+        "designs": [{"prefix": low.prefix, "float": "float" in getattr(low.design, "precisions", ("double", "float"))}
+                    for low in lowered],
     }
 

@@ -123,6 +123,8 @@ install(TARGETS rbs_adaptive_steering EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 
+# rbs_nmpc_detumble is validated in double only (see its header): left out of a float build.
+if(RBSTEER_REAL STREQUAL "double")
 add_library(rbs_nmpc_detumble STATIC rbs_nmpc_detumble.c rbs_nmpc_detumble_casadi.c)
 add_library(rbsteer::rbs_nmpc_detumble ALIAS rbs_nmpc_detumble)
 set_target_properties(rbs_nmpc_detumble PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
@@ -139,7 +141,10 @@ endif()
 install(TARGETS rbs_nmpc_detumble EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+endif()
 
+# rbs_nmpc_detumble_m4f is validated in double only (see its header): left out of a float build.
+if(RBSTEER_REAL STREQUAL "double")
 add_library(rbs_nmpc_detumble_m4f STATIC rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f_casadi.c)
 add_library(rbsteer::rbs_nmpc_detumble_m4f ALIAS rbs_nmpc_detumble_m4f)
 set_target_properties(rbs_nmpc_detumble_m4f PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
@@ -156,6 +161,7 @@ endif()
 install(TARGETS rbs_nmpc_detumble_m4f EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+endif()
 
 install(EXPORT rbsteerTargets NAMESPACE rbsteer:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rbsteer)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/rbsteerConfig.cmake

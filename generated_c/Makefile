@@ -21,7 +21,11 @@ ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_
 # One folder per precision: switching REAL never reuses the other precision's objects.
 OUT = $(BUILD)/$(REAL)
 
-LIBS = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a
+# A design validated in double only (an NMPC design: see its header) is left out of the float build.
+LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a
+LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a
+LIBS = $(LIBS_$(REAL))
+
 
 all: $(LIBS)
 

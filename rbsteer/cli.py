@@ -251,15 +251,22 @@ def _bench(args) -> int:
     from pathlib import Path
 
     from harness.bench import as_json, bench_design, format_report, latency
+    from rbsteer.nmpc_bench import format_nmpc, nmpc_bench
 
     results = []
+    designs = _designs(args)
+    nmpc = [d for d in designs if getattr(d, "kind", "") == "nmpc"]
     with tempfile.TemporaryDirectory() as tmp:
-        for d in _designs(args):
+        for d in (d for d in designs if d not in nmpc):
             for method in ("rk4", "euler"):
                 results.append(bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=args.calls,
                                             runs=args.runs, callgrind=not args.no_callgrind))
         lat = latency(args.latency_runs, Path(tmp)) if args.latency_runs else None
-    print(json.dumps(as_json(results, lat), indent=2) if args.json else format_report(results, lat))
+    rep = nmpc_bench(nmpc, runs=args.runs) if nmpc else None
+    if args.json:
+        print(json.dumps(dict(as_json(results, lat), nmpc=rep), indent=2))
+    else:
+        print("\n\n".join(t for t in (format_report(results, lat) if results else "", rep and format_nmpc(rep)) if t))
     return 0
 
 
@@ -516,7 +523,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="For each design and method (rk4, euler): ns/call (median of --runs runs of --calls "
                     "calls, -O2), instructions/call (valgrind callgrind, where valgrind exists), and code size "
                     "of (a) the generated API step, (b) the raw CasADi call, (c) SymPy's C with CSE, (d) the "
-                    "hand-written reference; plus the toolchain's cold latency.")
+                    "hand-written reference; plus the toolchain's cold latency. NMPC designs: the closed-loop "
+                    "time against the minimum time computed in the same run, the C step's median, p99 and "
+                    "worst time, and the Cortex-M4F image (docs/performance.md).")
     _design_arg(n)
     n.add_argument("--json", action="store_true", help="print the figures as JSON")
     _int_arg(n, "--calls", 1, default=1_000_000, metavar="N", help="calls per timing run (default 1e6)")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from design.library import BUILTIN
+from design.library import ALL
 from rbsteer.cli import main
 
 HERE = Path(__file__).parent
@@ -43,7 +43,7 @@ def test_default_table_covers_every_builtin(capsys):
     out = capsys.readouterr().out
     for name in ("paper", "paper-known", "paper-adaptive", "smooth-steering"):
         assert f"== {name} ==" in out
-    assert f"requirements held: {len(BUILTIN)}" in out
+    assert f"requirements held: {len(ALL)}" in out  # the NMPC designs' requirement is torque-bound
 
 
 def test_json_fields(capsys):

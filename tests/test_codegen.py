@@ -12,10 +12,10 @@ import pytest
 
 from codegen.context import design_ledger, spec_hash
 from codegen.generate import generate
-from codegen.lowering import lower
+from codegen.lowering import c_prefix, lower
 from codegen.render import environment
 from design import DesignError
-from design.library import BUILTIN, builtin
+from design.library import BUILTIN, NMPC, builtin
 from rbsteer.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -120,7 +120,8 @@ def test_generated_folder_builds_with_zero_warnings(tmp_path, cc):
         pytest.skip(f"{cc} is not installed")
     run, build = _make(tmp_path, cc, "double")
     assert run.returncode == 0 and not run.stderr, run.stderr
-    assert sorted(p.name for p in build.glob("*.a")) == sorted(f"lib{lower(d).prefix}.a" for d in ALL)
+    every = [f"lib{lower(d).prefix}.a" for d in ALL] + [f"lib{c_prefix(builtin(n))}.a" for n in NMPC]
+    assert sorted(p.name for p in build.glob("*.a")) == sorted(every)
 
 
 @pytest.mark.c
@@ -133,7 +134,7 @@ def test_float_build_is_single_precision(tmp_path, cc, warn):
     assert run.returncode == 0 and not run.stderr, run.stderr
     double_ops = re.compile(r"\b(cvtss2sd|cvtsd2ss|addsd|subsd|mulsd|divsd|sqrtsd)\b")
     objects = list(build.glob("*.o"))
-    assert len(objects) == 2 * len(ALL)
+    assert len(objects) == 2 * len(ALL)  # the NMPC designs are double only: not in the float build
     for obj in objects:
         dis = subprocess.run(["objdump", "-d", str(obj)], capture_output=True, text=True, check=True).stdout
         assert not double_ops.search(dis), f"double-precision arithmetic in {obj.name}"

@@ -7,13 +7,15 @@ from pathlib import Path
 
 import pytest
 
-from codegen.lowering import lower
-from design.library import BUILTIN, builtin
+from codegen.lowering import c_prefix, lower
+from design.library import BUILTIN, NMPC, builtin
 
 pytestmark = pytest.mark.c
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "generated_c"
 PREFIXES = [lower(builtin(n)).prefix for n in BUILTIN]
+#: The NMPC designs: built in double only (their C refuses float; tests/test_nmpc.py shows it).
+DOUBLE_ONLY = [c_prefix(builtin(n)) for n in NMPC if builtin(n).precisions == ("double",)]
 #: The issue's flag set, and no other warning flag: what a firmware build turns on.
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
           "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]
@@ -51,6 +53,8 @@ def test_every_file_compiles_clean_under_strict_flags_and_no_other(tmp_path, cc,
     if arch is None:
         pytest.skip(f"clang for {target} needs newlib's headers from {ARM_GCC}, which is not installed")
     for src in sorted(COMMITTED.glob("*.c")):
+        if real == "float" and src.stem in DOUBLE_ONLY:
+            continue
         run = subprocess.run([cc, *STRICT, *arch, f"-DRBSTEER_REAL={real}", f"-I{COMMITTED}", "-c", str(src),
                               "-o", str(tmp_path / (src.stem + ".o"))], capture_output=True, text=True)
         assert run.returncode == 0 and not run.stderr, f"{cc} {target} {real} {src.name}:\n{run.stderr}"
@@ -62,7 +66,8 @@ def test_the_makefile_builds_a_folder_per_precision_with_arch_flags(tmp_path, re
     run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={real}",
                           "EXTRA_CFLAGS=-Werror -DRBSTEER_TEST_EXTRA=1"], capture_output=True, text=True)
     assert run.returncode == 0 and not run.stderr, run.stderr
-    assert sorted(p.name for p in (build / real).glob("*.a")) == sorted(f"lib{p}.a" for p in PREFIXES)
+    want = PREFIXES + (DOUBLE_ONLY if real == "double" else [])
+    assert sorted(p.name for p in (build / real).glob("*.a")) == sorted(f"lib{p}.a" for p in want)
     other = "float" if real == "double" else "double"
     again = subprocess.run(["make", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={other}"],
                            capture_output=True, text=True)

@@ -7,7 +7,7 @@ import pytest
 
 from codegen.api import CODE
 from codegen.lowering import lower
-from design.library import BUILTIN, builtin
+from design.library import ALL, BUILTIN, builtin
 from harness.build import HarnessBuildError, find_compiler
 from harness.run import run_harness
 from harness.vectors import N_RANDOM, build_vectors
@@ -130,9 +130,9 @@ def test_missing_compiler_is_a_clear_error(monkeypatch, capsys):
 def test_build_is_the_main_job(tmp_path, capsys):
     assert main(["build", "--out", str(tmp_path / "gen")]) == 0
     out = capsys.readouterr().out
-    assert f"requirements held {len(BUILTIN)}/{len(BUILTIN)}" in out and "result:   ok" in out
+    assert f"requirements held {len(ALL)}/{len(ALL)}" in out and "result:   ok" in out
     assert "paper claims found false (7): eq1-g2, bracket-g5, setpoint-wlog" in out
-    assert out.count("harness:  ") == len(BUILTIN)
+    assert out.count("harness:  ") == len(ALL)
 
 
 @pytest.mark.parametrize("method", ["rk4", "euler"])

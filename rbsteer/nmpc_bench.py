@@ -1,0 +1,72 @@
+"""`rbsteer bench`'s NMPC section: the torque-limit targets, measured side by side in one run.
+
+- the minimum time from x0 = (0.5, 0.5, 0.5) at |tau| <= 50 N m (`rbsteer.mintime`, computed here);
+- each NMPC design's closed loop in its generated C (host, double, sample 0.2 s, the plant by
+  RK4 with 20 sub-steps): the time from which |x| < 1e-3, and its ratio to the minimum time
+  (targets: 1.02 for nmpc-detumble, 1.10 for the Cortex-M4F configuration);
+- the C step's time on this machine after the first sample: median and 99th percentile over
+  every step of ``runs`` closed loops (targets 0.5 ms and 1 ms), the worst seen, the first
+  sample apart, and the caps that bound the worst case;
+- the Cortex-M4F configuration's image on the target (`harness.nmpc_target`: code, RAM with
+  the step's stack; targets 256 KB and 64 KB), where the cross tools are installed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from design.rigid_body import rigid_body
+
+from .mintime import min_time
+
+__all__ = ["nmpc_bench", "format_nmpc"]
+
+#: The ratio to the minimum time each configuration is held to.
+TARGET_RATIO = {"host": 1.02, "cortex-m4f": 1.10}
+
+
+def nmpc_bench(designs, runs: int = 5) -> dict:
+    from harness.nmpc import bench_nmpc
+    from harness.nmpc_target import run_nmpc_target
+    from harness.target import missing_tools
+
+    plant = rigid_body()
+    mt = min_time(plant, plant.x0, 50.0, intervals=200)
+    out = {"t_min": mt.t_min, "designs": []}
+    for d in designs:
+        r = bench_nmpc(d, runs=runs)
+        rest = np.asarray(r["rest_ns"]) / 1e6  # ms
+        settle = float(np.median(r["settle"])) if all(s > 0 for s in r["settle"]) else None
+        entry = {
+            "design": d.name, "target": d.target, "horizon": d.horizon, "settle_s": settle,
+            "ratio": None if settle is None else settle / mt.t_min, "target_ratio": TARGET_RATIO.get(d.target),
+            "step_median_ms": float(np.median(rest)), "step_p99_ms": float(np.percentile(rest, 99)),
+            "step_max_ms": float(rest.max()), "first_ms": float(np.median(r["first_ns"]) / 1e6),
+            "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations,
+                     "qp_max_iter": d.qp_max_iter},
+            "runs": runs,
+        }
+        if d.target == "cortex-m4f" and not missing_tools():
+            res = run_nmpc_target(d, "cortex-m4f")
+            image = next(m for m in res.modes if m.mode == "image")
+            entry["m4f_image"] = image.output.splitlines()[:2]
+            entry["m4f_ok"] = res.ok
+        out["designs"].append(entry)
+    return out
+
+
+def format_nmpc(rep: dict) -> str:
+    lines = [f"NMPC at the torque limit (x0 = (0.5, 0.5, 0.5), |tau| <= 50 N m, sample 0.2 s); minimum time "
+             f"{rep['t_min']:.4f} s (rbsteer mintime, 200 intervals, this run)"]
+    for e in rep["designs"]:
+        ratio = "not settled" if e["ratio"] is None else f"{e['settle_s']:.1f} s = {e['ratio']:.4f} x t_min"
+        lines.append(f"  {e['design']} (N = {e['horizon']}, {e['target']}): |x| < 1e-3 from {ratio} "
+                     f"(target {e['target_ratio']:.2f} x)")
+        c = e["caps"]
+        lines.append(f"    C step, double, host: median {e['step_median_ms']:.3f} ms, p99 {e['step_p99_ms']:.3f} ms, "
+                     f"max {e['step_max_ms']:.3f} ms after the first sample ({e['runs']} runs); first sample "
+                     f"{e['first_ms']:.2f} ms; worst case bounded by {c['iterations']} QP(s) per sample "
+                     f"({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
+        for line in e.get("m4f_image", []):
+            lines.append(f"    on target: {line.strip()}")
+    return "\n".join(lines)

@@ -1,0 +1,288 @@
+"""nmpc-detumble: the design value, its claims (each shown to fail on a design built to fail it), the real-time
+iteration, the generated C against CasADi's virtual machine, and the command line."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codegen.generate import generate
+from codegen.lowering import c_prefix
+from design.claim import FAILS, HOLDS, UNDECIDED
+from design.errors import DesignError, RbsteerError
+from design.functions import clip
+from design.library import ALL, NMPC, builtin
+from design.nmpc import Nmpc
+from design.nmpc_claims import closed_loop_time_claim, torque_bound_claim
+from design.rti import NmpcReference, closed_loop, lower_nmpc
+from design.spec import Gain
+from rbsteer.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = "nmpc-detumble-m4f"  # N = 12: the cheaper of the two
+
+
+@pytest.fixture(scope="module")
+def small():
+    return builtin(SMALL)
+
+
+@pytest.fixture(scope="module")
+def small_low(small):
+    return lower_nmpc(small)
+
+
+def with_gains(d, **values):
+    return dataclasses.replace(d, gains=tuple(dataclasses.replace(g, default=values.get(g.name, g.default))
+                                              for g in d.gains))
+
+
+# -- the value ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"horizon": 1}, "horizon must be an integer >= 2"),
+    ({"cold_iterations": 0}, "cold_iterations must be an integer >= 1"),
+    ({"gains": ()}, "an NMPC design has the gains"),
+    ({"claims": ("closed-loop-time",)}, "with 'torque-bound'"),
+    ({"claims": ("torque-bound", "vdot")}, "claims from"),
+    ({"precisions": ("half",)}, "precisions must name"),
+    ({"qp_tol": float("nan")}, "qp_tol must be finite"),
+    ({"x0": (0.5, 0.5)}, "x0 must have 3 components"),
+])
+def test_malformed_designs_are_refused(small, change, message):
+    with pytest.raises(DesignError, match=message):
+        dataclasses.replace(small, **change)
+
+
+def test_a_gain_that_is_not_positive_is_refused(small):
+    gains = tuple(Gain(g.name, g.default, positive=g.name != "rho") for g in small.gains)
+    with pytest.raises(DesignError, match="must be a positive Gain"):
+        dataclasses.replace(small, gains=gains)
+
+
+def test_registry_and_layout():
+    assert set(NMPC) <= set(ALL)
+    for name in NMPC:
+        d = builtin(name)
+        assert d.kind == "nmpc" and d.layout.nw == 2 * d.horizon + 1
+        assert d.vector_names == ("j1", "j2", "j3", "tau_max", "rho", "mu", "eps", "t_guess")
+
+
+def test_clip_is_exact_on_every_backend():
+    import casadi as ca
+    import sympy as sp
+
+    assert clip(75.0, 50.0) == 50.0 and clip(-1e300, 50.0) == -50.0 and clip(3.0, 50.0) == 3.0
+    assert float(ca.Function("f", [x := ca.SX.sym("x")], [clip(x, 50)])(-80)) == -50.0
+    v = sp.Symbol("v", real=True)
+    assert clip(v, 50).subs(v, 60) == 50
+
+
+# -- the claims, each failing on a design built to fail it ----------------------------------------------
+
+
+class Unclipped(Nmpc):
+    """A design that outputs the QP's torque as it is: nothing bounds it."""
+
+    def output(self, tau0, p):
+        return list(tau0)
+
+
+class Doubled(Nmpc):
+    """A design that clips to twice its bound."""
+
+    def output(self, tau0, p):
+        return [clip(v, 2 * self._split_p(p)[1]["tau_max"]) for v in tau0]
+
+
+class Squared(Nmpc):
+    """A map that is not piecewise linear in (v, tau_max): the exact check does not apply."""
+
+    def output(self, tau0, p):
+        T = self._split_p(p)[1]["tau_max"]
+        return [clip(v, T * T) / T for v in tau0]
+
+
+def _as(cls, d):
+    return cls(**{f.name: getattr(d, f.name) for f in dataclasses.fields(d)})
+
+
+def test_torque_bound_holds_exactly_for_the_builtins():
+    for name in NMPC:
+        c = torque_bound_claim(builtin(name))
+        assert c.verdict == HOLDS and c.kind == "exact" and c.requirement
+
+
+def test_torque_bound_fails_without_the_clip_and_with_a_wrong_one(small):
+    c = torque_bound_claim(_as(Unclipped, small))
+    assert c.verdict == FAILS and "exceeds tau_max" in c.evidence and "(1, oo)" in c.evidence
+    c = torque_bound_claim(_as(Doubled, small))
+    assert c.verdict == FAILS and "Min(2*tau_max" in c.evidence and "Interval.open(1, oo)" in c.evidence
+
+
+def test_torque_bound_is_undecided_for_a_map_it_cannot_decide(small):
+    c = torque_bound_claim(_as(Squared, small))
+    assert c.verdict == UNDECIDED and "homogeneous" in c.evidence
+
+
+def test_an_unclipped_design_is_not_generated(small, tmp_path):
+    with pytest.raises(DesignError, match="its torque bound does not hold"):
+        generate([dataclasses.replace(_as(Unclipped, small), name="nmpc-unclipped")], tmp_path)
+
+
+def test_closed_loop_time_holds_and_fails_on_a_design_too_weak_to_settle(small):
+    c = closed_loop_time_claim(small)
+    assert c.verdict == HOLDS and c.kind == "numerical" and c.figure == "t_s = 20.6 s"
+    weak = with_gains(dataclasses.replace(small, name="nmpc-weak"), tau_max=5.0)
+    c = closed_loop_time_claim(weak)
+    assert c.verdict == FAILS and "at t_final" in c.evidence
+
+
+# -- the real-time iteration ----------------------------------------------------------------------------
+
+
+def test_the_shift_moves_the_plan_on_by_one_sample(small, small_low):
+    lay = small.layout
+    w = np.concatenate([np.tile([10.0, -20.0], lay.N), [5.0]])
+    ws, _ = (v.full().ravel() for v in small_low.shift(w, np.zeros(lay.nw), 0.2))
+    assert ws[-1] == pytest.approx(4.8) and np.allclose(ws[:-1], np.tile([10.0, -20.0], lay.N))
+    w_end = np.concatenate([np.zeros(2 * lay.N), [0.1]])  # less time left than one sample
+    assert small_low.shift(w_end, np.zeros(lay.nw), 0.2)[0].full().ravel()[-1] == 0.0
+
+
+def test_the_reference_steers_to_rest_within_the_bound(small, small_low):
+    run = closed_loop(small_low, small.x0, 25.0)
+    assert run.settle_time(1e-3) == pytest.approx(20.6)
+    assert np.abs(run.tau).max() <= 50.0
+    assert run.taken[0] == small.cold_iterations and all(t == small.iterations for t in run.taken[1:])
+
+
+def test_a_cold_start_is_the_same_from_any_warm_flag_history(small_low, small):
+    ref = NmpcReference(small_low)
+    p = np.asarray(small.vector_defaults)
+    tau1, s1, _ = ref.step(ref.init(), small.x0, p, 0.2)
+    tau2, s2, _ = ref.step(ref.init(), small.x0, p, 0.2)
+    assert np.array_equal(tau1, tau2) and np.array_equal(s1["w"], s2["w"]) and s1["warm"]
+
+
+# -- the generated C --------------------------------------------------------------------------------------
+
+
+@pytest.mark.c
+def test_the_c_matches_the_virtual_machine_bit_for_bit(small):
+    from harness.nmpc import run_nmpc_harness
+
+    res = run_nmpc_harness(small, "double")
+    assert res.ok, "\n".join(m.output for m in res.modes)
+    assert {m.mode for m in res.modes} == {"vectors", "closed-loop", "api"}
+    for m in res.modes[:2]:
+        assert "worst |tau error| 0 N m, |plan error| 0, |x error| 0" in m.output
+
+
+@pytest.mark.c
+def test_the_harness_catches_a_controller_that_forgets_its_plan(small, tmp_path):
+    """A step that never marks its state warm re-plans cold at every sample: the vectors must say so."""
+    from harness.nmpc import TOLERANCES, build_nmpc_harness, nmpc_vectors
+    from harness.run import _run_mode
+
+    low = lower_nmpc(small, c_prefix(small))
+    c_dir = tmp_path / "c"
+    generate([small], c_dir)
+    src = c_dir / f"{low.prefix}.c"
+    text = src.read_text()
+    assert text.count("state->warm = 1;") == 1
+    src.write_text(text.replace("state->warm = 1;", "state->warm = 0;"))
+    exe = build_nmpc_harness(low, c_dir, tmp_path / "obj" / "h")
+    vec = tmp_path / "v.txt"
+    tol = TOLERANCES["double"]["vectors"]
+    vec.write_text(f"tol {tol[0]} {tol[1]}\n" + "\n".join(nmpc_vectors(low, samples=4, others=1)) + "\n")
+    res = _run_mode(exe, "vectors", vec)
+    assert res.failed > 0 and "warm after a step" in res.output
+
+
+@pytest.mark.c
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_committed_nmpc_c_is_clean_under_strict_flags_and_refuses_float(cc):
+    if shutil.which(cc) is None:
+        pytest.skip(f"{cc} is not installed")
+    committed = ROOT / "generated_c"
+    strict = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
+              "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]
+    for name in NMPC:
+        prefix = c_prefix(builtin(name))
+        for src in (f"{prefix}.c", f"{prefix}_casadi.c"):
+            run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=double", "-c", str(committed / src), "-o", "/dev/null"],
+                                 capture_output=True, text=True)
+            assert run.returncode == 0, run.stderr
+        run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=float", "-c", str(committed / f"{prefix}.c"), "-o",
+                              "/dev/null"], capture_output=True, text=True)
+        assert run.returncode != 0 and f"{prefix}_needs_double_precision" in run.stderr
+
+
+def test_the_harness_refuses_a_precision_the_design_is_not_validated_in(small):
+    from harness.nmpc import run_nmpc_harness
+
+    with pytest.raises(RbsteerError, match="validated in double only"):
+        run_nmpc_harness(small, "float")
+
+
+@pytest.mark.c
+def test_on_the_cortex_m4f_it_matches_and_fits(small):
+    from harness.nmpc_target import run_nmpc_target
+    from harness.target import missing_tools
+
+    if missing_tools():
+        pytest.skip(f"needs {', '.join(missing_tools())}")
+    res = run_nmpc_target(small, "cortex-m4f")
+    assert res.ok, "\n".join(m.output for m in res.modes)
+    image = next(m for m in res.modes if m.mode == "image").output
+    assert "limit 65536 B" in image and "limit 262144 B" in image
+
+
+# -- the command line -----------------------------------------------------------------------------------
+
+
+def test_simulate_reports_the_settling_time(capsys):
+    assert main(["simulate", "--design", SMALL, "--t-final", "25"]) == 0
+    out = capsys.readouterr().out
+    assert "sampled every 0.2 s" in out and "from then to the end: at t = 20.6 s" in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--mode", "continuous"], "runs sampled only"),
+    (["--csv", "out.csv"], "runs sampled only"),
+    (["--dt", "0"], "--dt must be > 0"),
+    (["--tau-max", "-1"], "--tau-max must be > 0"),
+    (["--body", "1,1,5"], "triangle"),
+])
+def test_simulate_refuses_bad_input_in_one_line(capsys, argv, message):
+    assert main(["simulate", "--design", SMALL, *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_sweep_refuses_an_nmpc_design(capsys):
+    assert main(["sweep", "--design", SMALL, "--samples", "2"]) == 2
+    assert "NMPC controller" in capsys.readouterr().err
+
+
+def test_verify_lists_both_claims_with_their_kinds(capsys):
+    import json
+
+    assert main(["verify", "--design", SMALL, "--json"]) == 0
+    claims = {c["id"]: c for c in json.loads(capsys.readouterr().out)}
+    assert claims["torque-bound"]["kind"] == "exact" and claims["closed-loop-time"]["kind"] == "numerical"
+
+
+def test_header_states_the_caps_and_sizes():
+    h = (ROOT / "generated_c" / "rbs_nmpc_detumble.h").read_text()
+    for text in ("#define RBS_NMPC_DETUMBLE_HORIZON 20", "#define RBS_NMPC_DETUMBLE_NW 41",
+                 "#define RBS_NMPC_DETUMBLE_COLD_ITERATIONS 30", "#define RBS_NMPC_DETUMBLE_QP_MAX_ITER 100",
+                 "torque-bound [requirement]: holds", "closed-loop-time: holds (numerical)", "Precision: double only"):
+        assert text in h

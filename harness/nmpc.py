@@ -174,7 +174,7 @@ def run_nmpc_harness(design, real: str = "double", sanitize: bool = False, work:
 
 def bench_nmpc(design, runs: int = 5, real: str = "double", cc: str | None = None, opt: str = "-O2",
                work: str | Path | None = None) -> dict:
-    """Time the C step in closed loop: per-step ns (first sample apart) and each run's settle time."""
+    """Time the C step in closed loop: per-step wall and thread-CPU ns (first sample apart), each run's settle time."""
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
         low = lower_nmpc(design, c_prefix(design))
@@ -186,11 +186,13 @@ def bench_nmpc(design, runs: int = 5, real: str = "double", cc: str | None = Non
         run = subprocess.run([str(exe), "bench", str(loop), str(runs)], capture_output=True, text=True, check=False)
         if run.returncode != 0:
             raise RuntimeError(f"nmpc bench failed: {run.stderr.strip()}")
-        first, rest, settle = [], [], []
+        first, rest, rest_cpu, settle = [], [], [], []
         for line in run.stdout.splitlines():
             parts = line.split()
             if parts[0] == "T":
                 (first if parts[1] == "first" else rest).append(float(parts[2]))
+                if parts[1] == "rest":
+                    rest_cpu.append(float(parts[3]))
             elif parts[0] == "S":
                 settle.append(float(parts[1]))
-        return {"first_ns": first, "rest_ns": rest, "settle": settle}
+        return {"first_ns": first, "rest_ns": rest, "rest_cpu_ns": rest_cpu, "settle": settle}

@@ -11,14 +11,16 @@
  *                                   Python run of the same scheme, sample by sample
  *   nmpc_harness api                null pointers, defaults, two controllers side by side
  *   nmpc_harness bench FILE RUNS    closed-loop runs timed per step (clock_gettime): one line per
- *                                   step time in ns, "T first|rest ns", and the settle time
+ *                                   step, "T first|rest WALL_NS CPU_NS" (monotonic and this thread's
+ *                                   CPU time, which a shared machine's preemption does not inflate),
+ *                                   and each run's settle time
  *                                   (not built with -DNMPC_HARNESS_NO_CLOCK, as on a bare-metal target)
  *
  * Tolerances are explicit (the file's header line gives them, see harness/nmpc.py; a negative one
  * reports the agreement without asserting it, for the float build); the last line
  * of the checking modes is "N passed, N failed" and the exit status is 1 if anything failed.
  */
-#define _POSIX_C_SOURCE 199309L
+#define _POSIX_C_SOURCE 200112L
 #include RBS_HEADER
 #include "rbsteer_plant_rk4.h"
 
@@ -269,10 +271,10 @@ static int api(void)
 }
 
 #ifndef NMPC_HARNESS_NO_CLOCK
-static double now_ns(void)
+static double now_ns(clockid_t clock)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(clock, &ts);
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
@@ -299,17 +301,19 @@ static int bench(const char *path, int runs)
         memcpy(x, x0, sizeof x);
         for (k = 0; k < n; ++k) {
             rbsteer_real xr[NX], tau[NU];
-            double taud[NU], hstep = dt / substeps, t0, t1, norm;
+            double taud[NU], hstep = dt / substeps, t0, t1, c0, c1, norm;
             for (i = 0; i < NX; ++i) {
                 xr[i] = (rbsteer_real)x[i];
             }
-            t0 = now_ns();
+            t0 = now_ns(CLOCK_MONOTONIC);
+            c0 = now_ns(CLOCK_THREAD_CPUTIME_ID);
             if (FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau) != RBSTEER_OK) {
                 fprintf(stderr, "step failed at sample %d\n", k);
                 return 1;
             }
-            t1 = now_ns();
-            printf("T %s %.0f\n", k == 0 ? "first" : "rest", t1 - t0);
+            c1 = now_ns(CLOCK_THREAD_CPUTIME_ID);
+            t1 = now_ns(CLOCK_MONOTONIC);
+            printf("T %s %.0f %.0f\n", k == 0 ? "first" : "rest", t1 - t0, c1 - c0);
             for (i = 0; i < NU; ++i) {
                 taud[i] = (double)tau[i];
             }

@@ -6,7 +6,8 @@
   (targets: 1.02 for nmpc-detumble, 1.10 for the Cortex-M4F configuration);
 - the C step's time on this machine after the first sample: median and 99th percentile over
   every step of ``runs`` closed loops (targets 0.5 ms and 1 ms), the worst seen, the first
-  sample apart, and the caps that bound the worst case;
+  sample apart, and the caps that bound the worst case; as wall time and as the thread's
+  CPU time (a shared machine's preemption inflates the first, not the second);
 - the Cortex-M4F configuration's image on the target (`harness.nmpc_target`: code, RAM with
   the step's stack; targets 256 KB and 64 KB), where the cross tools are installed.
 """
@@ -36,12 +37,15 @@ def nmpc_bench(designs, runs: int = 5) -> dict:
     for d in designs:
         r = bench_nmpc(d, runs=runs)
         rest = np.asarray(r["rest_ns"]) / 1e6  # ms
+        cpu = np.asarray(r["rest_cpu_ns"]) / 1e6
         settle = float(np.median(r["settle"])) if all(s > 0 for s in r["settle"]) else None
         entry = {
             "design": d.name, "target": d.target, "horizon": d.horizon, "settle_s": settle,
             "ratio": None if settle is None else settle / mt.t_min, "target_ratio": TARGET_RATIO.get(d.target),
             "step_median_ms": float(np.median(rest)), "step_p99_ms": float(np.percentile(rest, 99)),
             "step_max_ms": float(rest.max()), "first_ms": float(np.median(r["first_ns"]) / 1e6),
+            "cpu_median_ms": float(np.median(cpu)), "cpu_p99_ms": float(np.percentile(cpu, 99)),
+            "cpu_max_ms": float(cpu.max()),
             "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations,
                      "qp_max_iter": d.qp_max_iter},
             "runs": runs,
@@ -63,10 +67,12 @@ def format_nmpc(rep: dict) -> str:
         lines.append(f"  {e['design']} (N = {e['horizon']}, {e['target']}): |x| < 1e-3 from {ratio} "
                      f"(target {e['target_ratio']:.2f} x)")
         c = e["caps"]
-        lines.append(f"    C step, double, host: median {e['step_median_ms']:.3f} ms, p99 {e['step_p99_ms']:.3f} ms, "
-                     f"max {e['step_max_ms']:.3f} ms after the first sample ({e['runs']} runs); first sample "
-                     f"{e['first_ms']:.2f} ms; worst case bounded by {c['iterations']} QP(s) per sample "
-                     f"({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
+        lines.append(f"    C step, double, host, after the first sample ({e['runs']} runs): wall median "
+                     f"{e['step_median_ms']:.3f} ms, p99 {e['step_p99_ms']:.3f} ms, max {e['step_max_ms']:.3f} ms; "
+                     f"thread CPU median {e['cpu_median_ms']:.3f} ms, p99 {e['cpu_p99_ms']:.3f} ms, max "
+                     f"{e['cpu_max_ms']:.3f} ms")
+        lines.append(f"    first sample {e['first_ms']:.2f} ms; worst case bounded by {c['iterations']} QP(s) per "
+                     f"sample ({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
         for line in e.get("m4f_image", []):
             lines.append(f"    on target: {line.strip()}")
     return "\n".join(lines)

@@ -286,3 +286,14 @@ def test_header_states_the_caps_and_sizes():
                  "#define RBS_NMPC_DETUMBLE_COLD_ITERATIONS 30", "#define RBS_NMPC_DETUMBLE_QP_MAX_ITER 100",
                  "torque-bound [requirement]: holds", "closed-loop-time: holds (numerical)", "Precision: double only"):
         assert text in h
+
+
+def test_a_user_nmpc_file_goes_through_verify_and_generate(tmp_path, capsys):
+    path = tmp_path / "my_nmpc.py"
+    path.write_text("import dataclasses\nfrom design.library.nmpc_detumble import make_m4f\n\n"
+                    "design = dataclasses.replace(make_m4f(), name='my-nmpc', horizon=6)\n")
+    assert main(["verify", "--design", str(path)]) == 0
+    assert "requirements held: 1" in capsys.readouterr().out
+    assert main(["generate", "--design", str(path), "--out", str(tmp_path / "c")]) == 0
+    header = (tmp_path / "c" / "rbs_my_nmpc.h").read_text()
+    assert "#define RBS_MY_NMPC_HORIZON 6" in header and f"rbsteer verify --design {path}" in header

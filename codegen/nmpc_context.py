@@ -27,7 +27,7 @@ NMPC_API_FUNCTIONS = ("init", "params_default", "params_set", "step")
 def _stack_doc(low) -> str:
     worst = max(low.functions, key=lambda f: f.sz_w())
     nw = low.nw
-    own = nw * nw + 11 * nw + low.np + low.design.plant.nu + 1
+    own = nw * nw + 10 * nw + low.np + low.design.plant.nu + 1  # the step's own arrays (nmpc.c.j2)
     return (f"Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the largest, "
             f"{worst.name()}'s, {worst.sz_w()} reals and {worst.sz_iw()} ints, plus the step's own {own} reals "
             "(measured figures in docs/performance.md).")
@@ -63,9 +63,10 @@ def nmpc_context(low) -> dict:
     algorithm = [
         f"Algorithm: minimum-time NMPC over N = {lay.N} intervals (the first of dt, then N - 1 of Tr/(N - 1)), "
         f"single shooting with the plant's RK4; each sample {d.iterations} Gauss-Newton QP(s) ({d.cold_iterations} "
-        "on a cold state) solved by CasADi's qrqp with at most {d.qp_max_iter} iterations, warm-started "
-        "from the previous plan shifted by dt; the QP's answer is projected onto its bounds. The parameters j1, "
-        "j2, j3 are the controller's model of the body.",
+        f"on a cold state) solved by CasADi's qrqp with at most {d.qp_max_iter} iterations, warm-started "
+        "from the previous plan shifted by dt; the QP's answer is projected onto its bounds, one QP moves Tr by "
+        f"at most {d.tr_step:g} s, and Tr <= {d.t_cap:g} s. The parameters j1, j2, j3 are the controller's model of "
+        "the body.",
         d.notes,
     ]
     return {

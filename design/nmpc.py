@@ -19,7 +19,7 @@ the plan ends at |x_N| of the order of 1 / (rho |x'|) and Tr shrinks to 0 there
 without a degenerate constraint.
 
 Written as plain arithmetic over what is passed in, like the plant and the
-laws: `codegen.nmpc` builds the real-time iteration (one Gauss-Newton QP per
+laws: `design.rti` builds the real-time iteration (one Gauss-Newton QP per
 sample, CasADi's ``qrqp``) from these functions. The decision vector is
 w = (tau_0, ..., tau_{N-1}, Tr); the states follow from it by the shooting map
 (single shooting), so the QP has bounds only.
@@ -86,6 +86,7 @@ class Nmpc:
     precisions : the C builds the design is validated for; the generated C refuses to compile in
         another (the float build of nmpc-detumble takes other QP steps and does not settle).
     t_cap : upper bound on Tr in seconds (keeps the QP bounded).
+    tr_step : the most one QP may change Tr, in seconds (a trust region).
     sample : the sample period the design is tuned for (dt of the harness and benchmarks), s.
     target : the hardware the sizes are chosen for, said in the header.
     """
@@ -99,7 +100,8 @@ class Nmpc:
     qp_max_iter: int = 100
     qp_tol: float = 1e-8
     precisions: tuple = ("double",)
-    t_cap: float = 1000.0
+    t_cap: float = 100.0
+    tr_step: float = 5.0
     sample: float = 0.2
     plant: Plant = field(default_factory=rigid_body)
     x0: tuple | None = None
@@ -253,8 +255,8 @@ def _validate(d: Nmpc) -> None:
         if not (isinstance(g, Gain) and g.positive and g.default > 0):
             raise DesignError(f"{where}: gain {g!r} must be a positive Gain with a default > 0")
     if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
-               for v in (d.t_cap, d.sample, d.t_final, d.qp_tol)):
-        raise DesignError(f"{where}: t_cap, sample, t_final and qp_tol must be finite and > 0")
+               for v in (d.t_cap, d.tr_step, d.sample, d.t_final, d.qp_tol)):
+        raise DesignError(f"{where}: t_cap, tr_step, sample, t_final and qp_tol must be finite and > 0")
     bad = [c for c in d.claims if c not in NMPC_CLAIMS]
     if bad or "torque-bound" not in d.claims:
         raise DesignError(f"{where}: an NMPC design claims from {list(NMPC_CLAIMS)}, with 'torque-bound' "

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from .claim import EXACT, FAILS, HOLDS, NUMERICAL, UNDECIDED, Claim
 
-__all__ = ["NMPC_REGISTRY", "nmpc_claims", "torque_bound_claim", "closed_loop_time_claim", "SETTLE_TOL"]
+__all__ = ["NMPC_REGISTRY", "nmpc_claims", "torque_bound_claim", "closed_loop_time_claim", "SETTLE_TOL", "starts"]
 
 #: |x| below which the body counts as at rest (rad/s), as `rbsteer simulate --tol`'s default.
 SETTLE_TOL = 1e-3
@@ -86,28 +87,43 @@ def torque_bound_claim(d) -> Claim:
                  "|tau_i| <= tau_max for every real v and every tau_max > 0.", requirement=True, kind=EXACT)
 
 
+def starts(d) -> list:
+    """The initial states the closed-loop claim is measured from: x0, x0 with x3 0.1 larger, x0 x 1.2, and
+    x0 with x1's sign flipped: a neighbourhood of the design's start, not one point."""
+    x0 = [float(v) for v in d.x0]
+    up = list(x0)
+    up[-1] += 0.1
+    flip = [-x0[0]] + x0[1:]
+    return [tuple(x0), tuple(up), tuple(1.2 * v for v in x0), tuple(flip)]
+
+
 def closed_loop_time_claim(d) -> Claim:
-    """The measured time to |x| < SETTLE_TOL from the design's x0 at its sample period and torque bound."""
+    """The measured time to |x| < SETTLE_TOL from each of `starts`, at the sample period and torque bound."""
     from .rti import closed_loop, lower_nmpc
 
     g = d.default_gains
-    statement = (f"from x0 = {tuple(d.x0)} with |tau| <= {g['tau_max']:g} N m and a sample of {d.sample:g} s, "
-                 f"|x| < {SETTLE_TOL:g} from t_s on, before t_final = {d.t_final:g} s")
-    run = closed_loop(lower_nmpc(d), d.x0, d.t_final)
-    ts = run.settle_time(SETTLE_TOL)
-    peak = float(abs(run.tau).max()) if len(run.tau) else 0.0
-    qps = sum(run.taken)
-    projected = sum(1 for v in run.viol[1:] if v > 1e-9)
-    tail = (f"; {qps} QPs in {len(run.taken)} samples, peak |tau| = {peak:.6g} N m; after the first sample "
-            f"{projected} QP answers were projected back onto their bounds (qrqp), the worst by "
-            f"{max(run.viol[1:], default=0.0):.3g}")
-    how = ("numerical: the real-time iteration (CasADi's virtual machine) on the plant at its parameters, "
-           "integrated by RK4 with 20 sub-steps per sample")
-    if ts is None:
-        return Claim(d.name, "closed-loop-time", "", statement, FAILS, "",
-                     f"{how}: |x| = {float(abs(run.x[-1]).max()):.3g} at t_final{tail}.", kind=NUMERICAL)
-    return Claim(d.name, "closed-loop-time", "", statement, HOLDS, "", f"{how}: t_s = {ts:.4g} s{tail}.",
-                 kind=NUMERICAL, figure=f"t_s = {ts:.4g} s")
+    xs = starts(d)
+    statement = (f"from x0 = {xs[0]} and {len(xs) - 1} states near it, with |tau| <= {g['tau_max']:g} N m and a "
+                 f"sample of {d.sample:g} s, |x| < {SETTLE_TOL:g} from t_s on, before t_final = {d.t_final:g} s")
+    low = lower_nmpc(d)
+    times, notes, failed = [], [], []
+    for x0 in xs:
+        run = closed_loop(low, x0, d.t_final)
+        ts = run.settle_time(SETTLE_TOL)
+        projected = sum(1 for v in run.viol[1:] if v > 1e-9)
+        end = float(np.linalg.norm(run.x[-1]))
+        notes.append(f"{x0}: " + (f"not settled, |x| = {end:.3g} at t_final" if ts is None else f"t_s = {ts:.4g} s")
+                     + f" ({sum(run.taken)} QPs in {len(run.taken)} samples, peak |tau| = "
+                       f"{float(abs(run.tau).max()):.6g} N m, {projected} QP answers after the first sample "
+                       f"projected back onto their bounds, the worst by {max(run.viol[1:], default=0.0):.3g})")
+        (failed if ts is None else times).append(ts)
+    how = ("numerical: the real-time iteration (CasADi's virtual machine, bit-identical to the C) on the plant at "
+           "its parameters, integrated by RK4 with 20 sub-steps per sample")
+    evidence = f"{how}: " + "; ".join(notes) + "."
+    if failed:
+        return Claim(d.name, "closed-loop-time", "", statement, FAILS, "", evidence, kind=NUMERICAL)
+    return Claim(d.name, "closed-loop-time", "", statement, HOLDS, "", evidence, kind=NUMERICAL,
+                 figure=f"t_s = {times[0]:.4g} s from x0, at most {max(times):.4g} s")
 
 
 NMPC_REGISTRY = {
@@ -117,7 +133,8 @@ NMPC_REGISTRY = {
         "whatever the QP solver returns (its requirement).", requirement=True),
     "closed-loop-time": NmpcClaimCheck(
         closed_loop_time_claim, "|x| < 1e-3 from t_s on, measured in closed loop",
-        "The real-time iteration run on the plant from the design's x0: the settling time, numerical evidence."),
+        "The real-time iteration run on the plant from the design's x0 and three states near it: the settling "
+        "times, numerical evidence."),
 }
 
 

@@ -14,11 +14,14 @@ One sample of the controller (the same in the generated C and in `NmpcReference`
    warm-started with the previous bound multipliers; Gauss-Newton: the residuals'
    curvature is dropped, mu is the damping), and w + dw projected onto the bounds.
    The projection matters: from a cold start qrqp can stop ("Converged") at a point
-   outside its own box (by 238 N m on the first QP of nmpc-detumble-m4f; CasADi
-   issue 3141 lists qrqp's failure cases). The QP's bound violation before the
-   projection is an output (``viol``) that the benchmarks report. A step whose
-   QP qrqp does not finish (max_iter, no search direction) or whose outputs are not
-   all finite is refused (w stays, and the iteration stops);
+   outside its own box (on a cold start of nmpc-detumble, by up to 2,460 N m on
+   its sixth QP; CasADi issue 3141 lists qrqp's failure cases). The QP's bound violation before the
+   projection is an output (``viol``) that the benchmarks report. A QP is refused
+   (w stays, and the iteration stops) when its data are not finite (a rollout that
+   overflowed), when qrqp does not finish (max_iter, no search direction), or when
+   its step, multipliers or violation are not finite. One QP moves Tr by at most
+   ``tr_step`` (a trust region), so that a linearisation far from the plan cannot
+   stretch the intervals until the rollout overflows;
 3. the torque: tau_0 of w clipped to the bound;
 4. the next start: w and the multipliers shifted by dt (`shift`) onto the plan's
    new time grid.
@@ -63,13 +66,23 @@ class LoweredNmpc:
         return (self.guess, self.qp_data, self.qp, self.update, self.shift, self.output)
 
     def iterate(self, w, lam_x, x, p, dt):
-        """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when qrqp does not finish (as the C)."""
-        h, g, lbx, ubx = self.qp_data(w, x, p, dt)
+        """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when the QP is refused, as the C refuses it:
+        QP data that are not finite (the rollout overflowed), qrqp not finishing (its return code), or a step,
+        multipliers or violation that are not finite."""
+        data = self.qp_data(w, x, p, dt)
+        if not all(np.all(np.isfinite(v.full())) for v in data):
+            return None
+        h, g, lbx, ubx = data
         sol = self.qp(h=h, g=g, lbx=lbx, ubx=ubx, lam_x0=lam_x)
         if not self.qp.stats()["success"]:
             return None
-        w_next, viol = self.update(w, sol["x"], lbx, ubx)
-        return (np.asarray(w_next.full()).ravel(), np.asarray(sol["lam_x"].full()).ravel(), float(viol))
+        dw, lam = np.asarray(sol["x"].full()).ravel(), np.asarray(sol["lam_x"].full()).ravel()
+        if not (np.all(np.isfinite(dw)) and np.all(np.isfinite(lam))):
+            return None
+        w_next, viol = self.update(w, dw, lbx, ubx)
+        if not np.isfinite(float(viol)):
+            return None
+        return np.asarray(w_next.full()).ravel(), lam, float(viol)
 
     @property
     def nw(self) -> int:
@@ -114,7 +127,12 @@ def _qp_parts(d, prefix):
     H = ca.densify(ca.mtimes(Jr.T, Jr) + mu * ca.MX.eye(nw))
     grad = ca.mtimes(Jr.T, r) + ca.DM([0] * lay.tr + [1])  # + the objective's linear term Tr
     lower, upper = d.bounds(ps)
-    data = ca.Function(f"{prefix}_casadi_qp_data", [W, X, P, DT], [H, grad, _vec(lower) - W, _vec(upper) - W],
+    lbx, ubx = _vec(lower) - W, _vec(upper) - W
+    # a trust region on Tr: one QP moves the remaining time by at most tr_step, so that a linearisation far
+    # from the plan cannot stretch the intervals until the rollout overflows
+    lbx[lay.tr] = ca.fmax(lbx[lay.tr], -d.tr_step)
+    ubx[lay.tr] = ca.fmin(ubx[lay.tr], d.tr_step)
+    data = ca.Function(f"{prefix}_casadi_qp_data", [W, X, P, DT], [H, grad, lbx, ubx],
                        ["w", "x", "p", "dt"], ["h", "g", "lbx", "ubx"])
     qp = ca.conic(f"{prefix}_casadi_qp", "qrqp", {"h": ca.Sparsity.dense(nw, nw), "a": ca.Sparsity(0, nw)},
                   dict(QP_OPTIONS, max_iter=d.qp_max_iter, constr_viol_tol=d.qp_tol, dual_inf_tol=d.qp_tol))
@@ -193,8 +211,7 @@ class NmpcReference:
         taken, viol = 0, 0.0
         for _ in range(iters):
             out = low.iterate(w, lx, x, p, dt)
-            # as the C: a QP qrqp does not finish (its generated code returns non-zero) is refused
-            if out is None or not (np.all(np.isfinite(out[0])) and np.all(np.isfinite(out[1]))):
+            if out is None:  # refused, as the C refuses it: the plan stays, and the iteration stops
                 break
             w, lx = out[0], out[1]
             viol = max(viol, out[2])

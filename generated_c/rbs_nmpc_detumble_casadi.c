@@ -190,6 +190,24 @@ static void casadi_densify(const rbsteer_real* x, const int* sp_x, rbsteer_real*
   }
 }
 
+static rbsteer_real casadi_fmax(rbsteer_real x, rbsteer_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return RBSTEER_MATH(fmax)(x, y);
+#endif
+}
+
+static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return RBSTEER_MATH(fmin)(x, y);
+#endif
+}
+
 static void casadi_qp_setup(struct casadi_qp_prob* p) {
   p->na = p->sp_a[0];
   p->nx = p->sp_a[1];
@@ -389,24 +407,6 @@ static void casadi_qr_colcomb(rbsteer_real* v, const rbsteer_real* nz_r, const i
 
 static int casadi_max(int x, int y) {
   return x>y ? x : y;
-}
-
-static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return RBSTEER_MATH(fmin)(x, y);
-#endif
-}
-
-static rbsteer_real casadi_fmax(rbsteer_real x, rbsteer_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return RBSTEER_MATH(fmax)(x, y);
-#endif
 }
 
 static rbsteer_real casadi_fabs(rbsteer_real x) {
@@ -5537,11 +5537,19 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w132;
   /* #898: @259 = (@259-@3) */
   for (i=0, rr=w259, cs=wr003; i<41; ++i) (*rr++) -= (*cs++);
-  /* #899: output[2][0] = @259 */
+  /* #899: @130 = -5 */
+  w130 = -((rbsteer_real)5.);
+  /* #900: @132 = @259[40] */
+  for (rr=(&w132), cs=w259+40; cs!=w259+41; cs+=1) *rr++ = *cs;
+  /* #901: @130 = RBSTEER_MATH(fmax)(@130,@132) */
+  w130  = casadi_fmax(w130,w132);
+  /* #902: (@259[40] = @130) */
+  for (rr=w259+40, cs=(&w130); rr!=w259+41; rr+=1) *rr = *cs++;
+  /* #903: output[2][0] = @259 */
   casadi_copy(w259, 41, res[2]);
-  /* #900: @130 = 1000 */
-  w130 = ((rbsteer_real)1000.);
-  /* #901: @259 = vertcat(@51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @130) */
+  /* #904: @130 = 100 */
+  w130 = ((rbsteer_real)100.);
+  /* #905: @259 = vertcat(@51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @51, @130) */
   rr=w259;
   *rr++ = w051;
   *rr++ = w051;
@@ -5584,9 +5592,17 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w051;
   *rr++ = w051;
   *rr++ = w130;
-  /* #902: @259 = (@259-@3) */
+  /* #906: @259 = (@259-@3) */
   for (i=0, rr=w259, cs=wr003; i<41; ++i) (*rr++) -= (*cs++);
-  /* #903: output[3][0] = @259 */
+  /* #907: @51 = 5 */
+  w051 = ((rbsteer_real)5.);
+  /* #908: @130 = @259[40] */
+  for (rr=(&w130), cs=w259+40; cs!=w259+41; cs+=1) *rr++ = *cs;
+  /* #909: @51 = RBSTEER_MATH(fmin)(@51,@130) */
+  w051  = casadi_fmin(w051,w130);
+  /* #910: (@259[40] = @51) */
+  for (rr=w259+40, cs=(&w051); rr!=w259+41; rr+=1) *rr = *cs++;
+  /* #911: output[3][0] = @259 */
   casadi_copy(w259, 41, res[3]);
   return 0;
 }

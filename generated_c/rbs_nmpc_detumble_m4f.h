@@ -5,14 +5,14 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 6a21b4bc7c72645cc5146b7fe076580dbe97656f011ac63759dfa8d4ab3464d9
+ *   symbolic spec: sha256 e0c75b9914950cecda53614b6476c813c8bee3ba40ff6c3aff1cdb62ac58cf70
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
  *         |tau_i| <= tau_max, whatever the QP returns
- *     closed-loop-time: holds (numerical) -- from x0 = (0.5, 0.5, 0.5) with |tau| <= 50
- *         N m and a sample of 0.2 s, |x| < 0.001 from t_s on, before t_final = 30 s [t_s
- *         = 20.6 s]
+ *     closed-loop-time: holds (numerical) -- from x0 = (0.5, 0.5, 0.5) and 3 states near
+ *         it, with |tau| <= 50 N m and a sample of 0.2 s, |x| < 0.001 from t_s on,
+ *         before t_final = 30 s [t_s = 20.6 s from x0, at most 22.8 s]
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -22,9 +22,10 @@
  * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
  * Algorithm: minimum-time NMPC over N = 12 intervals (the first of dt, then N - 1 of
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
- * (30 on a cold state) solved by CasADi's qrqp with at most {d.qp_max_iter} iterations,
- * warm-started from the previous plan shifted by dt; the QP's answer is projected onto
- * its bounds. The parameters j1, j2, j3 are the controller's model of the body.
+ * (30 on a cold state) solved by CasADi's qrqp with at most 100 iterations, warm-started
+ * from the previous plan shifted by dt; the QP's answer is projected onto its bounds,
+ * one QP moves Tr by at most 5 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
+ * controller's model of the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time:
  * no terminal equality constraint, so the QP stays regular near the origin.
  * Validity rules of the parameters (params_set and every call refuse values that break
@@ -41,7 +42,7 @@
  * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
  * Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the
  * largest, rbs_nmpc_detumble_m4f_casadi_qp_data's, 2040 reals and 26 ints, plus the
- * step's own 911 reals (measured figures in docs/performance.md).
+ * step's own 886 reals (measured figures in docs/performance.md).
  * Pointers: no argument may be NULL; a NULL gives RBSTEER_ERR_NULL (and zeroes tau_out
  * when it is not NULL).
  * Precision: double only. The QP's Hessian J_r'J_r + mu I has a condition number near

@@ -190,6 +190,24 @@ static void casadi_densify(const rbsteer_real* x, const int* sp_x, rbsteer_real*
   }
 }
 
+static rbsteer_real casadi_fmax(rbsteer_real x, rbsteer_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return RBSTEER_MATH(fmax)(x, y);
+#endif
+}
+
+static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return RBSTEER_MATH(fmin)(x, y);
+#endif
+}
+
 static void casadi_qp_setup(struct casadi_qp_prob* p) {
   p->na = p->sp_a[0];
   p->nx = p->sp_a[1];
@@ -389,24 +407,6 @@ static void casadi_qr_colcomb(rbsteer_real* v, const rbsteer_real* nz_r, const i
 
 static int casadi_max(int x, int y) {
   return x>y ? x : y;
-}
-
-static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return RBSTEER_MATH(fmin)(x, y);
-#endif
-}
-
-static rbsteer_real casadi_fmax(rbsteer_real x, rbsteer_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return RBSTEER_MATH(fmax)(x, y);
-#endif
 }
 
 static rbsteer_real casadi_fabs(rbsteer_real x) {
@@ -4056,11 +4056,19 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w084;
   /* #554: @163 = (@163-@3) */
   for (i=0, rr=w163, cs=wr003; i<25; ++i) (*rr++) -= (*cs++);
-  /* #555: output[2][0] = @163 */
+  /* #555: @82 = -5 */
+  w082 = -((rbsteer_real)5.);
+  /* #556: @84 = @163[24] */
+  for (rr=(&w084), cs=w163+24; cs!=w163+25; cs+=1) *rr++ = *cs;
+  /* #557: @82 = RBSTEER_MATH(fmax)(@82,@84) */
+  w082  = casadi_fmax(w082,w084);
+  /* #558: (@163[24] = @82) */
+  for (rr=w163+24, cs=(&w082); rr!=w163+25; rr+=1) *rr = *cs++;
+  /* #559: output[2][0] = @163 */
   casadi_copy(w163, 25, res[2]);
-  /* #556: @82 = 1000 */
-  w082 = ((rbsteer_real)1000.);
-  /* #557: @163 = vertcat(@35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @82) */
+  /* #560: @82 = 100 */
+  w082 = ((rbsteer_real)100.);
+  /* #561: @163 = vertcat(@35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @82) */
   rr=w163;
   *rr++ = w035;
   *rr++ = w035;
@@ -4087,9 +4095,17 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w035;
   *rr++ = w035;
   *rr++ = w082;
-  /* #558: @163 = (@163-@3) */
+  /* #562: @163 = (@163-@3) */
   for (i=0, rr=w163, cs=wr003; i<25; ++i) (*rr++) -= (*cs++);
-  /* #559: output[3][0] = @163 */
+  /* #563: @35 = 5 */
+  w035 = ((rbsteer_real)5.);
+  /* #564: @82 = @163[24] */
+  for (rr=(&w082), cs=w163+24; cs!=w163+25; cs+=1) *rr++ = *cs;
+  /* #565: @35 = RBSTEER_MATH(fmin)(@35,@82) */
+  w035  = casadi_fmin(w035,w082);
+  /* #566: (@163[24] = @35) */
+  for (rr=w163+24, cs=(&w035); rr!=w163+25; rr+=1) *rr = *cs++;
+  /* #567: output[3][0] = @163 */
   casadi_copy(w163, 25, res[3]);
   return 0;
 }

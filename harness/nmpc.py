@@ -97,6 +97,9 @@ def _bad_inputs(d, p, warm_state) -> list:
            (x, 0.0, p, warm_state, CODE["ERR_DT"]), (x, -0.2, p, warm_state, CODE["ERR_DT"]),
            (x, math.nan, p, warm_state, CODE["ERR_DT"]),
            (np.array([math.nan, 0, 0]), 0.0, p, warm_state, CODE["ERR_X"])]  # x is checked before dt
+    q = np.array(p, float)
+    q[list(d.vector_names).index("j1")] = -1.0
+    out.append((x, -1.0, q, warm_state, CODE["ERR_DT"]))  # dt before the parameters
     names = list(d.vector_names)
     for name, value in (("j1", -1.0), ("j3", 2000.0), ("tau_max", 0.0), ("rho", math.nan), ("mu", -1e-4)):
         q = np.array(p, float)
@@ -105,6 +108,7 @@ def _bad_inputs(d, p, warm_state) -> list:
     bad = dict(warm_state, w=np.array(warm_state["w"], float))
     bad["w"][0] = math.nan
     out.append((x, 0.2, p, bad, CODE["ERR_STATE"]))
+    out.append((x, 0.2, q, bad, CODE["ERR_PARAM"]))  # the parameters before the state
     flag = dict(warm_state, warm=2)
     out.append((x, 0.2, p, flag, CODE["ERR_STATE"]))
     return out
@@ -124,6 +128,11 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
         tau, nxt, _ = ref.step(state, run.x[k], p, d.sample)
         lines.append(_record(0, run.x[k], d.sample, p, state, tau, nxt))
         state, warm_state = nxt, warm_state or nxt
+    # a measurement so large that the rollout overflows: every QP is refused, cold and warm
+    for st in (ref.init(), warm_state):
+        x = np.array([1e10, 0.0, 0.0])
+        tau, nxt, info = ref.step(st, x, p, d.sample)
+        lines.append(_record(0, x, d.sample, p, st, tau, nxt))
     for _ in range(others):  # other initial states, and the next sample warm from there
         x = rng.uniform(-0.5, 0.5, d.plant.nx)
         cold = ref.init()

@@ -47,7 +47,7 @@ typedef FN(_state) state_t;
 typedef FN(_params) params_t;
 
 static long n_passed, n_failed;
-static double worst_tau, worst_w, worst_x;
+static double worst_tau, worst_w, worst_lam, worst_x;
 
 static void fill_params(params_t *p, const double *v)
 {
@@ -108,7 +108,8 @@ static int bounded(const rbsteer_real *tau, rbsteer_real bound)
 
 static int summary(void)
 {
-    printf("worst |tau error| %.3g N m, |plan error| %.3g, |x error| %.3g\n", worst_tau, worst_w, worst_x);
+    printf("worst |tau error| %.3g N m, |plan error| %.3g, |multiplier error| %.3g, |x error| %.3g\n", worst_tau,
+           worst_w, worst_lam, worst_x);
     printf("%ld passed, %ld failed\n", n_passed, n_failed);
     return n_failed ? 1 : 0;
 }
@@ -154,9 +155,11 @@ static int vectors(const char *path)
         if (rc_e == RBSTEER_OK) {
             int same_tau = close_all(tau, tau_e, NU, tol[0] * 50.0, tol[1], &worst_tau);
             int same_w = close_all(s.w, w_e, NW, tol[0] * 50.0, tol[1], &worst_w);
+            int same_lam = close_all(s.lam_x, lam_e, NW, tol[0] * 50.0, tol[1], &worst_lam);
             if (tol[0] >= 0) { /* a negative tolerance: the agreement is reported, not asserted */
                 check(same_tau, "tau", record);
                 check(same_w, "next plan", record);
+                check(same_lam, "next multipliers", record);
             }
             check(s.warm == 1, "warm after a step", record);
             check(bounded(tau, prm.tau_max), "|tau| <= tau_max", record);

@@ -62,6 +62,10 @@ def _image(elf: Path, objects, state_bytes: int, stack: int) -> ModeResult:
 def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None = None,
                     samples: int | None = None) -> HarnessResult:
     """Cross-compile the design and harness/nmpc_harness.c for ``target``, run them on QEMU (see the module doc)."""
+    if target != "cortex-m4f":
+        raise HarnessBuildError(f"design {design.name} runs on --target cortex-m4f only: its step keeps "
+                                "tens of KB of work arrays on the stack (25 KB for nmpc-detumble-m4f), more than "
+                                "the micro:bit's 16 KB of RAM")
     missing = missing_tools()
     if missing:
         raise HarnessBuildError(f"--target {target} needs {', '.join(missing)} on PATH (Debian: gcc-arm-none-eabi, "

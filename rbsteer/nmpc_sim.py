@@ -43,6 +43,8 @@ def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=No
     for name, v in (("--t-final", t_final), ("--dt", dt), ("--tol", tol)):
         if not (math.isfinite(v) and v > 0):
             raise RbsteerError(f"{name} must be > 0, got {v}")
+    if dt > t_final:
+        raise RbsteerError(f"--dt {dt:g} s is longer than --t-final {t_final:g} s")
     if not t_final / dt <= MAX_SAMPLES:
         raise RbsteerError(f"--t-final {t_final:g} s at --dt {dt:g} s is {t_final / dt:.3g} samples; a sampled "
                            f"run takes at most {MAX_SAMPLES:,}")
@@ -55,8 +57,9 @@ def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=No
         raise RbsteerError(f"--x0 needs {pl.nx} values ({', '.join(pl.state_names)})")
     g = dict(d.default_gains, **(gains or {}))
     p = list(plant_params) + [g[n] for n in d.gain_names]
-    run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max, noise=noise,
-                      seed=seed)
+    with np.errstate(all="ignore"):  # a state that overflows is a result (it does not settle), not a warning
+        run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max,
+                          noise=noise, seed=seed)
     return NmpcRun(run, run.settle_time(tol), tol, dt)
 
 

@@ -138,7 +138,8 @@ def test_an_unclipped_design_is_not_generated(small, tmp_path):
 
 def test_closed_loop_time_holds_and_fails_on_a_design_too_weak_to_settle(small):
     c = closed_loop_time_claim(small)
-    assert c.verdict == HOLDS and c.kind == "numerical" and c.figure == "t_s = 20.6 s"
+    assert c.verdict == HOLDS and c.kind == "numerical" and c.figure == "t_s = 20.6 s from x0, at most 22.8 s"
+    assert c.evidence.count("t_s = ") == 4  # x0 and three states near it
     weak = with_gains(dataclasses.replace(small, name="nmpc-weak"), tau_max=5.0)
     c = closed_loop_time_claim(weak)
     assert c.verdict == FAILS and "at t_final" in c.evidence
@@ -163,12 +164,21 @@ def test_the_reference_steers_to_rest_within_the_bound(small, small_low):
     assert run.taken[0] == small.cold_iterations and all(t == small.iterations for t in run.taken[1:])
 
 
-def test_a_cold_start_is_the_same_from_any_warm_flag_history(small_low, small):
+def test_a_qp_whose_data_overflow_is_refused_and_the_plan_kept(small_low, small):
     ref = NmpcReference(small_low)
     p = np.asarray(small.vector_defaults)
-    tau1, s1, _ = ref.step(ref.init(), small.x0, p, 0.2)
-    tau2, s2, _ = ref.step(ref.init(), small.x0, p, 0.2)
-    assert np.array_equal(tau1, tau2) and np.array_equal(s1["w"], s2["w"]) and s1["warm"]
+    _, warm, _ = ref.step(ref.init(), small.x0, p, 0.2)
+    tau, nxt, info = ref.step(warm, (1e10, 0.0, 0.0), p, 0.2)  # the rollout overflows
+    assert info["taken"] == 0 and np.all(np.isfinite(tau)) and np.abs(tau).max() <= 50.0
+    kept, _ = (v.full().ravel() for v in small_low.shift(warm["w"], warm["lam_x"], 0.2))
+    assert np.array_equal(nxt["w"], kept)  # the plan as it was, moved on by one sample
+
+
+def test_the_trust_region_bounds_each_qps_change_of_the_remaining_time(small_low, small):
+    p = np.asarray(small.vector_defaults)
+    w = small_low.guess(np.asarray(small.x0), p, 0.2).full().ravel()
+    lbx, ubx = (v.full().ravel() for v in small_low.qp_data(w, np.asarray(small.x0), p, 0.2)[2:])
+    assert lbx[-1] == -small.tr_step and ubx[-1] == small.tr_step
 
 
 # -- the generated C --------------------------------------------------------------------------------------
@@ -182,12 +192,17 @@ def test_the_c_matches_the_virtual_machine_bit_for_bit(small):
     assert res.ok, "\n".join(m.output for m in res.modes)
     assert {m.mode for m in res.modes} == {"vectors", "closed-loop", "api"}
     for m in res.modes[:2]:
-        assert "worst |tau error| 0 N m, |plan error| 0, |x error| 0" in m.output
+        assert "worst |tau error| 0 N m, |plan error| 0, |multiplier error| 0, |x error| 0" in m.output
 
 
 @pytest.mark.c
-def test_the_harness_catches_a_controller_that_forgets_its_plan(small, tmp_path):
-    """A step that never marks its state warm re-plans cold at every sample: the vectors must say so."""
+@pytest.mark.parametrize("old, new, caught", [
+    ("state->warm = 1;", "state->warm = 0;", "warm after a step"),  # re-plans cold at every sample
+    ("call_shift(w, lam, &dt,", "call_shift(w, lam, &v[0],", "next plan"),  # shifts by j1 seconds, not dt
+    ("(void)memcpy(state->lam_x, lam_next, sizeof lam_next);", "zero(state->lam_x, NW);", "next multipliers"),
+])
+def test_the_harness_catches_a_wrong_step(small, tmp_path, old, new, caught):
+    """A mutant of the generated step: the vectors must catch it, and say where."""
     from harness.nmpc import TOLERANCES, build_nmpc_harness, nmpc_vectors
     from harness.run import _run_mode
 
@@ -196,14 +211,14 @@ def test_the_harness_catches_a_controller_that_forgets_its_plan(small, tmp_path)
     generate([small], c_dir)
     src = c_dir / f"{low.prefix}.c"
     text = src.read_text()
-    assert text.count("state->warm = 1;") == 1
-    src.write_text(text.replace("state->warm = 1;", "state->warm = 0;"))
+    assert text.count(old) == 1
+    src.write_text(text.replace(old, new))
     exe = build_nmpc_harness(low, c_dir, tmp_path / "obj" / "h")
     vec = tmp_path / "v.txt"
     tol = TOLERANCES["double"]["vectors"]
     vec.write_text(f"tol {tol[0]} {tol[1]}\n" + "\n".join(nmpc_vectors(low, samples=4, others=1)) + "\n")
     res = _run_mode(exe, "vectors", vec)
-    assert res.failed > 0 and "warm after a step" in res.output
+    assert res.failed > 0 and f"FAIL {caught}" in res.output
 
 
 @pytest.mark.c

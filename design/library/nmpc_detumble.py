@@ -1,7 +1,7 @@
 """`nmpc-detumble`: minimum-time NMPC by real-time iteration, generated to C with the same contract.
 
 rbsteer's own, not in the paper. The controller re-plans the minimum-time steering of
-`rbsteer mintime` at every sample (design.nmpc) with one Gauss-Newton QP (codegen.nmpc,
+`rbsteer mintime` at every sample (design.nmpc) with one Gauss-Newton QP (design.rti,
 CasADi's qrqp), warm-started from the previous plan shifted by one sample. Two
 configurations, both for double precision (the float build is not recommended: see
 harness/nmpc.py): ``nmpc-detumble`` (N = 20 intervals, for a host or an application

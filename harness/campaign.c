@@ -1,6 +1,6 @@
-/* campaign.c: whole closed-loop runs in C for `rbsteer sweep` (harness/compiled.py), one call a run.
+/* campaign.c: whole closed-loop runs in C for `rbsteer sweep` (harness/compiled.py), many runs a call.
  *
- * Built once per campaign as a shared library with
+ * Built once per campaign (and once per Dask worker process) as a shared library with
  *   -DRBS=<prefix> -DRBS_UP=<PREFIX> -DRBS_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters>
  * and linked with the design's generated C (double), rbsteer_campaign_plant.c (the plant over one sample,
  * CasADi's C of codegen.sampled.plant_rk4 with its sub-steps) and rbsteer_campaign_v.c (V at the true state).
@@ -34,9 +34,9 @@ enum { OUT_WORST_INC, OUT_LAST, OUT_PEAK, OUT_BAD_RC, OUT_EXTRA };
 
 int rbsteer_campaign_outputs(void);
 int rbsteer_campaign_max_delay(void);
-int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], const double pv[NP],
-                         const double pp[NPP_STORAGE], double dt, long steps,
-                         const double bound[NU], long delay, const double *noise, double tol, double *out);
+int rbsteer_campaign_runs(long n, const double *x0, const double xi0[NXI_STORAGE], const double pv[NP],
+                          const double *pp, double dt, long steps, const double bound[NU], long delay,
+                          const double *noise, double sigma, double tol, double *out);
 
 int rbsteer_campaign_outputs(void) { return NX + NXI + OUT_EXTRA; }
 
@@ -69,26 +69,19 @@ static double norm(const double x[NX])
     return sqrt(s);
 }
 
-/* One run from x0; noise is NX values a sample (NULL: none). Returns 0, or -1 on bad arguments.
- * out: x(T), xi(T), the largest (V_next - V) / max(1, V), the last sample with |x| >= tol (-1: none),
- * the largest |tau| applied, the number of steps that did not return RBSTEER_OK (their torque is 0). */
-int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], const double pv[NP],
-                         const double pp[NPP_STORAGE], double dt, long steps,
-                         const double bound[NU], long delay, const double *noise, double tol, double *out)
+/* One run from x0 on the true plant pp; noise: NX rows of `steps` standard normals (NULL: none), the
+ * measurement of x_i at sample k being off by sigma noise[i steps + k]. Results as rbsteer_campaign_runs. */
+static void run_one(const double x0[NX], const double xi0[NXI_STORAGE], const FN(_params) *p,
+                    const double pp[NPP_STORAGE], double dt, long steps, const double bound[NU], long delay,
+                    const double *noise, double sigma, double tol, double *out)
 {
     double x[NX], ring[RBSTEER_MAX_DELAY * NX + 1], xi[NXI_STORAGE], seen[NX], taud[NU];
     double v, worst = -INFINITY, last, peak = 0, bad = 0;
     rbsteer_real xr[NX], tau[NU];
     FN(_state) st;
-    FN(_params) p;
     long k, head = 0;
     int i;
-    if (delay < 0 || delay > RBSTEER_MAX_DELAY || steps < 0) {
-        return -1;
-    }
-    if (FN(_params_set)(&p, pv) != RBSTEER_OK || FN(_init)(&st) != RBSTEER_OK) {
-        return -1;
-    }
+    (void)FN(_init)(&st); /* RBSTEER_OK: st is not NULL */
     memcpy(x, x0, sizeof x);
     for (i = 0; i < NXI; ++i) {
         st.xi[i] = xi0[i];
@@ -106,7 +99,8 @@ int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], con
         const double *m = delay ? ring + head * NX : x;
         double v_next;
         for (i = 0; i < NX; ++i) {
-            seen[i] = m[i] + (noise ? noise[k * NX + i] : 0.0);
+            /* 0 + sigma z is NumPy's normal(0, sigma): the value rbsteer simulate adds */
+            seen[i] = m[i] + (noise ? 0.0 + sigma * noise[i * steps + k] : 0.0);
             xr[i] = seen[i];
         }
         if (delay) {
@@ -114,7 +108,7 @@ int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], con
             head = (head + 1) % delay;
         }
         memset(tau, 0, sizeof tau);
-        if (FN(_step)(&st, &p, xr, dt, tau) != RBSTEER_OK) {
+        if (FN(_step)(&st, p, xr, dt, tau) != RBSTEER_OK) {
             memset(tau, 0, sizeof tau);
             bad += 1;
         }
@@ -143,5 +137,29 @@ int rbsteer_campaign_run(const double x0[NX], const double xi0[NXI_STORAGE], con
     out[NX + NXI + OUT_LAST] = last;
     out[NX + NXI + OUT_PEAK] = peak;
     out[NX + NXI + OUT_BAD_RC] = bad;
+}
+
+/* n runs with the campaign's controller parameters pv, xi0, dt, bound, delay and tol: run j from
+ * x0[j NX ...] on the true plant pp[j max(1, NPP) ...], its noise (when not NULL) from
+ * noise[j NX steps ...]. Returns 0, or -1 on bad arguments.
+ * out[j outputs ...] (outputs = rbsteer_campaign_outputs()): x(T), xi(T), the largest
+ * (V_next - V) / max(1, V), the last sample with |x| >= tol (-1: none), the largest |tau| applied,
+ * the number of steps that did not return RBSTEER_OK (their torque is 0). */
+int rbsteer_campaign_runs(long n, const double *x0, const double xi0[NXI_STORAGE], const double pv[NP],
+                          const double *pp, double dt, long steps, const double bound[NU], long delay,
+                          const double *noise, double sigma, double tol, double *out)
+{
+    FN(_params) p;
+    long j;
+    if (n < 0 || delay < 0 || delay > RBSTEER_MAX_DELAY || steps < 0) {
+        return -1;
+    }
+    if (FN(_params_set)(&p, pv) != RBSTEER_OK) {
+        return -1;
+    }
+    for (j = 0; j < n; ++j) {
+        run_one(x0 + j * NX, xi0, &p, pp + j * NPP_STORAGE, dt, steps, bound, delay,
+                noise ? noise + j * NX * steps : NULL, sigma, tol, out + j * (NX + NXI + OUT_EXTRA));
+    }
     return 0;
 }

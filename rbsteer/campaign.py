@@ -173,24 +173,46 @@ def _run_casadi(setup, runs, steps, threads, progress):
     return out, time.perf_counter() - t0
 
 
+#: Runs a C call takes in `run_batch` (their noise is drawn into one buffer first: 480 kB a run of 20 s at 1 ms).
+C_CHUNK = 4
+
+
+def run_batch(runner, setup, runs, steps: int) -> list[tuple]:
+    """``runs`` through a `harness.compiled.CompiledRunner`, `C_CHUNK` a call; one raw result a run.
+
+    Each run's noise is its seed's NumPy stream, as `_noise` draws it (``normal(0, sigma)`` is
+    ``0 + sigma * standard_normal``, which the C computes), so a run's result depends only on the
+    run: not on the batch it is in, its place there, or the process that runs it.
+    """
+    d = setup.design
+    nx, nxi = d.plant.nx, len(d.xi_names)
+    buf = np.empty((min(C_CHUNK, len(runs)), nx, steps)) if setup.noise > 0 else None
+    out = []
+    for start in range(0, len(runs), C_CHUNK):
+        block = runs[start:start + C_CHUNK]
+        noise = None
+        if buf is not None:
+            noise = buf[:len(block)]
+            for r, row in zip(block, noise):
+                np.random.default_rng(r.seed).standard_normal(out=row)
+        res = runner.runs([r.x0 for r in block], [r.body for r in block], noise)
+        out += [(o[:nx], o[nx + nxi], o[nx + nxi + 1], o[nx + nxi + 2], int(o[nx + nxi + 3])) for o in res]
+    return out
+
+
 def _run_c(setup, runs, steps, threads, progress, work=None):
     from harness.compiled import build_runner
 
-    nx, nxi = setup.design.plant.nx, len(setup.design.xi_names)
     with tempfile.TemporaryDirectory() as tmp:
         runner = build_runner(setup, Path(work or tmp))
         t0 = time.perf_counter()
-
-        def one(run):
-            o = runner.run(run.x0, run.body, _noise(setup, run, steps))
-            return o[:nx], o[nx + nxi], o[nx + nxi + 1], o[nx + nxi + 2], int(o[nx + nxi + 3])
-
+        per = max(C_CHUNK, min(50, -(-len(runs) // threads)))
+        blocks = [runs[i:i + per] for i in range(0, len(runs), per)]
         out = []
         with ThreadPoolExecutor(threads) as pool:
-            for i, r in enumerate(pool.map(one, runs)):
-                out.append(r)
-                if i % 50 == 0 or i + 1 == len(runs):
-                    _progress(progress, i + 1, len(runs), t0)
+            for res in pool.map(lambda b: run_batch(runner, setup, b, steps), blocks):
+                out += res
+                _progress(progress, len(out), len(runs), t0)
         return out, time.perf_counter() - t0
 
 

@@ -13,7 +13,7 @@ from harness.run import CLOSED_LOOP_TOL
 from rbsteer import cli
 from rbsteer.campaign import MAX_DELAY, draw_runs, run_campaign
 from rbsteer.cli import main
-from rbsteer.simulate import make_setup, read_csv
+from rbsteer.simulate import make_setup, read_csv, with_true_plant
 
 pytestmark = pytest.mark.c
 
@@ -89,3 +89,19 @@ def test_campaign_options_are_refused_in_one_line(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+def test_the_campaign_flags_change_no_bit_of_a_run(tmp_path):
+    """-O3 -flto -march=native -ffp-contract=off against plain -O2: the same runs, bit for bit, in any chunking."""
+    from harness.compiled import build_runner
+    from rbsteer.campaign import run_batch
+
+    d = builtin("paper-adaptive")
+    setup = with_true_plant(make_setup(d, t_final=0.5, mode="sampled"), tau_max=50.0, noise=1e-3, delay=1)
+    runs = draw_runs(setup, 6, 0.5, 3, 0.1)
+    plain = run_batch(build_runner(setup, tmp_path / "plain", flags=("-O2",)), setup, runs, 500)
+    fast = build_runner(setup, tmp_path / "fast")
+    assert "-O3" in fast.flags and "-ffp-contract=off" in fast.flags
+    for got in (run_batch(fast, setup, runs, 500), run_batch(fast, setup, runs[:1], 500)
+                + run_batch(fast, setup, runs[1:], 500)):
+        assert [(list(a[0]), *a[1:]) for a in got] == [(list(b[0]), *b[1:]) for b in plain]

@@ -99,6 +99,31 @@ class CompiledRunner:
     steps: int
     path: Path
     flags: tuple
+    #: Runs a C call takes in `batch` (their noise is drawn into one buffer first: 480 kB a run of 20 s at 1 ms).
+    chunk: int = 4
+
+    def batch(self, runs) -> list[tuple]:
+        """Campaign runs (each with ``x0``, ``body`` and ``seed``), `chunk` a C call: one raw result a run,
+        (x(T), the largest relative V increase, the last sample with |x| >= tol, peak |tau|, non-OK steps).
+
+        A run's noise is its seed's NumPy stream: ``default_rng(seed).normal(0, sigma, (nx, steps))``
+        is ``0 + sigma * standard_normal``, which the C computes, so a run's result depends only on
+        the run (not on the batch it is in, its place there, or the process that runs it).
+        """
+        d = self.setup.design
+        nx, nxi = d.plant.nx, len(d.xi_names)
+        buf = np.empty((min(self.chunk, len(runs)), nx, self.steps)) if self.setup.noise > 0 else None
+        out = []
+        for start in range(0, len(runs), self.chunk):
+            block = runs[start:start + self.chunk]
+            noise = None
+            if buf is not None:
+                noise = buf[:len(block)]
+                for r, row in zip(block, noise):
+                    np.random.default_rng(r.seed).standard_normal(out=row)
+            res = self.runs([r.x0 for r in block], [r.body for r in block], noise)
+            out += [(o[:nx], o[nx + nxi], o[nx + nxi + 1], o[nx + nxi + 2], int(o[nx + nxi + 3])) for o in res]
+        return out
 
     def runs(self, x0, pp, noise=None) -> np.ndarray:
         """Runs from the rows of ``x0`` (n x nx) on the true plants in the rows of ``pp``; ``noise``

@@ -6,12 +6,16 @@ redrawn until the plant's rules hold: the rigid body's triangle inequalities), a
 seed of its measurement noise. The torque bound and the delay are the campaign's.
 A run is the scheme of `codegen.sampled.delayed_sample_function`; ``backend="c"`` runs
 it through the generated C (`harness.compiled`), ``backend="casadi"`` (the reference)
-folds it with CasADi and maps the runs over threads. The worst run comes with the
-``rbsteer simulate`` command that reproduces it alone.
+folds it with CasADi and maps the runs over threads. The compiled runs go to this
+process's threads (``scheduler="threads"``) or, as batches, to Dask workers: a
+LocalCluster started for the campaign (``"local"``) or a running scheduler's
+(``"tcp://HOST:PORT"``), see `rbsteer.campaign_dask`; the results are the same either way.
+The worst run comes with the ``rbsteer simulate`` command that reproduces it alone.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -29,12 +33,13 @@ import numpy as np
 from codegen.lowering import lower
 from codegen.sampled import delayed_sample_function
 from design.errors import RbsteerError
+from design.spec import Design
 
 from .simulate import make_setup, with_true_plant
 from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
 
-__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command", "BACKENDS",
-           "MAX_DELAY", "format_report"]
+__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command",
+           "BACKENDS", "MAX_DELAY", "format_report", "supports", "run_campaigns"]
 
 BACKENDS = ("c", "casadi")
 #: The longest --delay, in samples (harness/campaign.c keeps the buffer on the stack).
@@ -81,14 +86,22 @@ class CampaignReport:
     peak_tau: float
     bad_rc: int
     worst: dict
-    seconds: float  # running the runs (not building the C or CasADi's Functions)
+    seconds: float  # running the runs (not building the C or CasADi's Functions; Dask: from submit to the last)
     runs_per_second: float
+    executor: str = "threads"  # where the runs ran (threads, or Dask's workers and batches)
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d.pop("extra")
         return d
+
+
+def supports(design) -> str | None:
+    """None when a campaign can run ``design``, else why not (it runs a `design.spec.Design`'s step C and V)."""
+    if isinstance(design, Design):
+        return None
+    return f"not a Design (a {type(design).__name__}): a campaign runs a Design's generated step and its V"
 
 
 def draw_runs(setup, samples: int, radius: float, seed: int, body_spread: float = 0.0) -> list[Run]:
@@ -173,44 +186,17 @@ def _run_casadi(setup, runs, steps, threads, progress):
     return out, time.perf_counter() - t0
 
 
-#: Runs a C call takes in `run_batch` (their noise is drawn into one buffer first: 480 kB a run of 20 s at 1 ms).
-C_CHUNK = 4
-
-
-def run_batch(runner, setup, runs, steps: int) -> list[tuple]:
-    """``runs`` through a `harness.compiled.CompiledRunner`, `C_CHUNK` a call; one raw result a run.
-
-    Each run's noise is its seed's NumPy stream, as `_noise` draws it (``normal(0, sigma)`` is
-    ``0 + sigma * standard_normal``, which the C computes), so a run's result depends only on the
-    run: not on the batch it is in, its place there, or the process that runs it.
-    """
-    d = setup.design
-    nx, nxi = d.plant.nx, len(d.xi_names)
-    buf = np.empty((min(C_CHUNK, len(runs)), nx, steps)) if setup.noise > 0 else None
-    out = []
-    for start in range(0, len(runs), C_CHUNK):
-        block = runs[start:start + C_CHUNK]
-        noise = None
-        if buf is not None:
-            noise = buf[:len(block)]
-            for r, row in zip(block, noise):
-                np.random.default_rng(r.seed).standard_normal(out=row)
-        res = runner.runs([r.x0 for r in block], [r.body for r in block], noise)
-        out += [(o[:nx], o[nx + nxi], o[nx + nxi + 1], o[nx + nxi + 2], int(o[nx + nxi + 3])) for o in res]
-    return out
-
-
 def _run_c(setup, runs, steps, threads, progress, work=None):
     from harness.compiled import build_runner
 
     with tempfile.TemporaryDirectory() as tmp:
         runner = build_runner(setup, Path(work or tmp))
         t0 = time.perf_counter()
-        per = max(C_CHUNK, min(50, -(-len(runs) // threads)))
+        per = max(runner.chunk, min(50, -(-len(runs) // threads)))
         blocks = [runs[i:i + per] for i in range(0, len(runs), per)]
         out = []
         with ThreadPoolExecutor(threads) as pool:
-            for res in pool.map(lambda b: run_batch(runner, setup, b, steps), blocks):
+            for res in pool.map(runner.batch, blocks):
                 out += res
                 _progress(progress, len(out), len(runs), t0)
         return out, time.perf_counter() - t0
@@ -246,8 +232,16 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
                  dt: float = 1e-3, tol: float = 1e-3, tau_max: float | None = None, body=None,
                  body_spread: float = 0.0, noise: float = 0.0, delay: int = 0, backend: str = "c",
                  threads: int | None = None, progress: bool = False, out=None, design_arg: str | None = None,
-                 keep_outcomes: bool = False) -> CampaignReport:
-    """Run ``samples`` closed loops and summarise them; ``out`` (a path) gets one JSON line a run."""
+                 keep_outcomes: bool = False, scheduler: str = "threads", workers: int | None = None,
+                 client=None, on_batch=None) -> CampaignReport:
+    """Run ``samples`` closed loops and summarise them; ``out`` (a path) gets one JSON line a run.
+
+    ``scheduler`` (the C backend): ``"threads"`` runs them in this process on ``threads`` threads;
+    ``"local"`` on a Dask LocalCluster of ``workers`` processes (default one a core) started and
+    closed here; ``"tcp://HOST:PORT"`` on that Dask scheduler's workers; ``client``, a
+    ``dask.distributed.Client``, on its cluster. ``on_batch(done, total)`` is called as Dask's
+    batches come in. ``progress``: a bar on stderr when it is a terminal.
+    """
     if samples < 1:
         raise RbsteerError(f"--samples must be >= 1, got {samples}")
     if not (math.isfinite(radius) and radius > 0):
@@ -258,19 +252,84 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
         raise RbsteerError(f"--delay must be in 0..{MAX_DELAY} samples, got {delay}")
     if backend not in BACKENDS:
         raise RbsteerError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    dask = _check_scheduler(scheduler, backend) or client is not None
+    if dask and backend != "c":
+        raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
+    why = supports(design)
+    if why:
+        raise RbsteerError(f"design {getattr(design, 'name', design)}: {why}")
     setup = with_true_plant(make_setup(design, t_final=t_final, mode="sampled", dt=dt), body=body,
                             tau_max=tau_max, noise=noise, tol=tol, delay=delay)
     steps = int(round(setup.t_final / dt))
     runs = draw_runs(setup, samples, radius, seed, body_spread)
     threads = threads or os.cpu_count() or 1
-    raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
+    if dask:
+        raw, seconds, executor = _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch)
+    else:
+        raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
+        executor = f"this process, {threads} thread{'s' if threads > 1 else ''}"
     if progress and sys.stderr.isatty():
         sys.stderr.write("\n")
     outcomes = [_outcome(r, setup, steps) for r in raw]
     if out is not None:
         _write_runs(out, setup, runs, outcomes)
-    return _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread,
-                    seconds, keep_outcomes)
+    rep = _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread,
+                   seconds, keep_outcomes)
+    rep.executor = executor
+    return rep
+
+
+def _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch):
+    from .campaign_dask import connect, run_on_dask
+
+    t0 = time.perf_counter()
+
+    def each(done, total):
+        _progress(progress, done, total, t0)
+        if on_batch is not None:
+            on_batch(done, total)
+
+    with contextlib.ExitStack() as stack:
+        if client is None:
+            client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
+        t0 = time.perf_counter()
+        res = run_on_dask(client, setup, runs, steps, on_batch=each)
+    where = {"local": "LocalCluster", "threads": "cluster"}.get(scheduler, f"scheduler {scheduler}")
+    executor = (f"Dask {where}: {res.workers} worker{'s' if res.workers > 1 else ''}, {res.batches} batches of "
+                f"{res.batch_runs} runs; building the C {res.build_seconds:.1f} s, scheduling and waiting "
+                f"{100 * res.overhead:.1f}% of the workers' time")
+    return res.raw, res.seconds, executor
+
+
+def _check_scheduler(scheduler: str, backend: str) -> bool:
+    """Is ``scheduler`` Dask's (refused with one line when it is neither threads, local nor an address)?"""
+    if scheduler not in ("threads", "local") and "://" not in scheduler:
+        raise RbsteerError(f"--scheduler must be threads, local or an address such as tcp://HOST:8786, "
+                           f"got {scheduler!r}")
+    if scheduler != "threads" and backend != "c":
+        raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
+    return scheduler != "threads"
+
+
+def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", workers: int | None = None, **kw):
+    """`run_campaign` on each design it `supports` (``names``: how the user named them, for the worst runs'
+    commands; ``bodies``: each one's true plant, or None), on one Dask cluster for them all.
+    Returns (reports, {name: why it was skipped})."""
+    bodies = bodies or [None] * len(designs)
+    todo = [(d, n, b) for d, n, b in zip(designs, names, bodies) if supports(d) is None]
+    skipped = {n: supports(d) for d, n in zip(designs, names) if supports(d) is not None}
+    if not todo:
+        raise RbsteerError("no design a campaign can run: " + "; ".join(f"{n}: {w}" for n, w in skipped.items()))
+    dask = _check_scheduler(scheduler, kw.get("backend", "c"))
+    with contextlib.ExitStack() as stack:
+        client = None
+        if dask:
+            from .campaign_dask import connect
+
+            client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
+        reports = [run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw)
+                   for d, n, b in todo]
+    return reports, skipped
 
 
 def _write_runs(path, setup, runs, outcomes):
@@ -323,6 +382,7 @@ def format_report(rep: CampaignReport) -> str:
     bound = rep.tau_max if rep.tau_max is not None else "the plant's"
     lines = [f"{rep.design}: {rep.samples} runs ({rep.backend}), x(0) uniform in |x| <= {rep.radius} (seed "
              f"{rep.seed}), {rep.t_final:g} s at dt = {rep.dt:g} s, {rep.runs_per_second:.1f} runs/s",
+             f"  ran on: {rep.executor}",
              f"  body spread {rep.body_spread:g}" + (f" about {rep.body}" if rep.body else "")
              + f", noise {rep.noise:g}, torque bound {bound}, delay {rep.delay} samples",
              f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm),

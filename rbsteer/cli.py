@@ -144,16 +144,32 @@ def _figures(args) -> int:
 def _sweep(args) -> int:
     import json
 
-    from rbsteer.campaign import format_report, run_campaign
+    from design.library import BUILTIN
+    from rbsteer.campaign import format_report, run_campaigns, supports
     from rbsteer.simulate import parse_vector
 
-    d = _one_design(args)
-    rep = run_campaign(d, samples=args.samples, radius=args.radius, seed=args.seed, t_final=args.t_final,
-                       dt=args.dt, tol=args.tol, tau_max=args.tau_max,
-                       body=parse_vector(args.body, len(d.plant.params), "--body"), body_spread=args.body_spread,
-                       noise=args.noise, delay=args.delay, backend=args.backend, progress=not args.json,
-                       out=args.out, design_arg=args.design)
-    print(json.dumps(rep.as_dict(), indent=2) if args.json else format_report(rep))
+    if args.out and len(args.design) != 1:
+        return _fail("--out writes one design's runs: give one --design with it")
+    names = args.design or list(BUILTIN)
+    designs = _designs(args)
+    scheduler = args.scheduler or ("local" if args.backend == "c" else "threads")
+    if args.workers and scheduler != "local":
+        return _fail("--workers sizes the LocalCluster started here (--scheduler local)")
+    bodies = [parse_vector(args.body, len(d.plant.params), "--body") if supports(d) is None else None
+              for d in designs]
+    reports, skipped = run_campaigns(
+        designs, names, bodies, scheduler=scheduler, workers=args.workers, samples=args.samples,
+        radius=args.radius, seed=args.seed, t_final=args.t_final, dt=args.dt, tol=args.tol, tau_max=args.tau_max,
+        body_spread=args.body_spread, noise=args.noise, delay=args.delay, backend=args.backend,
+        progress=not args.json, out=args.out)
+    if args.json:
+        one = len(args.design) == 1 and not skipped
+        print(json.dumps(reports[0].as_dict() if one else {"reports": [r.as_dict() for r in reports],
+                                                           "skipped": skipped}, indent=2))
+        return 0
+    print("\n\n".join(format_report(r) for r in reports))
+    for name, why in skipped.items():
+        print(f"skipped {name}: {why}")
     return 0
 
 
@@ -283,10 +299,13 @@ def _design_arg(p):
     _load_timeout_arg(p)
 
 
-def _run_args(p, what: str):
-    """--design (one), --t-final and --dt: shared by simulate and sweep."""
-    p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
-    _load_timeout_arg(p)
+def _run_args(p, what: str, one: bool = True):
+    """--design (one, or repeatable with every built-in by default), --t-final and --dt: for simulate and sweep."""
+    if one:
+        p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+        _load_timeout_arg(p)
+    else:
+        _design_arg(p)
     p.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="DT", help=f"sample period {what} [s] (default 1e-3)")
 
@@ -404,8 +423,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "the true body (--body-spread), its noise seed; the campaign's --noise, --tau-max and --delay. "
                     "Reports the fraction that settles, quantiles of the settling time and final |x|, the fraction "
                     "with V never increasing, the peak torque, non-OK return codes, and the worst run with the "
-                    "rbsteer simulate command that reproduces it. Runs the generated C over the cores.")
-    _run_args(w, "of the controller")
+                    "rbsteer simulate command that reproduces it. The generated C runs as Dask tasks, batches of "
+                    "runs, on a LocalCluster of one worker a core started here (or --scheduler's workers); one "
+                    "report a design, every built-in by default (a design a campaign cannot run is named, with "
+                    "why, and skipped).")
+    _run_args(w, "of the controller", one=False)
     _int_arg(w, "--samples", 1, default=100, metavar="N", help="number of runs (default 100)")
     w.add_argument("--radius", type=float, default=0.5, metavar="R",
                    help="ball radius, in the plant's state units (default 0.5)")
@@ -422,9 +444,17 @@ def build_parser() -> argparse.ArgumentParser:
     _delay_arg(w)
     w.add_argument("--backend", choices=("c", "casadi"), default="c",
                    help="c: the generated C controller and the plant's C, built once (default); casadi: the "
-                        "reference, CasADi fold and map over threads")
-    w.add_argument("--out", metavar="FILE", help="write one JSON line per run (its inputs and results)")
-    w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
+                        "reference, CasADi fold and map over threads, in this process")
+    w.add_argument("--scheduler", metavar="WHERE",
+                   help="where the C runs go: local (a Dask LocalCluster started and closed here; the default), "
+                        "tcp://HOST:PORT (a running Dask scheduler, whose workers have rbsteer installed) or "
+                        "threads (this process, no Dask)")
+    _int_arg(w, "--workers", 1, default=None, metavar="N",
+             help="worker processes of the LocalCluster (default: one a core)")
+    w.add_argument("--out", metavar="FILE", help="write one JSON line per run (its inputs and results; one --design)")
+    w.add_argument("--json", action="store_true",
+                   help="print the report as JSON (no progress bar); for several designs, {\"reports\": [...], "
+                        "\"skipped\": {name: why}}")
     w.set_defaults(run=_sweep)
 
     m = sub.add_parser(

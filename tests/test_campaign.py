@@ -94,14 +94,12 @@ def test_campaign_options_are_refused_in_one_line(argv, message, capsys):
 def test_the_campaign_flags_change_no_bit_of_a_run(tmp_path):
     """-O3 -flto -march=native -ffp-contract=off against plain -O2: the same runs, bit for bit, in any chunking."""
     from harness.compiled import build_runner
-    from rbsteer.campaign import run_batch
 
     d = builtin("paper-adaptive")
     setup = with_true_plant(make_setup(d, t_final=0.5, mode="sampled"), tau_max=50.0, noise=1e-3, delay=1)
     runs = draw_runs(setup, 6, 0.5, 3, 0.1)
-    plain = run_batch(build_runner(setup, tmp_path / "plain", flags=("-O2",)), setup, runs, 500)
+    plain = build_runner(setup, tmp_path / "plain", flags=("-O2",)).batch(runs)
     fast = build_runner(setup, tmp_path / "fast")
     assert "-O3" in fast.flags and "-ffp-contract=off" in fast.flags
-    for got in (run_batch(fast, setup, runs, 500), run_batch(fast, setup, runs[:1], 500)
-                + run_batch(fast, setup, runs[1:], 500)):
+    for got in (fast.batch(runs), fast.batch(runs[:1]) + fast.batch(runs[1:])):
         assert [(list(a[0]), *a[1:]) for a in got] == [(list(b[0]), *b[1:]) for b in plain]

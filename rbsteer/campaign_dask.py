@@ -1,0 +1,168 @@
+"""Campaign runs as Dask tasks: batches of runs on a LocalCluster started here, or on a running scheduler's workers.
+
+Each task is a batch of runs (`batch_size`: long enough that scheduling costs little beside
+the compute, short enough that each worker gets several). A worker builds the compiled
+campaign library once per process (`_runner`, keyed on the campaign's setup) in its own
+local directory, which Dask removes with the worker. A run's result depends only on the
+run (its x(0), body and noise seed, drawn on the client by `rbsteer.campaign.draw_runs`),
+so the batches may finish in any order, and on any worker: the results are put back in run
+order. A worker lost mid-campaign loses only the batches it held; the scheduler gives them
+to another worker (a task that has killed ``distributed.scheduler.allowed-failures`` workers,
+3 by default, is given up on, and the campaign with it).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import logging
+import math
+import os
+import pickle
+import signal
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from design.errors import RbsteerError
+
+__all__ = ["DaskRun", "batch_size", "connect", "run_on_dask", "dask_setup", "BATCH_SECONDS", "SAMPLE_SECONDS"]
+
+#: A batch is sized to take about this long (s) on one core ...
+BATCH_SECONDS = 0.5
+#: ... estimated from this cost of one sample in C (s; about what this machine measures, see docs/performance.md).
+SAMPLE_SECONDS = 250e-9
+#: and each worker gets at least this many batches, so that none waits long for the last.
+BATCHES_PER_WORKER = 4
+
+#: How long (s) to keep trying to reach --scheduler.
+CONNECT_TIMEOUT = 20.0
+
+_RUNNERS: dict = {}  # in a worker process: setup key -> CompiledRunner
+
+
+@dataclass
+class DaskRun:
+    """What the campaign's tasks did: results in run order and how the time went."""
+
+    raw: list
+    seconds: float  # wall time from the first batch submitted to the last result
+    workers: int
+    batches: int
+    batch_runs: int
+    compute_seconds: float  # sum over batches of the time spent running (the build excluded)
+    build_seconds: float  # sum of the workers' builds of the compiled library
+    pids: list = field(default_factory=list)  # the worker process of each batch, in batch order
+
+    @property
+    def overhead(self) -> float:
+        """(wall x workers - compute - builds) / (wall x workers): the share of the workers' time spent neither
+        running nor building (scheduling, moving data, waiting for the last batch)."""
+        total = self.seconds * self.workers
+        return (total - self.compute_seconds - self.build_seconds) / total if total > 0 else 0.0
+
+
+def batch_size(samples: int, steps: int, workers: int) -> int:
+    """Runs a task: about `BATCH_SECONDS` of compute, and at least `BATCHES_PER_WORKER` tasks a worker."""
+    by_time = math.ceil(BATCH_SECONDS / max(steps * SAMPLE_SECONDS, 1e-9))
+    by_balance = math.ceil(samples / (BATCHES_PER_WORKER * max(workers, 1)))
+    return max(1, min(by_time, by_balance))
+
+
+def dask_setup(worker=None) -> None:
+    """Dask preload hook, run in each LocalCluster worker process: Ctrl-C is the command's to handle.
+
+    The terminal sends SIGINT to every process of the command; the command then closes the
+    cluster, which ends the workers. Without this each worker would print its own traceback.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def connect(scheduler: str | None = None, workers: int | None = None):
+    """A Dask Client: to ``scheduler`` (``tcp://HOST:PORT``), or to a LocalCluster of ``workers`` processes
+    (default: one a core) started here, one thread each, its dashboard on a free port; closed on every way out."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError, ValueError) as exc:  # ValueError: not an address
+            raise RbsteerError(f"--scheduler {scheduler}: cannot reach it ({exc})") from None
+        with client:
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                      silence_logs=logging.ERROR, preload=["rbsteer.campaign_dask"]) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
+def _setup_key(setup) -> str:
+    """Names the compiled library a setup needs (equal pickles: the same setup; unequal: rebuild)."""
+    import cloudpickle
+
+    return hashlib.sha256(cloudpickle.dumps(setup, protocol=pickle.HIGHEST_PROTOCOL)).hexdigest()[:16]
+
+
+def _runner(key: str, setup):
+    """This process's compiled library for ``setup``, built on first use."""
+    runner = _RUNNERS.get(key)
+    if runner is None:
+        from harness.compiled import build_runner
+
+        try:
+            from dask.distributed import get_worker
+
+            where = get_worker().local_directory  # removed by Dask with the worker
+        except ValueError:  # not in a worker
+            where = None
+        runner = _RUNNERS[key] = build_runner(setup, Path(tempfile.mkdtemp(prefix=f"rbsteer-{key}-", dir=where)))
+    return runner
+
+
+def _batch(key: str, setup, runs) -> dict:
+    """One task: ``runs`` through the compiled library, with the time it took and where."""
+    t0 = time.perf_counter()
+    runner = _runner(key, setup)
+    t1 = time.perf_counter()
+    raw = runner.batch(runs)
+    return {"first": runs[0].index, "raw": raw, "seconds": time.perf_counter() - t1, "build": t1 - t0,
+            "pid": os.getpid()}
+
+
+def _identity(value):
+    return value
+
+
+def run_on_dask(client, setup, runs, steps: int, batch: int | None = None, on_batch=None) -> DaskRun:
+    """``runs`` as tasks on ``client``'s workers, ``batch`` runs a task (default `batch_size`).
+
+    ``on_batch(done, total)`` is called on this side after each batch, as results come in.
+    """
+    from dask.distributed import as_completed
+
+    workers = max(1, len(client.nthreads()))
+    batch = batch or batch_size(len(runs), steps, workers)
+    key = _setup_key(setup)
+    # The setup as a task's result: each worker fetches it once, and Dask can make it again if its holders die.
+    setup_f = client.submit(_identity, setup, key=f"rbsteer-setup-{key}", pure=False)
+    blocks = [runs[i:i + batch] for i in range(0, len(runs), batch)]
+    t0 = time.perf_counter()
+    futures = [client.submit(_batch, key, setup_f, b, key=f"rbsteer-batch-{key}-{b[0].index}", pure=False)
+               for b in blocks]
+    by_first, done = {}, 0
+    for fut in as_completed(futures):
+        res = fut.result()
+        by_first[res["first"]] = res
+        done += len(res["raw"])
+        if on_batch is not None:
+            on_batch(done, len(runs))
+    seconds = time.perf_counter() - t0
+    del setup_f
+    ordered = [by_first[b[0].index] for b in blocks]
+    return DaskRun([r for res in ordered for r in res["raw"]], seconds, workers, len(blocks), batch,
+                   sum(res["seconds"] for res in ordered), sum(res["build"] for res in ordered),
+                   [res["pid"] for res in ordered])

@@ -37,13 +37,15 @@ from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from .build import HarnessBuildError, find_compiler, supports
 
 __all__ = ["CompiledRunner", "build_runner", "campaign_flags", "V_FUNCTION", "PLANT_FUNCTION", "GENERATED_C",
-           "CAMPAIGN_FLAGS"]
+           "CAMPAIGN_FLAGS", "LANES"]
 
 #: The C name of V(x, xi) at the campaign's controller parameters.
 V_FUNCTION = "rbsteer_campaign_v"
 #: The C name of the plant over one sample: codegen.sampled.plant_rk4 with the campaign's sub-steps,
-#: one call (the reference's own Function, so the same operations).
+#: one call for `LANES` runs (the reference's own Function's algorithm, so the same operations).
 PLANT_FUNCTION = "rbsteer_campaign_plant"
+#: Runs whose plants one call advances together (campaign.c runs them in lockstep, sample by sample).
+LANES = 8
 #: The committed generated C of the built-in designs.
 GENERATED_C = Path(__file__).resolve().parents[1] / "generated_c"
 
@@ -69,6 +71,54 @@ def _write_c(f: ca.Function, c_dir: Path) -> None:
     out = clean(src.read_text(), hdr.read_text(), [name], hdr.name, real="double", includes=(), symbol_macro=None)
     src.write_text(out.source)
     hdr.write_text(out.header)
+
+
+#: C of each CasADi operation the lane plant knows, on its arguments' names (the operation CasADi's C does).
+_OPS = {
+    ca.OP_ADD: "{0}+{1}", ca.OP_SUB: "{0}-{1}", ca.OP_MUL: "{0}*{1}", ca.OP_DIV: "{0}/{1}", ca.OP_NEG: "-{0}",
+    ca.OP_TWICE: "2.*{0}", ca.OP_SQ: "{0}*{0}", ca.OP_INV: "1./{0}", ca.OP_SQRT: "sqrt({0})", ca.OP_SIN: "sin({0})",
+    ca.OP_COS: "cos({0})", ca.OP_TAN: "tan({0})", ca.OP_EXP: "exp({0})", ca.OP_LOG: "log({0})",
+    ca.OP_FABS: "fabs({0})", ca.OP_TANH: "tanh({0})", ca.OP_ASIN: "asin({0})", ca.OP_ACOS: "acos({0})",
+    ca.OP_ATAN: "atan({0})", ca.OP_POW: "pow({0},{1})", ca.OP_CONSTPOW: "pow({0},{1})", ca.OP_ATAN2: "atan2({0},{1})",
+    ca.OP_FMIN: "fmin({0},{1})", ca.OP_FMAX: "fmax({0},{1})", ca.OP_IF_ELSE_ZERO: "({0}?{1}:0)",
+    ca.OP_LT: "{0}<{1}", ca.OP_LE: "{0}<={1}", ca.OP_EQ: "{0}=={1}", ca.OP_NE: "{0}!={1}", ca.OP_NOT: "!{0}",
+    ca.OP_AND: "{0}&&{1}", ca.OP_OR: "{0}||{1}",
+}
+
+
+def _write_lanes_c(f: ca.Function, name: str, lanes: int, c_dir: Path) -> None:
+    """``f`` (an SX Function) as C evaluating it on ``lanes`` independent inputs at once.
+
+    Each argument and result is lane-minor (element i of lane l at ``[i * lanes + l]``), and the
+    body is ``f``'s own algorithm, one C statement an instruction in CasADi's order, inside a loop
+    over the lanes that the compiler can vectorise: each lane gets exactly the operations, in the
+    order, that CasADi's scalar C does, so the same values.
+    """
+    L = lanes
+    body = []
+    for k in range(f.n_instructions()):
+        op, i, o = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_INPUT:
+            body.append(f"w{o[0]} = a{i[0]}[{i[1] * L} + l];")
+        elif op == ca.OP_OUTPUT:
+            body.append(f"r{o[0]}[{o[1] * L} + l] = w{i[0]};")
+        elif op == ca.OP_CONST:
+            body.append(f"w{o[0]} = {float(f.instruction_constant(k))!r};")
+        elif op in _OPS:
+            body.append(f"w{o[0]} = " + _OPS[op].format(*(f"w{j}" for j in i)) + ";")
+        else:
+            raise HarnessBuildError(f"the campaign's plant has CasADi operation {op}, which its lane C does not know")
+    args = ", ".join([f"const double *a{j}" for j in range(f.n_in())] + [f"double *r{j}" for j in range(f.n_out())])
+    decl = f"void {name}({args})"
+    work = ", ".join(f"w{j}" for j in range(f.sz_w())) or "w0"
+    guard = name.upper() + "_H"
+    (c_dir / f"{name}.h").write_text(
+        f"/* {f.name()} of CasADi on {L} runs at once: element i of run l at [i {L} + l]. */\n"
+        f"#ifndef {guard}\n#define {guard}\n#define {name.upper()}_WIDTH {L}\n{decl};\n#endif\n")
+    (c_dir / f"{name}.c").write_text(
+        f'#include "{name}.h"\n\n#include <math.h>\n\n{decl}\n{{\n    int l;\n'
+        f"    for (l = 0; l < {L}; ++l) {{\n        double {work};\n"
+        + "".join(f"        {line}\n" for line in body) + "    }\n}\n")
 
 
 def _write_v_c(setup, c_dir: Path) -> None:
@@ -99,8 +149,9 @@ class CompiledRunner:
     steps: int
     path: Path
     flags: tuple
-    #: Runs a C call takes in `batch` (their noise is drawn into one buffer first: 480 kB a run of 20 s at 1 ms).
-    chunk: int = 4
+    #: Runs a C call takes in `batch` (their noise is drawn into one buffer first: 480 kB a run of 20 s at 1 ms;
+    #: a whole group of the plant's LANES).
+    chunk: int = LANES
 
     def batch(self, runs) -> list[tuple]:
         """Campaign runs (each with ``x0``, ``body`` and ``seed``), `chunk` a C call: one raw result a run,
@@ -168,7 +219,7 @@ def build_runner(setup, work: Path, method: str = "rk4", cc: str | None = None,
     low = lower(design, method)
     c_dir = _design_c(design, method, work)
     npp = len(design.plant.params)
-    _write_c(plant_rk4(design.plant, setup.substeps, PLANT_FUNCTION), work)
+    _write_lanes_c(plant_rk4(design.plant, setup.substeps, PLANT_FUNCTION), PLANT_FUNCTION, LANES, work)
     _write_v_c(setup, work)
     runner_c = Path(str(resources.files("harness").joinpath("campaign.c")))
     prefix = low.prefix

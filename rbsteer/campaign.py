@@ -263,8 +263,9 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
     steps = int(round(setup.t_final / dt))
     runs = draw_runs(setup, samples, radius, seed, body_spread)
     threads = threads or os.cpu_count() or 1
+    extra = {}
     if dask:
-        raw, seconds, executor = _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch)
+        raw, seconds, executor, extra = _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch)
     else:
         raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
         executor = f"this process, {threads} thread{'s' if threads > 1 else ''}"
@@ -276,6 +277,7 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
     rep = _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread,
                    seconds, keep_outcomes)
     rep.executor = executor
+    rep.extra.update(extra)
     return rep
 
 
@@ -298,7 +300,8 @@ def _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch
     executor = (f"Dask {where}: {res.workers} worker{'s' if res.workers > 1 else ''}, {res.batches} batches of "
                 f"{res.batch_runs} runs; building the C {res.build_seconds:.1f} s, scheduling and waiting "
                 f"{100 * res.overhead:.1f}% of the workers' time")
-    return res.raw, res.seconds, executor
+    return res.raw, res.seconds, executor, {"overhead": res.overhead, "build_seconds": res.build_seconds,
+                                            "batches": res.batches, "pids": res.pids}
 
 
 def _check_scheduler(scheduler: str, backend: str) -> bool:

@@ -228,7 +228,19 @@ def _bench(args) -> int:
                 results.append(bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=args.calls,
                                             runs=args.runs, callgrind=not args.no_callgrind))
         lat = latency(args.latency_runs, Path(tmp)) if args.latency_runs else None
-    print(json.dumps(as_json(results, lat), indent=2) if args.json else format_report(results, lat))
+    camp = []
+    if args.campaign_runs:
+        from rbsteer import campaign_bench
+
+        names = [n for n in args.design if n in campaign_bench.DESIGNS] if args.design else campaign_bench.DESIGNS
+        camp = campaign_bench.bench_campaigns(names, args.campaign_runs, args.campaign_repeats)
+    from rbsteer.campaign_bench import as_json as campaign_json
+    from rbsteer.campaign_bench import format_rows
+
+    if args.json:
+        print(json.dumps({**as_json(results, lat), "campaign": campaign_json(camp)}, indent=2))
+    else:
+        print("\n\n".join(t for t in (format_report(results, lat), format_rows(camp)) if t))
     return 0
 
 
@@ -492,7 +504,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="For each design and method (rk4, euler): ns/call (median of --runs runs of --calls "
                     "calls, -O2), instructions/call (valgrind callgrind, where valgrind exists), and code size "
                     "of (a) the generated API step, (b) the raw CasADi call, (c) SymPy's C with CSE, (d) the "
-                    "hand-written reference; plus the toolchain's cold latency.")
+                    "hand-written reference; plus the toolchain's cold latency and the campaign throughput "
+                    "(runs/s of rbsteer sweep's C on one core, on Dask, and of the CasADi reference).")
     _design_arg(n)
     n.add_argument("--json", action="store_true", help="print the figures as JSON")
     _int_arg(n, "--calls", 1, default=1_000_000, metavar="N", help="calls per timing run (default 1e6)")
@@ -501,6 +514,12 @@ def build_parser() -> argparse.ArgumentParser:
     n.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
     _int_arg(n, "--latency-runs", 0, default=3, metavar="N",
              help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
+    _int_arg(n, "--campaign-runs", 0, default=200, metavar="N",
+             help="campaign throughput: N runs of 20 s at 1 ms a repeat, on smooth-steering and paper-adaptive "
+                  "(those of them given with --design), C on one core, CasADi, and C on a Dask LocalCluster "
+                  "(default 200; 0 skips)")
+    _int_arg(n, "--campaign-repeats", 1, MAX_BENCH_RUNS, default=3, metavar="R",
+             help="campaign repeats, median reported (default 3)")
     n.set_defaults(run=_bench)
     return p
 

@@ -103,3 +103,32 @@ def test_the_campaign_flags_change_no_bit_of_a_run(tmp_path):
     assert "-O3" in fast.flags and "-ffp-contract=off" in fast.flags
     for got in (fast.batch(runs), fast.batch(runs[:1]) + fast.batch(runs[1:])):
         assert [(list(a[0]), *a[1:]) for a in got] == [(list(b[0]), *b[1:]) for b in plain]
+
+
+def test_the_lane_plant_is_casadis_function_bit_for_bit(tmp_path):
+    """The plant the campaign runs on LANES runs a call gives, lane by lane, CasADi's own evaluation of it."""
+    import ctypes
+    import subprocess
+
+    from codegen.sampled import plant_rk4
+    from harness.build import find_compiler
+    from harness.compiled import LANES, _write_lanes_c
+
+    plant = builtin("paper-adaptive").plant
+    f = plant_rk4(plant, 4, "lane_plant")
+    _write_lanes_c(f, "lane_plant", LANES, tmp_path)
+    lib = tmp_path / "liblane.so"
+    subprocess.run([find_compiler(), "-std=c99", "-O3", "-ffp-contract=off", "-fPIC", "-shared",
+                    str(tmp_path / "lane_plant.c"), "-o", str(lib), "-lm"], check=True)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1, 1, (plant.nx, LANES))
+    tau = rng.uniform(-50, 50, (plant.nu, LANES))
+    pp = np.array(plant.defaults, float)[:, None] * rng.uniform(0.9, 1.1, (len(plant.params), LANES))
+    dt = np.full((1, LANES), 1e-3)
+    out = np.zeros((plant.nx, LANES))
+    ptr = ctypes.POINTER(ctypes.c_double)
+    args = [np.ascontiguousarray(a) for a in (x, tau, pp, dt)]
+    ctypes.CDLL(str(lib)).lane_plant(*(a.ctypes.data_as(ptr) for a in args), out.ctypes.data_as(ptr))
+    for lane in range(LANES):
+        want = f(x[:, lane], tau[:, lane], pp[:, lane], 1e-3).full().ravel()
+        assert out[:, lane].tolist() == want.tolist()

@@ -136,7 +136,7 @@ def test_a_design_file_named_like_a_builtin_is_refused(tmp_path, capsys, name):
     assert f"clashes with the built-in design {builtin}" in one_line_error(capsys)
 
 
-FAST_BENCH = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0"]
+FAST_BENCH = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--campaign-runs", "0"]
 NO_REFERENCE = "harness/reference.c has no hand-written law for rate-damper"
 
 

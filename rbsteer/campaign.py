@@ -314,10 +314,11 @@ def _check_scheduler(scheduler: str, backend: str) -> bool:
     return scheduler != "threads"
 
 
-def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", workers: int | None = None, **kw):
+def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", workers: int | None = None,
+                  on_report=None, **kw):
     """`run_campaign` on each design it `supports` (``names``: how the user named them, for the worst runs'
-    commands; ``bodies``: each one's true plant, or None), on one Dask cluster for them all.
-    Returns (reports, {name: why it was skipped})."""
+    commands; ``bodies``: each one's true plant, or None), on one Dask cluster for them all;
+    ``on_report(report)`` as each is done. Returns (reports, {name: why it was skipped})."""
     bodies = bodies or [None] * len(designs)
     todo = [(d, n, b) for d, n, b in zip(designs, names, bodies) if supports(d) is None]
     skipped = {n: supports(d) for d, n in zip(designs, names) if supports(d) is not None}
@@ -330,8 +331,11 @@ def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", worke
             from .campaign_dask import connect
 
             client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
-        reports = [run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw)
-                   for d, n, b in todo]
+        reports = []
+        for d, n, b in todo:
+            reports.append(run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw))
+            if on_report is not None:
+                on_report(reports[-1])
     return reports, skipped
 
 

@@ -82,7 +82,8 @@ def dask_setup(worker=None) -> None:
 @contextlib.contextmanager
 def connect(scheduler: str | None = None, workers: int | None = None):
     """A Dask Client: to ``scheduler`` (``tcp://HOST:PORT``), or to a LocalCluster of ``workers`` processes
-    (default: one a core) started here, one thread each, its dashboard on a free port; closed on every way out."""
+    (default: one a core) started here, one thread each, its dashboard on a free port and its logs quiet
+    (a task's error reaches the command, which reports it in one line); closed on every way out."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
@@ -95,7 +96,7 @@ def connect(scheduler: str | None = None, workers: int | None = None):
         return
     n = workers or os.cpu_count() or 1
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      silence_logs=logging.ERROR, preload=["rbsteer.campaign_dask"]) as cluster, \
+                      silence_logs=logging.CRITICAL, preload=["rbsteer.campaign_dask"]) as cluster, \
             Client(cluster) as client:
         yield client
 

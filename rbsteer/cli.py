@@ -161,13 +161,13 @@ def _sweep(args) -> int:
         designs, names, bodies, scheduler=scheduler, workers=args.workers, samples=args.samples,
         radius=args.radius, seed=args.seed, t_final=args.t_final, dt=args.dt, tol=args.tol, tau_max=args.tau_max,
         body_spread=args.body_spread, noise=args.noise, delay=args.delay, backend=args.backend,
-        progress=not args.json, out=args.out)
+        progress=not args.json, out=args.out,
+        on_report=None if args.json else lambda r: print(format_report(r) + "\n", flush=True))
     if args.json:
         one = len(args.design) == 1 and not skipped
         print(json.dumps(reports[0].as_dict() if one else {"reports": [r.as_dict() for r in reports],
                                                            "skipped": skipped}, indent=2))
         return 0
-    print("\n\n".join(format_report(r) for r in reports))
     for name, why in skipped.items():
         print(f"skipped {name}: {why}")
     return 0

@@ -9,8 +9,8 @@ machine's load falls on every column alike: the C path on one thread (runs/s on 
 core), the CasADi reference on one thread (on a quarter of the runs: it is ten times
 slower), and the C path as Dask tasks on a LocalCluster of one worker a core (its
 runs/s in all and per worker, and the share of the workers' time spent neither running
-nor building). The Dask workers are warmed first (each builds its library once; a
-campaign's builds are reported apart). Medians of the repeats. A benchmark, not a
+nor building). Every Dask worker builds its library before a campaign's clock starts
+(`rbsteer.campaign_dask.run_on_dask`). Medians of the repeats. A benchmark, not a
 test: no timing is asserted anywhere.
 """
 
@@ -73,7 +73,6 @@ def bench_campaigns(names=DESIGNS, samples: int = 200, repeats: int = 3, workers
             for world in (False, True):
                 kw = dict(t_final=20.0, dt=1e-3, **(WORLD if world else {}))
                 n_workers = len(client.nthreads())
-                run_campaign(d, samples=n_workers, client=client, **kw)  # every worker builds its library
                 c, ref, dask, over = [], [], [], []
                 for rep in range(repeats):
                     c.append(run_campaign(d, samples=samples, seed=rep, threads=1, **kw).runs_per_second)

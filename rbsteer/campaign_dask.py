@@ -52,15 +52,16 @@ class DaskRun:
     batches: int
     batch_runs: int
     compute_seconds: float  # sum over batches of the time spent running (the build excluded)
-    build_seconds: float  # sum of the workers' builds of the compiled library
+    build_seconds: float  # sum of the workers' builds of the compiled library (before the clock, and in batches)
     pids: list = field(default_factory=list)  # the worker process of each batch, in batch order
+    batch_build_seconds: float = 0.0  # the builds inside batches (a new worker's), within the wall time
 
     @property
     def overhead(self) -> float:
-        """(wall x workers - compute - builds) / (wall x workers): the share of the workers' time spent neither
-        running nor building (scheduling, moving data, waiting for the last batch)."""
+        """(wall x workers - compute - builds in batches) / (wall x workers): the share of the workers' time
+        spent neither running nor building (scheduling, moving data, waiting for the last batch)."""
         total = self.seconds * self.workers
-        return (total - self.compute_seconds - self.build_seconds) / total if total > 0 else 0.0
+        return (total - self.compute_seconds - self.batch_build_seconds) / total if total > 0 else 0.0
 
 
 def batch_size(samples: int, steps: int, workers: int) -> int:
@@ -124,6 +125,13 @@ def _runner(key: str, setup):
     return runner
 
 
+def _build(key: str, setup) -> float:
+    """Build this worker's library for ``setup`` now (if it has none); the seconds it took."""
+    t0 = time.perf_counter()
+    _runner(key, setup)
+    return time.perf_counter() - t0
+
+
 def _batch(key: str, setup, runs) -> dict:
     """One task: ``runs`` through the compiled library, with the time it took and where."""
     t0 = time.perf_counter()
@@ -141,13 +149,16 @@ def _identity(value):
 def run_on_dask(client, setup, runs, steps: int, batch: int | None = None, on_batch=None) -> DaskRun:
     """``runs`` as tasks on ``client``'s workers, ``batch`` runs a task (default `batch_size`).
 
-    ``on_batch(done, total)`` is called on this side after each batch, as results come in.
+    Every worker there is builds its library first (``client.run``), before the clock starts; a
+    worker that joins, or replaces a lost one, builds in its first batch. ``on_batch(done, total)``
+    is called on this side after each batch, as results come in.
     """
     from dask.distributed import as_completed
 
     workers = max(1, len(client.nthreads()))
     batch = batch or batch_size(len(runs), steps, workers)
     key = _setup_key(setup)
+    built = sum(client.run(_build, key, setup).values())
     # The setup as a task's result: each worker fetches it once, and Dask can make it again if its holders die.
     setup_f = client.submit(_identity, setup, key=f"rbsteer-setup-{key}", pure=False)
     blocks = [runs[i:i + batch] for i in range(0, len(runs), batch)]
@@ -164,6 +175,7 @@ def run_on_dask(client, setup, runs, steps: int, batch: int | None = None, on_ba
     seconds = time.perf_counter() - t0
     del setup_f
     ordered = [by_first[b[0].index] for b in blocks]
+    in_batches = sum(res["build"] for res in ordered)
     return DaskRun([r for res in ordered for r in res["raw"]], seconds, workers, len(blocks), batch,
-                   sum(res["seconds"] for res in ordered), sum(res["build"] for res in ordered),
-                   [res["pid"] for res in ordered])
+                   sum(res["seconds"] for res in ordered), built + in_batches, [res["pid"] for res in ordered],
+                   in_batches)

@@ -38,6 +38,8 @@ BATCHES_PER_WORKER = 4
 
 #: How long (s) to keep trying to reach --scheduler.
 CONNECT_TIMEOUT = 20.0
+#: How long (s) the LocalCluster's workers get to stop before they are ended.
+CLOSE_TIMEOUT = 3.0
 
 _RUNNERS: dict = {}  # in a worker process: setup key -> CompiledRunner
 
@@ -96,10 +98,13 @@ def connect(scheduler: str | None = None, workers: int | None = None):
             yield client
         return
     n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                      silence_logs=logging.CRITICAL, preload=["rbsteer.campaign_dask"]) as cluster, \
-            Client(cluster) as client:
-        yield client
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           silence_logs=logging.CRITICAL, preload=["rbsteer.campaign_dask"])
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close(timeout=CLOSE_TIMEOUT)
 
 
 def _setup_key(setup) -> str:
@@ -154,6 +159,7 @@ def run_on_dask(client, setup, runs, steps: int, batch: int | None = None, on_ba
     is called on this side after each batch, as results come in.
     """
     from dask.distributed import as_completed
+    from distributed import KilledWorker
 
     workers = max(1, len(client.nthreads()))
     batch = batch or batch_size(len(runs), steps, workers)
@@ -167,7 +173,10 @@ def run_on_dask(client, setup, runs, steps: int, batch: int | None = None, on_ba
                for b in blocks]
     by_first, done = {}, 0
     for fut in as_completed(futures):
-        res = fut.result()
+        try:
+            res = fut.result()
+        except KilledWorker as exc:
+            raise RbsteerError(f"Dask gave up on a batch of runs: it was on workers that died ({exc})") from None
         by_first[res["first"]] = res
         done += len(res["raw"])
         if on_batch is not None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 
 import pytest
@@ -115,3 +116,34 @@ def test_an_unreachable_scheduler_is_one_line(capsys, monkeypatch):
                  "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--scheduler tcp://127.0.0.1:9: cannot reach it" in err
+
+
+@pytest.mark.skipif(shutil.which("pgrep") is None, reason="needs pgrep (procps) to see the command's processes")
+def test_ctrl_c_closes_the_local_cluster(tmp_path):
+    """SIGINT to the command's process group (what a terminal's Ctrl-C does) mid-campaign: exit 130 with one
+    line, and no worker process left behind."""
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "rbsteer.cli", "sweep", "--design", "paper-known", "--samples",
+                             "3000", "--t-final", "20", "--workers", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True, cwd=tmp_path)
+
+    def session():
+        run = subprocess.run(["pgrep", "-s", str(proc.pid)], capture_output=True, text=True)
+        return [int(p) for p in run.stdout.split()]
+
+    deadline = time.monotonic() + 120
+    while len(session()) < 3 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)  # the command, its resource tracker, the worker
+    assert proc.poll() is None and len(session()) >= 3
+    time.sleep(3)  # into the campaign's batches
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert (proc.returncode, err.decode()) == (130, "rbsteer: interrupted\n")
+    for _ in range(50):
+        if not session():
+            break
+        time.sleep(0.2)
+    assert session() == []

@@ -38,7 +38,7 @@ BATCHES_PER_WORKER = 4
 
 #: How long (s) to keep trying to reach --scheduler.
 CONNECT_TIMEOUT = 20.0
-#: How long (s) the LocalCluster's workers get to stop before they are ended.
+#: How long (s) the LocalCluster's workers get to stop after a Ctrl-C.
 CLOSE_TIMEOUT = 3.0
 
 _RUNNERS: dict = {}  # in a worker process: setup key -> CompiledRunner
@@ -98,13 +98,26 @@ def connect(scheduler: str | None = None, workers: int | None = None):
             yield client
         return
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.CRITICAL, preload=["rbsteer.campaign_dask"])
+    # SIGINT blocked while the cluster starts: its event loop's thread, and every worker process it starts
+    # (then or later, to replace a lost one), keep it blocked; a Ctrl-C now waits, and comes when unblocked.
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.CRITICAL, preload=["rbsteer.campaign_dask"])
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    interrupted = False
     try:
         with Client(cluster) as client:
             yield client
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
-        cluster.close(timeout=CLOSE_TIMEOUT)
+        try:  # Ctrl-C: end the workers soon, not after their graceful close
+            cluster.close(timeout=CLOSE_TIMEOUT if interrupted else None)
+        except TimeoutError:
+            pass  # the workers' processes end with this one
 
 
 def _setup_key(setup) -> str:

@@ -1,6 +1,6 @@
 /* plant_step.h: the plant's RK4 step of h with the input held, in double, through CasADi's C of
  * codegen.sampled.plant_rk4 (the same operations as the Python reference). One definition for the
- * harness, the soak and the campaign programs.
+ * harness and the soak programs (the campaign's advances 8 runs a call: harness/compiled.py).
  *
  * Before including: NX and NU (the plant's sizes), the CasADi function's header, and PLANT_FN if
  * the function is not named rbsteer_plant_rk4. */

@@ -77,7 +77,8 @@ def dask_setup(worker=None) -> None:
     """Dask preload hook, run in each LocalCluster worker process: Ctrl-C is the command's to handle.
 
     The terminal sends SIGINT to every process of the command; the command then closes the
-    cluster, which ends the workers. Without this each worker would print its own traceback.
+    cluster, which ends the workers. `connect` starts them with SIGINT blocked; this keeps a
+    worker deaf to it should anything in it unblock it (else it would print its own traceback).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 

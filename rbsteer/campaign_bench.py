@@ -25,7 +25,7 @@ from design.library import builtin
 
 from .campaign import run_campaign
 
-__all__ = ["CampaignBenchRow", "bench", "bench_campaigns", "format_rows", "main", "WORLD", "DESIGNS", "TARGET"]
+__all__ = ["CampaignBenchRow", "bench_campaigns", "format_rows", "main", "WORLD", "DESIGNS", "TARGET"]
 
 WORLD = dict(body_spread=0.1, noise=1e-3, tau_max=50.0, delay=1)
 #: The designs issue 12 measures.
@@ -51,13 +51,6 @@ class CampaignBenchRow:
     @property
     def dask_per_core(self) -> float:
         return self.dask_runs_per_s / self.dask_workers
-
-
-def bench(name: str, samples: int, threads: int, world: bool) -> dict:
-    """{backend: runs per second} for ``samples`` runs of 20 s at 1 ms on ``threads`` threads of this process."""
-    d = builtin(name)
-    kw = dict(samples=samples, t_final=20.0, dt=1e-3, threads=threads, **(WORLD if world else {}))
-    return {b: run_campaign(d, backend=b, **kw).runs_per_second for b in ("c", "casadi")}
 
 
 def bench_campaigns(names=DESIGNS, samples: int = 200, repeats: int = 3, workers: int | None = None,

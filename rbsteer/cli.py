@@ -233,7 +233,8 @@ def _bench(args) -> int:
         from rbsteer import campaign_bench
 
         names = [n for n in args.design if n in campaign_bench.DESIGNS] if args.design else campaign_bench.DESIGNS
-        camp = campaign_bench.bench_campaigns(names, args.campaign_runs, args.campaign_repeats)
+        if names:
+            camp = campaign_bench.bench_campaigns(names, args.campaign_runs, args.campaign_repeats)
     from rbsteer.campaign_bench import as_json as campaign_json
     from rbsteer.campaign_bench import format_rows
 

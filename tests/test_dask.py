@@ -10,7 +10,7 @@ import signal
 import pytest
 
 from design.library import BUILTIN, builtin
-from rbsteer.campaign import run_campaign
+from rbsteer.campaign import run_campaign, supports
 from rbsteer.campaign_dask import batch_size, connect
 from rbsteer.cli import main
 
@@ -81,10 +81,11 @@ def test_sweep_runs_every_builtin_on_a_local_cluster(capsys, monkeypatch):
     assert main(["sweep", "--samples", "4", "--t-final", "0.2", "--workers", "2", *(
         f"--{k.replace('_', '-')}={v}" for k, v in WORLD.items())]) == 0
     out, err = capsys.readouterr()
+    runnable = [name for name in BUILTIN if supports(builtin(name)) is None]
     for name in BUILTIN:
-        if name != "not-a-design":
-            assert f"{name}: 4 runs (c)" in out
-    assert out.count("ran on: Dask LocalCluster: 2 workers") == len(BUILTIN) - 1
+        assert (f"{name}: 4 runs (c)" in out) == (name in runnable)
+        assert (f"skipped {name}: not a Design" in out) == (name not in runnable)
+    assert out.count("ran on: Dask LocalCluster: 2 workers") == len(runnable) >= 6
     assert "skipped not-a-design: not a Design (a object)" in out
     assert err == ""  # no progress bar off a terminal, no Dask logs
 

@@ -6,12 +6,16 @@ redrawn until the plant's rules hold: the rigid body's triangle inequalities), a
 seed of its measurement noise. The torque bound and the delay are the campaign's.
 A run is the scheme of `codegen.sampled.delayed_sample_function`; ``backend="c"`` runs
 it through the generated C (`harness.compiled`), ``backend="casadi"`` (the reference)
-folds it with CasADi and maps the runs over threads. The worst run comes with the
-``rbsteer simulate`` command that reproduces it alone.
+folds it with CasADi and maps the runs over threads. The compiled runs go to this
+process's threads (``scheduler="threads"``) or, as batches, to Dask workers: a
+LocalCluster started for the campaign (``"local"``) or a running scheduler's
+(``"tcp://HOST:PORT"``), see `rbsteer.campaign_dask`; the results are the same either way.
+The worst run comes with the ``rbsteer simulate`` command that reproduces it alone.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -29,12 +33,13 @@ import numpy as np
 from codegen.lowering import lower
 from codegen.sampled import delayed_sample_function
 from design.errors import RbsteerError
+from design.spec import Design
 
 from .simulate import make_setup, with_true_plant
 from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
 
-__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command", "BACKENDS",
-           "MAX_DELAY", "format_report"]
+__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command",
+           "BACKENDS", "MAX_DELAY", "format_report", "supports", "run_campaigns"]
 
 BACKENDS = ("c", "casadi")
 #: The longest --delay, in samples (harness/campaign.c keeps the buffer on the stack).
@@ -81,14 +86,25 @@ class CampaignReport:
     peak_tau: float
     bad_rc: int
     worst: dict
-    seconds: float  # running the runs (not building the C or CasADi's Functions)
+    seconds: float  # running the runs (not building the C or CasADi's Functions; Dask: from submit to the last)
     runs_per_second: float
+    executor: str = "threads"  # where the runs ran (threads, or Dask's workers and batches)
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d.pop("extra")
         return d
+
+
+def supports(design) -> str | None:
+    """None when a campaign can run ``design``, else why not (it runs a `design.spec.Design`'s step C and V)."""
+    if isinstance(design, Design):
+        return None
+    if getattr(design, "kind", "") == "nmpc":
+        return ("an NMPC controller, not a Design: a campaign runs a closed-form law's generated step and its V "
+                "(rbsteer simulate and rbsteer robustness run an NMPC design)")
+    return f"not a Design (a {type(design).__name__}): a campaign runs a Design's generated step and its V"
 
 
 def draw_runs(setup, samples: int, radius: float, seed: int, body_spread: float = 0.0) -> list[Run]:
@@ -176,21 +192,16 @@ def _run_casadi(setup, runs, steps, threads, progress):
 def _run_c(setup, runs, steps, threads, progress, work=None):
     from harness.compiled import build_runner
 
-    nx, nxi = setup.design.plant.nx, len(setup.design.xi_names)
     with tempfile.TemporaryDirectory() as tmp:
         runner = build_runner(setup, Path(work or tmp))
         t0 = time.perf_counter()
-
-        def one(run):
-            o = runner.run(run.x0, run.body, _noise(setup, run, steps))
-            return o[:nx], o[nx + nxi], o[nx + nxi + 1], o[nx + nxi + 2], int(o[nx + nxi + 3])
-
+        per = max(runner.chunk, min(50, -(-len(runs) // threads)))
+        blocks = [runs[i:i + per] for i in range(0, len(runs), per)]
         out = []
         with ThreadPoolExecutor(threads) as pool:
-            for i, r in enumerate(pool.map(one, runs)):
-                out.append(r)
-                if i % 50 == 0 or i + 1 == len(runs):
-                    _progress(progress, i + 1, len(runs), t0)
+            for res in pool.map(runner.batch, blocks):
+                out += res
+                _progress(progress, len(out), len(runs), t0)
         return out, time.perf_counter() - t0
 
 
@@ -224,8 +235,16 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
                  dt: float = 1e-3, tol: float = 1e-3, tau_max: float | None = None, body=None,
                  body_spread: float = 0.0, noise: float = 0.0, delay: int = 0, backend: str = "c",
                  threads: int | None = None, progress: bool = False, out=None, design_arg: str | None = None,
-                 keep_outcomes: bool = False) -> CampaignReport:
-    """Run ``samples`` closed loops and summarise them; ``out`` (a path) gets one JSON line a run."""
+                 keep_outcomes: bool = False, scheduler: str = "threads", workers: int | None = None,
+                 client=None, on_batch=None) -> CampaignReport:
+    """Run ``samples`` closed loops and summarise them; ``out`` (a path) gets one JSON line a run.
+
+    ``scheduler`` (the C backend): ``"threads"`` runs them in this process on ``threads`` threads;
+    ``"local"`` on a Dask LocalCluster of ``workers`` processes (default one a core) started and
+    closed here; ``"tcp://HOST:PORT"`` on that Dask scheduler's workers; ``client``, a
+    ``dask.distributed.Client``, on its cluster. ``on_batch(done, total)`` is called as Dask's
+    batches come in. ``progress``: a bar on stderr when it is a terminal.
+    """
     if samples < 1:
         raise RbsteerError(f"--samples must be >= 1, got {samples}")
     if not (math.isfinite(radius) and radius > 0):
@@ -236,19 +255,91 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
         raise RbsteerError(f"--delay must be in 0..{MAX_DELAY} samples, got {delay}")
     if backend not in BACKENDS:
         raise RbsteerError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+    dask = _check_scheduler(scheduler, backend) or client is not None
+    if dask and backend != "c":
+        raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
+    why = supports(design)
+    if why:
+        raise RbsteerError(f"design {getattr(design, 'name', design)}: {why}")
     setup = with_true_plant(make_setup(design, t_final=t_final, mode="sampled", dt=dt), body=body,
                             tau_max=tau_max, noise=noise, tol=tol, delay=delay)
     steps = int(round(setup.t_final / dt))
     runs = draw_runs(setup, samples, radius, seed, body_spread)
     threads = threads or os.cpu_count() or 1
-    raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
+    extra = {}
+    if dask:
+        raw, seconds, executor, extra = _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch)
+    else:
+        raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
+        executor = f"this process, {threads} thread{'s' if threads > 1 else ''}"
     if progress and sys.stderr.isatty():
         sys.stderr.write("\n")
     outcomes = [_outcome(r, setup, steps) for r in raw]
     if out is not None:
         _write_runs(out, setup, runs, outcomes)
-    return _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread,
-                    seconds, keep_outcomes)
+    rep = _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread,
+                   seconds, keep_outcomes)
+    rep.executor = executor
+    rep.extra.update(extra)
+    return rep
+
+
+def _run_dask(setup, runs, steps, scheduler, workers, client, progress, on_batch):
+    from .campaign_dask import connect, run_on_dask
+
+    t0 = time.perf_counter()
+
+    def each(done, total):
+        _progress(progress, done, total, t0)
+        if on_batch is not None:
+            on_batch(done, total)
+
+    with contextlib.ExitStack() as stack:
+        if client is None:
+            client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
+        t0 = time.perf_counter()
+        res = run_on_dask(client, setup, runs, steps, on_batch=each)
+    where = {"local": "LocalCluster", "threads": "cluster"}.get(scheduler, f"scheduler {scheduler}")
+    executor = (f"Dask {where}: {res.workers} worker{'s' if res.workers > 1 else ''}, {res.batches} batches of "
+                f"{res.batch_runs} runs; building the C {res.build_seconds:.1f} s, scheduling and waiting "
+                f"{100 * res.overhead:.1f}% of the workers' time")
+    return res.raw, res.seconds, executor, {"overhead": res.overhead, "build_seconds": res.build_seconds,
+                                            "batches": res.batches, "pids": res.pids}
+
+
+def _check_scheduler(scheduler: str, backend: str) -> bool:
+    """Is ``scheduler`` Dask's (refused with one line when it is neither threads, local nor an address)?"""
+    if scheduler not in ("threads", "local") and "://" not in scheduler:
+        raise RbsteerError(f"--scheduler must be threads, local or an address such as tcp://HOST:8786, "
+                           f"got {scheduler!r}")
+    if scheduler != "threads" and backend != "c":
+        raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
+    return scheduler != "threads"
+
+
+def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", workers: int | None = None,
+                  on_report=None, **kw):
+    """`run_campaign` on each design it `supports` (``names``: how the user named them, for the worst runs'
+    commands; ``bodies``: each one's true plant, or None), on one Dask cluster for them all;
+    ``on_report(report)`` as each is done. Returns (reports, {name: why it was skipped})."""
+    bodies = bodies or [None] * len(designs)
+    todo = [(d, n, b) for d, n, b in zip(designs, names, bodies) if supports(d) is None]
+    skipped = {n: supports(d) for d, n in zip(designs, names) if supports(d) is not None}
+    if not todo:
+        raise RbsteerError("no design a campaign can run: " + "; ".join(f"{n}: {w}" for n, w in skipped.items()))
+    dask = _check_scheduler(scheduler, kw.get("backend", "c"))
+    with contextlib.ExitStack() as stack:
+        client = None
+        if dask:
+            from .campaign_dask import connect
+
+            client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
+        reports = []
+        for d, n, b in todo:
+            reports.append(run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw))
+            if on_report is not None:
+                on_report(reports[-1])
+    return reports, skipped
 
 
 def _write_runs(path, setup, runs, outcomes):
@@ -301,6 +392,7 @@ def format_report(rep: CampaignReport) -> str:
     bound = rep.tau_max if rep.tau_max is not None else "the plant's"
     lines = [f"{rep.design}: {rep.samples} runs ({rep.backend}), x(0) uniform in |x| <= {rep.radius} (seed "
              f"{rep.seed}), {rep.t_final:g} s at dt = {rep.dt:g} s, {rep.runs_per_second:.1f} runs/s",
+             f"  ran on: {rep.executor}",
              f"  body spread {rep.body_spread:g}" + (f" about {rep.body}" if rep.body else "")
              + f", noise {rep.noise:g}, torque bound {bound}, delay {rep.delay} samples",
              f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm),

@@ -185,18 +185,33 @@ def _figures(args) -> int:
 def _sweep(args) -> int:
     import json
 
-    from rbsteer.campaign import format_report, run_campaign
+    from design.library import ALL
+    from rbsteer.campaign import format_report, run_campaigns, supports
     from rbsteer.simulate import parse_vector
 
-    d = _one_design(args)
-    if getattr(d, "kind", "") == "nmpc":
-        return _fail(f"design {d.name} is an NMPC controller; campaigns run the closed-form designs")
-    rep = run_campaign(d, samples=args.samples, radius=args.radius, seed=args.seed, t_final=args.t_final,
-                       dt=DEFAULT_DT if args.dt is None else args.dt, tol=args.tol, tau_max=args.tau_max,
-                       body=parse_vector(args.body, len(d.plant.params), "--body"), body_spread=args.body_spread,
-                       noise=args.noise, delay=args.delay, backend=args.backend, progress=not args.json,
-                       out=args.out, design_arg=args.design)
-    print(json.dumps(rep.as_dict(), indent=2) if args.json else format_report(rep))
+    if args.out and len(args.design) != 1:
+        return _fail("--out writes one design's runs: give one --design with it")
+    names = args.design or list(ALL)  # an NMPC design is skipped, named, by the campaign
+    designs = _designs(args)
+    scheduler = args.scheduler or ("local" if args.backend == "c" else "threads")
+    if args.workers and scheduler != "local":
+        return _fail("--workers sizes the LocalCluster started here (--scheduler local)")
+    bodies = [parse_vector(args.body, len(d.plant.params), "--body") if supports(d) is None else None
+              for d in designs]
+    reports, skipped = run_campaigns(
+        designs, names, bodies, scheduler=scheduler, workers=args.workers, samples=args.samples,
+        radius=args.radius, seed=args.seed, t_final=args.t_final, dt=DEFAULT_DT if args.dt is None else args.dt,
+        tol=args.tol, tau_max=args.tau_max,
+        body_spread=args.body_spread, noise=args.noise, delay=args.delay, backend=args.backend,
+        progress=not args.json, out=args.out,
+        on_report=None if args.json else lambda r: print(format_report(r) + "\n", flush=True))
+    if args.json:
+        one = len(args.design) == 1 and not skipped
+        print(json.dumps(reports[0].as_dict() if one else {"reports": [r.as_dict() for r in reports],
+                                                           "skipped": skipped}, indent=2))
+        return 0
+    for name, why in skipped.items():
+        print(f"skipped {name}: {why}")
     return 0
 
 
@@ -263,10 +278,21 @@ def _bench(args) -> int:
                                             runs=args.runs, callgrind=not args.no_callgrind))
         lat = latency(args.latency_runs, Path(tmp)) if args.latency_runs else None
     rep = nmpc_bench(nmpc, runs=args.runs) if nmpc else None
+    camp = []
+    if args.campaign_runs:
+        from rbsteer import campaign_bench
+
+        names = [n for n in args.design if n in campaign_bench.DESIGNS] if args.design else campaign_bench.DESIGNS
+        if names:
+            camp = campaign_bench.bench_campaigns(names, args.campaign_runs, args.campaign_repeats)
+    from rbsteer.campaign_bench import as_json as campaign_json
+    from rbsteer.campaign_bench import format_rows
+
     if args.json:
-        print(json.dumps(dict(as_json(results, lat), nmpc=rep), indent=2))
+        print(json.dumps({**as_json(results, lat), "campaign": campaign_json(camp), "nmpc": rep}, indent=2))
     else:
-        print("\n\n".join(t for t in (format_report(results, lat) if results else "", rep and format_nmpc(rep)) if t))
+        parts = (format_report(results, lat) if results else "", format_rows(camp), rep and format_nmpc(rep))
+        print("\n\n".join(t for t in parts if t))
     return 0
 
 
@@ -337,10 +363,13 @@ def _design_arg(p):
     _load_timeout_arg(p)
 
 
-def _run_args(p, what: str):
-    """--design (one), --t-final and --dt: shared by simulate and sweep."""
-    p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
-    _load_timeout_arg(p)
+def _run_args(p, what: str, one: bool = True):
+    """--design (one, or repeatable with every built-in by default), --t-final and --dt: for simulate and sweep."""
+    if one:
+        p.add_argument("--design", required=True, metavar="NAME_OR_FILE", help="built-in design name or design file")
+        _load_timeout_arg(p)
+    else:
+        _design_arg(p)
     p.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
     p.add_argument("--dt", type=float, default=None, metavar="DT",
                    help=f"sample period {what} [s] (default {DEFAULT_DT:g}; an NMPC design: its own, 0.2 s)")
@@ -461,8 +490,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "the true body (--body-spread), its noise seed; the campaign's --noise, --tau-max and --delay. "
                     "Reports the fraction that settles, quantiles of the settling time and final |x|, the fraction "
                     "with V never increasing, the peak torque, non-OK return codes, and the worst run with the "
-                    "rbsteer simulate command that reproduces it. Runs the generated C over the cores.")
-    _run_args(w, "of the controller")
+                    "rbsteer simulate command that reproduces it. The generated C runs as Dask tasks, batches of "
+                    "runs, on a LocalCluster of one worker a core started here (or --scheduler's workers); one "
+                    "report a design, every built-in by default (a design a campaign cannot run is named, with "
+                    "why, and skipped).")
+    _run_args(w, "of the controller", one=False)
     _int_arg(w, "--samples", 1, default=100, metavar="N", help="number of runs (default 100)")
     w.add_argument("--radius", type=float, default=0.5, metavar="R",
                    help="ball radius, in the plant's state units (default 0.5)")
@@ -479,9 +511,17 @@ def build_parser() -> argparse.ArgumentParser:
     _delay_arg(w)
     w.add_argument("--backend", choices=("c", "casadi"), default="c",
                    help="c: the generated C controller and the plant's C, built once (default); casadi: the "
-                        "reference, CasADi fold and map over threads")
-    w.add_argument("--out", metavar="FILE", help="write one JSON line per run (its inputs and results)")
-    w.add_argument("--json", action="store_true", help="print the report as JSON (no progress bar)")
+                        "reference, CasADi fold and map over threads, in this process")
+    w.add_argument("--scheduler", metavar="WHERE",
+                   help="where the C runs go: local (a Dask LocalCluster started and closed here; the default), "
+                        "tcp://HOST:PORT (a running Dask scheduler, whose workers have rbsteer installed) or "
+                        "threads (this process, no Dask)")
+    _int_arg(w, "--workers", 1, default=None, metavar="N",
+             help="worker processes of the LocalCluster (default: one a core)")
+    w.add_argument("--out", metavar="FILE", help="write one JSON line per run (its inputs and results; one --design)")
+    w.add_argument("--json", action="store_true",
+                   help="print the report as JSON (no progress bar); for several designs, {\"reports\": [...], "
+                        "\"skipped\": {name: why}}")
     w.set_defaults(run=_sweep)
 
     m = sub.add_parser(
@@ -523,9 +563,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="For each design and method (rk4, euler): ns/call (median of --runs runs of --calls "
                     "calls, -O2), instructions/call (valgrind callgrind, where valgrind exists), and code size "
                     "of (a) the generated API step, (b) the raw CasADi call, (c) SymPy's C with CSE, (d) the "
-                    "hand-written reference; plus the toolchain's cold latency. NMPC designs: the closed-loop "
-                    "time against the minimum time computed in the same run, the C step's median, p99 and "
-                    "worst time, and the Cortex-M4F image (docs/performance.md).")
+                    "hand-written reference; plus the toolchain's cold latency and the campaign throughput "
+                    "(runs/s of rbsteer sweep's C on one core, on Dask, and of the CasADi reference). NMPC "
+                    "designs: the closed-loop time against the minimum time computed in the same run, the C "
+                    "step's median, p99 and worst time, and the Cortex-M4F image (docs/performance.md).")
     _design_arg(n)
     n.add_argument("--json", action="store_true", help="print the figures as JSON")
     _int_arg(n, "--calls", 1, default=1_000_000, metavar="N", help="calls per timing run (default 1e6)")
@@ -534,6 +575,12 @@ def build_parser() -> argparse.ArgumentParser:
     n.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
     _int_arg(n, "--latency-runs", 0, default=3, metavar="N",
              help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
+    _int_arg(n, "--campaign-runs", 0, default=200, metavar="N",
+             help="campaign throughput: N runs of 20 s at 1 ms a repeat, on smooth-steering and paper-adaptive "
+                  "(those of them given with --design), C on one core, CasADi, and C on a Dask LocalCluster "
+                  "(default 200; 0 skips)")
+    _int_arg(n, "--campaign-repeats", 1, MAX_BENCH_RUNS, default=3, metavar="R",
+             help="campaign repeats, median reported (default 3)")
     n.set_defaults(run=_bench)
     return p
 

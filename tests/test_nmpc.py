@@ -284,7 +284,8 @@ def test_simulate_refuses_bad_input_in_one_line(capsys, argv, message):
 
 def test_sweep_refuses_an_nmpc_design(capsys):
     assert main(["sweep", "--design", SMALL, "--samples", "2"]) == 2
-    assert "NMPC controller" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no design a campaign can run" in err and "an NMPC controller" in err and err.count("\n") == 1
 
 
 def test_verify_lists_both_claims_with_their_kinds(capsys):

@@ -21,7 +21,7 @@ from .lowering import Lowered, param_names
 from .toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
 __all__ = ["RBSTEER_VERSION", "API_FUNCTIONS", "spec_hash", "comment_safe", "design_ledger", "design_context",
-           "global_context", "c_literal", "real_literal", "rule_c"]
+           "global_context", "c_literal", "real_literal", "rule_c", "rule_entries", "common_entries"]
 
 RBSTEER_VERSION = metadata.version("rbsteer")
 _WIDTH = 86
@@ -189,6 +189,38 @@ def comment_safe(text: str) -> str:
     return text.replace("*/", "* /").replace("/*", "/ *")
 
 
+def rule_entries(rules, index, guards=()) -> list:
+    """The C condition and comment of each validity rule (and each requirement guard)."""
+    out = [{"c": rule_c(r, index), "text": comment_safe(r.text() + (f" ({r.label})" if r.label else ""))}
+           for r in rules]
+    return out + [{"c": g.c_condition(index), "text": f"{g.text()} (the requirement needs {g.source})"}
+                  for g in guards]
+
+
+def common_entries(low, rules) -> dict:
+    """What every design's files print the same way: names, versions, the spec hash, the rules."""
+    d = low.design
+    prefix = low.prefix
+    return {
+        "design": d.name,
+        "description": comment_safe(d.description),
+        "prefix": prefix,
+        "PREFIX": prefix.upper(),
+        "guard": f"{prefix.upper()}_H",
+        "casadi_version": ca.__version__,
+        "rbsteer_version": RBSTEER_VERSION,
+        "spec_hash": spec_hash(low),
+        "verify_hint": f"rbsteer verify --design {d.source or d.name}",
+        "rules": rules,
+        "exact_sum_ops": [{"name": name, "sym": op} for op, name in _SUM_HELPERS.items()
+                          if any(r["c"].startswith(f"{name}(") for r in rules)],
+        "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
+                             "break one, with RBSTEER_ERR_PARAM): every value finite; "
+                             + "; ".join(r["text"] for r in rules) + "."]) if rules
+        else _wrap(["Validity rule of the parameters: every value finite."]),
+    }
+
+
 def design_context(low: Lowered) -> dict:
     d = low.design
     pl = d.plant
@@ -199,37 +231,19 @@ def design_context(low: Lowered) -> dict:
     claims = design_ledger(d)
     params = _param_entries(d)
     index = {q["name"]: q["index"] for q in params}
-    rules = [{"c": rule_c(r, index), "text": comment_safe(r.text() + (f" ({r.label})" if r.label else ""))}
-             for r in d.rules]
-    rules += [{"c": g.c_condition(index), "text": f"{g.text()} (the requirement needs {g.source})"}
-              for g in requirement_guards(d)[0]]
+    rules = rule_entries(d.rules, index, requirement_guards(d)[0])
     nxi = low.nxi
     xi_doc = d.xi_doc or d.xi_names
     in_units = sorted({i.unit for i in pl.inputs})
     cmd_units = sorted({i.command_unit for i in pl.inputs})
     return {
-        "design": d.name,
-        "description": comment_safe(d.description),
-        "prefix": prefix,
-        "PREFIX": prefix.upper(),
-        "guard": f"{prefix.upper()}_H",
-        "casadi_version": ca.__version__,
-        "rbsteer_version": RBSTEER_VERSION,
-        "spec_hash": spec_hash(low),
+        **common_entries(low, rules),
         "method": low.method,
         "method_doc": {"rk4": "classical RK4 over one sample, x held",
                        "euler": "explicit Euler over one sample, x held"}[low.method],
-        "verify_hint": f"rbsteer verify --design {d.source or d.name}",
         "claim_lines": _claim_lines(claims),
         "plant_lines": _plant_lines(d),
         "assumption_lines": _assumptions(d, claims),
-        "rules": rules,
-        "exact_sum_ops": [{"name": name, "sym": op} for op, name in _SUM_HELPERS.items()
-                          if any(r["c"].startswith(f"{name}(") for r in rules)],
-        "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
-                             "break one, with RBSTEER_ERR_PARAM): every value finite; "
-                             + "; ".join(r["text"] for r in rules) + "."]) if rules
-        else _wrap(["Validity rule of the parameters: every value finite."]),
         "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,
         "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),
         "u_unit": comment_safe(", ".join(cmd_units)),

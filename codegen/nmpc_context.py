@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-import casadi as ca
-
 from .context import (
-    _SUM_HELPERS,
-    RBSTEER_VERSION,
     _claim_lines,
     _function_entry,
     _indent,
     _param_entries,
     _wrap,
     comment_safe,
+    common_entries,
     design_ledger,
-    rule_c,
-    spec_hash,
+    rule_entries,
 )
 
 __all__ = ["nmpc_context", "NMPC_API_FUNCTIONS"]
@@ -49,8 +45,7 @@ def nmpc_context(low) -> dict:
     claims = design_ledger(d)
     params = _param_entries(d)
     index = {q["name"]: q["index"] for q in params}
-    rules = [{"c": rule_c(r, index), "text": comment_safe(r.text() + (f" ({r.label})" if r.label else ""))}
-             for r in d.rules]
+    rules = rule_entries(d.rules, index)
     in_units = sorted({i.unit for i in pl.inputs})
     lay = d.layout
     plant = [f"Plant {pl.name}: {pl.description}.",
@@ -70,25 +65,11 @@ def nmpc_context(low) -> dict:
         d.notes,
     ]
     return {
-        "design": d.name,
-        "description": comment_safe(d.description),
+        **common_entries(low, rules),
         "target": comment_safe(d.target),
-        "prefix": prefix,
-        "PREFIX": prefix.upper(),
-        "guard": f"{prefix.upper()}_H",
-        "casadi_version": ca.__version__,
-        "rbsteer_version": RBSTEER_VERSION,
-        "spec_hash": spec_hash(low),
-        "verify_hint": f"rbsteer verify --design {d.source or d.name}",
         "claim_lines": _claim_lines(claims),
         "plant_lines": _wrap(plant),
         "algorithm_lines": _wrap([a for a in algorithm if a]),
-        "rules": rules,
-        "exact_sum_ops": [{"name": name, "sym": op} for op, name in _SUM_HELPERS.items()
-                          if any(r["c"].startswith(f"{name}(") for r in rules)],
-        "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
-                             "break one, with RBSTEER_ERR_PARAM): every value finite; "
-                             + "; ".join(r["text"] for r in rules) + "."]),
         "nx": pl.nx, "nu": pl.nu, "np": low.np, "nw": lay.nw, "horizon": lay.N,
         "cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter,
         "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),

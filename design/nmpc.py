@@ -27,7 +27,6 @@ w = (tau_0, ..., tau_{N-1}, Tr); the states follow from it by the shooting map
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -35,8 +34,8 @@ from . import functions as _fn
 from .errors import DesignError
 from .plant import Plant
 from .rigid_body import rigid_body
-from .rules import positive
 from .spec import Gain
+from .vector import RunTimeVector
 
 __all__ = ["Nmpc", "NMPC_CLAIMS", "Layout"]
 
@@ -68,7 +67,7 @@ class Layout:
 
 
 @dataclass(frozen=True)
-class Nmpc:
+class Nmpc(RunTimeVector):
     """A real-time-iteration NMPC of minimum time, with its sizes, gains and iteration caps.
 
     Parameters
@@ -124,42 +123,8 @@ class Nmpc:
         return Layout(self.plant.nx, self.plant.nu, self.horizon)
 
     @property
-    def gain_names(self) -> tuple:
-        return tuple(g.name for g in self.gains)
-
-    @property
-    def default_gains(self) -> dict:
-        return {g.name: g.default for g in self.gains}
-
-    @property
     def param_names(self) -> tuple:
         return self.plant.param_names + self.gain_names
-
-    @property
-    def vector_names(self) -> tuple:
-        return self.plant.param_names + self.gain_names
-
-    @property
-    def vector_defaults(self) -> tuple:
-        return tuple(self.plant.numeric_values) + tuple(g.default for g in self.gains)
-
-    @property
-    def vector_units(self) -> dict:
-        return dict(self.plant.param_units, **{g.name: g.unit for g in self.gains})
-
-    @property
-    def rules(self) -> tuple:
-        return tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)
-
-    def vector_valid(self, values) -> bool:
-        values = [float(v) for v in values]
-        if len(values) != len(self.vector_names) or not all(math.isfinite(v) for v in values):
-            return False
-        mapping = dict(zip(self.vector_names, values))
-        return all(r.holds(mapping) for r in self.rules)
-
-    def with_plant(self, plant: Plant) -> Nmpc:
-        return dataclasses.replace(self, plant=plant)
 
     # -- the optimal control problem, as plain arithmetic on w, x, p, dt ----------------------------
 

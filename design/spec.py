@@ -8,7 +8,6 @@ know raises `DesignError` naming the problem.
 
 from __future__ import annotations
 
-import dataclasses
 import keyword
 import math
 from collections.abc import Callable
@@ -23,8 +22,8 @@ from .ledger import CLAIMS
 from .params import Params
 from .plant import Plant
 from .rigid_body import rigid_body
-from .rules import positive
 from .symbolic import symbols_for
+from .vector import RunTimeVector
 
 #: How lambdify's printed names map onto the dispatching functions of `design.functions`.
 _NUMERIC_FUNCTIONS = {"sqrt": _fn.sqrt, "tanh": _fn.tanh, "atan": _fn.atan, "exp": _fn.exp, "Abs": _fn.abs_,
@@ -81,7 +80,7 @@ def _expression_function(text: str, names: tuple[str, ...], params: tuple[str, .
 
 
 @dataclass(frozen=True)
-class Design:
+class Design(RunTimeVector):
     """A controller for a plant, with the claims it makes about itself.
 
     Parameters
@@ -138,14 +137,6 @@ class Design:
     def __post_init__(self):
         _validate(self)
 
-    @property
-    def gain_names(self) -> tuple:
-        return tuple(g.name for g in self.gains)
-
-    @property
-    def default_gains(self) -> dict:
-        return {g.name: g.default for g in self.gains}
-
     def unit(self, name: str) -> str:
         """The unit of a controller state, an error coordinate or ``V``."""
         given = dict(self.units)
@@ -164,36 +155,6 @@ class Design:
     def param_names(self) -> tuple:
         """Every parameter a design function may read: the plant's, its derived quantities, the gains."""
         return self.plant.param_names + self.plant.derived_names + self.gain_names
-
-    @property
-    def vector_names(self) -> tuple:
-        """The run-time parameter vector of the generated C: the plant's parameters, then the gains."""
-        return self.plant.param_names + self.gain_names
-
-    @property
-    def vector_defaults(self) -> tuple:
-        return tuple(self.plant.numeric_values) + tuple(g.default for g in self.gains)
-
-    @property
-    def vector_units(self) -> dict:
-        return dict(self.plant.param_units, **{g.name: g.unit for g in self.gains})
-
-    @property
-    def rules(self) -> tuple:
-        """Validity rules of the run-time parameter vector: the plant's, and each positive gain > 0."""
-        return tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)
-
-    def vector_valid(self, values) -> bool:
-        """The C's parameter check: every value finite, every rule of `rules` holds."""
-        values = [float(v) for v in values]
-        if len(values) != len(self.vector_names) or not all(math.isfinite(v) for v in values):
-            return False
-        mapping = dict(zip(self.vector_names, values))
-        return all(r.holds(mapping) for r in self.rules)
-
-    def with_plant(self, plant: Plant) -> Design:
-        """The same design on another plant of the same shape (e.g. a numeric body)."""
-        return dataclasses.replace(self, plant=plant)
 
 
 #: The controller states the paper's printed derivation reads (design.paper.claims.namespace), per case.

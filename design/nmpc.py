@@ -100,7 +100,7 @@ class Nmpc(RunTimeVector):
     qp_tol: float = 1e-8
     precisions: tuple = ("double",)
     t_cap: float = 100.0
-    tr_step: float = 5.0
+    tr_step: float = 1.0
     sample: float = 0.2
     plant: Plant = field(default_factory=rigid_body)
     x0: tuple | None = None

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 98177a32c90e9cbf1495f89c61c4b443d43359b63a4865399cac051f59220feb
+ *   symbolic spec: sha256 1bd2170c1a20d8d9675a9a170df0a0204a399aba36789b0aa7fa743f9f4f5122
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -24,7 +24,7 @@
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
  * (30 on a cold state) solved by CasADi's qrqp with at most 100 iterations, warm-started
  * from the previous plan shifted by dt; the QP's answer is projected onto its bounds,
- * one QP moves Tr by at most 5 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
+ * one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
  * controller's model of the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time:
  * no terminal equality constraint, so the QP stays regular near the origin.

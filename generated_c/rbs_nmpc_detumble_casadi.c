@@ -5537,8 +5537,8 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w132;
   /* #898: @259 = (@259-@3) */
   for (i=0, rr=w259, cs=wr003; i<41; ++i) (*rr++) -= (*cs++);
-  /* #899: @130 = -5 */
-  w130 = -((rbsteer_real)5.);
+  /* #899: @130 = -1 */
+  w130 = -((rbsteer_real)1.);
   /* #900: @132 = @259[40] */
   for (rr=(&w132), cs=w259+40; cs!=w259+41; cs+=1) *rr++ = *cs;
   /* #901: @130 = RBSTEER_MATH(fmax)(@130,@132) */
@@ -5594,8 +5594,8 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w130;
   /* #906: @259 = (@259-@3) */
   for (i=0, rr=w259, cs=wr003; i<41; ++i) (*rr++) -= (*cs++);
-  /* #907: @51 = 5 */
-  w051 = ((rbsteer_real)5.);
+  /* #907: @51 = 1 */
+  w051 = ((rbsteer_real)1.);
   /* #908: @130 = @259[40] */
   for (rr=(&w130), cs=w259+40; cs!=w259+41; cs+=1) *rr++ = *cs;
   /* #909: @51 = RBSTEER_MATH(fmin)(@51,@130) */

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 e0c75b9914950cecda53614b6476c813c8bee3ba40ff6c3aff1cdb62ac58cf70
+ *   symbolic spec: sha256 36c4d0bc30ec26d0c15fd7540fc610e6ecc2759aa9c04bac43eb7be1bd74fdc0
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -24,7 +24,7 @@
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
  * (30 on a cold state) solved by CasADi's qrqp with at most 100 iterations, warm-started
  * from the previous plan shifted by dt; the QP's answer is projected onto its bounds,
- * one QP moves Tr by at most 5 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
+ * one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
  * controller's model of the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time:
  * no terminal equality constraint, so the QP stays regular near the origin.

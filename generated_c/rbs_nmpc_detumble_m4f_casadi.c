@@ -4056,8 +4056,8 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w084;
   /* #554: @163 = (@163-@3) */
   for (i=0, rr=w163, cs=wr003; i<25; ++i) (*rr++) -= (*cs++);
-  /* #555: @82 = -5 */
-  w082 = -((rbsteer_real)5.);
+  /* #555: @82 = -1 */
+  w082 = -((rbsteer_real)1.);
   /* #556: @84 = @163[24] */
   for (rr=(&w084), cs=w163+24; cs!=w163+25; cs+=1) *rr++ = *cs;
   /* #557: @82 = RBSTEER_MATH(fmax)(@82,@84) */
@@ -4097,8 +4097,8 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w082;
   /* #562: @163 = (@163-@3) */
   for (i=0, rr=w163, cs=wr003; i<25; ++i) (*rr++) -= (*cs++);
-  /* #563: @35 = 5 */
-  w035 = ((rbsteer_real)5.);
+  /* #563: @35 = 1 */
+  w035 = ((rbsteer_real)1.);
   /* #564: @82 = @163[24] */
   for (rr=(&w082), cs=w163+24; cs!=w163+25; cs+=1) *rr++ = *cs;
   /* #565: @35 = RBSTEER_MATH(fmin)(@35,@82) */

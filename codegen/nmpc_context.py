@@ -34,8 +34,8 @@ def _precision_doc(d) -> str:
         return f"Precision: validated in {', '.join(d.precisions)}."
     return ("Precision: double only. The QP's Hessian J_r'J_r + mu I has a condition number near 1e8 (measured "
             "4.6e7 to 8.8e7 along the run from x0), so float's 6e-8 leaves no correct digit in the solve: a float "
-            "build takes other QP steps and does not steer the body to rest (docs/performance.md), so it does not "
-            "compile.")
+            "build takes other QP steps and follows another path than the one verified (docs/nmpc.md), so it does "
+            "not compile.")
 
 
 def nmpc_context(low) -> dict:

@@ -47,8 +47,8 @@
  * when it is not NULL).
  * Precision: double only. The QP's Hessian J_r'J_r + mu I has a condition number near
  * 1e8 (measured 4.6e7 to 8.8e7 along the run from x0), so float's 6e-8 leaves no correct
- * digit in the solve: a float build takes other QP steps and does not steer the body to
- * rest (docs/performance.md), so it does not compile.
+ * digit in the solve: a float build takes other QP steps and follows another path than
+ * the one verified (docs/nmpc.md), so it does not compile.
  * Floating point: IEEE-754 with NaN and infinity, round to nearest, no excess precision
  * (FLT_EVAL_METHOD 0), and no trapping exceptions. -ffast-math and -ffinite-math-only are
  * refused.

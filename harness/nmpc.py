@@ -18,9 +18,9 @@ torque and the plan):
   (`design.nmpc.Nmpc.precisions`). The built-in designs do not: their QP's Hessian
   J_r'J_r + mu I has a condition number near 1e8 (measured 4.6e7 to 8.8e7 along the
   reference run; rho = 1e6 against mu = 1e-4), so float's relative precision 6e-8 leaves
-  no correct digit in the solve. Built in float anyway (docs/performance.md), the plans
-  part from the double ones on the first sample, by up to the whole torque range, and
-  the loop does not come to rest; their generated C refuses a float build. For a
+  no correct digit in the solve. Built in float anyway (docs/nmpc.md), the plans part
+  from the double ones on the first sample, by up to the whole torque range, and the
+  loop follows another path; their generated C refuses a float build. For a
   float design the harness asserts the contract instead: every return code,
   |tau| <= tau_max at every sample, zeros and an untouched state on every error.
 """

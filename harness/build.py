@@ -16,8 +16,8 @@ from codegen.sampled import plant_rk4
 from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 
-__all__ = ["find_compiler", "supports", "compile_harness", "write_plant_c", "PLANT_FUNCTION", "SANITIZE_FLAGS",
-           "HarnessBuildError"]
+__all__ = ["find_compiler", "supports", "compile_harness", "write_plant_c", "harness_units", "link_program",
+           "PLANT_FUNCTION", "SANITIZE_FLAGS", "HarnessBuildError"]
 
 #: The C name of the plant's RK4 step in the harness.
 PLANT_FUNCTION = "rbsteer_plant_rk4"
@@ -69,7 +69,6 @@ def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str |
                     sanitize: bool = False, opt: str = "-O2", extra: tuple = ()) -> Path:
     """Build ``out`` from the design's generated C in ``c_dir``, the plant's C and harness/harness.c."""
     cc = cc or find_compiler()
-    prefix = low.prefix
     c_dir, out = Path(c_dir), Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     npp = write_plant_c(low.design.plant, out.parent)
@@ -78,14 +77,23 @@ def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str |
               *extra]
     if sanitize:
         common += SANITIZE_FLAGS
-    strict = list(STRICT_FLAGS)  # the generated files, exactly as a firmware build compiles them
-    units = [
-        (c_dir / f"{prefix}.c", strict),
-        (c_dir / f"{prefix}_casadi.c", strict),
-        (out.parent / f"{PLANT_FUNCTION}.c", []),  # double whatever the controller's precision
-        (Path(str(harness_c)), [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
-                                f"-DRBS_NPP={npp}"]),
-    ]
+    return link_program(cc, common, harness_units(low, c_dir, out.parent, Path(str(harness_c)), npp), out, sanitize)
+
+
+def harness_units(low, c_dir: Path, obj_dir: Path, program: Path, npp: int, defines=()) -> list:
+    """(source, flags) of a harness program: the design's two files (strict flags, exactly as a firmware
+    build compiles them), the plant's C (double whatever the controller's precision) and ``program``
+    with the design's names defined."""
+    prefix = low.prefix
+    strict = list(STRICT_FLAGS)
+    return [(Path(c_dir) / f"{prefix}.c", strict), (Path(c_dir) / f"{prefix}_casadi.c", strict),
+            (Path(obj_dir) / f"{PLANT_FUNCTION}.c", []),
+            (program, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
+                       f"-DRBS_NPP={npp}", *defines])]
+
+
+def link_program(cc: str, common, units, out: Path, sanitize: bool = False) -> Path:
+    """Compile each (source, flags) of ``units`` with ``common`` beside ``out``, and link them into ``out``."""
     objects = []
     for src, extra in units:
         obj = out.parent / (src.stem + ".o")

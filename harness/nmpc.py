@@ -38,11 +38,11 @@ import numpy as np
 from codegen.api import CODE
 from codegen.generate import generate
 from codegen.lowering import c_prefix
-from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 from design.rti import NmpcReference, closed_loop, lower_nmpc
 
-from .build import SANITIZE_FLAGS, _run, find_compiler, write_plant_c
+from .build import SANITIZE_FLAGS, find_compiler, harness_units, link_program, write_plant_c
 from .run import HarnessResult, _run_mode
 
 __all__ = ["TOLERANCES", "SUBSTEPS", "build_nmpc_harness", "nmpc_vectors", "run_nmpc_harness", "bench_nmpc"]
@@ -66,18 +66,7 @@ def build_nmpc_harness(low, c_dir: Path, out: Path, real: str = "double", cc: st
     src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
     common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}",
               f"-I{src.parent}", *(SANITIZE_FLAGS if sanitize else ())]
-    prefix = low.prefix
-    units = [(c_dir / f"{prefix}.c", list(STRICT_FLAGS)), (c_dir / f"{prefix}_casadi.c", list(STRICT_FLAGS)),
-             (out.parent / "rbsteer_plant_rk4.c", []),
-             (src, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
-                    f"-DRBS_NPP={npp}"])]
-    objects = []
-    for path, extra in units:
-        obj = out.parent / (path.stem + ".o")
-        _run([cc, *common, *extra, "-c", str(path), "-o", str(obj)], path)
-        objects.append(str(obj))
-    _run([cc, *(SANITIZE_FLAGS if sanitize else ()), *objects, "-o", str(out), "-lm"], out)
-    return out
+    return link_program(cc, common, harness_units(low, c_dir, out.parent, src, npp), out, sanitize)
 
 
 def _fmt(values) -> str:

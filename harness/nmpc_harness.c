@@ -176,53 +176,74 @@ static int vectors(const char *path)
     return summary();
 }
 
-/* Header: "tol ABS REL" "n SAMPLES substeps K dt DT" x0[NX] p[NP] pp[NPP] then SAMPLES rows of x[NX]. */
+/* A closed-loop file's header: "tol ABS REL" "n SAMPLES" "substeps K" "dt DT" x0[NX] p[NP] pp[NPP]. */
+typedef struct {
+    double tol[2], x0[NX], p[NP], pp[NPP > 0 ? NPP : 1], dt;
+    int n, substeps;
+} loop_t;
+
+static int read_loop(FILE *f, loop_t *l)
+{
+    char tag[16];
+    return f != NULL && fscanf(f, "%15s", tag) == 1 && read_doubles(f, l->tol, 2) &&
+           fscanf(f, "%15s %d", tag, &l->n) == 2 && fscanf(f, "%15s %d", tag, &l->substeps) == 2 &&
+           fscanf(f, "%15s", tag) == 1 && read_doubles(f, &l->dt, 1) && read_doubles(f, l->x0, NX) &&
+           read_doubles(f, l->p, NP) && read_doubles(f, l->pp, NPP);
+}
+
+/* The plant over one sample: its RK4 in double, l->substeps steps, the torque held. */
+static void advance(double x[NX], const rbsteer_real tau[NU], const loop_t *l)
+{
+    double taud[NU];
+    int i;
+    for (i = 0; i < NU; ++i) {
+        taud[i] = (double)tau[i];
+    }
+    for (i = 0; i < l->substeps; ++i) {
+        plant_step(x, taud, l->pp, l->dt / l->substeps);
+    }
+}
+
+/* The header (read_loop), then n rows of x[NX]: the expected state after each sample. */
 static int closed_loop(const char *path)
 {
     FILE *f = fopen(path, "r");
-    char tag[16];
-    double tol[2], x0[NX], p[NP], pp[NPP > 0 ? NPP : 1], dt, row[NX];
-    int n, substeps, k, i, j;
+    loop_t loop;
+    double row[NX], x[NX];
+    int k, i;
     state_t s;
     params_t prm;
-    double x[NX];
-    if (f == NULL || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, tol, 2) || fscanf(f, "%15s %d", tag, &n) != 2 ||
-        fscanf(f, "%15s %d", tag, &substeps) != 2 || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, &dt, 1) ||
-        !read_doubles(f, x0, NX) || !read_doubles(f, p, NP) || !read_doubles(f, pp, NPP)) {
+    if (!read_loop(f, &loop)) {
         fprintf(stderr, "cannot read %s\n", path);
+        if (f != NULL) {
+            fclose(f);
+        }
         return 2;
     }
     FN(_init)(&s);
-    fill_params(&prm, p);
-    memcpy(x, x0, sizeof x);
-    for (k = 0; k < n; ++k) {
-        rbsteer_real xr[NX], tau[NU];
-        double taud[NU], hstep = dt / substeps;
+    fill_params(&prm, loop.p);
+    memcpy(x, loop.x0, sizeof x);
+    for (k = 0; k < loop.n; ++k) {
+        rbsteer_real xr[NX], tau[NU], xs[NX];
         int rc;
         for (i = 0; i < NX; ++i) {
             xr[i] = (rbsteer_real)x[i];
         }
-        rc = FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau);
+        rc = FN(_step)(&s, &prm, xr, (rbsteer_real)loop.dt, tau);
         check(rc == RBSTEER_OK, "step code", k);
         check(bounded(tau, prm.tau_max), "|tau| <= tau_max", k);
-        for (i = 0; i < NU; ++i) {
-            taud[i] = (double)tau[i];
-        }
-        for (j = 0; j < substeps; ++j) {
-            plant_step(x, taud, pp, hstep);
-        }
+        advance(x, tau, &loop);
         if (!read_doubles(f, row, NX)) {
             fprintf(stderr, "closed-loop file too short\n");
             fclose(f);
             return 2;
         }
+        for (i = 0; i < NX; ++i) {
+            xs[i] = (rbsteer_real)x[i];
+        }
         {
-            rbsteer_real xs[NX];
-            for (i = 0; i < NX; ++i) {
-                xs[i] = (rbsteer_real)x[i];
-            }
-            int same = close_all(xs, row, NX, tol[0], tol[1], &worst_x);
-            if (tol[0] >= 0) {
+            int same = close_all(xs, row, NX, loop.tol[0], loop.tol[1], &worst_x);
+            if (loop.tol[0] >= 0) { /* a negative tolerance: reported, not asserted */
                 check(same, "x", k + 1);
             }
         }
@@ -285,13 +306,13 @@ static double now_ns(clockid_t clock)
 static int bench(const char *path, int runs)
 {
     FILE *f = fopen(path, "r");
-    char tag[16];
-    double tol[2], x0[NX], p[NP], pp[NPP > 0 ? NPP : 1], dt;
-    int n, substeps, r, k, i, j;
-    if (f == NULL || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, tol, 2) || fscanf(f, "%15s %d", tag, &n) != 2 ||
-        fscanf(f, "%15s %d", tag, &substeps) != 2 || fscanf(f, "%15s", tag) != 1 || !read_doubles(f, &dt, 1) ||
-        !read_doubles(f, x0, NX) || !read_doubles(f, p, NP) || !read_doubles(f, pp, NPP)) {
+    loop_t loop;
+    int r, k, i;
+    if (!read_loop(f, &loop)) {
         fprintf(stderr, "cannot read %s\n", path);
+        if (f != NULL) {
+            fclose(f);
+        }
         return 2;
     }
     fclose(f);
@@ -300,34 +321,29 @@ static int bench(const char *path, int runs)
         params_t prm;
         double x[NX], settle = -1.0;
         FN(_init)(&s);
-        fill_params(&prm, p);
-        memcpy(x, x0, sizeof x);
-        for (k = 0; k < n; ++k) {
+        fill_params(&prm, loop.p);
+        memcpy(x, loop.x0, sizeof x);
+        for (k = 0; k < loop.n; ++k) {
             rbsteer_real xr[NX], tau[NU];
-            double taud[NU], hstep = dt / substeps, t0, t1, c0, c1, norm;
+            double t0, t1, c0, c1, norm;
             for (i = 0; i < NX; ++i) {
                 xr[i] = (rbsteer_real)x[i];
             }
             t0 = now_ns(CLOCK_MONOTONIC);
             c0 = now_ns(CLOCK_THREAD_CPUTIME_ID);
-            if (FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau) != RBSTEER_OK) {
+            if (FN(_step)(&s, &prm, xr, (rbsteer_real)loop.dt, tau) != RBSTEER_OK) {
                 fprintf(stderr, "step failed at sample %d\n", k);
                 return 1;
             }
             c1 = now_ns(CLOCK_THREAD_CPUTIME_ID);
             t1 = now_ns(CLOCK_MONOTONIC);
             printf("T %s %.0f %.0f\n", k == 0 ? "first" : "rest", t1 - t0, c1 - c0);
-            for (i = 0; i < NU; ++i) {
-                taud[i] = (double)tau[i];
-            }
-            for (j = 0; j < substeps; ++j) {
-                plant_step(x, taud, pp, hstep);
-            }
+            advance(x, tau, &loop);
             norm = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
             if (norm >= 1e-3) {
                 settle = -1.0;
             } else if (settle < 0) {
-                settle = (k + 1) * dt;
+                settle = (k + 1) * loop.dt;
             }
         }
         printf("S %.6g\n", settle);

@@ -18,10 +18,9 @@ from pathlib import Path
 
 from codegen.generate import generate
 from codegen.lowering import c_prefix
-from codegen.toolchain import STRICT_FLAGS
 from design.rti import lower_nmpc
 
-from .build import HarnessBuildError, write_plant_c
+from .build import HarnessBuildError, harness_units, write_plant_c
 from .nmpc import TOLERANCES, _closed_loop_file, nmpc_vectors
 from .run import HarnessResult, ModeResult
 from .stack import stack_usage
@@ -82,10 +81,7 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
         src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
         common = [*_flags(c_dir, obj, tgt), f"-I{src.parent}"]
         prefix = low.prefix
-        units = [(c_dir / f"{prefix}.c", list(STRICT_FLAGS)), (c_dir / f"{prefix}_casadi.c", list(STRICT_FLAGS)),
-                 (obj / "rbsteer_plant_rk4.c", []),
-                 (src, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
-                        f"-DRBS_NPP={npp}", "-DNMPC_HARNESS_NO_CLOCK"])]
+        units = harness_units(low, c_dir, obj, src, npp, ("-DNMPC_HARNESS_NO_CLOCK",))
         objects = []
         for path, extra in units:
             o = obj / (path.stem + ".o")

@@ -290,7 +290,7 @@ def global_context(lowered: list[Lowered]) -> dict:
         "casadi_version": ca.__version__,
         "rbsteer_version": RBSTEER_VERSION,
         "codes": [{"name": n, "value": v, "doc": doc} for n, v, doc in RETURN_CODES],
-        "designs": [{"prefix": low.prefix, "float": "float" in getattr(low.design, "precisions", ("double", "float"))}
+        "designs": [{"prefix": low.prefix, "float": "float" in low.design.precisions}
                     for low in lowered],
     }
 

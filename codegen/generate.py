@@ -14,11 +14,10 @@ from design.errors import RbsteerError
 
 from .atomic import TEMP_PREFIX, commit
 from .casadi_c import clean
-from .context import design_context, global_context
-from .increment import step_increment
-from .lowering import Lowered, c_prefix, lower
-from .nmpc_context import nmpc_context
-from .render import MANIFEST, render, template_for
+from .context import global_context
+from .kinds import part
+from .lowering import Lowered
+from .render import MANIFEST, render
 
 __all__ = ["casadi_outputs", "generate", "check", "CheckResult", "MARKER", "written_by_rbsteer", "lower_any",
            "context_any"]
@@ -32,30 +31,21 @@ def casadi_outputs(low: Lowered) -> tuple[str, str]:
     return f"{low.prefix}_casadi.c", f"{low.prefix}_casadi.h"
 
 
-def _kind(low) -> str:
-    return getattr(low.design, "kind", "design")
-
-
 def lower_any(design, method: str = "rk4"):
-    """A closed-form design by `codegen.lowering.lower`, an NMPC design by `design.rti.lower_nmpc`."""
-    if getattr(design, "kind", "") == "nmpc":
-        from design.rti import lower_nmpc
-
-        return lower_nmpc(design, c_prefix(design))
-    return lower(design, method)
+    """``design`` lowered to CasADi Functions by its kind (`codegen.kinds`)."""
+    return part(design).lower(design, method)
 
 
 def context_any(low) -> dict:
-    """The templates' values for one lowered design, of either kind."""
-    return nmpc_context(low) if _kind(low) == "nmpc" else design_context(low)
+    """The templates' values for one lowered design, of any kind."""
+    return part(low.design).context(low)
 
 
 def _emit_casadi(low: Lowered, out: Path) -> list[Path]:
     """CasADi's code generator for the design's Functions, then `codegen.casadi_c.clean` on its output."""
     c_name, h_name = casadi_outputs(low)
     cg = ca.CodeGenerator(c_name, CASADI_OPTIONS)
-    # a closed-form design's API step commits the increment itself
-    functions = low.functions if _kind(low) == "nmpc" else (*low.functions, step_increment(low))
+    functions = part(low.design).casadi_functions(low)
     for f in functions:
         cg.add(f)
     with tempfile.TemporaryDirectory() as tmp:
@@ -154,7 +144,7 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
             for template, pattern in MANIFEST:
                 if "{prefix}" in pattern:
                     (stage / pattern.format(prefix=low.prefix)).write_text(
-                        render(template_for(_kind(low), template), ctx), encoding="utf-8")
+                        render(part(low.design).templates.get(template, template), ctx), encoding="utf-8")
         gctx = global_context(lowered)
         for template, name in MANIFEST:
             if "{prefix}" not in name:

@@ -7,7 +7,7 @@ from importlib import resources
 import jinja2
 
 __all__ = ["COMMON_HEADER", "BUILD_FILE", "CMAKE_FILE", "CMAKE_TOOLCHAIN", "DESIGN_HEADER", "DESIGN_SOURCE",
-           "MANIFEST", "TEMPLATES_BY_KIND", "environment", "render", "template_for"]
+           "MANIFEST", "environment", "render"]
 
 COMMON_HEADER = "rbsteer_common.h"
 BUILD_FILE = "Makefile"
@@ -15,8 +15,9 @@ CMAKE_FILE = "CMakeLists.txt"
 CMAKE_TOOLCHAIN = "arm-none-eabi.cmake"
 DESIGN_HEADER = "{prefix}.h"
 DESIGN_SOURCE = "{prefix}.c"
-#: The one manifest: (template, output). Outputs with {prefix} are rendered once per design
-#: (context: codegen.context.design_context); the others once for the folder (global_context).
+#: The one manifest: (template, output). Outputs with {prefix} are rendered once per design, by the
+#: template its kind maps it to (`codegen.kinds.KindCodegen.templates`), with its kind's context; the
+#: others once for the folder (codegen.context.global_context).
 MANIFEST = (
     ("design.h.j2", DESIGN_HEADER),
     ("design.c.j2", DESIGN_SOURCE),
@@ -25,15 +26,6 @@ MANIFEST = (
     ("CMakeLists.txt.j2", CMAKE_FILE),
     ("arm-none-eabi.cmake.j2", CMAKE_TOOLCHAIN),
 )
-
-
-#: A kind of design whose per-design files come from other templates: kind -> {template: its template}.
-TEMPLATES_BY_KIND = {"nmpc": {"design.h.j2": "nmpc.h.j2", "design.c.j2": "nmpc.c.j2"}}
-
-
-def template_for(kind: str, template: str) -> str:
-    """The template that renders ``template``'s output for a design of ``kind``."""
-    return TEMPLATES_BY_KIND.get(kind, {}).get(template, template)
 
 
 class _PackageLoader(jinja2.BaseLoader):

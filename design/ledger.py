@@ -287,13 +287,6 @@ def decide(cid: str, d, cl=None) -> Claim:
 
 
 def design_claims(d) -> list[Claim]:
-    """The design's own claims, in the order of ``d.claims`` (an NMPC design's from `design.nmpc_claims`)."""
-    if getattr(d, "kind", "") == "nmpc":
-        from .nmpc_claims import nmpc_claims
-
-        return nmpc_claims(d)
-    try:
-        cl = closed_loop(d)
-    except Exception:
-        cl = None
-    return [decide(cid, d, cl) for cid in d.claims]
+    """The design's own claims, in the order of ``d.claims``, as its kind decides them
+    (`design.kind.ControllerKind.decide_claims`)."""
+    return d.decide_claims()

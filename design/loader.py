@@ -13,9 +13,8 @@ import time
 from pathlib import Path
 
 from .errors import DesignError, RbsteerError
+from .kind import ControllerKind
 from .library import ALL, builtin
-from .nmpc import Nmpc
-from .spec import Design
 
 __all__ = ["DEFAULT_LOAD_TIMEOUT", "load_design", "load_designs", "one_line"]
 
@@ -123,7 +122,7 @@ def _run(path: Path, timeout: float | None, on_stuck=None):
             try:
                 ns = runpy.run_path(str(path), run_name="rbsteer_design")
                 value = ns.get("design", _MISSING)
-                if callable(value) and not isinstance(value, Design):
+                if callable(value) and not isinstance(value, ControllerKind):
                     doing = "design() raised"
                     value = value()
                 return value
@@ -151,7 +150,7 @@ def _run(path: Path, timeout: float | None, on_stuck=None):
         raise DesignError(f"{where} did not finish loading within {timeout:g} s (--load-timeout)") from None
 
 
-def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> Design:
+def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> ControllerKind:
     """A built-in design by name, or the ``design`` defined by a Python file.
 
     The file must define ``design``: a `Design`, or a function of no arguments
@@ -189,8 +188,9 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
     value = _run(path, timeout, on_stuck)
     if value is _MISSING:
         raise DesignError(f"design file {path} defines no `design` (a Design, or a function returning one)")
-    if not isinstance(value, (Design, Nmpc)):
-        raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design or an Nmpc")
+    if not isinstance(value, ControllerKind):
+        raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design or an Nmpc "
+                          "(a controller kind: design.kind.ControllerKind)")
     clash = value.name.replace("_", "-")  # '-' and '_' give the same C symbols (rbs_paper_known)
     if clash in ALL:
         raise DesignError(f"design file {path}: name {value.name!r} clashes with the built-in design "
@@ -199,6 +199,6 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
     return value
 
 
-def load_designs(names, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> list[Design]:
+def load_designs(names, timeout: float | None = DEFAULT_LOAD_TIMEOUT, on_stuck=None) -> list[ControllerKind]:
     """Each of ``names`` loaded; every built-in design when ``names`` is empty."""
     return [load_design(n, timeout, on_stuck) for n in (names or list(ALL))]

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 from . import functions as _fn
 from .errors import DesignError
+from .kind import PRECISIONS, precision_refusal
 from .plant import Plant
 from .rigid_body import rigid_body
 from .spec import Gain
@@ -113,10 +114,18 @@ class Nmpc(RunTimeVector):
     #: What the CLI, the ledger and the code generator ask of every design.
     paper = None
     xi_names = ()
-    kind = "nmpc"
 
     def __post_init__(self):
         _validate(self)
+
+    def decide_claims(self) -> list:
+        """Its claims, decided by `design.nmpc_claims` on the real-time iteration's closed loop."""
+        from .nmpc_claims import nmpc_claims
+
+        return nmpc_claims(self)
+
+    def precision_refusal(self, real: str) -> str | None:
+        return precision_refusal(self, real)
 
     @property
     def layout(self) -> Layout:
@@ -226,7 +235,7 @@ def _validate(d: Nmpc) -> None:
     if bad or "torque-bound" not in d.claims:
         raise DesignError(f"{where}: an NMPC design claims from {list(NMPC_CLAIMS)}, with 'torque-bound' "
                           f"(the requirement); got {list(d.claims)}")
-    if not d.precisions or any(r not in ("double", "float") for r in d.precisions):
+    if not d.precisions or any(r not in PRECISIONS for r in d.precisions):
         raise DesignError(f"{where}: precisions must name 'double' and/or 'float', got {d.precisions!r}")
     if len(d.x0) != d.plant.nx:
         raise DesignError(f"{where}: x0 must have {d.plant.nx} components, got {len(d.x0)}")

@@ -18,11 +18,12 @@ import sympy as sp
 from . import functions as _fn
 from .errors import DesignError
 from .functions import sympy_names
+from .kind import PRECISIONS, precision_refusal
 from .ledger import CLAIMS
 from .params import Params
 from .plant import Plant
 from .rigid_body import rigid_body
-from .symbolic import symbols_for
+from .symbolic import closed_loop, symbols_for
 from .vector import RunTimeVector
 
 #: How lambdify's printed names map onto the dispatching functions of `design.functions`.
@@ -134,8 +135,24 @@ class Design(RunTimeVector):
     t_final: float = 20.0
     source: str = field(default="", compare=False)
 
+    #: A closed-form law's C is exact in either precision (the harness checks both).
+    precisions = PRECISIONS
+
     def __post_init__(self):
         _validate(self)
+
+    def decide_claims(self) -> list:
+        """Each of ``claims`` decided by its entry of `design.ledger.CLAIMS`, on one closed loop."""
+        from .ledger import decide
+
+        try:
+            cl = closed_loop(self)
+        except Exception:  # each check then says why it cannot decide
+            cl = None
+        return [decide(cid, self, cl) for cid in self.claims]
+
+    def precision_refusal(self, real: str) -> str | None:
+        return precision_refusal(self, real)
 
     def unit(self, name: str) -> str:
         """The unit of a controller state, an error coordinate or ``V``."""

@@ -26,7 +26,7 @@ from .run import HarnessResult, ModeResult
 from .stack import stack_usage
 from .target import CC, TARGETS, _cc, _folder, _qemu, _target_flags, missing_tools
 
-__all__ = ["run_nmpc_target", "RAM_LIMIT", "CODE_LIMIT"]
+__all__ = ["run_nmpc_target", "target_refusal", "RAM_LIMIT", "CODE_LIMIT"]
 
 #: The issue's budget for the M4F configuration (bytes).
 CODE_LIMIT, RAM_LIMIT = 256 * 1024, 64 * 1024
@@ -58,13 +58,20 @@ def _image(elf: Path, objects, state_bytes: int, stack: int) -> ModeResult:
     return ModeResult("image", int(ok), int(not ok), "\n".join(lines), 0)
 
 
+def target_refusal(design, target: str) -> str | None:
+    """None when an NMPC design fits ``target``, else why not: only the Cortex-M4F board has the RAM."""
+    if target == "cortex-m4f":
+        return None
+    return (f"design {design.name} runs on --target cortex-m4f only: its step keeps tens of KB of work arrays on "
+            "the stack (25 KB for nmpc-detumble-m4f), more than the micro:bit's 16 KB of RAM")
+
+
 def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None = None,
                     samples: int | None = None) -> HarnessResult:
     """Cross-compile the design and harness/nmpc_harness.c for ``target``, run them on QEMU (see the module doc)."""
-    if target != "cortex-m4f":
-        raise HarnessBuildError(f"design {design.name} runs on --target cortex-m4f only: its step keeps "
-                                "tens of KB of work arrays on the stack (25 KB for nmpc-detumble-m4f), more than "
-                                "the micro:bit's 16 KB of RAM")
+    why = target_refusal(design, target)
+    if why:
+        raise HarnessBuildError(why)
     missing = missing_tools()
     if missing:
         raise HarnessBuildError(f"--target {target} needs {', '.join(missing)} on PATH (Debian: gcc-arm-none-eabi, "

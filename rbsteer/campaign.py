@@ -33,7 +33,6 @@ import numpy as np
 from codegen.lowering import lower
 from codegen.sampled import delayed_sample_function
 from design.errors import RbsteerError
-from design.spec import Design
 
 from .simulate import make_setup, with_true_plant
 from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
@@ -98,12 +97,12 @@ class CampaignReport:
 
 
 def supports(design) -> str | None:
-    """None when a campaign can run ``design``, else why not (it runs a `design.spec.Design`'s step C and V)."""
-    if isinstance(design, Design):
-        return None
-    if getattr(design, "kind", "") == "nmpc":
-        return ("an NMPC controller, not a Design: a campaign runs a closed-form law's generated step and its V "
-                "(rbsteer simulate and rbsteer robustness run an NMPC design)")
+    """None when a campaign can run ``design``, else why not: its kind's reason (`rbsteer.kinds`)."""
+    from .kinds import find
+
+    part = find(design)
+    if part is not None:
+        return part.campaign_refusal(design)
     return f"not a Design (a {type(design).__name__}): a campaign runs a Design's generated step and its V"
 
 

@@ -1,4 +1,4 @@
-"""The `rbsteer` command line: argparse only; each subcommand calls library functions."""
+"""The `rbsteer` command line: argparse only; each subcommand runs its module of `rbsteer.commands`."""
 
 from __future__ import annotations
 
@@ -9,291 +9,14 @@ import re
 import sys
 
 from rbsteer import __version__
+from rbsteer.commands import DEFAULT_DT, DEFAULT_OUT
 
 __all__ = ["main", "build_parser", "parse_args"]
 
-DEFAULT_OUT = "generated_c"
-#: --dt's default for the closed-form designs (an NMPC design runs at its own sample period)
-DEFAULT_DT = 1e-3
 #: rbsteer.campaign.MAX_DELAY, here so that building the parser imports no CasADi (a test ties them)
 MAX_DELAY = 1000
 #: bench.c keeps at most this many timing runs
 MAX_BENCH_RUNS = 64
-
-
-def _designs(args):
-    from design.loader import load_designs
-
-    return load_designs(args.design, args.load_timeout, on_stuck=_give_up)
-
-
-def _verify(args) -> int:
-    from design.report import markdown, table, to_json
-    from design.verify import explanations, verify
-
-    claims = verify(_designs(args))
-    if args.report:
-        from codegen.atomic import write_text
-
-        write_text(args.report, markdown(claims, explanations()))
-    print(to_json(claims) if args.json else table(claims))
-    return 1 if any(c.requirement and c.verdict == "fails" for c in claims) else 0
-
-
-def _generate(args) -> int:
-    from codegen.generate import check, generate
-    from design.library import ALL
-
-    designs = _designs(args)
-    if args.out is None:
-        user = [d.name for d in designs if d.name not in ALL]
-        if user:
-            return _fail(f"design {user[0]} is from a file: pass --out DIR ({DEFAULT_OUT}/ holds the committed C "
-                         "of the built-in designs only)")
-        args.out = DEFAULT_OUT
-    if args.check:
-        res = check(designs, args.out, args.method)
-        for label, names in (("differs", res.differ), ("missing", res.missing), ("stale", res.stale)):
-            for name in names:
-                print(f"{label}: {args.out}/{name}")
-        print(f"generate --check: {'up to date' if res.ok else 'out of date'} ({args.out})")
-        return 0 if res.ok else 1
-    files = generate(designs, args.out, args.method, force=args.force)
-    from codegen.context import design_ledger
-    from design.report import verdict_line
-
-    for d in designs:
-        print(verdict_line(d.name, design_ledger(d)))
-    print(f"wrote {len(files)} files to {args.out}")
-    return 0
-
-
-def _harness(args) -> int:
-    from harness.run import run_harness
-
-    if args.target:
-        return _harness_target(args)
-    from harness.nmpc import run_nmpc_harness
-
-    failed = False
-    for d in _designs(args):
-        for real in args.real:
-            if getattr(d, "kind", "") == "nmpc":
-                if real not in d.precisions:
-                    print(f"== {d.name} ({real}) ==\nnot built: {d.name} is validated in "
-                          f"{', '.join(d.precisions)} only, and its C refuses a {real} build (see its header)")
-                    continue
-                res = run_nmpc_harness(d, real, sanitize=args.sanitize)
-            else:
-                res = run_harness(d, real, args.method, sanitize=args.sanitize)
-            print(f"== {d.name} ({real}) ==")
-            for m in res.modes:
-                print(m.output)
-            failed |= not res.ok
-    return 1 if failed else 0
-
-
-def _harness_target(args) -> int:
-    from harness.nmpc_target import run_nmpc_target
-    from harness.target import run_target_harness
-
-    passed = failed = 0
-    for d in _designs(args):
-        if getattr(d, "kind", "") == "nmpc":
-            res = run_nmpc_target(d, args.target)
-        else:
-            res = run_target_harness(d, args.target, method=args.method)
-        print(f"== {d.name} ({res.real}) ==")
-        for m in res.modes:
-            print(m.output)
-        passed, failed = passed + res.passed, failed + res.failed + (not res.ok and not res.failed)
-    print(f"{passed} passed, {failed} failed")
-    return 1 if failed else 0
-
-
-def _build(args) -> int:
-    from rbsteer.pipeline import build
-
-    return build(args.out, args.method, args.real)
-
-
-def _one_design(args):
-    from design.loader import load_design
-
-    return load_design(args.design, args.load_timeout, on_stuck=_give_up)
-
-
-def _simulate_nmpc(args, d) -> int:
-    from rbsteer.nmpc_sim import simulate_nmpc
-    from rbsteer.simulate import parse_gains, parse_vector
-
-    if args.mode == "continuous" or args.xi0 or args.delay or args.plot or args.csv:
-        return _fail(f"design {d.name} is an NMPC controller: it runs sampled only, and --xi0, --delay, --plot "
-                     "and --csv are for the closed-form designs")
-    r = simulate_nmpc(d, x0=parse_vector(args.x0, d.plant.nx, "--x0"),
-                      plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"),
-                      gains=parse_gains(args.gains, d), t_final=args.t_final, dt=args.dt,
-                      body=parse_vector(args.body, len(d.plant.params), "--body"), tau_max=args.tau_max,
-                      noise=args.noise, seed=args.seed, tol=args.tol)
-    names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, r.run.x[-1]))
-    print(f"{d.name}, sampled every {r.dt:g} s, t = {r.run.t[-1]:g} s: {names}; peak |tau| = "
-          f"{float(abs(r.run.tau).max()):.6g}, {sum(r.run.taken)} QPs")
-    settled = "never (not by the end)" if r.settled_at is None else f"at t = {r.settled_at:g} s"
-    print(f"  |x| < {r.tol:g} from then to the end: {settled}")
-    return 0
-
-
-def _simulate(args) -> int:
-    from rbsteer.simulate import make_setup, parse_gains, parse_vector, simulate, with_true_plant, write_csv
-
-    d = _one_design(args)
-    if getattr(d, "kind", "") == "nmpc":
-        return _simulate_nmpc(args, d)
-    if args.dt is None:
-        args.dt = DEFAULT_DT
-    if args.mode is None:
-        args.mode = "continuous"
-    setup = make_setup(
-        d, x0=parse_vector(args.x0, d.plant.nx, "--x0"), xi0=parse_vector(args.xi0, len(d.xi_names), "--xi0"),
-        plant_params=parse_vector(args.inertia, len(d.plant.params), "--inertia"), gains=parse_gains(args.gains, d),
-        t_final=args.t_final, mode=args.mode, dt=args.dt)
-    setup = with_true_plant(setup, body=parse_vector(args.body, len(d.plant.params), "--body"),
-                            tau_max=args.tau_max, noise=args.noise, seed=args.seed, tol=args.tol, delay=args.delay)
-    traj = simulate(setup)
-    if args.plot:
-        from rbsteer.plots import plot_trajectory
-
-        plot_trajectory(traj, args.plot)
-    if args.csv:
-        write_csv(traj, args.csv)
-    names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, traj.x[-1]))
-    print(f"{d.name}, {setup.mode}, t = {traj.t[-1]:g} s: {names}; V = {traj.V[-1]:.6g} "
-          f"(from {traj.V[0]:.6g})")
-    settled = "never (not by the end)" if traj.settled_at is None else f"at t = {traj.settled_at:g} s"
-    print(f"  |x| < {traj.tol:g} from then to the end: {settled}")
-    return 0
-
-
-def _figures(args) -> int:
-    from rbsteer.figures import write_figures
-
-    for path in write_figures(args.out):
-        print(f"wrote {path}")
-    return 0
-
-
-def _sweep(args) -> int:
-    import json
-
-    from design.library import ALL
-    from rbsteer.campaign import format_report, run_campaigns, supports
-    from rbsteer.simulate import parse_vector
-
-    if args.out and len(args.design) != 1:
-        return _fail("--out writes one design's runs: give one --design with it")
-    names = args.design or list(ALL)  # an NMPC design is skipped, named, by the campaign
-    designs = _designs(args)
-    scheduler = args.scheduler or ("local" if args.backend == "c" else "threads")
-    if args.workers and scheduler != "local":
-        return _fail("--workers sizes the LocalCluster started here (--scheduler local)")
-    bodies = [parse_vector(args.body, len(d.plant.params), "--body") if supports(d) is None else None
-              for d in designs]
-    reports, skipped = run_campaigns(
-        designs, names, bodies, scheduler=scheduler, workers=args.workers, samples=args.samples,
-        radius=args.radius, seed=args.seed, t_final=args.t_final, dt=DEFAULT_DT if args.dt is None else args.dt,
-        tol=args.tol, tau_max=args.tau_max,
-        body_spread=args.body_spread, noise=args.noise, delay=args.delay, backend=args.backend,
-        progress=not args.json, out=args.out,
-        on_report=None if args.json else lambda r: print(format_report(r) + "\n", flush=True))
-    if args.json:
-        one = len(args.design) == 1 and not skipped
-        print(json.dumps(reports[0].as_dict() if one else {"reports": [r.as_dict() for r in reports],
-                                                           "skipped": skipped}, indent=2))
-        return 0
-    for name, why in skipped.items():
-        print(f"skipped {name}: {why}")
-    return 0
-
-
-def _mintime(args) -> int:
-    import json
-
-    from design.rigid_body import rigid_body
-    from rbsteer.mintime import min_time
-    from rbsteer.simulate import parse_vector
-
-    plant = rigid_body(parse_vector(args.inertia, 3, "--inertia"))
-    x0 = parse_vector(args.x0, plant.nx, "--x0") or plant.x0
-    res = min_time(plant, x0, args.tau_max, radius=args.radius, intervals=args.intervals)
-    if args.plot:
-        from rbsteer.plots import plot_mintime
-
-        plot_mintime(res, plant, args.plot)
-    if args.json:
-        print(json.dumps(res.as_dict(), indent=2))
-        return 0
-    target = f"|x| <= {args.radius:g} rad/s" if args.radius > 0 else "the origin"
-    print(f"minimum time to {target} from x0 = {tuple(x0)} at |tau| <= {args.tau_max:g} N m: {res.t_min:.6f} s "
-          f"({args.intervals} intervals, {res.converged} of {res.guesses} initial guesses converged)")
-    for name, times in res.switches_by_input.items():
-        print(f"  {name} switches at: {', '.join(f'{t:.4f}' for t in times) or 'never'} s")
-    print(f"  end-point error (CVODES on the optimal input): {res.end_error:.3g} rad/s")
-    return 0
-
-
-def _robustness(args) -> int:
-    import json
-    from dataclasses import asdict
-
-    from design.loader import load_designs
-    from rbsteer.nmpc_sim import robustness_nmpc
-    from rbsteer.robustness import format_table, robustness
-
-    rows = []
-    for d in load_designs(args.design or ["nmpc-detumble", "fast-steering", "smooth-steering"]):
-        for bound in args.tau_max or [50.0, 500.0]:
-            if getattr(d, "kind", "") == "nmpc":
-                rows += robustness_nmpc(d, bound, t_final=args.t_final, tol=args.tol)
-            else:
-                rows += robustness(d, bound, t_final=args.t_final, dt=args.dt, tol=args.tol)
-    print(json.dumps([asdict(r) for r in rows], indent=2) if args.json else format_table(rows, args.t_final))
-    return 0
-
-
-def _bench(args) -> int:
-    import json
-    import tempfile
-    from pathlib import Path
-
-    from harness.bench import as_json, bench_design, format_report, latency
-    from rbsteer.nmpc_bench import format_nmpc, nmpc_bench
-
-    results = []
-    designs = _designs(args)
-    nmpc = [d for d in designs if getattr(d, "kind", "") == "nmpc"]
-    with tempfile.TemporaryDirectory() as tmp:
-        for d in (d for d in designs if d not in nmpc):
-            for method in ("rk4", "euler"):
-                results.append(bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=args.calls,
-                                            runs=args.runs, callgrind=not args.no_callgrind))
-        lat = latency(args.latency_runs, Path(tmp)) if args.latency_runs else None
-    rep = nmpc_bench(nmpc, runs=args.runs) if nmpc else None
-    camp = []
-    if args.campaign_runs:
-        from rbsteer import campaign_bench
-
-        names = [n for n in args.design if n in campaign_bench.DESIGNS] if args.design else campaign_bench.DESIGNS
-        if names:
-            camp = campaign_bench.bench_campaigns(names, args.campaign_runs, args.campaign_repeats)
-    from rbsteer.campaign_bench import as_json as campaign_json
-    from rbsteer.campaign_bench import format_rows
-
-    if args.json:
-        print(json.dumps({**as_json(results, lat), "campaign": campaign_json(camp), "nmpc": rep}, indent=2))
-    else:
-        parts = (format_report(results, lat) if results else "", format_rows(camp), rep and format_nmpc(rep))
-        print("\n\n".join(t for t in parts if t))
-    return 0
 
 
 def _give_up(message: str) -> None:
@@ -311,7 +34,19 @@ def _fail(message: str) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line, like every other rbsteer error (no usage block)."""
+    """An ArgumentParser whose usage errors are one line, like every other rbsteer error (no usage block),
+    and that keeps its own options (``value_options``: option string -> whether it takes a value) and
+    subcommands (``commands``: name -> parser) for `_attach_values`."""
+
+    def __init__(self, *args, **kw):
+        self.value_options: dict[str, bool] = {}  # before argparse adds --help through add_argument
+        self.commands: dict = {}
+        super().__init__(*args, **kw)
+
+    def add_argument(self, *names, **kw):
+        action = super().add_argument(*names, **kw)
+        self.value_options.update(dict.fromkeys(action.option_strings, action.nargs != 0))
+        return action
 
     def error(self, message):
         # "argument --seed: --seed must be >= 0, got -1" -> "--seed must be >= 0, got -1"
@@ -401,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "it to C, and check the C.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)  # subparsers are _Parser too: one-line errors
+    p.commands = sub.choices  # name -> parser, filled by add_parser below
 
     v = sub.add_parser(
         "verify", help="check every claim of the designs (exit 0: requirements hold, 1: one fails, 2: bad input)",
@@ -409,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     _design_arg(v)
     v.add_argument("--json", action="store_true", help="print the claims as JSON")
     v.add_argument("--report", metavar="FILE.md", help="also write a Markdown report")
-    v.set_defaults(run=_verify)
+    v.set_defaults(run="verify")
 
     g = sub.add_parser(
         "generate", help="regenerate the C controllers from the symbolic spec",
@@ -424,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--force", action="store_true",
                    help="overwrite files in DIR that rbsteer did not write (symbolic links and folders are "
                         "still refused)")
-    g.set_defaults(run=_generate)
+    g.set_defaults(run="generate")
 
     h = sub.add_parser(
         "harness", help="build and run the C harness against Python",
@@ -439,7 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--target", choices=("cortex-m4f", "cortex-m0"), default=None,
                    help="cross-compile the float build (an NMPC design: its double build) and run it on QEMU "
                         "(mps2-an386, microbit) with semihosting, against Python and the host float build")
-    h.set_defaults(run=_harness)
+    h.set_defaults(run="harness")
 
     b = sub.add_parser(
         "build", help="the main job: verify, generate, build and run the harness for every built-in design",
@@ -449,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
     b.add_argument("--real", action="append", choices=("double", "float"), default=None,
                    help="precision of the harness runs (repeatable; default double)")
-    b.set_defaults(run=_build)
+    b.set_defaults(run="build")
 
     s = sub.add_parser(
         "simulate", help="simulate the closed loop; plot and CSV",
@@ -476,13 +212,13 @@ def build_parser() -> argparse.ArgumentParser:
                   help="report the time from which |x| < TOL to the end (default 1e-3)")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
     s.add_argument("--csv", metavar="FILE", help="write every signal, header row with units")
-    s.set_defaults(run=_simulate)
+    s.set_defaults(run="simulate")
 
     f = sub.add_parser("figures", help="write the paper's Figures 2-5 and the x3 and smooth-steering figures",
                        description="Reproduce the paper's Figures 2-5 and draw the x3 and smooth-steering "
                                    "figures (PNG), from continuous runs.")
     f.add_argument("--out", default="docs/figures", metavar="DIR", help="output folder (default docs/figures)")
-    f.set_defaults(run=_figures)
+    f.set_defaults(run="figures")
 
     w = sub.add_parser(
         "sweep", help="Monte Carlo campaigns: closed-loop runs over x(0), body, noise, torque bound and delay",
@@ -522,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--json", action="store_true",
                    help="print the report as JSON (no progress bar); for several designs, {\"reports\": [...], "
                         "\"skipped\": {name: why}}")
-    w.set_defaults(run=_sweep)
+    w.set_defaults(run="sweep")
 
     m = sub.add_parser(
         "mintime", help="the minimum time to steer the rigid body to rest under a torque bound",
@@ -538,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     _int_arg(m, "--intervals", 2, default=200, metavar="N", help="input intervals and shooting nodes (default 200)")
     m.add_argument("--json", action="store_true", help='print {"t_min", "switches", "end_error"} as JSON')
     m.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x and tau")
-    m.set_defaults(run=_mintime)
+    m.set_defaults(run="mintime")
 
     r = sub.add_parser(
         "robustness", help="time to settle at the torque limit with a wrong body and measurement noise",
@@ -556,7 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "own, 0.2 s)")
     r.add_argument("--tol", type=float, default=1e-3, metavar="TOL", help="settling threshold (default 1e-3)")
     r.add_argument("--json", action="store_true", help="print every case as JSON")
-    r.set_defaults(run=_robustness)
+    r.set_defaults(run="robustness")
 
     n = sub.add_parser(
         "bench", help="benchmark the generated step against SymPy's C, hand-written C and CasADi's raw call",
@@ -581,14 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
                   "(default 200; 0 skips)")
     _int_arg(n, "--campaign-repeats", 1, MAX_BENCH_RUNS, default=3, metavar="R",
              help="campaign repeats, median reported (default 3)")
-    n.set_defaults(run=_bench)
+    n.set_defaults(run="bench")
     return p
-
-
-def _options(parser) -> dict[str, bool]:
-    """Option string -> whether it takes a value, for ``parser``'s own options."""
-    # argparse has no public listing of a parser's actions; `_actions` has been stable since 3.2.
-    return {s: a.nargs != 0 for a in parser._actions for s in a.option_strings}
 
 
 def _attach_values(parser, argv: list[str]) -> list[str]:
@@ -599,8 +329,8 @@ def _attach_values(parser, argv: list[str]) -> list[str]:
     command's options is left alone, so ``--design --json`` still says --design lacks
     its value. Abbreviations follow argparse's: a unique prefix of a long option.
     """
-    commands = next((a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {})
-    opts, out, i = _options(parser), [], 0
+    commands = parser.commands
+    opts, out, i = parser.value_options, [], 0
     while i < len(argv):
         tok = argv[i]
         if tok == "--":
@@ -613,7 +343,7 @@ def _attach_values(parser, argv: list[str]) -> list[str]:
             i += 2
             continue
         if tok in commands:
-            opts, commands = _options(commands[tok]), {}
+            opts, commands = commands[tok].value_options, {}
         out.append(argv[i])
         i += 1
     return out
@@ -626,10 +356,16 @@ def parse_args(argv) -> argparse.Namespace:
 
 
 def _run(args, sig) -> int:
+    """The command's ``run`` (`rbsteer.commands`) with the parsed options; a user error is one line, exit 2."""
+    import importlib
+
     from design.errors import RbsteerError
 
+    options = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    if "load_timeout" in options:
+        options["on_stuck"] = _give_up
     try:
-        code = args.run(args)
+        code = importlib.import_module(f"rbsteer.commands.{args.run}").run(**options).code
     except RbsteerError as exc:
         if sig.signum:  # an interrupt that a library reported as its own failure
             raise KeyboardInterrupt from None

@@ -21,7 +21,7 @@ from design.rti import ClosedLoop, closed_loop, lower_nmpc
 from .robustness import CASES, Row
 from .simulate import MAX_SAMPLES, parse_gains
 
-__all__ = ["NmpcRun", "simulate_nmpc", "robustness_nmpc"]
+__all__ = ["NmpcRun", "simulate_nmpc", "run_nmpc", "summary_nmpc", "robustness_nmpc"]
 
 
 @dataclass
@@ -61,6 +61,26 @@ def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=No
         run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max,
                           noise=noise, seed=seed)
     return NmpcRun(run, run.settle_time(tol), tol, dt)
+
+
+def run_nmpc(d, x0=None, xi0=None, plant_params=None, gains=None, t_final=None, mode=None, dt=None, body=None,
+             tau_max=None, noise=0.0, seed=0, tol=1e-3, delay=0) -> NmpcRun:
+    """`rbsteer simulate` of an NMPC design: sampled every ``dt`` (its own sample period by default)."""
+    if mode == "continuous" or xi0 or delay:
+        raise RbsteerError(f"design {d.name} is an NMPC controller: it runs sampled only (no --mode continuous), "
+                           "has no controller state (--xi0) and measures on time (--delay is for the closed-form "
+                           "designs)")
+    return simulate_nmpc(d, x0=x0, plant_params=plant_params, gains=gains, t_final=t_final, dt=dt, body=body,
+                         tau_max=tau_max, noise=noise, seed=seed, tol=tol)
+
+
+def summary_nmpc(r: NmpcRun, d) -> list[str]:
+    """`rbsteer simulate`'s two lines for an NMPC run: the end state, the peak torque, the QPs; when it settled."""
+    names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, r.run.x[-1]))
+    settled = "never (not by the end)" if r.settled_at is None else f"at t = {r.settled_at:g} s"
+    return [f"{d.name}, sampled every {r.dt:g} s, t = {r.run.t[-1]:g} s: {names}; peak |tau| = "
+            f"{float(abs(r.run.tau).max()):.6g}, {sum(r.run.taken)} QPs",
+            f"  |x| < {r.tol:g} from then to the end: {settled}"]
 
 
 def robustness_nmpc(d, tau_max: float, t_final: float = 100.0, tol: float = 1e-3, cases=None) -> list[Row]:

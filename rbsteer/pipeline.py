@@ -12,9 +12,8 @@ from design.claim import FAILS
 from design.library import ALL, builtin
 from design.paper.printed import STATEMENTS
 from design.verify import verify
+from harness import kinds
 from harness.build import find_compiler
-from harness.nmpc import run_nmpc_harness
-from harness.run import run_harness
 
 __all__ = ["build"]
 
@@ -35,37 +34,35 @@ def _compile_folder(out: Path, cc: str) -> tuple[bool, str]:
     return True, f"{len(libs)} static libraries, 0 warnings ({cc}, -Werror)"
 
 
-def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",)) -> int:
-    """Every stage for every built-in design; prints the summary and returns the exit status."""
+def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",), emit=print) -> int:
+    """Every stage for every built-in design; emits the summary and returns the exit status."""
     out = Path(out)
     designs = [builtin(n) for n in ALL]
     ok = True
-    print("rbsteer build")
+    emit("rbsteer build")
     claims = verify(designs)
     paper_ids = set(STATEMENTS)
     false_paper = [c.id for c in claims if c.id in paper_ids and c.verdict == FAILS]
     reqs = [c for c in claims if c.requirement]
     held = [c for c in reqs if c.verdict != FAILS]
     ok &= len(held) == len(reqs)
-    print(f"  verify:   {len(claims)} claims; requirements held {len(held)}/{len(reqs)}; "
+    emit(f"  verify:   {len(claims)} claims; requirements held {len(held)}/{len(reqs)}; "
           f"paper claims found false ({len(false_paper)}): {', '.join(false_paper)}")
     files = generate(designs, out, method)
-    print(f"  generate: {len(files)} files in {out} ({len(designs)} designs, xi by {method})")
+    emit(f"  generate: {len(files)} files in {out} ({len(designs)} designs, xi by {method})")
     cc = find_compiler()
     compiled, note = _compile_folder(out, cc)
     ok &= compiled
-    print(f"  compile:  {out}/Makefile: {note}")
+    emit(f"  compile:  {out}/Makefile: {note}")
     for d in designs:
         for real in reals:
-            if getattr(d, "kind", "") == "nmpc":
-                if real not in d.precisions:
-                    print(f"  harness:  {d.name} ({real}): not built (validated in {', '.join(d.precisions)} only)")
-                    continue
-                res = run_nmpc_harness(d, real)
-            else:
-                res = run_harness(d, real, method)
+            why = kinds.refusal(d, real)
+            if why:
+                emit(f"  harness:  {d.name} ({real}): not built: {why}")
+                continue
+            res = kinds.run(d, real, method)
             ok &= res.ok
             modes = ", ".join(f"{m.mode} {m.passed} passed {m.failed} failed" for m in res.modes)
-            print(f"  harness:  {d.name} ({real}): {modes}")
-    print(f"  result:   {'ok' if ok else 'FAILED'}")
+            emit(f"  harness:  {d.name} ({real}): {modes}")
+    emit(f"  result:   {'ok' if ok else 'FAILED'}")
     return 0 if ok else 1

@@ -24,7 +24,8 @@ from design.errors import DesignError, RbsteerError
 from design.spec import Params
 from design.symbolic import closed_loop
 
-__all__ = ["Setup", "Trajectory", "make_setup", "with_true_plant", "settle_time", "parse_vector", "parse_gains",
+__all__ = ["Setup", "Trajectory", "run_closed_form", "summary",
+           "make_setup", "with_true_plant", "settle_time", "parse_vector", "parse_gains",
            "simulate", "write_csv", "read_csv", "MAX_ROWS", "MAX_SAMPLES", "CVODES_OPTIONS"]
 
 #: Output rows at most (sampled runs are decimated to this many samples).
@@ -350,3 +351,23 @@ def read_csv(path) -> tuple[list, np.ndarray]:
     with open(path, newline="", encoding="utf-8") as fh:
         rows = list(csv.reader(fh))
     return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+
+
+def run_closed_form(design, x0=None, xi0=None, plant_params=None, gains=None, t_final=None, mode=None, dt=None,
+                    body=None, tau_max=None, noise=0.0, seed=0, tol=1e-3, delay=0) -> Trajectory:
+    """`rbsteer simulate` of a closed-form design: continuous by default, sampled every ``dt``
+    (`rbsteer.commands.DEFAULT_DT` by default)."""
+    from .commands import DEFAULT_DT
+
+    setup = make_setup(design, x0=x0, xi0=xi0, plant_params=plant_params, gains=gains, t_final=t_final,
+                       mode=mode or "continuous", dt=DEFAULT_DT if dt is None else dt)
+    return simulate(with_true_plant(setup, body=body, tau_max=tau_max, noise=noise, seed=seed, tol=tol,
+                                    delay=delay))
+
+
+def summary(traj: Trajectory, plant) -> list[str]:
+    """`rbsteer simulate`'s two lines: the end state with units and V, and when |x| settled below tol."""
+    names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(plant.states, traj.x[-1]))
+    settled = "never (not by the end)" if traj.settled_at is None else f"at t = {traj.settled_at:g} s"
+    return [f"{traj.design}, {traj.mode}, t = {traj.t[-1]:g} s: {names}; V = {traj.V[-1]:.6g} (from {traj.V[0]:.6g})",
+            f"  |x| < {traj.tol:g} from then to the end: {settled}"]

@@ -70,7 +70,7 @@ def test_registry_and_layout():
     assert set(NMPC) <= set(ALL)
     for name in NMPC:
         d = builtin(name)
-        assert d.kind == "nmpc" and d.layout.nw == 2 * d.horizon + 1
+        assert isinstance(d, Nmpc) and d.layout.nw == 2 * d.horizon + 1
         assert d.vector_names == ("j1", "j2", "j3", "tau_max", "rho", "mu", "eps", "t_guess")
 
 

@@ -2,6 +2,7 @@
 one line, exits 2 for bad input, and never shows a traceback."""
 
 import contextlib
+import importlib
 import io
 import os
 import tempfile
@@ -12,13 +13,12 @@ from unittest import mock
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import rbsteer.cli as cli
 import rbsteer.simulate as simulate_module
 from design.library import BUILTIN
 from rbsteer.cli import build_parser, main
 
 COMMANDS = ("verify", "generate", "harness", "build", "simulate", "figures", "sweep", "bench")
-RUNNERS = tuple(f"_{c}" for c in COMMANDS)
+RUNNERS = tuple(importlib.import_module(f"rbsteer.commands.{c}") for c in COMMANDS)
 RATE_DAMPER = (Path(__file__).parent / "designs" / "rate_damper.py").read_text()
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -53,7 +53,7 @@ def assert_one_line_usage_error(code, err):
     assert "Traceback" not in err and "usage:" not in err
 
 
-def _stub(args):
+def _stub(*args, **options):
     raise Ran
 
 
@@ -74,7 +74,9 @@ token = st.one_of(
 @SETTINGS
 @given(argv=st.lists(token, max_size=8))
 def test_any_command_line_parses_or_is_one_line_exit_2(argv):
-    with mock.patch.multiple(cli, **{name: _stub for name in RUNNERS}):
+    with contextlib.ExitStack() as stack:
+        for module in RUNNERS:
+            stack.enter_context(mock.patch.object(module, "run", _stub))
         code, out, err = run(argv)
     if code == "ran":
         assert err == ""

@@ -257,12 +257,12 @@ def test_a_300_character_file_name_is_one_line(capsys, tmp_path):
 
 
 def test_a_multi_line_error_message_is_one_line(capsys, monkeypatch):
-    import rbsteer.cli as cli
+    import rbsteer.commands.verify as verify_command
 
-    def fail(args):
+    def fail(**options):
         raise RbsteerError("first\nsecond\n\nthird")
 
-    monkeypatch.setattr(cli, "_verify", fail)
+    monkeypatch.setattr(verify_command, "run", fail)
     assert main(["verify"]) == 2
     assert one_line_error(capsys) == "first / second / third"
 

@@ -10,7 +10,7 @@ from . import (
     smooth_steering,
 )
 
-__all__ = ["ALL", "BUILTIN", "NMPC", "builtin"]
+__all__ = ["ALL", "BUILTIN", "NMPC", "ROBUSTNESS_DEFAULT", "builtin"]
 
 #: The closed-form laws (`design.spec.Design`), name -> factory ``make(plant=None)``
 BUILTIN = {
@@ -30,6 +30,8 @@ NMPC = {
 }
 #: Every built-in design: the closed-form laws (`BUILTIN`), then the NMPC designs.
 ALL = {**BUILTIN, **NMPC}
+#: The designs `rbsteer robustness` compares when none is named: the fastest of each kind, and the smooth law.
+ROBUSTNESS_DEFAULT = ("nmpc-detumble", "fast-steering", "smooth-steering")
 
 
 def builtin(name: str, plant=None):

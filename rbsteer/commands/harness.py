@@ -1,0 +1,56 @@
+"""`rbsteer harness`: build each design's C and check it against Python, on the host or on a target."""
+
+from __future__ import annotations
+
+from . import Report, load, say
+
+__all__ = ["run"]
+
+
+def run(design=(), method="rk4", real=("double",), sanitize=False, target=None, load_timeout=None,
+        on_stuck=None, emit=say) -> Report:
+    from harness import kinds
+
+    designs = load(design, load_timeout, on_stuck)
+    if target:
+        return _on_target(designs, bool(design), target, method, emit)
+    failed = False
+    results = []
+    for d in designs:
+        for r in real:
+            why = kinds.refusal(d, r)
+            if why:
+                emit(f"== {d.name} ({r}) ==\nnot built: {why}")
+                continue
+            res = kinds.run(d, r, method, sanitize)
+            emit(f"== {d.name} ({r}) ==")
+            for m in res.modes:
+                emit(m.output)
+            results.append(res)
+            failed |= not res.ok
+    return Report(1 if failed else 0, {"results": results})
+
+
+def _on_target(designs, named: bool, target: str, method: str, emit) -> Report:
+    """Each design on ``target``; one that does not fit it is an error when named, else skipped by name."""
+    from design.errors import RbsteerError
+    from harness import kinds
+
+    passed = failed = 0
+    results, skipped = [], {}
+    for d in designs:
+        why = kinds.refusal(d, target=target)
+        if why and named:
+            raise RbsteerError(why)
+        if why:
+            emit(f"== {d.name} ==\nskipped on {target}: {why}")
+            skipped[d.name] = why
+            continue
+        res = kinds.run_on_target(d, target, method)
+        emit(f"== {d.name} ({res.real}) ==")
+        for m in res.modes:
+            emit(m.output)
+        results.append(res)
+        passed, failed = passed + res.passed, failed + res.failed + (not res.ok and not res.failed)
+    emit(f"{passed} passed, {failed} failed")
+    return Report(1 if failed else 0, {"results": results, "skipped": skipped})

@@ -1,0 +1,41 @@
+"""`rbsteer sweep`: Monte Carlo campaigns of sampled closed loops, one report a design, run in C on Dask."""
+
+from __future__ import annotations
+
+from design.errors import RbsteerError
+
+from . import DEFAULT_DT, Report, load, say
+
+__all__ = ["run"]
+
+
+def run(design=(), t_final=None, dt=None, samples=100, radius=0.5, seed=0, tol=1e-3, tau_max=None, body=None,
+        body_spread=0.0, noise=0.0, delay=0, backend="c", scheduler=None, workers=None, out=None, json=False,
+        load_timeout=None, on_stuck=None, emit=say) -> Report:
+    import json as _json
+
+    from design.library import ALL
+    from rbsteer.campaign import format_report, run_campaigns, supports
+    from rbsteer.simulate import parse_vector
+
+    if out and len(design) != 1:
+        raise RbsteerError("--out writes one design's runs: give one --design with it")
+    names = list(design) or list(ALL)  # a design a campaign cannot run is skipped, named, by the campaign
+    designs = load(design, load_timeout, on_stuck)
+    scheduler = scheduler or ("local" if backend == "c" else "threads")
+    if workers and scheduler != "local":
+        raise RbsteerError("--workers sizes the LocalCluster started here (--scheduler local)")
+    bodies = [parse_vector(body, len(d.plant.params), "--body") if supports(d) is None else None for d in designs]
+    reports, skipped = run_campaigns(
+        designs, names, bodies, scheduler=scheduler, workers=workers, samples=samples, radius=radius, seed=seed,
+        t_final=t_final, dt=DEFAULT_DT if dt is None else dt, tol=tol, tau_max=tau_max, body_spread=body_spread,
+        noise=noise, delay=delay, backend=backend, progress=not json, out=out,
+        on_report=None if json else lambda r: emit(format_report(r) + "\n"))
+    if json:
+        one = len(design) == 1 and not skipped
+        emit(_json.dumps(reports[0].as_dict() if one else {"reports": [r.as_dict() for r in reports],
+                                                          "skipped": skipped}, indent=2))
+    else:
+        for name, why in skipped.items():
+            emit(f"skipped {name}: {why}")
+    return Report(0, {"reports": reports, "skipped": skipped})

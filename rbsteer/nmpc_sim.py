@@ -19,9 +19,9 @@ from design.errors import RbsteerError
 from design.rti import ClosedLoop, closed_loop, lower_nmpc
 
 from .robustness import CASES, Row
-from .simulate import MAX_SAMPLES, parse_gains
+from .simulate import MAX_SAMPLES, Trajectory, parse_gains
 
-__all__ = ["NmpcRun", "simulate_nmpc", "run_nmpc", "summary_nmpc", "robustness_nmpc"]
+__all__ = ["NmpcRun", "simulate_nmpc", "run_nmpc", "summary_nmpc", "trajectory_nmpc", "robustness_nmpc"]
 
 
 @dataclass
@@ -72,6 +72,18 @@ def run_nmpc(d, x0=None, xi0=None, plant_params=None, gains=None, t_final=None, 
                            "designs)")
     return simulate_nmpc(d, x0=x0, plant_params=plant_params, gains=gains, t_final=t_final, dt=dt, body=body,
                          tau_max=tau_max, noise=noise, seed=seed, tol=tol)
+
+
+def trajectory_nmpc(r: NmpcRun, d) -> Trajectory:
+    """The run as a `rbsteer.simulate.Trajectory` (for --plot and --csv): the states at the samples, the
+    torque applied over each sample (none after the last: NaN), no error variables and no V."""
+    pl = d.plant
+    n = len(r.run.t)
+    tau = np.vstack([np.reshape(r.run.tau, (-1, pl.nu)), np.full((1, pl.nu), np.nan)])
+    units = {**{s.name: s.unit for s in pl.states}, **{i.name: i.unit for i in pl.inputs}}
+    return Trajectory(d.name, f"sampled every {r.dt:g} s", np.asarray(r.run.t), np.asarray(r.run.x), np.zeros((n, 0)),
+                      np.zeros((n, 0)), None, tau, (), (), units, pl.state_names, pl.input_names, pl.state_quantity,
+                      pl.input_quantity, r.tol, r.settled_at)
 
 
 def summary_nmpc(r: NmpcRun, d) -> list[str]:

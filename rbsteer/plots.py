@@ -42,26 +42,30 @@ def save(fig, path) -> None:
 
 
 def plot_trajectory(traj, path) -> None:
-    """Four panels: the states, the error variables, V (log scale), the physical inputs; names and units
-    from the design's plant."""
+    """A panel each: the states, the error variables, V (log scale), the physical inputs; names and units
+    from the design's plant (a design without error variables or V, such as an NMPC, has no such panel)."""
     if Path(path).suffix.lower() not in FORMATS:
         raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
     plt = pyplot()
     u = traj.units
-    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    panels = ["x"] + (["e"] if traj.error_names else []) + (["V"] if traj.V is not None else []) + ["tau"]
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.5 * len(panels)), sharex=True)
+    ax = dict(zip(panels, axes))
     for i, n in enumerate(traj.state_names):
-        ax[0].plot(traj.t, traj.x[:, i], label=n)
-    ax[0].set_ylabel(f"{traj.state_quantity} [{_units(u, traj.state_names)}]")
+        ax["x"].plot(traj.t, traj.x[:, i], label=n)
+    ax["x"].set_ylabel(f"{traj.state_quantity} [{_units(u, traj.state_names)}]")
     for i, n in enumerate(traj.error_names):
-        ax[1].plot(traj.t, traj.e[:, i], label=n)
-    ax[1].set_ylabel(f"error variables [{_units(u, ['e:' + n for n in traj.error_names])}]")
-    ax[2].semilogy(traj.t, np.maximum(traj.V, 1e-300))
-    ax[2].set_ylabel(f"V [{u['V']}]")
+        ax["e"].plot(traj.t, traj.e[:, i], label=n)
+    if "e" in ax:
+        ax["e"].set_ylabel(f"error variables [{_units(u, ['e:' + n for n in traj.error_names])}]")
+    if "V" in ax:
+        ax["V"].semilogy(traj.t, np.maximum(traj.V, 1e-300))
+        ax["V"].set_ylabel(f"V [{u['V']}]")
     for i, n in enumerate(traj.input_names):
-        ax[3].plot(traj.t, traj.tau[:, i], label=n)
-    ax[3].set_ylabel(f"{traj.input_quantity} [{_units(u, traj.input_names)}]")
-    ax[3].set_xlabel("time [s]")
-    for a in ax:
+        ax["tau"].plot(traj.t, traj.tau[:, i], label=n)
+    ax["tau"].set_ylabel(f"{traj.input_quantity} [{_units(u, traj.input_names)}]")
+    ax["tau"].set_xlabel("time [s]")
+    for a in axes:
         a.grid(True, alpha=0.3)
         if a.get_legend_handles_labels()[0]:
             a.legend(loc="upper right", fontsize=8, ncol=4)

@@ -91,7 +91,7 @@ class Trajectory:
     x: np.ndarray  # (N, nx)
     xi: np.ndarray  # (N, nxi)
     e: np.ndarray  # (N, n_errors)
-    V: np.ndarray  # (N,)
+    V: np.ndarray | None  # (N,); None for a controller without a Lyapunov function (an NMPC design)
     tau: np.ndarray  # (N, nu)
     xi_names: tuple = ()
     error_names: tuple = ()
@@ -110,7 +110,7 @@ class Trajectory:
         cols += [(f"{n} [{u[n]}]", self.x[:, i]) for i, n in enumerate(self.state_names)]
         cols += [(f"{n} [{u[n]}]", self.xi[:, i]) for i, n in enumerate(self.xi_names)]
         cols += [(f"e:{n} [{u['e:' + n]}]", self.e[:, i]) for i, n in enumerate(self.error_names)]
-        cols += [(f"V [{u['V']}]", self.V)]
+        cols += [(f"V [{u['V']}]", self.V)] if self.V is not None else []
         cols += [(f"{n} [{u[n]}]", self.tau[:, i]) for i, n in enumerate(self.input_names)]
         return cols
 

@@ -5,37 +5,7 @@
 folder here with one registered class, and no branch anywhere else.
 """
 
-from __future__ import annotations
-
-from typing import Protocol
-
-from design.kind import KindRegistry
+from . import closed_form, nmpc  # noqa: F401  (the built-in kinds register themselves)
+from .registry import CODEGEN, KindCodegen, part
 
 __all__ = ["KindCodegen", "CODEGEN", "part"]
-
-
-class KindCodegen(Protocol):
-    """What `codegen.generate` asks of a kind."""
-
-    #: The kind's per-design templates: the manifest's template -> the one that renders it for this kind.
-    templates: dict
-
-    def lower(self, design, method: str):
-        """The design lowered to CasADi Functions (a value with ``prefix``, ``design`` and ``functions``)."""
-
-    def context(self, low) -> dict:
-        """The per-design templates' values (decides the design's requirements first)."""
-
-    def casadi_functions(self, low) -> tuple:
-        """The CasADi Functions its C is generated from, in the order CasADi's code generator gets them."""
-
-
-CODEGEN = KindRegistry("code generator")
-
-
-def part(design) -> KindCodegen:
-    """The code generator's part of ``design``'s kind."""
-    return CODEGEN.part(design)
-
-
-from . import closed_form, nmpc  # noqa: E402,F401  (the built-in kinds register themselves)

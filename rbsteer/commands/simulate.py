@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from design.errors import RbsteerError
-
 from . import Report, load_one, say
 
 __all__ = ["run"]
@@ -19,18 +17,15 @@ def run(design, x0=None, xi0=None, inertia=None, gains=None, t_final=None, mode=
     d = load_one(design, load_timeout, on_stuck)
     n_params = len(d.plant.params)
     part = kinds.part(d)
-    why = (plot or csv) and part.outputs_refusal(d)
-    if why:
-        raise RbsteerError(why)
     result = part.simulate(
         d, x0=parse_vector(x0, d.plant.nx, "--x0"), xi0=parse_vector(xi0, len(d.xi_names), "--xi0"),
         plant_params=parse_vector(inertia, n_params, "--inertia"), gains=parse_gains(gains, d), t_final=t_final,
         mode=mode, dt=dt, body=parse_vector(body, n_params, "--body"), tau_max=tau_max, noise=noise, seed=seed,
         tol=tol, delay=delay)
     if plot:
-        part.plot(result, plot)
+        part.plot(d, result, plot)
     if csv:
-        part.write_csv(result, csv)
+        part.write_csv(d, result, csv)
     for line in part.summary(d, result):
         emit(line)
     return Report(0, {"result": result})

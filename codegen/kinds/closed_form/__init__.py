@@ -7,7 +7,7 @@ from design.spec import Design
 from ...context import design_context
 from ...increment import step_increment
 from ...lowering import lower
-from .. import CODEGEN
+from ..registry import CODEGEN
 
 __all__ = ["ClosedFormCodegen"]
 

@@ -7,7 +7,7 @@ from design.rti import lower_nmpc
 
 from ...lowering import c_prefix
 from ...nmpc_context import nmpc_context
-from .. import CODEGEN
+from ..registry import CODEGEN
 
 __all__ = ["NmpcCodegen"]
 

@@ -1,22 +1,12 @@
-"""The harness's part of each controller kind: how its C is checked against Python, on the host and on a target.
-
-`part(design)` finds the part registered for the design's kind (`design.kind.KindRegistry`).
-`refusal` says, in one line, why a design is not checked in a precision or on a target
-(the kind's own reason), so a command over every built-in skips it by name.
-"""
+"""The harness layer's registry of kinds and what it asks of one (re-exported by harness.kinds)."""
 
 from __future__ import annotations
 
 from typing import Protocol
 
 from design.kind import KindRegistry
-from design.nmpc import Nmpc
-from design.spec import Design
 
-from .nmpc import run_nmpc_harness
-from .nmpc_target import run_nmpc_target, target_refusal
-from .run import HarnessResult, run_harness
-from .target import run_target_harness
+from ..run import HarnessResult
 
 __all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target"]
 
@@ -39,30 +29,6 @@ HARNESS = KindRegistry("C harness")
 
 def part(design) -> KindHarness:
     return HARNESS.part(design)
-
-
-@HARNESS.register(Design)
-class ClosedFormHarness:
-    def run(self, design, real, method, sanitize):
-        return run_harness(design, real, method, sanitize=sanitize)
-
-    def run_on_target(self, design, target, method):
-        return run_target_harness(design, target, method=method)
-
-    def target_refusal(self, design, target):
-        return None
-
-
-@HARNESS.register(Nmpc)
-class NmpcHarness:
-    def run(self, design, real, method, sanitize):
-        return run_nmpc_harness(design, real, sanitize=sanitize)  # RK4 shooting whatever ``method``
-
-    def run_on_target(self, design, target, method):
-        return run_nmpc_target(design, target)
-
-    def target_refusal(self, design, target):
-        return target_refusal(design, target)
 
 
 def refusal(design, real: str | None = None, target: str | None = None) -> str | None:

@@ -1,0 +1,23 @@
+"""The harness's part of an NMPC design: nmpc_harness.c against the real-time iteration (harness/nmpc*.py)."""
+
+from __future__ import annotations
+
+from design.nmpc import Nmpc
+
+from ..nmpc import run_nmpc_harness
+from ..nmpc_target import run_nmpc_target, target_refusal
+from .registry import HARNESS
+
+__all__ = ["NmpcHarness"]
+
+
+@HARNESS.register(Nmpc)
+class NmpcHarness:
+    def run(self, design, real, method, sanitize):
+        return run_nmpc_harness(design, real, sanitize=sanitize)  # RK4 shooting whatever ``method``
+
+    def run_on_target(self, design, target, method):
+        return run_nmpc_target(design, target)
+
+    def target_refusal(self, design, target):
+        return target_refusal(design, target)

@@ -1,0 +1,54 @@
+"""The commands' part of a closed-form law: rbsteer.simulate, rbsteer.robustness, the campaign, harness.bench."""
+
+from __future__ import annotations
+
+from design.spec import Design
+
+from .registry import RUNS
+
+__all__ = ["ClosedFormRuns"]
+
+
+@RUNS.register(Design)
+class ClosedFormRuns:
+    bench_key, bench_empty = "results", []
+
+    def simulate(self, design, **options):
+        from ..simulate import run_closed_form
+
+        return run_closed_form(design, **options)
+
+    def summary(self, design, result):
+        from ..simulate import summary
+
+        return summary(result, design.plant)
+
+    def plot(self, design, result, path):
+        from ..plots import plot_trajectory
+
+        plot_trajectory(result, path)
+
+    def write_csv(self, design, result, path):
+        from ..simulate import write_csv
+
+        write_csv(result, path)
+
+    def robustness(self, design, tau_max, t_final, dt, tol):
+        from ..robustness import robustness
+
+        return robustness(design, tau_max, t_final=t_final, dt=dt, tol=tol)
+
+    def campaign_refusal(self, design):
+        return None
+
+    def bench(self, designs, options):
+        import tempfile
+        from pathlib import Path
+
+        from harness.bench import as_json, bench_design, format_report
+
+        with tempfile.TemporaryDirectory() as tmp:
+            results = [bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=options["calls"],
+                                    runs=options["runs"], callgrind=options["callgrind"])
+                       for d in designs for method in ("rk4", "euler")]
+        return as_json(results, None)["results"], format_report(results, None)

@@ -1,0 +1,36 @@
+"""The commands' part of an NMPC design: rbsteer.nmpc_sim (simulate, robustness) and rbsteer.nmpc_bench."""
+
+from __future__ import annotations
+
+from design.nmpc import Nmpc
+
+from .registry import RUNS
+
+__all__ = ["NmpcRuns"]
+
+
+@RUNS.register(Nmpc)
+class NmpcRuns:
+    bench_key, bench_empty = "nmpc", None
+
+    def simulate(self, design, **options):
+        from ..nmpc_sim import run_nmpc
+
+        return run_nmpc(design, **options)
+
+    def summary(self, design, result):
+        from ..nmpc_sim import summary_nmpc
+
+        return summary_nmpc(result, design)
+
+    def plot(self, design, result, path):
+        from ..nmpc_sim import trajectory_nmpc
+        from ..plots import plot_trajectory
+
+        plot_trajectory(trajectory_nmpc(result, design), path)
+
+    def write_csv(self, design, result, path):
+        from ..nmpc_sim import trajectory_nmpc
+        from ..simulate import write_csv
+
+        write_csv(trajectory_nmpc(result, design), path)

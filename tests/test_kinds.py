@@ -1,0 +1,134 @@
+"""One controller interface: every kind answers for itself, and no shared module asks which kind it holds."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+import codegen.kinds
+import harness.kinds
+import rbsteer.kinds
+from design.errors import DesignError
+from design.kind import ControllerKind, KindRegistry
+from design.library import ALL, builtin
+from design.loader import load_design
+from rbsteer.cli import main
+from rbsteer.commands import harness as harness_command
+from rbsteer.commands import simulate as simulate_command
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Asking a design which kind it is: a string compared, a type tested, a kind's name in a shared module.
+#: (a C item's ``kind`` in codegen.casadi_c is not a design's)
+ASKS = re.compile(r'getattr\([^)]*"kind"|\b(d|design)\.kind\s*(==|!=|in\b)|"nmpc"|isinstance\([^)]*\b(Nmpc|Design)\b')
+#: A kind's own files: its value, its lowering and claims, and its part in each layer.
+OWN = re.compile(r"(^|/)(nmpc[^/]*|closed_form[^/]*|rti\.py|spec\.py)$|/kinds/(closed_form|nmpc)(/|\.py$)")
+
+
+def test_no_shared_module_asks_which_kind_it_holds():
+    found = []
+    for pkg in ("design", "codegen", "harness", "rbsteer"):
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            rel = path.relative_to(ROOT).as_posix()
+            if OWN.search(rel):
+                continue
+            for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+                if ASKS.search(line):
+                    found.append(f"{rel}:{n}: {line.strip()}")
+    assert not found, "\n".join(found)
+
+
+def test_the_pattern_finds_the_asks_it_is_written_for():
+    for line in ('if getattr(d, "kind", "") == "nmpc":', "if isinstance(d, (Design, Nmpc)):", 'd.kind == "nmpc"'):
+        assert ASKS.search(line), line
+    assert not ASKS.search("part(design).lower(design, method)")
+
+
+@pytest.mark.parametrize("name", list(ALL))
+def test_every_builtin_is_a_kind_with_a_part_in_every_layer(name):
+    d = builtin(name)
+    assert isinstance(d, ControllerKind)
+    for layer in (codegen.kinds.CODEGEN, harness.kinds.HARNESS, rbsteer.kinds.RUNS):
+        assert layer.find(d) is not None, (name, layer.what)
+
+
+class _Stranger:
+    """A value that is no kind: it lacks every method of the interface."""
+
+    name = "stranger"
+
+
+def test_a_layer_without_a_part_refuses_in_one_line_naming_the_kind():
+    reg = KindRegistry("code generator")
+    with pytest.raises(DesignError, match=r"'stranger' is a _Stranger, which has no code generator"):
+        reg.part(_Stranger())
+    assert reg.find(_Stranger()) is None
+
+
+def test_the_loader_takes_any_value_of_the_interface(tmp_path, capsys):
+    """A third kind, written in a design file, loads; a layer that has no part for it says so, exit 2."""
+    path = tmp_path / "third_kind.py"
+    path.write_text('''
+from design.kind import precision_refusal
+from design.library import builtin
+
+
+class Estimator:
+    name, description, claims, precisions = "my-estimator", "a third kind", (), ("double",)
+    plant, gains = builtin("smooth-steering").plant, ()
+
+    def decide_claims(self):
+        return []
+
+    def precision_refusal(self, real):
+        return precision_refusal(self, real)
+
+
+design = Estimator()
+''', encoding="utf-8")
+    d = load_design(str(path))
+    assert isinstance(d, ControllerKind) and d.name == "my-estimator"
+    assert d.precision_refusal("float").startswith("my-estimator is validated in double only")
+    assert main(["generate", "--design", str(path), "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is a Estimator, which has no code generator" in err
+
+
+def test_harness_on_a_target_over_every_builtin_skips_by_name_what_does_not_fit(monkeypatch):
+    ran = []
+
+    def fake_run(design, target, method="rk4"):
+        ran.append(design.name)
+        from harness.run import HarnessResult, ModeResult
+
+        return HarnessResult(design.name, f"float, {target}", [ModeResult("api", 1, 0, "1 passed, 0 failed", 0)])
+
+    monkeypatch.setattr(harness.kinds, "run_on_target", fake_run)
+    lines = []
+    report = harness_command.run(target="cortex-m0", emit=lines.append)
+    assert report.code == 0
+    assert set(report.values["skipped"]) == {"nmpc-detumble", "nmpc-detumble-m4f"}
+    assert all("runs on --target cortex-m4f only" in why for why in report.values["skipped"].values())
+    assert ran == [n for n in ALL if n not in report.values["skipped"]]
+    assert lines[-1] == f"{len(ran)} passed, 0 failed"
+
+
+def test_harness_on_a_target_refuses_a_named_design_that_does_not_fit(capsys):
+    assert main(["harness", "--target", "cortex-m0", "--design", "nmpc-detumble"]) == 2
+    assert "runs on --target cortex-m4f only" in capsys.readouterr().err
+
+
+def test_an_nmpc_run_is_plotted_and_written_as_csv(tmp_path):
+    from rbsteer.simulate import read_csv
+
+    lines = []
+    csv, png = tmp_path / "n.csv", tmp_path / "n.png"
+    report = simulate_command.run("nmpc-detumble", t_final=2.0, plot=str(png), csv=str(csv), emit=lines.append)
+    assert report.code == 0 and lines[0].startswith("nmpc-detumble, sampled every 0.2 s, t = 2 s")
+    headers, data = read_csv(csv)
+    assert headers == ["t [s]", "x1 [rad/s]", "x2 [rad/s]", "x3 [rad/s]", "tau1 [N m]", "tau2 [N m]"]
+    run = report.values["result"].run
+    assert data.shape == (len(run.t), 6)
+    assert (data[:-1, 4:] == run.tau).all() and (abs(data[:-1, 4:]) <= 50).all()
+    assert png.stat().st_size > 0

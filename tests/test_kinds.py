@@ -53,6 +53,19 @@ def test_every_builtin_is_a_kind_with_a_part_in_every_layer(name):
         assert layer.find(d) is not None, (name, layer.what)
 
 
+LAYERS = ((codegen.kinds.CODEGEN, codegen.kinds.KindCodegen), (harness.kinds.HARNESS, harness.kinds.KindHarness),
+          (rbsteer.kinds.RUNS, rbsteer.kinds.KindRuns))
+
+
+@pytest.mark.parametrize("registry, protocol", LAYERS, ids=lambda v: getattr(v, "what", ""))
+def test_every_part_answers_all_its_layer_asks(registry, protocol):
+    asks = {n for n, v in vars(protocol).items() if callable(v) and not n.startswith("_")}
+    asks |= set(getattr(protocol, "__annotations__", {}))
+    assert asks, protocol
+    for part in registry.parts():
+        assert not [n for n in sorted(asks) if not hasattr(part, n)], type(part).__name__
+
+
 class _Stranger:
     """A value that is no kind: it lacks every method of the interface."""
 

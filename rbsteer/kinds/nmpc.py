@@ -34,3 +34,18 @@ class NmpcRuns:
         from ..simulate import write_csv
 
         write_csv(trajectory_nmpc(result, design), path)
+
+    def robustness(self, design, tau_max, t_final, dt, tol):
+        from ..nmpc_sim import robustness_nmpc
+
+        return robustness_nmpc(design, tau_max, t_final=t_final, tol=tol)  # at its own sample period
+
+    def campaign_refusal(self, design):
+        return ("an NMPC controller, not a Design: a campaign runs a closed-form law's generated step and its V "
+                "(rbsteer simulate and rbsteer robustness run an NMPC design)")
+
+    def bench(self, designs, options):
+        from ..nmpc_bench import format_nmpc, nmpc_bench
+
+        rep = nmpc_bench(designs, runs=options["runs"])
+        return rep, format_nmpc(rep)

@@ -3,7 +3,9 @@
 Each entry maps a name to its SymPy, CasADi and float form; the public functions
 dispatch on the argument's type (as opengen's ``fmax`` picks numpy or CasADi),
 so a law written once with them builds SymPy expressions for proofs, CasADi SX
-for code generation and floats for spot checks::
+for code generation and floats for spot checks. Any other number type that has
+a method of the function's name (``v.tanh()``, as numpy's ufuncs ask an object)
+answers for itself: the harness's error-scale type does::
 
     from design.functions import sat, tanh
 
@@ -83,6 +85,9 @@ def _dispatch(name: str):
     def call(v):
         kind = _backend(v)
         if kind == "float":
+            own = getattr(type(v), name, None)
+            if own is not None:  # a number type of its own answers for itself, as numpy's ufuncs call
+                return own(v)    # an object's method of the same name (harness.scale.Scaled)
             return entry.float(float(v))
         return getattr(entry, kind)(v)
 

@@ -5,6 +5,11 @@ as the C, and gives for each result a scale s with |fl(f) - f| <~ c eps s: the
 first-order propagation of each operation's rounding (s >= |value|). Where s
 greatly exceeds |f| the computation cancels and no relative bound near eps can
 hold. Works elementwise on numpy arrays.
+
+It has a method for each function of `design.functions` (``tanh``, ``sat``, ...),
+which that module's dispatch calls, so a law that uses them runs on `Scaled` too:
+f(v) propagates |f'(v)| s, plus its own rounding |f(v)| (a library function's
+error is a few ulps of its result); ``abs_`` and ``sign`` round nothing.
 """
 
 from __future__ import annotations
@@ -70,3 +75,28 @@ class Scaled:
         for _ in range(n):
             out = out * self
         return out
+
+    # --- the functions of design.functions (its dispatch calls these by name) ---
+
+    def sqrt(self):
+        return self**0.5
+
+    def tanh(self):
+        t = np.tanh(self.v)
+        return self._new(t, (1.0 - t * t) * self.s)
+
+    def atan(self):
+        return self._new(np.arctan(self.v), self.s / (1.0 + self.v * self.v))
+
+    def exp(self):
+        e = np.exp(self.v)
+        return self._new(e, e * self.s)
+
+    def sat(self):  # as lowered: v / sqrt(1 + v^2)
+        return self / (1.0 + self * self).sqrt()
+
+    def abs_(self):
+        return Scaled(np.abs(self.v), self.s)
+
+    def sign(self):
+        return Scaled(np.sign(self.v), 0.0 * self.s)

@@ -36,6 +36,17 @@ def test_sympy_casadi_and_floats_agree_at_random_points(name):
         assert math.isclose(entry.float(float(x)), want, rel_tol=1e-13, abs_tol=1e-300)
 
 
+
+@pytest.mark.parametrize("name", sorted(fn.FUNCTIONS))
+def test_every_function_runs_on_the_harness_error_scale_type(name):
+    from harness.scale import Scaled  # the harness evaluates a law on it for its rounding scales
+
+    call = getattr(fn, name)
+    for x in _points(name, np.random.default_rng(11), n=10):
+        out = call(Scaled(float(x)))
+        assert isinstance(out, Scaled) and out.s >= 0
+        assert math.isclose(float(out.v), call(float(x)), rel_tol=1e-15, abs_tol=0.0), (name, x)
+
 def _design(name, u1, V, vdot):
     def control(x, xi, p):
         x1, x2, x3 = x

@@ -15,6 +15,7 @@ from rbsteer.cli import main
 
 pytestmark = pytest.mark.c
 RATE_DAMPER = str(Path(__file__).parent / "designs" / "rate_damper.py")
+TANH_SAT = str(Path(__file__).parent / "designs" / "tanh_sat_damper.py")  # docs/designs.md's example
 
 
 @pytest.mark.parametrize("real", ["double", "float"])
@@ -116,6 +117,12 @@ def test_user_design_file_through_generate_and_harness(tmp_path, capsys):
     assert main(["harness", "--design", RATE_DAMPER, "--real", "double", "--real", "float"]) == 0
     out = capsys.readouterr().out
     assert "== rate-damper (double) ==" in out and "== rate-damper (float) ==" in out
+
+
+def test_law_with_design_functions_through_harness(capsys):
+    assert main(["harness", "--design", TANH_SAT, "--real", "double", "--real", "float"]) == 0
+    out = capsys.readouterr().out
+    assert "== tanh-sat-damper (double) ==" in out and "== tanh-sat-damper (float) ==" in out
 
 
 def test_missing_compiler_is_a_clear_error(monkeypatch, capsys):

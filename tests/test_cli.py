@@ -41,7 +41,7 @@ def design_file(tmp_path, **over):
 def test_default_table_covers_every_builtin(capsys):
     assert main(["verify"]) == 0
     out = capsys.readouterr().out
-    for name in ("paper", "paper-known", "paper-adaptive", "smooth-steering"):
+    for name in ("paper", *ALL):  # the paper's own claims, then every design of the registry
         assert f"== {name} ==" in out
     assert f"requirements held: {len(ALL)}" in out  # the NMPC designs' requirement is torque-bound
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import rbsteer.cli as cli
 import rbsteer.simulate as simulate_module
-from design.library import BUILTIN
+from design.library import ALL, BUILTIN
 from rbsteer.cli import build_parser, main
 
 COMMANDS = ("verify", "generate", "harness", "build", "simulate", "figures", "sweep", "bench")
@@ -163,7 +163,17 @@ def test_any_bad_design_file_is_one_line_exit_2(source):
 
 
 @SETTINGS
-@given(name=st.text(max_size=300).filter(lambda s: s not in BUILTIN))
+def _not_a_design_name(s: str) -> bool:
+    """Not a name the command line accepts as a built-in: every design of the one registry."""
+    return s not in ALL
+
+
+def test_drawn_names_exclude_every_builtin():
+    # Hypothesis draws the string constants of the code under test, so it does draw every built-in name
+    assert not any(_not_a_design_name(name) for name in ALL)
+
+
+@given(name=st.text(max_size=300).filter(_not_a_design_name))
 def test_any_design_name_is_one_line_exit_2(name):
     with tempfile.TemporaryDirectory() as tmp:
         here = os.getcwd()

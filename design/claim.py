@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-__all__ = ["CERTIFIED", "EXACT", "FAILS", "HOLDS", "HOLDS_IF", "KINDS", "NUMERICAL", "UNDECIDED", "VERDICTS", "Claim"]
+__all__ = ["CERTIFIED", "EXACT", "FAILS", "HOLDS", "HOLDS_IF", "KINDS", "NUMERICAL", "UNDECIDED", "VERDICTS", "Claim",
+           "decided", "reason"]
 
 HOLDS, FAILS, HOLDS_IF, UNDECIDED = "holds", "fails", "holds-if", "undecided"
 VERDICTS = (HOLDS, FAILS, HOLDS_IF, UNDECIDED)
@@ -51,3 +52,26 @@ class Claim:
         """The public JSON record (design, id, equation, statement, verdict, kind, condition, evidence, figure)."""
         return {k: getattr(self, k) for k in ("design", "id", "equation", "statement", "verdict", "kind",
                                                "condition", "evidence", "figure")}
+
+
+def reason(exc) -> str:
+    """An exception as one line of text, even when its message spans lines or fails to print."""
+    try:
+        text = str(exc)
+    except Exception:
+        text = ""
+    first = text.strip().splitlines()[0] if text.strip() else ""
+    return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+
+
+def decided(check, design: str, cid: str, equation: str, statement: str) -> Claim:
+    """``check()``, the claim it decides; ``undecided`` with the reason if the check raises.
+
+    Every claim goes through here (`design.ledger.decide`, `design.paper.claims`): any
+    check on any design gives a verdict, never a traceback.
+    """
+    try:
+        return check()
+    except Exception as exc:
+        return Claim(design, cid, equation, statement, UNDECIDED, "",
+                     f"the check could not decide this design: {reason(exc)}")

@@ -19,7 +19,8 @@ from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
 from .checks.saturation import numeric_values
 from .checks.ultimate import ultimate_bound
-from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
+from .claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim, decided
+from .claim import reason as _reason
 from .operating import sampled_claim, saturation_claim
 from .plantcheck import condition_in_params, plant_larc
 from .symbolic import closed_loop
@@ -174,16 +175,6 @@ def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:
     return Claim(design_name, cid, eq, statement, FAILS, "", ev)
 
 
-def _reason(exc) -> str:
-    """An exception as one line of text, even when its message spans lines or fails to print."""
-    try:
-        text = str(exc)
-    except Exception:
-        text = ""
-    first = text.strip().splitlines()[0] if text.strip() else ""
-    return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
-
-
 def _convergence(d, cl) -> Claim:
     claim = convergence_claim(d, cl)
     try:
@@ -277,11 +268,8 @@ CLAIMS = {
 def decide(cid: str, d, cl=None) -> Claim:
     """Claim ``cid`` of design ``d`` decided; ``undecided`` with the reason if its check cannot decide it."""
     entry = CLAIMS[cid]
-    try:
-        claim = entry.check(d, cl if cl is not None else closed_loop(d))
-    except Exception as exc:  # any check on any user design: a verdict, never a traceback
-        claim = Claim(d.name, cid, "", entry.statement, UNDECIDED, "",
-                      f"the check could not decide this design: {_reason(exc)}")
+    claim = decided(lambda: entry.check(d, cl if cl is not None else closed_loop(d)), d.name, cid, "",
+                    entry.statement)
     claim.requirement = entry.requirement
     return claim
 

@@ -140,3 +140,43 @@ def test_a_wrong_printed_bracket_fails(monkeypatch):
 
     (g3,) = [c for c in plant_claims() if c.id == "bracket-g3"]
     assert g3.verdict == "fails"
+
+
+def _lyapunov_singular_mutant():
+    """paper-known with u1 + 2 x1, eta' with -2 z2 and theta_tilde' without -theta_tilde: its error dynamics
+    are linear, with two eigenvalues that sum to 0, so the Lyapunov equation has no unique solution."""
+    import dataclasses
+
+    from design.library.paper_known import errors
+
+    def control(x, xi, p):
+        x1, x2, x3 = x
+        eta, theta_tilde = xi
+        return (x2 - p["J23"] * x2 * x3 + 2 * x1, x3 - p["J31"] * x1 * x3 + eta + theta_tilde)
+
+    def update(x, xi, p):
+        x1, x2, _ = x
+        _, z1, z2, _ = errors(x, xi, p)
+        return (-p["J12"] * x1 * x2 - 2 * z2 + z1 + 2 * x1, -z1 - 2 * z2)
+
+    return dataclasses.replace(builtin("paper-known"), control=control, update=update, name="paper-known-mutant")
+
+
+def test_a_paper_design_whose_exact_limit_cannot_be_computed_keeps_its_verdicts():
+    claims = {c.id: c for c in verify([_lyapunov_singular_mutant()]) if c.design == "paper-known-mutant"}
+    conv = claims["known-convergence"]
+    assert conv.verdict == "fails"  # the equilibria decide it; the exact limit is extra evidence
+    assert "Exact limit not computed (ValueError: the Lyapunov equation has no unique solution" in conv.evidence
+    assert claims["convergence"].verdict == "fails"
+
+
+def test_a_paper_check_that_raises_is_undecided(monkeypatch):
+    from design.paper import claims as paper
+
+    def broken(d, cl, case):
+        raise RuntimeError("a check that breaks")
+
+    monkeypatch.setitem(paper.PAPER_CHECKS, "closed-loop", broken)
+    (cl,) = [c for c in verify([builtin("paper-known")]) if c.id == "known-closed-loop"]
+    assert cl.verdict == "undecided" and cl.equation == "(12)"
+    assert cl.evidence == "the check could not decide this design: RuntimeError: a check that breaks"

@@ -11,7 +11,7 @@ from ..checks.lie import lie_bracket
 from ..checks.limits import linear_error_dynamics, state_limits
 from ..checks.lyapunov import rational_identity
 from ..checks.setpoints import holdable_set, translated_drift
-from ..claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim
+from ..claim import FAILS, HOLDS, HOLDS_IF, UNDECIDED, Claim, decided, reason
 from ..ledger import convergence_claim, larc_claim, vdot_claim
 from ..plant import exact
 from ..plantcheck import generators, plant_bad_brackets, plant_symbols
@@ -183,25 +183,25 @@ def _known_limits(cl):
     return "; ".join(parts)
 
 
-def paper_claims(d) -> list[Claim]:
-    """The claims of the paper's case ``d.paper`` ('known' or 'adaptive'), checked on design ``d``."""
-    case = d.paper
-    cl = closed_loop(d)
-    out = [_steps_claim(d, cl, case)]
+def _vdot_claim(d, cl, case):
     eq, st = STATEMENTS[f"{case}-vdot"]
-    out.append(vdot_claim(d, cl, eq=eq, statement=st, cid=f"{case}-vdot", requirement=False))
-    out.append(_closed_loop_claim(d, cl, case))
+    return vdot_claim(d, cl, eq=eq, statement=st, cid=f"{case}-vdot", requirement=False)
+
+
+def _convergence_claim(d, cl, case):
     eq, st = STATEMENTS[f"{case}-convergence"]
     conv = convergence_claim(d, cl, cid=f"{case}-convergence", eq=eq, statement=st)
-    extra = _known_limits(cl)
-    if extra:
-        conv.evidence += " Exact limit: " + extra + "."
+    try:
+        extra = _known_limits(cl)
+    except Exception as exc:  # the exact limit is extra evidence, not the verdict (as design.ledger's)
+        conv.evidence += f" Exact limit not computed ({reason(exc)})."
+    else:
+        if extra:
+            conv.evidence += " Exact limit: " + extra + "."
     conv.evidence += (" theta_ss is 'the steady state value of theta_hat', so theta_hat -> theta_ss is assumed, "
                       "not shown; with eta = theta_hat - theta_ss the printed x3 = z2 - 2 z1 - eta -> 0 needs "
                       "eta -> 0, which the equilibria above contradict.")
-    out.append(conv)
-    out.append(_bounded_claim(d, cl, case))
-    return out
+    return conv
 
 
 def _bounded_claim(d, cl, case):
@@ -216,3 +216,33 @@ def _bounded_claim(d, cl, case):
               f"Every state is bounded.")
         return _claim(d.name, cid, HOLDS_IF if b.conditions else HOLDS, ev, condition=" and ".join(b.conditions))
     return _claim(d.name, cid, UNDECIDED, f"not shown: {b.reason}")
+
+
+#: The claims of the paper's case, in ledger order: claim id ``{case}-{suffix}`` -> check (design, closed loop, case).
+PAPER_CHECKS = {
+    "vdot-steps": _steps_claim,
+    "vdot": _vdot_claim,
+    "closed-loop": _closed_loop_claim,
+    "convergence": _convergence_claim,
+    "bounded": _bounded_claim,
+}
+
+
+def paper_claims(d) -> list[Claim]:
+    """The claims of the paper's case ``d.paper`` ('known' or 'adaptive'), checked on design ``d``.
+
+    Each goes through `design.claim.decided`: a check that raises is ``undecided``, with the reason.
+    """
+    case = d.paper
+    try:
+        cl = closed_loop(d)
+    except Exception:
+        cl = None  # each check then meets the error itself, and says so
+    out = []
+    for suffix, check in PAPER_CHECKS.items():
+        cid = f"{case}-{suffix}"
+        eq, st = STATEMENTS[cid]
+        out.append(decided(lambda check=check: check(d, cl if cl is not None else closed_loop(d), case),
+                           d.name, cid, eq, st))
+    return out
+

@@ -28,7 +28,7 @@ def _compile_folder(out: Path, cc: str) -> tuple[bool, str]:
     cflags = " ".join([*STD_FLAGS, "-O2", *WARN_FLAGS, "-Werror"])
     run = subprocess.run([make, "-s", "-C", str(out), f"CC={cc}", f"CFLAGS={cflags}", f"BUILD={build_dir.name}"],
                          capture_output=True, text=True, check=False)
-    libs = sorted(p.name for p in build_dir.glob("*.a"))
+    libs = sorted(p.name for p in build_dir.glob("*/*.a"))  # the Makefile writes $(BUILD)/$(REAL)/lib<prefix>.a
     shutil.rmtree(build_dir, ignore_errors=True)
     if run.returncode != 0:
         return False, (run.stderr or run.stdout).strip().splitlines()[0]

@@ -73,3 +73,22 @@ def test_the_link_finder_finds_links(tmp_path):
     heading = tmp_path / "h.md"
     heading.write_text("# rbsteer `verify`\n## From random initial states\n## Tests\n## Tests\n")
     assert _anchors(heading) == {"rbsteer-verify", "from-random-initial-states", "tests", "tests-1"}
+
+
+def test_readme_and_commands_name_every_builtin_design():
+    from design.library import ALL
+
+    for page in (README, ROOT / "docs" / "commands.md"):
+        text = page.read_text(encoding="utf-8")
+        missing = [n for n in ALL if f"`{n}`" not in text]
+        assert not missing, f"{page.name} does not name the built-in designs {missing}"
+
+
+def test_readme_command_table_lists_every_command():
+    from rbsteer.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    text = README.read_text(encoding="utf-8")
+    missing = [c for c in sub.choices if f"| `rbsteer {c}` |" not in text]
+    assert not missing, f"README.md's command table misses {missing}"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 __all__ = ["CERTIFIED", "EXACT", "FAILS", "HOLDS", "HOLDS_IF", "KINDS", "NUMERICAL", "UNDECIDED", "VERDICTS", "Claim",
@@ -54,13 +55,30 @@ class Claim:
                                                "condition", "evidence", "figure")}
 
 
+#: A SymPy Dummy as its message prints it (``_x1``): the checks' error coordinates, named by the design.
+_DUMMY = re.compile(r"(?<![\w.])_([A-Za-z]\w*)")
+#: SymPy messages a reader cannot act on, as reasons: exception name -> (message pattern, reason).
+_SYMPY_REASONS = {
+    "PolynomialError": (re.compile(r"^(.+?) contains an element of the set of generators"),
+                        "{0} is not a polynomial, and this check handles polynomials only"),
+}
+
+
 def reason(exc) -> str:
-    """An exception as one line of text, even when its message spans lines or fails to print."""
+    """An exception as one line of text, even when its message spans lines or fails to print.
+
+    Symbols are given by the design's names (``x1``, not SymPy's ``_x1``), and the SymPy
+    messages of `_SYMPY_REASONS` as the reason in words.
+    """
     try:
         text = str(exc)
     except Exception:
         text = ""
-    first = text.strip().splitlines()[0] if text.strip() else ""
+    first = _DUMMY.sub(r"\1", text.strip().splitlines()[0]) if text.strip() else ""
+    rule = _SYMPY_REASONS.get(type(exc).__name__)
+    match = rule[0].match(first) if rule else None
+    if match:
+        return rule[1].format(*match.groups())
     return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
 
 

@@ -119,3 +119,31 @@ def test_reduction_knows_roots_and_refuses_what_it_cannot_reduce():
     # sin^2 + cos^2 = 1 is true but not a relation the reduction knows: undecided, not "fails"
     r = reduce_identity(sp.sin(a) ** 2 + sp.cos(a) ** 2, 1)
     assert not r.holds and not r.decided and "vanishes" in r.method
+
+
+def test_evidence_names_symbols_as_the_design_does_and_gives_reasons_in_words():
+    """No SymPy Dummy (``_x1``) and no raw SymPy exception (``PolynomialError: ...``) in a verdict's text."""
+    import re
+    from pathlib import Path
+
+    from design.ledger import decide
+    from design.library import builtin
+    from design.loader import load_design
+
+    tanh_sat = load_design(str(Path(__file__).parent / "designs" / "tanh_sat_damper.py"))
+    claims = design_claims(tanh_sat) + [decide("vdot", builtin("fast-steering"))]
+    for c in claims:
+        text = " ".join((c.statement, c.condition, c.evidence))
+        assert not re.search(r"(?<![\w.])_[A-Za-z]", text), (c.design, c.id, text)
+        assert "Error:" not in text and "Error(" not in text, (c.design, c.id, text)
+    vdot = next(c for c in claims if c.design == "tanh-sat-damper" and c.id == "vdot")
+    assert "tanh(x1)" in vdot.evidence
+
+
+def test_a_sympy_exception_becomes_a_reason_in_the_designs_names():
+    from design.claim import reason
+
+    x1 = sp.Dummy("x1", real=True)  # SymPy's own message, as sp.Poly raised it for the tanh/sat example
+    err = sp.PolynomialError(f"{sp.tanh(x1)} contains an element of the set of generators.")
+    assert reason(err) == "tanh(x1) is not a polynomial, and this check handles polynomials only"
+    assert reason(ValueError(f"no root near {x1}")) == "ValueError: no root near x1"

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..text import fmt
+
 __all__ = ["Definiteness", "classify"]
 
 
@@ -55,7 +57,7 @@ def classify(expr, variables, want: int) -> Definiteness:
     try:
         poly = sp.Poly(expr, *present)
     except sp.PolynomialError:
-        odd = sorted({sp.sstr(a) for a in expr.atoms(sp.Function, sp.Pow)
+        odd = sorted({fmt(a) for a in expr.atoms(sp.Function, sp.Pow)  # by the design's names, not _x1
                       if isinstance(a, sp.Function) or not a.exp.is_Integer})
         what = f"it contains {', '.join(odd)}" if odd else "a rational function"
         return Definiteness(None, present, missing, method=f"not a polynomial ({what}); "

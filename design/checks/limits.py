@@ -59,7 +59,11 @@ def linear_error_dynamics(cl) -> LinearErrorDynamics | None:
         if rate.free_symbols & set(state) - set(e):
             return None
         rows.append(rate)
-    if not all(sp.Poly(r, *e).is_linear and sp.Poly(r, *e).coeff_monomial(1) == 0 for r in rows if r != 0):
+    try:
+        linear = all(sp.Poly(r, *e).is_linear and sp.Poly(r, *e).coeff_monomial(1) == 0 for r in rows if r != 0)
+    except sp.PolynomialError:  # a rate not polynomial in e (tanh(x1)): not of the form e' = A e either
+        return None
+    if not linear:
         return None
     A = sp.Matrix(rows).jacobian(sp.Matrix(e))
     if A.free_symbols:

@@ -26,10 +26,12 @@ from .run import HarnessResult, ModeResult
 from .stack import stack_usage
 from .target import CC, TARGETS, _cc, _folder, _qemu, _target_flags, missing_tools
 
-__all__ = ["run_nmpc_target", "RAM_LIMIT", "CODE_LIMIT"]
+__all__ = ["run_nmpc_target", "RAM_LIMIT", "CODE_LIMIT", "FITS"]
 
 #: The issue's budget for the M4F configuration (bytes).
 CODE_LIMIT, RAM_LIMIT = 256 * 1024, 64 * 1024
+#: The targets an NMPC design fits: its step's work arrays need more RAM than the micro:bit's 16 KB.
+FITS = ("cortex-m4f",)
 
 
 def _flags(c_dir: Path, obj_dir: Path, target) -> list:
@@ -61,7 +63,7 @@ def _image(elf: Path, objects, state_bytes: int, stack: int) -> ModeResult:
 def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None = None,
                     samples: int | None = None) -> HarnessResult:
     """Cross-compile the design and harness/nmpc_harness.c for ``target``, run them on QEMU (see the module doc)."""
-    if target != "cortex-m4f":
+    if target not in FITS:
         raise HarnessBuildError(f"design {design.name} runs on --target cortex-m4f only: its step keeps "
                                 "tens of KB of work arrays on the stack (25 KB for nmpc-detumble-m4f), more than "
                                 "the micro:bit's 16 KB of RAM")

@@ -4,8 +4,11 @@ The target runs the same harness.c on the same vectors as the host (fewer of the
 reading its files from the host by semihosting. Four checks per design:
 
 - **vectors** on the target, against Python (the float tolerances, every return code);
-- **host-identical**: each record's outputs, bit for bit, against the host float build
-  (both built with ``-ffp-contract=off``);
+- **host-identical**: each record's outputs against the host float build (both built
+  with ``-ffp-contract=off``): bit for bit where the record's function calls no C library
+  maths function that may round freely (`codegen.libm`: ``powf``, ``tanhf``, ...; the
+  target's newlib is not the host's glibc), and within `LIBM_ULPS` ulps of each output's
+  rounding-error scale s (`harness.scale`; an ulp of s taken as FLT_EPSILON x s) where it calls one;
 - **closed-loop** and **api** on the target;
 - **image**: ``.text``/``.data``/``.bss`` of the design's objects and their undefined
   symbols; for a target with a single-precision FPU, none may be double arithmetic
@@ -16,8 +19,10 @@ The folder ``harness/targets/cortex_m/`` holds the start code and the linker scr
 
 from __future__ import annotations
 
+import math
 import re
 import shutil
+import struct
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -26,6 +31,7 @@ from pathlib import Path
 
 from codegen.context import API_FUNCTIONS
 from codegen.generate import generate
+from codegen.libm import library_calls
 from codegen.lowering import lower
 from codegen.toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
@@ -33,9 +39,9 @@ from .build import HarnessBuildError, compile_harness, write_plant_c
 from .closed_loop import ClosedLoopSetup, simulate, write_closed_loop
 from .run import CLOSED_LOOP_TOL, HarnessResult, ModeResult, _run_mode
 from .stack import stack_usage
-from .vectors import build_vectors, write_vectors
+from .vectors import EPS, build_vectors, write_vectors
 
-__all__ = ["Target", "TARGETS", "TOOLS", "missing_tools", "run_target_harness", "image_report"]
+__all__ = ["Target", "TARGETS", "TOOLS", "LIBM_ULPS", "missing_tools", "run_target_harness", "image_report"]
 
 TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "arm-none-eabi-size", "qemu-system-arm")
 CC = "arm-none-eabi-gcc"
@@ -43,6 +49,11 @@ CC = "arm-none-eabi-gcc"
 DOUBLE_SYMBOLS = re.compile(r"^(__aeabi_d\w+|__aeabi_f2d|__aeabi_l2d|__aeabi_ul2d|__aeabi_i2d|__aeabi_ui2d|"
                             r"sqrt|pow|exp|log|sin|cos|tan|atan2?|fabs|floor|ceil|fmod|hypot|tanh)$")
 _TIMEOUT = 300
+#: How far the target may differ from the host in a record whose function calls a freely rounding library
+#: function, in ulps of each output's rounding-error scale s (an ulp of s taken as FLT_EPSILON x s): each
+#: library is within about 1 ulp of the true result, and the law carries that difference on no further than
+#: its own rounding, which s bounds (measured worst: 0.15, fast-steering's powf on the M4F; docs/harness.md).
+LIBM_ULPS = 4
 
 
 @dataclass(frozen=True)
@@ -133,16 +144,61 @@ def _dumps(text: str) -> dict:
     return {line.split()[1]: line for line in text.splitlines() if line.startswith("= ")}
 
 
-def _identical(host: ModeResult, tgt: ModeResult, target: Target) -> ModeResult:
+def _values(line: str) -> tuple:
+    """A dump line's return code and outputs: (rc, [(value, bits as an int), ...])."""
+    _, _, rc, *words = line.split()
+    fmt = {8: ">f", 16: ">d"}
+    return rc, [(struct.unpack(fmt[len(w)], bytes.fromhex(w))[0], int(w, 16)) for w in words]
+
+
+def _ulps(va: float, vb: float, ia: int, ib: int) -> float:
+    return abs(ia - ib) if (va < 0) == (vb < 0) else float("inf")  # the same sign: bit patterns are ordered
+
+
+def _libm_diff(ha: str, hb: str, scales, real: str):
+    """(ulps of the value, ulps of the error scale) of the worst output, or None if they cannot be compared."""
+    (rca, xa), (rcb, xb) = _values(ha), _values(hb)
+    if rca != rcb or len(xa) != len(xb) or len(xa) > len(scales):
+        return None
+    worst = (0.0, 0.0)
+    for (va, ia), (vb, ib), s in zip(xa, xb, scales):
+        if ia == ib:
+            continue
+        if not (math.isfinite(va) and math.isfinite(vb) and s > 0):
+            return None
+        worst = max(worst[0], _ulps(va, vb, ia, ib)), max(worst[1], abs(va - vb) / (EPS[real] * s))
+    return worst
+
+
+def _identical(host: ModeResult, tgt: ModeResult, target: Target, low, records, real: str = "float") -> ModeResult:
+    """Each dumped record of the target against the host's: bit for bit, or within `LIBM_ULPS` where its
+    function calls a freely rounding library function (`codegen.libm`)."""
     a, b = _dumps(host.output), _dumps(tgt.output)
-    same = sum(1 for k in a if b.get(k) == a[k])
-    differ = [k for k in a if b.get(k) != a[k]]
-    lines = [f"mode host-identical, {target.name}: {same} of {len(a)} records bit-identical to the host float "
+    calls = {kind: library_calls(fn) for kind, fn in zip("CUS", low.functions)}
+    same, near, differ, worst = 0, 0, [], (0.0, 0.0)
+    for k, line in a.items():
+        other = b.get(k)
+        if other == line:
+            same += 1
+            continue
+        rec = records[int(k) - 1]  # harness.c numbers every record of the file from 1
+        diff = _libm_diff(line, other, rec.scales, real) if other and calls[rec.kind] else None
+        if diff is not None and diff[1] <= LIBM_ULPS:
+            near += 1
+            worst = max(worst[0], diff[0]), max(worst[1], diff[1])
+        else:
+            differ.append(k)
+    names = sorted({f"{n}f" if real == "float" else n for c in calls.values() for n in c})
+    lines = [f"mode host-identical, {target.name}: {same} of {len(a)} records bit-identical to the host {real} "
              f"build (-ffp-contract=off on both)"]
+    if names:
+        lines.append(f"  records through {', '.join(names)} (the C library's, rounded freely: codegen.libm) may "
+                     f"differ by {LIBM_ULPS} ulp of their error scale s ({LIBM_ULPS} FLT_EPSILON x s): {near} did, "
+                     f"worst {worst[0]:.0f} ulp of the value, {worst[1]:.2g} FLT_EPSILON x s")
     lines += [f"FAIL record {k}: host {a[k][2:]} | target {b.get(k, 'missing')[2:]}" for k in differ[:5]]
     failed = len(differ) + (0 if a else 1)
-    lines.append(f"{same} passed, {failed} failed")
-    return ModeResult("host-identical", same, failed, "\n".join(lines), 0)
+    lines.append(f"{same + near} passed, {failed} failed")
+    return ModeResult("host-identical", same + near, failed, "\n".join(lines), 0)
 
 
 def image_report(objects, target: Target, stack=()) -> ModeResult:
@@ -203,14 +259,16 @@ def run_target_harness(design, target: str, n_random: int = 20, steps: int = 500
         host = compile_harness(low, c_dir, base / "obj-host-float" / "harness", "float",
                                extra=("-ffp-contract=off",))
         vec = base / "vectors-float.txt"
-        write_vectors(vec, low, build_vectors(low, "float", n_random), "float")
+        records = build_vectors(low, "float", n_random)
+        write_vectors(vec, low, records, "float")
         setup = ClosedLoopSetup(tuple(design.x0), tuple(design.xi0), design.vector_defaults,
                                 tuple(design.plant.numeric_values), steps=steps, tol=CLOSED_LOOP_TOL["float"])
         loop = base / "closed-loop-float.txt"
         write_closed_loop(loop, setup, simulate(low, setup))
         on_target = _qemu(tgt, elf, "vectors", str(vec), "dump")
         on_host = _run_mode(host, "vectors", vec, "dump")
-        modes = [on_target, _identical(on_host, on_target, tgt), _qemu(tgt, elf, "closed-loop", str(loop)),
-                 _qemu(tgt, elf, "api"), image_report(objects, tgt, _stack(low, c_dir, base, tgt))]
+        modes = [on_target, _identical(on_host, on_target, tgt, low, records),
+                 _qemu(tgt, elf, "closed-loop", str(loop)), _qemu(tgt, elf, "api"),
+                 image_report(objects, tgt, _stack(low, c_dir, base, tgt))]
         on_target.output = "\n".join(ln for ln in on_target.output.splitlines() if not ln.startswith("= "))
         return HarnessResult(design.name, f"float, {target}", modes)

@@ -91,3 +91,38 @@ def test_rule_edges_straddle_the_triangle_inequality():
         assert not params_valid(d, refused) and params_valid(d, accepted)
     a, b, c = edges[0][:3]
     assert np.float32(a) + np.float32(b) >= np.float32(c)  # what summing in float would accept
+
+
+def _bits(v: float) -> str:
+    import struct
+
+    return struct.pack(">f", v).hex()
+
+
+def test_host_identical_is_bit_for_bit_without_a_library_call_and_within_the_ulp_bound_with_one():
+    """fast-steering's control and step call powf, its update nothing (codegen.libm): a 1-bit difference passes in
+    control, fails in update; a difference past LIBM_ULPS x FLT_EPSILON x scale fails in control too."""
+    from codegen.lowering import lower
+    from harness.run import ModeResult
+    from harness.target import LIBM_ULPS, TARGETS, _identical
+    from harness.vectors import EPS, Record
+
+    low = lower(builtin("fast-steering"))
+    nu = low.design.plant.nu
+    recs = [Record("C", 0, [], [2.0] * 2 * nu, [100.0] * 2 * nu), Record("U", 0, [], [2.0] * 3, [100.0] * 3)]
+    one_bit_up = np.nextafter(np.float32(2.0), np.float32(3.0))
+    far = float(np.float32(2.0 + 2 * LIBM_ULPS * EPS["float"] * 100.0))
+
+    def dump(record, values):
+        return f"= {record} 0 " + " ".join(_bits(v) for v in values)
+
+    def compare(control, update):
+        host = ModeResult("vectors", 2, 0, "\n".join([dump(1, [2.0] * 2 * nu), dump(2, [2.0] * 3)]), 0)
+        tgt = ModeResult("vectors", 2, 0, "\n".join([dump(1, control), dump(2, update)]), 0)
+        return _identical(host, tgt, TARGETS["cortex-m4f"], low, recs)
+
+    assert (compare([2.0] * 2 * nu, [2.0] * 3)).failed == 0
+    near = compare([one_bit_up] + [2.0] * (2 * nu - 1), [2.0] * 3)
+    assert near.failed == 0 and "records through powf" in near.output and "1 did" in near.output
+    assert compare([2.0] * 2 * nu, [one_bit_up, 2.0, 2.0]).failed == 1  # no library call: bit for bit
+    assert compare([far] + [2.0] * (2 * nu - 1), [2.0] * 3).failed == 1  # past the stated bound

@@ -1,11 +1,15 @@
-"""On-target runs: the float build on QEMU's Cortex-M4F and Cortex-M0 boards against Python and the host."""
+"""On-target runs: every built-in on QEMU's Cortex-M4F and Cortex-M0 boards, against Python and the host."""
 
 import shutil
 import subprocess
 
 import pytest
 
-from design.library import builtin
+from codegen.libm import library_calls
+from codegen.lowering import lower
+from design.library import ALL, NMPC, builtin
+from harness.nmpc_target import FITS as NMPC_FITS
+from harness.nmpc_target import run_nmpc_target
 from harness.target import TARGETS, image_report, missing_tools, run_target_harness
 from rbsteer.cli import main
 
@@ -14,16 +18,40 @@ pytestmark = [pytest.mark.c, pytest.mark.skipif(
                                   "libnewlib-arm-none-eabi, qemu-system-arm)")]
 
 
-@pytest.mark.parametrize("target", list(TARGETS))
-def test_float_build_on_target_matches_python_and_the_host_bit_for_bit(target):
-    res = run_target_harness(builtin("paper-adaptive"), target, n_random=10, steps=300)
+def _on_target_runs():
+    """(design, target, precision): every built-in on every target, in each precision its on-target harness
+    builds (a closed-form law: the float build; an NMPC design: its `precisions`)."""
+    for name in ALL:
+        reals = NMPC[name]().precisions if name in NMPC else ("float",)
+        for target in TARGETS:
+            for real in reals:
+                yield name, target, real
+
+
+@pytest.mark.parametrize("name, target, real", list(_on_target_runs()))
+def test_every_builtin_on_every_target_matches_python_and_the_host(name, target, real):
+    if name in NMPC and target not in NMPC_FITS:
+        pytest.skip(f"{name} does not fit {target}: its step's work arrays exceed the micro:bit's 16 KB of RAM "
+                    f"(it runs on {', '.join(NMPC_FITS)})")
+    d = builtin(name)
+    if name in NMPC:
+        res = run_nmpc_target(d, target)
+        assert res.real == f"{real}, {target}"
+        assert res.ok, "\n".join(m.output for m in res.modes)
+        assert [m.mode for m in res.modes] == ["vectors", "closed-loop", "api", "image"]
+        return
+    res = run_target_harness(d, target, n_random=10, steps=300)
+    assert res.real == f"{real}, {target}"
     assert res.ok, "\n".join(m.output for m in res.modes)
     modes = {m.mode: m for m in res.modes}
     assert set(modes) == {"vectors", "host-identical", "closed-loop", "api", "image"}
     assert modes["vectors"].passed > 100 and modes["host-identical"].failed == 0
     assert "bit-identical to the host float build" in modes["host-identical"].output
+    calls = set().union(*(library_calls(f) for f in lower(d).functions))
+    # bit for bit unless a freely rounding library function is called (fast-steering's powf)
+    assert ("records through" in modes["host-identical"].output) == bool(calls)
     assert ".text " in modes["image"].output and "undefined symbols:" in modes["image"].output
-    if TARGETS[target].single_fpu:
+    if TARGETS[target].single_fpu and not calls:
         assert "undefined symbols: none" in modes["image"].output
 
 

@@ -90,10 +90,12 @@ class CampaignReport:
     runs_per_second: float
     executor: str = "threads"  # where the runs ran (threads, or Dask's workers and batches)
     extra: dict = field(default_factory=dict)
+    tau_unit: str = ""  # the plant's input unit, for the text (not a JSON key: the JSON stays as it was)
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d.pop("extra")
+        d.pop("tau_unit")
         return d
 
 
@@ -369,6 +371,8 @@ def _summary(setup, design_arg, backend, runs, outcomes, radius, seed, body_spre
         quantiles(np.where(np.isfinite(norms), norms, np.finfo(float).max)),
         float(np.mean([o.v_nonincreasing for o in outcomes])), float(max(o.peak_tau for o in outcomes)),
         int(sum(o.bad_rc for o in outcomes)), worst, seconds, len(runs) / seconds if seconds > 0 else math.inf)
+    units = {i.unit for i in setup.design.plant.inputs}
+    rep.tau_unit = units.pop() if len(units) == 1 else ""  # inputs of several units: the text names none
     if keep:
         rep.extra["runs"], rep.extra["outcomes"] = runs, outcomes
     return rep
@@ -401,7 +405,8 @@ def format_report(rep: CampaignReport) -> str:
         lines.append(f"  {'settled at':<13}" + "  ".join(f"{v:9.4g}" for v in rep.settle_time.values()) + "  s")
     lines += [f"  settled (|x| < {rep.tol:g} to the end): {100 * rep.fraction_settled:.1f}%",
               f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%",
-              f"  peak torque: {rep.peak_tau:.4g}; non-OK return codes: {rep.bad_rc}",
+              f"  peak torque: {rep.peak_tau:.4g}{' ' + rep.tau_unit if rep.tau_unit else ''}; "
+              f"non-OK return codes: {rep.bad_rc}",
               f"  worst: run {rep.worst['run']} ends at |x| = {rep.worst['norm_final']:.4g}; alone:",
               f"    {rep.worst['command']}"]
     return "\n".join(lines)

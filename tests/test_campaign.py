@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shlex
 
 import numpy as np
@@ -132,3 +133,10 @@ def test_the_lane_plant_is_casadis_function_bit_for_bit(tmp_path):
     for lane in range(LANES):
         want = f(x[:, lane], tau[:, lane], pp[:, lane], 1e-3).full().ravel()
         assert out[:, lane].tolist() == want.tolist()
+
+
+def test_sweep_text_gives_the_peak_torque_with_its_unit(capsys):
+    assert main(["sweep", "--design", "paper-known", "--samples", "3", "--t-final", "0.2"]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if "peak torque:" in ln)
+    assert re.search(r"peak torque: [0-9.e+-]+ N m;", line), line  # the plant's input unit

@@ -36,6 +36,17 @@ def test_sympy_casadi_and_floats_agree_at_random_points(name):
         assert math.isclose(entry.float(float(x)), want, rel_tol=1e-13, abs_tol=1e-300)
 
 
+
+@pytest.mark.parametrize("name", sorted(fn.FUNCTIONS))
+def test_every_function_runs_on_the_harness_error_scale_type(name):
+    from harness.scale import Scaled  # the harness evaluates a law on it for its rounding scales
+
+    call = getattr(fn, name)
+    for x in _points(name, np.random.default_rng(11), n=10):
+        out = call(Scaled(float(x)))
+        assert isinstance(out, Scaled) and out.s >= 0
+        assert math.isclose(float(out.v), call(float(x)), rel_tol=1e-15, abs_tol=0.0), (name, x)
+
 def _design(name, u1, V, vdot):
     def control(x, xi, p):
         x1, x2, x3 = x
@@ -108,3 +119,31 @@ def test_reduction_knows_roots_and_refuses_what_it_cannot_reduce():
     # sin^2 + cos^2 = 1 is true but not a relation the reduction knows: undecided, not "fails"
     r = reduce_identity(sp.sin(a) ** 2 + sp.cos(a) ** 2, 1)
     assert not r.holds and not r.decided and "vanishes" in r.method
+
+
+def test_evidence_names_symbols_as_the_design_does_and_gives_reasons_in_words():
+    """No SymPy Dummy (``_x1``) and no raw SymPy exception (``PolynomialError: ...``) in a verdict's text."""
+    import re
+    from pathlib import Path
+
+    from design.ledger import decide
+    from design.library import builtin
+    from design.loader import load_design
+
+    tanh_sat = load_design(str(Path(__file__).parent / "designs" / "tanh_sat_damper.py"))
+    claims = design_claims(tanh_sat) + [decide("vdot", builtin("fast-steering"))]
+    for c in claims:
+        text = " ".join((c.statement, c.condition, c.evidence))
+        assert not re.search(r"(?<![\w.])_[A-Za-z]", text), (c.design, c.id, text)
+        assert "Error:" not in text and "Error(" not in text, (c.design, c.id, text)
+    vdot = next(c for c in claims if c.design == "tanh-sat-damper" and c.id == "vdot")
+    assert "tanh(x1)" in vdot.evidence
+
+
+def test_a_sympy_exception_becomes_a_reason_in_the_designs_names():
+    from design.claim import reason
+
+    x1 = sp.Dummy("x1", real=True)  # SymPy's own message, as sp.Poly raised it for the tanh/sat example
+    err = sp.PolynomialError(f"{sp.tanh(x1)} contains an element of the set of generators.")
+    assert reason(err) == "tanh(x1) is not a polynomial, and this check handles polynomials only"
+    assert reason(ValueError(f"no root near {x1}")) == "ValueError: no root near x1"

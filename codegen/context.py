@@ -21,7 +21,8 @@ from .lowering import Lowered, param_names
 from .toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
 __all__ = ["RBSTEER_VERSION", "API_FUNCTIONS", "spec_hash", "comment_safe", "design_ledger", "design_context",
-           "global_context", "c_literal", "real_literal", "rule_c", "rule_entries", "common_entries"]
+           "global_context", "c_literal", "real_literal", "rule_c", "rule_entries", "common_entries",
+           "c_sizes"]
 
 RBSTEER_VERSION = metadata.version("rbsteer")
 _WIDTH = 86
@@ -42,8 +43,19 @@ def real_literal(value: float) -> str:
 API_FUNCTIONS = ("init", "params_default", "params_set", "step", "control", "update")
 
 
-#: The C helper deciding a + b op c exactly (design.c.j2), by operator.
+#: The C helper deciding a + b op c exactly (contract.c.j2), by operator.
 _SUM_HELPERS = {">=": "sum_ge", ">": "sum_gt"}
+#: The comments of the contract's helpers in a closed-form design's C.
+_SUM_DOC = (
+    "/* a + b {sym} c as Python's Rule.holds decides it: with the sum rounded to double. The",
+    " * double build rounds the same sum. In the float build the double sum of two floats decides",
+    " * exactly (for a, b >= 0, which the sign rules require), and so does TwoSum in float:",
+    " * s + e == a + b without rounding (FLT_EVAL_METHOD 0), and no double arithmetic. */",
+)
+_NONFINITE_DOC = (
+    "/* 0 when every v[i] is finite, NaN otherwise: v - v is exactly 0 for a finite v and NaN",
+    " * for a NaN or an infinity. Branch-free, so the common case costs two operations a value. */",
+)
 
 
 def rule_c(rule, index) -> str:
@@ -197,8 +209,17 @@ def rule_entries(rules, index, guards=()) -> list:
                   for g in guards]
 
 
-def common_entries(low, rules) -> dict:
-    """What every design's files print the same way: names, versions, the spec hash, the rules."""
+def c_sizes(prefix: str, names, extra=()) -> list:
+    """The short size macros of a <prefix>.c (``NX`` for ``<PREFIX>_NX``, ...), then ``extra`` (name, value) pairs."""
+    return [{"name": n, "value": f"{prefix.upper()}_{n}"} for n in names] + [{"name": n, "value": v}
+                                                                           for n, v in extra]
+
+
+def common_entries(low, rules, sum_doc) -> dict:
+    """What every design's files print the same way: names, versions, the spec hash, the rules.
+
+    ``sum_doc``: the comment lines over each exact-sum helper, ``{sym}`` standing for its operator.
+    """
     d = low.design
     prefix = low.prefix
     return {
@@ -212,8 +233,8 @@ def common_entries(low, rules) -> dict:
         "spec_hash": spec_hash(low),
         "verify_hint": f"rbsteer verify --design {d.source or d.name}",
         "rules": rules,
-        "exact_sum_ops": [{"name": name, "sym": op} for op, name in _SUM_HELPERS.items()
-                          if any(r["c"].startswith(f"{name}(") for r in rules)],
+        "exact_sum_ops": [{"name": name, "sym": op, "doc": [line.format(sym=op) for line in sum_doc]}
+                          for op, name in _SUM_HELPERS.items() if any(r["c"].startswith(f"{name}(") for r in rules)],
         "rule_lines": _wrap(["Validity rules of the parameters (params_set and every call refuse values that "
                              "break one, with RBSTEER_ERR_PARAM): every value finite; "
                              + "; ".join(r["text"] for r in rules) + "."]) if rules
@@ -236,8 +257,19 @@ def design_context(low: Lowered) -> dict:
     xi_doc = d.xi_doc or d.xi_names
     in_units = sorted({i.unit for i in pl.inputs})
     cmd_units = sorted({i.command_unit for i in pl.inputs})
+    xi_init = [real_literal(v) for v in d.xi0] or [real_literal(0.0)]
     return {
-        **common_entries(low, rules),
+        **common_entries(low, rules, _SUM_DOC),
+        # the C contract's values for this kind (contract.c.j2)
+        "double_only": False,
+        "c_sizes": c_sizes(prefix, ("NX", "NU", "NXI", "NP"), [("XI_STORAGE", max(1, nxi))]),
+        "nonfinite_doc": _NONFINITE_DOC,
+        "dt_checked_when": "(with_dt != 0) && ",
+        "state_refused": ("(finite_all(s->xi, NXI) == 0) || ((sizeof(rbsteer_real) < sizeof(double)) && "
+                          "(finite_all(s->xi_err, NXI) == 0))"),
+        "fail_outputs": [{"out": "out1", "n": "n1"}, {"out": "out2", "n": "n2"}],
+        "init_statements": [line for i, v in enumerate(xi_init)
+                            for line in (f"state->xi[{i}] = {v};", f"state->xi_err[{i}] = (rbsteer_real)0;")],
         "method": low.method,
         "method_doc": {"rk4": "classical RK4 over one sample, x held",
                        "euler": "explicit Euler over one sample, x held"}[low.method],
@@ -255,7 +287,7 @@ def design_context(low: Lowered) -> dict:
                            "empty arrays)."),
         "xi": [{"index": i, "macro": n.upper(), "doc": comment_safe(doc), "init": c_literal(v)}
                for i, (n, doc, v) in enumerate(zip(d.xi_names, xi_doc, d.xi0))],
-        "xi_init": [real_literal(v) for v in d.xi0] or [real_literal(0.0)],
+        "xi_init": xi_init,
         "xi_dot_null_doc": "may be NULL" if nxi == 0 else "must not be NULL",
         "params": params,
         "param_fields": " ".join(f"X({q['name']})" for q in params),

@@ -8,6 +8,7 @@ from .context import (
     _indent,
     _param_entries,
     _wrap,
+    c_sizes,
     comment_safe,
     common_entries,
     design_ledger,
@@ -18,6 +19,9 @@ __all__ = ["nmpc_context", "NMPC_API_FUNCTIONS"]
 
 #: The public functions of an NMPC controller, in header order.
 NMPC_API_FUNCTIONS = ("init", "params_default", "params_set", "step")
+#: The comments of the contract's helpers in an NMPC design's C.
+_SUM_DOC = ("/* a + b {sym} c as Python's Rule.holds decides it (see the closed-form designs' sources). */",)
+_NONFINITE_DOC = ("/* 0 when every v[i] is finite, NaN otherwise: v - v is exactly 0 for a finite v. */",)
 
 
 def _stack_doc(low) -> str:
@@ -65,7 +69,16 @@ def nmpc_context(low) -> dict:
         d.notes,
     ]
     return {
-        **common_entries(low, rules),
+        **common_entries(low, rules, _SUM_DOC),
+        # the C contract's values for this kind (contract.c.j2)
+        "double_only": tuple(d.precisions) == ("double",),
+        "c_sizes": c_sizes(prefix, ("NX", "NU", "NP", "NW")),
+        "nonfinite_doc": _NONFINITE_DOC,
+        "dt_checked_when": "",
+        "state_refused": ("(finite_all(s->w, NW) == 0) || (finite_all(s->lam_x, NW) == 0) || "
+                          "((s->warm != 0) && (s->warm != 1))"),
+        "fail_outputs": [{"out": "out", "n": "n"}],
+        "init_statements": ["zero(state->w, NW);", "zero(state->lam_x, NW);", "state->warm = 0;"],
         "target": comment_safe(d.target),
         "claim_lines": _claim_lines(claims),
         "plant_lines": _wrap(plant),
@@ -100,6 +113,5 @@ def nmpc_context(low) -> dict:
         ],
         "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
         "step_indent": _indent(prefix, "step"),
-        "double_only": tuple(d.precisions) == ("double",),
         "precision_lines": _wrap([_precision_doc(d)]),
     }

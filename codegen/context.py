@@ -28,6 +28,10 @@ RBSTEER_VERSION = metadata.version("rbsteer")
 _WIDTH = 86
 
 
+#: The header's line on how step advances xi, by method.
+_METHOD_DOC = {"rk4": "classical RK4 over one sample, x held", "euler": "explicit Euler over one sample, x held"}
+
+
 def c_literal(value: float) -> str:
     """A float as a C double literal that round-trips (repr is shortest round-trip)."""
     text = repr(float(value))
@@ -271,11 +275,15 @@ def design_context(low: Lowered) -> dict:
         "init_statements": [line for i, v in enumerate(xi_init)
                             for line in (f"state->xi[{i}] = {v};", f"state->xi_err[{i}] = (rbsteer_real)0;")],
         "method": low.method,
-        "method_doc": {"rk4": "classical RK4 over one sample, x held",
-                       "euler": "explicit Euler over one sample, x held"}[low.method],
         "claim_lines": _claim_lines(claims),
         "plant_lines": _plant_lines(d),
-        "assumption_lines": _assumptions(d, claims),
+        # the header contract's values for this kind (contract.h.j2)
+        "design_note": "",
+        "trace_lines": [f"xi update:     {_METHOD_DOC[low.method]}"],
+        "notes_lines": _assumptions(d, claims),
+        "param_fields_doc": "X(j1) X(j2) ...",
+        "init_doc": "The design's initial controller state.",
+        "extern_c_close": "}",
         "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,
         "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),
         "u_unit": comment_safe(", ".join(cmd_units)),

@@ -15,6 +15,7 @@
  */
 #define _POSIX_C_SOURCE 199309L /* clock_gettime under -std=c99 */
 #include RBS_HEADER
+#include "preamble.h"
 #include RBS_CASADI_HEADER
 #include "reference.h"
 
@@ -24,14 +25,6 @@
 #include <string.h>
 #include <time.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define FN(name) CAT(RBS, name)
-#define M(name) CAT(RBS_UP, name)
-#define NX M(_NX)
-#define NU M(_NU)
-#define NXI M(_NXI)
-#define NP M(_NP)
 #define XS (NXI > 0 ? NXI : 1)
 #define NSET 256
 #define CASADI_STEP FN(_casadi_step)

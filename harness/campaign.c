@@ -16,6 +16,7 @@
  * on its group.
  */
 #include RBS_HEADER
+#include "preamble.h"
 #include "rbsteer_campaign_v.h"
 #include "rbsteer_campaign_plant.h"
 
@@ -23,15 +24,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define FN(name) CAT(RBS, name)
-#define M(name) CAT(RBS_UP, name)
-
-#define NX M(_NX)
-#define NU M(_NU)
-#define NXI M(_NXI)
-#define NP M(_NP)
 #define NPP_STORAGE (RBS_NPP > 0 ? RBS_NPP : 1)
 #define NXI_STORAGE (NXI > 0 ? NXI : 1)
 /* The longest measurement delay, in samples. */

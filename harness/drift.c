@@ -9,6 +9,7 @@
  * both builds see the same noise. Prints "xi <k> %.17g" for each controller state at the end.
  */
 #include RBS_HEADER
+#include "preamble.h"
 #include "rbsteer_plant_rk4.h"
 
 #include <math.h>
@@ -16,14 +17,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define FN(name) CAT(RBS, name)
-#define M(name) CAT(RBS_UP, name)
-#define NX M(_NX)
-#define NU M(_NU)
-#define NXI M(_NXI)
-#define NP M(_NP)
 
 static unsigned long long rng_state;
 

@@ -16,6 +16,7 @@
  * "N passed, N failed" and the exit status is 1 if anything failed.
  */
 #include RBS_HEADER
+#include "preamble.h"
 #include "rbsteer_plant_rk4.h"
 
 #include <float.h>
@@ -24,15 +25,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define FN(name) CAT(RBS, name)
-#define M(name) CAT(RBS_UP, name)
-
-#define NX M(_NX)
-#define NU M(_NU)
-#define NXI M(_NXI)
-#define NP M(_NP)
 #define NPP RBS_NPP /* plant parameters: the harness build passes the plant's count */
 #define NPP_STORAGE (NPP > 0 ? NPP : 1) /* C99 has no empty arrays */
 #define MAXV 64
@@ -145,19 +137,6 @@ static void to_real(rbsteer_real *dst, const double *src, int n)
     for (i = 0; i < n; ++i) {
         dst[i] = (rbsteer_real)src[i];
     }
-}
-
-static int read_doubles(FILE *f, double *v, int n)
-{
-    int i;
-    char tok[64];
-    for (i = 0; i < n; ++i) {
-        if (fscanf(f, "%63s", tok) != 1) {
-            return 0;
-        }
-        v[i] = strtod(tok, NULL);
-    }
-    return 1;
 }
 
 static int read_block(FILE *f, double *v, int want)

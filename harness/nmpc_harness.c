@@ -22,6 +22,7 @@
  */
 #define _POSIX_C_SOURCE 200112L
 #include RBS_HEADER
+#include "preamble.h"
 #include "rbsteer_plant_rk4.h"
 
 #include <math.h>
@@ -30,14 +31,6 @@
 #include <string.h>
 #include <time.h>
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define FN(name) CAT(RBS, name)
-#define M(name) CAT(RBS_UP, name)
-
-#define NX M(_NX)
-#define NU M(_NU)
-#define NP M(_NP)
 #define NW M(_NW)
 #define NPP RBS_NPP
 
@@ -56,19 +49,6 @@ static void fill_params(params_t *p, const double *v)
     M(_PARAM_FIELDS)(SET_FIELD)
 #undef SET_FIELD
     (void)i;
-}
-
-static int read_doubles(FILE *f, double *v, int n)
-{
-    int i;
-    char tok[64];
-    for (i = 0; i < n; ++i) {
-        if (fscanf(f, "%63s", tok) != 1) {
-            return 0;
-        }
-        v[i] = strtod(tok, NULL);
-    }
-    return 1;
 }
 
 static void check(int ok, const char *what, long record)

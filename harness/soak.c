@@ -14,15 +14,9 @@
 #include <string.h>
 
 #include RBS_HEADER
+#include "preamble.h"
 #include "rbsteer_plant_rk4.h"
 
-#define CAT_(a, b) a##b
-#define CAT(a, b) CAT_(a, b)
-#define FN(name) CAT(RBS, name)
-#define M(name) CAT(RBS_UP, name)
-#define NX M(_NX)
-#define NU M(_NU)
-#define NXI M(_NXI)
 #define NPP RBS_NPP
 
 static uint64_t rng_state;

@@ -1,4 +1,5 @@
-"""The harness against deliberately broken API templates, and the parameter checks the proof needs."""
+"""The harness against deliberately broken API templates (the shared contract: for every kind), and the
+parameter checks the proof needs."""
 
 import jinja2
 import numpy as np
@@ -8,22 +9,23 @@ import codegen.context
 import codegen.render
 from codegen.guards import Guard, guards_hold, requirement_guards
 from design.library import builtin
+from harness.nmpc import run_nmpc_harness
 from harness.run import run_harness
 from harness.vectors import params_valid, rule_edges
 
 SMOOTH = builtin("smooth-steering")
 
 
-def _with_template(monkeypatch, edit):
-    """Make codegen render design.c.j2 edited by ``edit`` (the edit must change it)."""
+def _with_template(monkeypatch, edit, template):
+    """Make codegen render ``template`` edited by ``edit`` (the edit must change it)."""
     real_env = codegen.render.environment
-    src = real_env().loader.get_source(real_env(), "design.c.j2")[0]
+    src = real_env().loader.get_source(real_env(), template)[0]
     bad = edit(src)
     assert bad != src, "the corruption did not apply"
 
     def environment():
         env = real_env()
-        env.loader = jinja2.ChoiceLoader([jinja2.DictLoader({"design.c.j2": bad}), env.loader])
+        env.loader = jinja2.ChoiceLoader([jinja2.DictLoader({template: bad}), env.loader])
         return env
 
     monkeypatch.setattr(codegen.render, "environment", environment)
@@ -34,11 +36,50 @@ def _vectors_output(design, real="double"):
     return res, res.modes[0]
 
 
+#: One design of each kind: a closed-form law and an NMPC (the cheaper of the two built-ins).
+KINDS = {"closed-form": "paper-known", "nmpc": "nmpc-detumble-m4f"}
+
+
+def _kind_vectors(kind):
+    """The vectors mode of the harness of the built-in design of ``kind``, generated from the templates now."""
+    if kind == "nmpc":
+        res = run_nmpc_harness(builtin(KINDS[kind]), "double", samples=10)
+    else:
+        res = run_harness(builtin(KINDS[kind]), "double", n_random=20, steps=100)
+    return res, res.modes[0]
+
+
+#: The contract's (contract.c.j2) first check, and the error return of every call's entry.
+X_CHECK = "    if (finite_all(x, NX) == 0) {\n        return RBSTEER_ERR_X;\n    }\n"
+ENTRY_ERROR = "    if (rc != RBSTEER_OK) {\n        return fail({{ outputs }}, rc);\n"
+
+
+@pytest.mark.c
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_the_shared_contract_without_its_x_check_fails_the_harness_of_every_kind(monkeypatch, kind):
+    """The finiteness check of x dropped (it checks none of x's values; x stays used, so the C still compiles)."""
+    _with_template(monkeypatch, lambda s: s.replace(X_CHECK, X_CHECK.replace("x, NX", "x, 0")), "contract.c.j2")
+    res, vec = _kind_vectors(kind)
+    assert not res.ok and vec.failed > 0
+    assert ("return code 6, expected 2" if kind == "closed-form" else "FAIL return code") in vec.output
+
+
+@pytest.mark.c
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_the_shared_contract_writing_the_state_before_an_error_return_fails_the_harness_of_every_kind(
+        monkeypatch, kind):
+    _with_template(monkeypatch, lambda s: s.replace(ENTRY_ERROR, ENTRY_ERROR.replace(
+        "{\n", "{\n        (void)memset((void *)state, 0xff, sizeof *state);\n", 1)), "contract.c.j2")
+    res, vec = _kind_vectors(kind)
+    assert not res.ok and vec.failed > 0
+    assert ("state changed on error" if kind == "closed-form" else "FAIL state untouched on error") in vec.output
+
+
 @pytest.mark.c
 def test_params_set_storing_two_gains_swapped_fails_the_harness(monkeypatch):
     _with_template(monkeypatch, lambda s: s.replace(
         "    params->{{ q.name }} = values[{{ q.index }}];",
-        '    params->{{ {"c1": "c2", "c2": "c1"}.get(q.name, q.name) }} = values[{{ q.index }}];'))
+        '    params->{{ {"c1": "c2", "c2": "c1"}.get(q.name, q.name) }} = values[{{ q.index }}];'), "contract.c.j2")
     res, vec = _vectors_output(SMOOTH)
     assert not res.ok and vec.failed > 0
     assert "a field does not hold the value given for it" in vec.output
@@ -46,10 +87,9 @@ def test_params_set_storing_two_gains_swapped_fails_the_harness(monkeypatch):
 
 @pytest.mark.c
 def test_step_checking_dt_before_x_fails_the_harness(monkeypatch):
-    x_check = "    if (finite_all(x, NX) == 0) {\n        return RBSTEER_ERR_X;\n    }\n"
-    dt_check = ("    if ((with_dt != 0) && !(isfinite(dt) && (dt > (rbsteer_real)0))) {\n"
+    dt_check = ("    if ({{ dt_checked_when }}!(isfinite(dt) && (dt > (rbsteer_real)0))) {\n"
                 "        return RBSTEER_ERR_DT;\n    }\n")
-    _with_template(monkeypatch, lambda s: s.replace(x_check + dt_check, dt_check + x_check))
+    _with_template(monkeypatch, lambda s: s.replace(X_CHECK + dt_check, dt_check + X_CHECK), "contract.c.j2")
     res, vec = _vectors_output(builtin("paper-known"))
     assert not res.ok
     assert "return code 3, expected 2" in vec.output

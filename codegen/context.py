@@ -18,7 +18,9 @@ from .api import RETURN_CODES
 from .guards import requirement_guards
 from .increment import step_increment
 from .lowering import Lowered, param_names
-from .toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from .render import CMAKE_TOOLCHAIN
+from .targets import CMAKE_DEFAULT, CROSS
+from .toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
 __all__ = ["RBSTEER_VERSION", "API_FUNCTIONS", "spec_hash", "comment_safe", "design_ledger", "design_context",
            "global_context", "c_literal", "real_literal", "rule_c", "rule_entries", "common_entries",
@@ -284,6 +286,7 @@ def design_context(low: Lowered) -> dict:
         "param_fields_doc": "X(j1) X(j2) ...",
         "init_doc": "The design's initial controller state.",
         "extern_c_close": "}",
+        "cross_targets": "|".join(t.name for t in CROSS),
         "nx": pl.nx, "nu": pl.nu, "nxi": nxi, "np": low.np,
         "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),
         "u_unit": comment_safe(", ".join(cmd_units)),
@@ -321,12 +324,29 @@ def design_context(low: Lowered) -> dict:
     }
 
 
+def _toolchain_entries() -> dict:
+    """The build files' target values, from the table of targets (codegen.targets)."""
+    t = CMAKE_DEFAULT
+    examples = {c.name: f"cmake -S . -B {c.build_dir} -DCMAKE_TOOLCHAIN_FILE={CMAKE_TOOLCHAIN} "
+                + (f"-DRBSTEER_REAL={c.hardware_reals[0]}" if c is t else f'-DRBSTEER_ARM_FLAGS="{" ".join(c.flags)}"')
+                for c in CROSS}
+    return {
+        "cmake_processor": t.cmake_processor,
+        "cmake_cc": t.cc,
+        "cmake_ar": t.tool("ar"),
+        "cmake_flags": " ".join(t.flags),
+        "cmake_examples": list(examples.values()),
+        "cmake_default_example": examples[t.name],
+        "make_cross_example": f'make CC={t.cc} REAL={t.hardware_reals[0]} ARCH_FLAGS="{" ".join(t.flags)}"',
+    }
+
+
 def global_context(lowered: list[Lowered]) -> dict:
     return {
         "std_flags": " ".join(STD_FLAGS),
         "warn_flags": " ".join(WARN_FLAGS),
         "strict_flags": " ".join(STRICT_FLAGS),
-        "m4f_flags": " ".join(ARM_TARGETS["cortex-m4f"]),
+        **_toolchain_entries(),
         "casadi_version": ca.__version__,
         "rbsteer_version": RBSTEER_VERSION,
         "codes": [{"name": n, "value": v, "doc": doc} for n, v, doc in RETURN_CODES],

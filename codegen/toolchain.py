@@ -6,6 +6,8 @@ types CasADi's literals and casts its unused parameters to void).
 
 from __future__ import annotations
 
+from .targets import CROSS
+
 __all__ = ["STD_FLAGS", "WARN_FLAGS", "STRICT_FLAGS", "REALS", "ARM_TARGETS"]
 
 STD_FLAGS = ("-std=c99",)
@@ -13,8 +15,5 @@ WARN_FLAGS = ("-Wall", "-Wextra", "-Wpedantic")
 #: What a firmware team's build adds; the generated C is clean under all of them, double and float.
 STRICT_FLAGS = ("-Wdouble-promotion", "-Wconversion", "-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes")
 REALS = ("double", "float")
-#: Cortex targets: CPU and FPU flags (the M4F build is single precision in hardware).
-ARM_TARGETS = {
-    "cortex-m4f": ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"),
-    "cortex-m0": ("-mcpu=cortex-m0", "-mthumb"),
-}
+#: Cortex targets: CPU and FPU flags, read from the one table of targets (codegen.targets).
+ARM_TARGETS = {t.name: t.flags for t in CROSS}

@@ -37,9 +37,9 @@ def _flags(c_dir: Path, obj_dir: Path, target) -> list:
     return [a if a != "-DRBSTEER_REAL=float" else "-DRBSTEER_REAL=double" for a in flags]
 
 
-def _image(elf: Path, objects, state_bytes: int, stack: int) -> ModeResult:
+def _image(elf: Path, objects, state_bytes: int, stack: int, target) -> ModeResult:
     def sizes(paths):
-        out = subprocess.run(["arm-none-eabi-size", *map(str, paths)], capture_output=True, text=True, check=True)
+        out = subprocess.run([target.tool("size"), *map(str, paths)], capture_output=True, text=True, check=True)
         rows = [line.split() for line in out.stdout.splitlines()[1:]]
         return [sum(int(r[i]) for r in rows) for i in range(3)]
 
@@ -106,5 +106,5 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
                                base / "stack", [step_name])
         state_bytes = 8 * 2 * low.nw + 8  # two plans of doubles and the warm flag (padded)
         modes = [_qemu(tgt, elf, "vectors", str(vec)), _qemu(tgt, elf, "closed-loop", str(loop)),
-                 _qemu(tgt, elf, "api"), _image(elf, objects[:2], state_bytes, usage.bytes)]
+                 _qemu(tgt, elf, "api"), _image(elf, objects[:2], state_bytes, usage.bytes, tgt)]
         return HarnessResult(design.name, f"double, {target}", modes)

@@ -20,14 +20,14 @@ import re
 import shutil
 import subprocess
 import tempfile
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from codegen.context import API_FUNCTIONS
 from codegen.generate import generate
 from codegen.lowering import lower
-from codegen.toolchain import ARM_TARGETS, STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from codegen.targets import CROSS, Target
+from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 
 from .build import HarnessBuildError, compile_harness, write_plant_c
 from .closed_loop import ClosedLoopSetup, simulate, write_closed_loop
@@ -37,30 +37,14 @@ from .vectors import build_vectors, write_vectors
 
 __all__ = ["Target", "TARGETS", "TOOLS", "missing_tools", "run_target_harness", "image_report"]
 
-TOOLS = ("arm-none-eabi-gcc", "arm-none-eabi-nm", "arm-none-eabi-size", "qemu-system-arm")
-CC = "arm-none-eabi-gcc"
+#: The targets the harness runs on QEMU: the cross targets of the one table (codegen.targets).
+TARGETS = {t.name: t for t in CROSS}
+TOOLS = tuple(dict.fromkeys(tool for t in CROSS for tool in (t.cc, t.tool("nm"), t.tool("size"), t.qemu)))
+CC = CROSS[0].cc
 #: Symbols that mean double-precision arithmetic on a Cortex-M.
 DOUBLE_SYMBOLS = re.compile(r"^(__aeabi_d\w+|__aeabi_f2d|__aeabi_l2d|__aeabi_ul2d|__aeabi_i2d|__aeabi_ui2d|"
                             r"sqrt|pow|exp|log|sin|cos|tan|atan2?|fabs|floor|ceil|fmod|hypot|tanh)$")
 _TIMEOUT = 300
-
-
-@dataclass(frozen=True)
-class Target:
-    name: str
-    machine: str  # QEMU's -M
-    linker_script: str  # in harness/targets/cortex_m/
-    single_fpu: bool  # a single-precision FPU: the float build must have no double arithmetic
-
-    @property
-    def flags(self) -> tuple:
-        return ARM_TARGETS[self.name]
-
-
-TARGETS = {
-    "cortex-m4f": Target("cortex-m4f", "mps2-an386", "mps2-an386.ld", True),
-    "cortex-m0": Target("cortex-m0", "microbit", "microbit.ld", False),
-}
 
 
 def missing_tools() -> list:
@@ -117,7 +101,7 @@ def _compile_target(low, c_dir: Path, obj_dir: Path, target: Target) -> tuple[Pa
 
 
 def _qemu(target: Target, elf: Path, *args) -> ModeResult:
-    cmd = ["qemu-system-arm", "-M", target.machine, "-nographic", "-monitor", "none", "-serial", "none",
+    cmd = [target.qemu, "-M", target.machine, "-nographic", "-monitor", "none", "-serial", "none",
            "-semihosting-config", "enable=on,target=native," + ",".join(f"arg={a}" for a in ("harness", *args)),
            "-kernel", str(elf)]
     try:
@@ -147,15 +131,15 @@ def _identical(host: ModeResult, tgt: ModeResult, target: Target) -> ModeResult:
 
 def image_report(objects, target: Target, stack=()) -> ModeResult:
     """Sizes, stack and undefined symbols of the design's objects; double arithmetic fails a single-FPU target."""
-    size = subprocess.run(["arm-none-eabi-size", *map(str, objects)], capture_output=True, text=True, check=True)
+    size = subprocess.run([target.tool("size"), *map(str, objects)], capture_output=True, text=True, check=True)
     totals = [0, 0, 0]
     for line in size.stdout.splitlines()[1:]:
         parts = line.split()
         for i in range(3):
             totals[i] += int(parts[i])
-    nm = subprocess.run(["arm-none-eabi-nm", "-u", *map(str, objects)], capture_output=True, text=True, check=True)
+    nm = subprocess.run([target.tool("nm"), "-u", *map(str, objects)], capture_output=True, text=True, check=True)
     undefined = sorted({ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip().startswith("U")})
-    own = {ln.split()[-1] for ln in subprocess.run(["arm-none-eabi-nm", "--defined-only", *map(str, objects)],
+    own = {ln.split()[-1] for ln in subprocess.run([target.tool("nm"), "--defined-only", *map(str, objects)],
                                                     capture_output=True, text=True, check=True).stdout.splitlines()
            if len(ln.split()) == 3}
     external = [u for u in undefined if u not in own]

@@ -97,6 +97,8 @@ def _harness_target(args) -> int:
     from harness.nmpc_target import run_nmpc_target
     from harness.target import run_target_harness
 
+    if args.real != ["double"]:  # main() fills in ["double"] when --real is not given
+        return _fail("--target builds each design in its own precision (float; an NMPC design: double): no --real")
     passed = failed = 0
     for d in _designs(args):
         if getattr(d, "kind", "") == "nmpc":
@@ -436,7 +438,7 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--real", action="append", choices=("double", "float"), default=None,
                    help="precision of the C build (repeatable; default double)")
     h.add_argument("--sanitize", action="store_true", help="build with -fsanitize=address,undefined")
-    h.add_argument("--target", choices=("cortex-m4f", "cortex-m0"), default=None,
+    h.add_argument("--target", choices=__import__("codegen.targets").targets.CROSS_NAMES, default=None,
                    help="cross-compile the float build (an NMPC design: its double build) and run it on QEMU "
                         "(mps2-an386, microbit) with semihosting, against Python and the host float build")
     h.set_defaults(run=_harness)

@@ -8,6 +8,7 @@ import os
 import re
 import sys
 
+from codegen.targets import CROSS_NAMES
 from rbsteer import __version__
 from rbsteer.commands import DEFAULT_DT, DEFAULT_OUT
 
@@ -172,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument("--real", action="append", choices=("double", "float"), default=None,
                    help="precision of the C build (repeatable; default double)")
     h.add_argument("--sanitize", action="store_true", help="build with -fsanitize=address,undefined")
-    h.add_argument("--target", choices=("cortex-m4f", "cortex-m0"), default=None,
+    h.add_argument("--target", choices=CROSS_NAMES, default=None,
                    help="cross-compile the float build (an NMPC design: its double build) and run it on QEMU "
                         "(mps2-an386, microbit) with semihosting, against Python and the host float build")
     h.set_defaults(run="harness")
@@ -390,8 +391,6 @@ def main(argv=None) -> int:
                 args = parse_args(sys.argv[1:] if argv is None else argv)
             except SystemExit as exc:  # --help, --version (0) or a usage error (2), already printed
                 return exc.code
-            if "real" in vars(args) and args.real is None:
-                args.real = ["double"]
             code = _run(args, sig)
             return sig.exit() if sig.signum else code
         except KeyboardInterrupt:

@@ -14,6 +14,7 @@ from design.errors import DesignError
 from design.kind import ControllerKind, KindRegistry
 from design.library import ALL, builtin
 from design.loader import load_design
+from harness.run import HarnessResult, ModeResult
 from rbsteer.cli import main
 from rbsteer.commands import harness as harness_command
 from rbsteer.commands import simulate as simulate_command
@@ -113,8 +114,6 @@ def test_harness_on_a_target_over_every_builtin_skips_by_name_what_does_not_fit(
 
     def fake_run(design, target, method="rk4"):
         ran.append(design.name)
-        from harness.run import HarnessResult, ModeResult
-
         return HarnessResult(design.name, f"float, {target}", [ModeResult("api", 1, 0, "1 passed, 0 failed", 0)])
 
     monkeypatch.setattr(harness.kinds, "run_on_target", fake_run)
@@ -145,3 +144,26 @@ def test_an_nmpc_run_is_plotted_and_written_as_csv(tmp_path):
     assert data.shape == (len(run.t), 6)
     assert (data[:-1, 4:] == run.tau).all() and (abs(data[:-1, 4:]) <= 50).all()
     assert png.stat().st_size > 0
+
+
+def test_harness_on_a_target_refuses_a_precision_its_kind_does_not_build_there(capsys):
+    """--real on a target: each kind's own on-target precision, or a one-line refusal (no QEMU needed)."""
+    assert main(["harness", "--target", "cortex-m4f", "--design", "smooth-steering", "--real", "double"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--target runs smooth-steering's float build only" in err
+    assert main(["harness", "--target", "cortex-m4f", "--design", "nmpc-detumble", "--real", "float"]) == 2
+    assert "nmpc-detumble is validated in double only" in capsys.readouterr().err
+    assert main(["harness", "--target", "cortex-m0", "--real", "double"]) == 2  # every built-in skipped
+    assert "no design runs on --target cortex-m0 as asked" in capsys.readouterr().err
+
+
+def test_harness_on_a_target_runs_each_kind_in_its_own_precision_by_default(monkeypatch):
+    asked = []
+    monkeypatch.setattr(harness.kinds, "run_on_target",
+                        lambda d, target, method="rk4": asked.append(d.name) or HarnessResult(d.name, target, []))
+    report = harness_command.run(design=["smooth-steering", "nmpc-detumble-m4f"], target="cortex-m4f",
+                                 emit=lambda line: None)
+    assert report.code == 0 and asked == ["smooth-steering", "nmpc-detumble-m4f"]
+    report = harness_command.run(design=["nmpc-detumble-m4f"], real=["double"], target="cortex-m4f",
+                                 emit=lambda line: None)
+    assert asked[-1] == "nmpc-detumble-m4f"

@@ -13,6 +13,8 @@ __all__ = ["ClosedFormHarness"]
 
 @HARNESS.register(Design)
 class ClosedFormHarness:
+    target_real = "float"  # the single-precision FPU's build
+
     def run(self, design, real, method, sanitize):
         return run_harness(design, real, method, sanitize=sanitize)
 

@@ -13,6 +13,8 @@ __all__ = ["NmpcHarness"]
 
 @HARNESS.register(Nmpc)
 class NmpcHarness:
+    target_real = "double"  # double: its only validated precision
+
     def run(self, design, real, method, sanitize):
         return run_nmpc_harness(design, real, sanitize=sanitize)  # RK4 shooting whatever ``method``
 

@@ -14,6 +14,9 @@ __all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target"]
 class KindHarness(Protocol):
     """What the harness asks of a kind."""
 
+    #: the precision its on-target harness builds
+    target_real: str
+
     def run(self, design, real: str, method: str, sanitize: bool) -> HarnessResult:
         """Its C built in ``real`` on the host and checked (vectors, closed loop, API)."""
 
@@ -33,8 +36,11 @@ def part(design) -> KindHarness:
 
 def refusal(design, real: str | None = None, target: str | None = None) -> str | None:
     """Why ``design`` is not checked in ``real`` (None: any) or on ``target`` (None: the host), or None."""
-    return ((real and design.precision_refusal(real))
-            or (target and part(design).target_refusal(design, target)) or None)
+    why = (real and design.precision_refusal(real)) or (target and part(design).target_refusal(design, target))
+    if not why and target and real and real != part(design).target_real:
+        why = (f"--target runs {design.name}'s {part(design).target_real} build only (its on-target harness "
+               f"compares that build with Python and the host), not --real {real}")
+    return why or None
 
 
 def run(design, real: str = "double", method: str = "rk4", sanitize: bool = False) -> HarnessResult:

@@ -7,7 +7,7 @@ from . import Report, say
 __all__ = ["run"]
 
 
-def run(out="generated_c", method="rk4", real=("double",), emit=say) -> Report:
+def run(out="generated_c", method="rk4", real=None, emit=say) -> Report:
     from rbsteer.pipeline import build
 
-    return Report(build(out, method, real, emit=emit))
+    return Report(build(out, method, real or ("double",), emit=emit))

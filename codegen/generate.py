@@ -71,8 +71,8 @@ def _outputs(lowered) -> list[str]:
     names = []
     for low in lowered:
         names += casadi_outputs(low)
-        names += [pattern.format(prefix=low.prefix) for _, pattern in MANIFEST if "{prefix}" in pattern]
-    return names + [name for _, name in MANIFEST if "{prefix}" not in name]
+        names += [pattern.format(prefix=low.prefix) for _, pattern in part(low.design).templates]
+    return names + [name for _, name in MANIFEST]
 
 
 def written_by_rbsteer(path: Path) -> bool:
@@ -141,14 +141,11 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
     try:
         for low, ctx in zip(lowered, contexts):
             _emit_casadi(low, stage)
-            for template, pattern in MANIFEST:
-                if "{prefix}" in pattern:
-                    (stage / pattern.format(prefix=low.prefix)).write_text(
-                        render(part(low.design).templates.get(template, template), ctx), encoding="utf-8")
+            for template, pattern in part(low.design).templates:
+                (stage / pattern.format(prefix=low.prefix)).write_text(render(template, ctx), encoding="utf-8")
         gctx = global_context(lowered)
         for template, name in MANIFEST:
-            if "{prefix}" not in name:
-                (stage / name).write_text(render(template, gctx), encoding="utf-8")
+            (stage / name).write_text(render(template, gctx), encoding="utf-8")
         staged = sorted(p.name for p in stage.iterdir())
         if staged != sorted(names):
             raise RbsteerError(f"generate staged {staged}, expected {sorted(names)}")

@@ -15,12 +15,10 @@ CMAKE_FILE = "CMakeLists.txt"
 CMAKE_TOOLCHAIN = "arm-none-eabi.cmake"
 DESIGN_HEADER = "{prefix}.h"
 DESIGN_SOURCE = "{prefix}.c"
-#: The one manifest: (template, output). Outputs with {prefix} are rendered once per design, by the
-#: template its kind maps it to (`codegen.kinds.KindCodegen.templates`), with its kind's context; the
-#: others once for the folder (codegen.context.global_context).
+#: The folder's manifest: (template, output), rendered once for the folder (codegen.context.global_context).
+#: Each design's own files come from its kind's list (`codegen.kinds.KindCodegen.templates`: outputs
+#: with {prefix}, such as `DESIGN_HEADER` and `DESIGN_SOURCE`), with its kind's context.
 MANIFEST = (
-    ("design.h.j2", DESIGN_HEADER),
-    ("design.c.j2", DESIGN_SOURCE),
     ("rbsteer_common.h.j2", COMMON_HEADER),
     ("Makefile.j2", BUILD_FILE),
     ("CMakeLists.txt.j2", CMAKE_FILE),
@@ -28,14 +26,24 @@ MANIFEST = (
 )
 
 
+def _folders() -> list:
+    """Where templates are found: codegen/templates (the shared ones: the contract, the build files),
+    then each kind's own, codegen/kinds/<kind>/templates (a kind is a folder)."""
+    root = resources.files("codegen")
+    kinds = sorted((k for k in root.joinpath("kinds").iterdir() if k.joinpath("templates").is_dir()),
+                   key=lambda k: k.name)
+    return [root.joinpath("templates"), *(k.joinpath("templates") for k in kinds)]
+
+
 class _PackageLoader(jinja2.BaseLoader):
-    """Templates read with importlib.resources from codegen/templates."""
+    """Templates read with importlib.resources from `_folders` (a name is looked up in that order)."""
 
     def get_source(self, environment, template):
-        path = resources.files("codegen").joinpath("templates", template)
-        if not path.is_file():
-            raise jinja2.TemplateNotFound(template)
-        return path.read_text(encoding="utf-8"), None, lambda: True
+        for folder in _folders():
+            path = folder.joinpath(template)
+            if path.is_file():
+                return path.read_text(encoding="utf-8"), None, lambda: True
+        raise jinja2.TemplateNotFound(template)
 
 
 def environment() -> jinja2.Environment:

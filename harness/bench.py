@@ -30,8 +30,8 @@ import casadi as ca
 import sympy as sp
 from sympy.utilities.codegen import C99CodeGen
 
-from codegen.context import API_FUNCTIONS
 from codegen.generate import generate
+from codegen.kinds.closed_form.context import API_FUNCTIONS
 from codegen.lowering import lower, step
 from codegen.toolchain import STD_FLAGS
 

@@ -28,8 +28,8 @@ import tempfile
 from importlib import resources
 from pathlib import Path
 
-from codegen.context import API_FUNCTIONS
 from codegen.generate import generate
+from codegen.kinds.closed_form.context import API_FUNCTIONS
 from codegen.libm import library_calls
 from codegen.lowering import lower
 from codegen.targets import CROSS, Target

@@ -12,8 +12,8 @@ __all__ = ["KindCodegen", "CODEGEN", "part"]
 class KindCodegen(Protocol):
     """What `codegen.generate` asks of a kind."""
 
-    #: The kind's per-design templates: the manifest's template -> the one that renders it for this kind.
-    templates: dict
+    #: Its per-design files: (template, output with {prefix}), the templates in its folder's templates/.
+    templates: tuple
 
     def lower(self, design, method: str):
         """The design lowered to CasADi Functions (a value with ``prefix``, ``design`` and ``functions``)."""

@@ -1,20 +1,21 @@
-"""A closed-form law (`design.spec.Design`): lowered by `codegen.lowering`, laid out by design.c.j2/design.h.j2."""
+"""A closed-form law (`design.spec.Design`): lowered by `codegen.lowering`, laid out by its templates/."""
 
 from __future__ import annotations
 
 from design.spec import Design
 
-from ...context import design_context
 from ...increment import step_increment
 from ...lowering import lower
+from ...render import DESIGN_HEADER, DESIGN_SOURCE
 from ..registry import CODEGEN
+from .context import design_context
 
 __all__ = ["ClosedFormCodegen"]
 
 
 @CODEGEN.register(Design)
 class ClosedFormCodegen:
-    templates: dict = {}  # the manifest's own templates
+    templates = (("design.h.j2", DESIGN_HEADER), ("design.c.j2", DESIGN_SOURCE))
 
     def lower(self, design, method: str):
         return lower(design, method)

@@ -1,4 +1,4 @@
-"""A real-time-iteration NMPC (`design.nmpc.Nmpc`): lowered by `design.rti`, laid out by nmpc.c.j2/nmpc.h.j2."""
+"""A real-time-iteration NMPC (`design.nmpc.Nmpc`): lowered by `design.rti`, laid out by its templates/."""
 
 from __future__ import annotations
 
@@ -6,15 +6,16 @@ from design.nmpc import Nmpc
 from design.rti import lower_nmpc
 
 from ...lowering import c_prefix
-from ...nmpc_context import nmpc_context
+from ...render import DESIGN_HEADER, DESIGN_SOURCE
 from ..registry import CODEGEN
+from .context import nmpc_context
 
 __all__ = ["NmpcCodegen"]
 
 
 @CODEGEN.register(Nmpc)
 class NmpcCodegen:
-    templates = {"design.h.j2": "nmpc.h.j2", "design.c.j2": "nmpc.c.j2"}
+    templates = (("nmpc.h.j2", DESIGN_HEADER), ("nmpc.c.j2", DESIGN_SOURCE))
 
     def lower(self, design, method: str):
         return lower_nmpc(design, c_prefix(design))  # the shooting map is RK4 whatever ``method``

@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-from .context import (
-    _claim_lines,
-    _function_entry,
-    _indent,
-    _param_entries,
-    _wrap,
+from ...context import (
     c_sizes,
+    claim_lines,
     comment_safe,
     common_entries,
     design_ledger,
+    function_entry,
+    indent,
+    param_entries,
     rule_entries,
+    wrap,
 )
 
 __all__ = ["nmpc_context", "NMPC_API_FUNCTIONS"]
@@ -47,7 +47,7 @@ def nmpc_context(low) -> dict:
     pl = d.plant
     prefix = low.prefix
     claims = design_ledger(d)
-    params = _param_entries(d)
+    params = param_entries(d)
     index = {q["name"]: q["index"] for q in params}
     rules = rule_entries(d.rules, index)
     in_units = sorted({i.unit for i in pl.inputs})
@@ -79,12 +79,12 @@ def nmpc_context(low) -> dict:
                           "((s->warm != 0) && (s->warm != 1))"),
         "fail_outputs": [{"out": "out", "n": "n"}],
         "init_statements": ["zero(state->w, NW);", "zero(state->lam_x, NW);", "state->warm = 0;"],
-        "claim_lines": _claim_lines(claims),
-        "plant_lines": _wrap(plant),
+        "claim_lines": claim_lines(claims),
+        "plant_lines": wrap(plant),
         # the header contract's values for this kind (contract.h.j2)
         "design_note": f" (NMPC by real-time iteration, sized for {comment_safe(d.target)})",
         "trace_lines": [],
-        "notes_lines": _wrap([a for a in algorithm if a]),
+        "notes_lines": wrap([a for a in algorithm if a]),
         "param_fields_doc": " ".join(f"X({q['name']})" for q in params[:2]) + " ...",
         "init_doc": "A cold controller: the next step starts from the cold guess.",
         "extern_c_close": '} /* extern "C" */',
@@ -92,31 +92,31 @@ def nmpc_context(low) -> dict:
         "cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter,
         "x_doc": comment_safe(f"{pl.state_quantity} [{', '.join(sorted({s.unit for s in pl.states}))}]"),
         "tau_doc": comment_safe(f"{pl.input_quantity} {', '.join(pl.input_names)} [{', '.join(in_units)}]"),
-        "stack_lines": _wrap([_stack_doc(low)]),
+        "stack_lines": wrap([_stack_doc(low)]),
         "params": params,
         "param_fields": " ".join(f"X({q['name']})" for q in params),
         "default_params": ", ".join(f"{n} = {v:g}" for n, v in zip(pl.param_names, pl.numeric_values)),
         "functions": [
-            _function_entry("guess", low.guess, "const rbsteer_real *x, const rbsteer_real *p, "
+            function_entry("guess", low.guess, "const rbsteer_real *x, const rbsteer_real *p, "
                             "const rbsteer_real *dt, rbsteer_real *w_out", ["x", "p", "dt"], ["w_out"]),
-            _function_entry("qp_data", low.qp_data, "const rbsteer_real *plan, const rbsteer_real *x, "
+            function_entry("qp_data", low.qp_data, "const rbsteer_real *plan, const rbsteer_real *x, "
                             "const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *h, rbsteer_real *g, "
                             "rbsteer_real *lbx, rbsteer_real *ubx", ["plan", "x", "p", "dt"], ["h", "g", "lbx", "ubx"]),
-            _function_entry("qp", low.qp, "const rbsteer_real *h, const rbsteer_real *g, const rbsteer_real *lbx, "
+            function_entry("qp", low.qp, "const rbsteer_real *h, const rbsteer_real *g, const rbsteer_real *lbx, "
                             "const rbsteer_real *ubx, const rbsteer_real *lam_x, rbsteer_real *dw, "
                             "rbsteer_real *lam_out",
                             ["h", "g", "NULL", "NULL", "NULL", "lbx", "ubx", "NULL", "lam_x", "NULL"],
                             ["dw", "NULL", "NULL", "lam_out"]),
-            _function_entry("update", low.update, "const rbsteer_real *plan, const rbsteer_real *dw, "
+            function_entry("update", low.update, "const rbsteer_real *plan, const rbsteer_real *dw, "
                             "const rbsteer_real *lbx, const rbsteer_real *ubx, rbsteer_real *w_out, "
                             "rbsteer_real *viol", ["plan", "dw", "lbx", "ubx"], ["w_out", "viol"]),
-            _function_entry("shift", low.shift, "const rbsteer_real *plan, const rbsteer_real *lam_x, "
+            function_entry("shift", low.shift, "const rbsteer_real *plan, const rbsteer_real *lam_x, "
                             "const rbsteer_real *dt, rbsteer_real *w_out, rbsteer_real *lam_out",
                             ["plan", "lam_x", "dt"], ["w_out", "lam_out"]),
-            _function_entry("output", low.output, "const rbsteer_real *plan, const rbsteer_real *p, "
+            function_entry("output", low.output, "const rbsteer_real *plan, const rbsteer_real *p, "
                             "rbsteer_real *tau", ["plan", "p"], ["tau"]),
         ],
         "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
-        "step_indent": _indent(prefix, "step"),
-        "precision_lines": _wrap([_precision_doc(d)]),
+        "step_indent": indent(prefix, "step"),
+        "precision_lines": wrap([_precision_doc(d)]),
     }

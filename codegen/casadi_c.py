@@ -18,7 +18,11 @@ rewritten here, by rules that touch no operator, operand or evaluation order:
   ``*_checkout``, ...) and the prefix machinery are dropped;
 - the .c includes its own header; the header gets an include guard, includes
   what its prototypes need, and holds the prototypes and CasADi's ``*_SZ_*``
-  work-size macros only.
+  work-size macros only;
+- an entry point that reaches a runtime routine of `WORK_MARGINS` (one that can
+  write past the work CasADi sizes for it) gets its ``*_SZ_IW`` or ``*_SZ_W``
+  macro raised by the routine's margin, the reason beside it in the header: the
+  routine's arithmetic stays CasADi's, and the caller's buffer holds what it writes.
 
 `strip_typing` undoes the literal typing and the ``void`` casts, so a test can
 show that the kept arithmetic bodies are CasADi's, character for character.
@@ -29,7 +33,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-__all__ = ["CleanC", "clean", "clean_header", "clean_source", "strip_typing", "top_level_items"]
+__all__ = ["CleanC", "WORK_MARGINS", "WorkMargin", "clean", "clean_header", "clean_source", "reachable",
+           "strip_typing", "top_level_items", "work_margins"]
 
 _FLOAT = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][-+]?\d+)?|\d+[eE][-+]?\d+)(?![\w.])")
 _IDENT = re.compile(r"[A-Za-z_]\w*")
@@ -162,6 +167,63 @@ def _referenced(text: str) -> set:
     return set(_IDENT.findall(re.sub(r"/\*.*?\*/", "", text, flags=re.S)))
 
 
+def _definitions(items) -> dict:
+    return {it.name: it for it in items if it.kind in ("func", "data")}
+
+
+def reachable(defs: dict, entries) -> set:
+    """The names of ``defs`` (name -> `Item`) that ``entries`` use, directly or through each other, and entries."""
+    keep, todo = set(), list(entries)
+    while todo:
+        name = todo.pop()
+        if name in keep:
+            continue
+        keep.add(name)
+        todo += [r for r in _referenced(defs[name].text) if r in defs and r != name]
+    return keep
+
+
+@dataclass(frozen=True)
+class WorkMargin:
+    """Elements a CasADi runtime routine can write past the work vector CasADi sizes for it."""
+
+    vector: str  # "IW" (the integer work vector) or "W" (the real one), as in the *_SZ_* macros
+    extra: int
+    reason: str
+
+
+#: Runtime routines that write past the work CasADi 3.8.2 sizes for them, and by how much.
+#:
+#: qrqp's dual line search (casadi_qrqp_dual_blocking) lists its breakpoints with
+#: casadi_qrqp_dual_breakpoints(d, d->w, d->iw, tau): the list starts with one entry (tau, index -1)
+#: and gains one for every multiplier lam[i] (i < nz) that changes sign within the step, so it can
+#: hold nz + 1 entries; inserting the (nz + 1)-th shifts the entries right and reads and writes
+#: tau_list[nz] and ind_list[nz] (the last write is the initial -1, which dual_blocking then reads
+#: back to stop). tau_list lies in d->w, whose scratch part casadi_qrqp_work sizes
+#: max(..., 2 nz) >= nz + 1; ind_list is d->iw, the scratch part of the integer work vector,
+#: sized max(casadi_qp_work's, nz) = nz for a conic without integer work of its own, and last in it.
+#: One more int is therefore exactly what the routine can write, and enough whatever precedes it
+#: (d->iw starts after qrqp's persistent integer vectors, at the end of the caller's iw).
+WORK_MARGINS = {
+    "casadi_qrqp_dual_breakpoints": WorkMargin(
+        "IW", 1, "CasADi 3.8.2's qrqp_dual_breakpoints can write iw[nz] (docs/findings.md)"),
+}
+
+
+def work_margins(source: str, entries) -> dict:
+    """entry -> {vector: (extra, reasons)} for the entry points of CasADi's ``source`` that reach a routine
+    of `WORK_MARGINS` (margins of several routines on one vector add up: safe, if not tight)."""
+    defs = _definitions(top_level_items(source))
+    out = {}
+    for e in entries:
+        used = reachable(defs, [e])
+        for routine, m in WORK_MARGINS.items():
+            if routine in used:
+                extra, reasons = out.setdefault(e, {}).get(m.vector, (0, ()))
+                out[e][m.vector] = (extra + m.extra, reasons + (m.reason,))
+    return out
+
+
 #: CasADi's runtime constants (its QP solvers use them), defined for rbsteer's scalar type.
 RUNTIME_CONSTANTS = {
     "casadi_inf": "#define casadi_inf ((rbsteer_real)INFINITY)",
@@ -194,17 +256,11 @@ def _runtime_types(items, real: str) -> list:
 def clean_source(source: str, entries, own_header: str, real: str) -> str:
     """CasADi's .c reduced to ``entries`` (the entry-point names) and what they use; see the module doc."""
     items = top_level_items(source)
-    defs = {it.name: it for it in items if it.kind in ("func", "data")}
+    defs = _definitions(items)
     missing = [e for e in entries if e not in defs]
     if missing:
         raise ValueError(f"CasADi's C has no entry point {missing}")
-    keep, todo = set(), list(entries)
-    while todo:
-        name = todo.pop()
-        if name in keep:
-            continue
-        keep.add(name)
-        todo += [r for r in _referenced(defs[name].text) if r in defs and r != name]
+    keep = reachable(defs, entries)
     banner = items[0].text if items and items[0].kind == "comment" else ""
     includes = [it.text for it in items if it.kind == "pp" and it.text.startswith("#include")
                 and '"rbsteer_common.h"' not in it.text]
@@ -233,11 +289,23 @@ def clean_source(source: str, entries, own_header: str, real: str) -> str:
     return "\n".join(out + types + body)
 
 
+def _with_margin(line: str, e: str, margins: dict) -> list:
+    """A ``#define e_SZ_X n`` line, raised by ``margins[X]`` (extra, reasons) with the reasons above it."""
+    m = re.fullmatch(rf"#define {e}_SZ_(\w+) (\d+)", line.strip())
+    if not m or m.group(1) not in margins:
+        return [line]
+    extra, reasons = margins[m.group(1)]
+    why = [f"/* {m.group(1).lower()}: CasADi's {m.group(2)} + {extra}: {r}. */" for r in reasons]
+    return [*why, f"#define {e}_SZ_{m.group(1)} {int(m.group(2)) + extra}"]
+
+
 def clean_header(header: str, entries, guard: str, includes=(), symbol_macro: str | None = None,
-                 real: str = "rbsteer_real") -> str:
+                 real: str = "rbsteer_real", margins: dict | None = None) -> str:
     """CasADi's header reduced to an include guard, ``includes``, the entry points' prototypes and
     their ``*_SZ_*`` macros. With ``symbol_macro`` each entry point's link name is
-    ``symbol_macro(name)`` (the precision-suffixed symbols of rbsteer_common.h)."""
+    ``symbol_macro(name)`` (the precision-suffixed symbols of rbsteer_common.h); ``margins`` (from
+    `work_margins`) raises an entry point's work sizes by what its runtime routines can write past them."""
+    margins = margins or {}
     lines = header.split("\n")
     banner_end = next(i for i, line in enumerate(lines) if line.strip().endswith("*/"))
     body = []
@@ -248,7 +316,8 @@ def clean_header(header: str, entries, guard: str, includes=(), symbol_macro: st
             raise ValueError(f"CasADi's header lacks the prototype or work sizes of {e}")
         if symbol_macro:
             body.append(f"#define {e} {symbol_macro}({e})")
-        body += [_spell_types(proto[0], real)] + sizes
+        body += [_spell_types(proto[0], real)] + [out for line in sizes
+                                                    for out in _with_margin(line, e, margins.get(e, {}))]
     return "\n".join([*lines[:banner_end + 1], f"#ifndef {guard}", f"#define {guard}", "",
                       *[f'#include "{inc}"' for inc in includes], "",
                       "#ifdef __cplusplus", 'extern "C" {', "#endif", "", *body, "",
@@ -259,7 +328,7 @@ def clean(source: str, header: str, entries, own_header: str, real: str = "rbste
           includes=("rbsteer_common.h",), symbol_macro: str | None = "RBSTEER_SYMBOL") -> CleanC:
     """Both files of one CasADi code generation, cleaned (see the module docstring)."""
     guard = re.sub(r"\W", "_", own_header).upper()
-    hdr = clean_header(header, entries, guard, includes, symbol_macro, real)
+    hdr = clean_header(header, entries, guard, includes, symbol_macro, real, work_margins(source, entries))
     return CleanC(clean_source(source, entries, own_header, real), hdr)
 
 

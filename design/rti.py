@@ -13,6 +13,8 @@ One sample of the controller (the same in the generated C and in `NmpcReference`
    with CasADi's active-set solver ``qrqp`` (at most ``qp_max_iter`` iterations,
    warm-started with the previous bound multipliers; Gauss-Newton: the residuals'
    curvature is dropped, mu is the damping), and w + dw projected onto the bounds.
+   In Python qrqp runs in a child process (`design.qp_process`): CasADi 3.8.2's qrqp
+   can write one int past the work vector its virtual machine allocates.
    The projection matters: from a cold start qrqp can stop ("Converged") at a point
    outside its own box (on a cold start of nmpc-detumble, by up to 2,460 N m on
    its sixth QP; CasADi issue 3141 lists qrqp's failure cases). The QP's bound violation before the
@@ -32,10 +34,12 @@ C calls them with work arrays from CasADi's size macros.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+
+from .qp_process import QpSolver
 
 __all__ = ["LoweredNmpc", "lower_nmpc", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop"]
 
@@ -60,6 +64,13 @@ class LoweredNmpc:
     shift: ca.Function  # (w, lam_x, dt) -> (w, lam_x) on the next sample's grid
     output: ca.Function  # (w, p) -> tau
     method: str = "rk4"
+    #: how the reference solves ``qp``: in a child process (design.qp_process), as the C runs qrqp with
+    #: the work vector CasADi's virtual machine lacks
+    solver: object = field(default=None, compare=False)
+
+    def __post_init__(self):
+        if self.solver is None:
+            object.__setattr__(self, "solver", QpSolver(self.qp))
 
     @property
     def functions(self) -> tuple:
@@ -72,11 +83,11 @@ class LoweredNmpc:
         data = self.qp_data(w, x, p, dt)
         if not all(np.all(np.isfinite(v.full())) for v in data):
             return None
-        h, g, lbx, ubx = data
-        sol = self.qp(h=h, g=g, lbx=lbx, ubx=ubx, lam_x0=lam_x)
-        if not self.qp.stats()["success"]:
+        h, g, lbx, ubx = (v.full() for v in data)
+        sol, ok = self.solver.solve(h=h, g=g, lbx=lbx, ubx=ubx, lam_x0=lam_x)
+        if not ok:
             return None
-        dw, lam = np.asarray(sol["x"].full()).ravel(), np.asarray(sol["lam_x"].full()).ravel()
+        dw, lam = sol["x"], sol["lam_x"]
         if not (np.all(np.isfinite(dw)) and np.all(np.isfinite(lam))):
             return None
         w_next, viol = self.update(w, dw, lbx, ubx)

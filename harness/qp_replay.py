@@ -1,0 +1,121 @@
+"""QPs collected from an NMPC design's closed loops, replayed through its generated qrqp (under AddressSanitizer).
+
+The reference (design.rti) solves one box QP per Gauss-Newton iteration; `collect_qps`
+records each QP it hands to the solver (h, g, lbx, ubx, lam_x0), `build_qp_replay`
+compiles the design's generated ``<prefix>_casadi.c`` with harness/qp_replay.c (work
+vectors of exactly the header's sizes, on the heap, one block per QP), and `replay`
+runs a corpus through it. The answers are compared with the reference's bit for bit
+(double: the generated C is CasADi's qrqp, operation for operation), and the
+sanitizer's report, if any, is returned as a line.
+
+A corpus file is a compressed ``.npz`` of stacked arrays, one row per QP (`write_corpus`,
+`read_corpus`); `replay` with ``iw_extra`` = -1 gives qrqp CasADi's own integer work size,
+one int less than the header's (codegen.casadi_c.WORK_MARGINS), which is how a test shows
+that the replay sees the write the margin absorbs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import subprocess
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from design.rti import closed_loop
+
+from .build import SANITIZE_FLAGS, find_compiler, link_program
+
+__all__ = ["QP_KEYS", "RecordingSolver", "collect_qps", "write_corpus", "read_corpus", "build_qp_replay",
+           "replay", "Replay"]
+
+#: A QP's data, in the order qp_replay.c reads them.
+QP_KEYS = ("h", "g", "lbx", "ubx", "lam_x0")
+
+
+class RecordingSolver:
+    """A QP solver (design.qp_process.QpSolver) that keeps a copy of every QP it is given."""
+
+    def __init__(self, solver):
+        self.solver = solver
+        self.qps = []
+
+    def solve(self, **data):
+        self.qps.append({k: np.array(data[k], float) for k in QP_KEYS})
+        return self.solver.solve(**data)
+
+
+def collect_qps(low, starts, t_final: float, dt: float | None = None) -> list[dict]:
+    """Every QP the reference solves in closed loop from each of ``starts`` for ``t_final`` seconds."""
+    rec = RecordingSolver(low.solver)
+    recording = dataclasses.replace(low, solver=rec)
+    for x0 in starts:
+        closed_loop(recording, x0, t_final, dt)
+    return rec.qps
+
+
+def write_corpus(path: str | Path, qps) -> None:
+    np.savez_compressed(path, **{k: np.stack([q[k] for q in qps]) for k in QP_KEYS})
+
+
+def read_corpus(path: str | Path) -> list[dict]:
+    with np.load(path) as z:
+        return [{k: z[k][i] for k in QP_KEYS} for i in range(len(z["g"]))]
+
+
+def build_qp_replay(low, c_dir: Path, out: Path, sanitize: bool = True, cc: str | None = None,
+                    opt: str = "-O0") -> Path:
+    """Compile the design's ``<prefix>_casadi.c`` in ``c_dir`` (strict flags) and qp_replay.c into ``out``.
+
+    -O0 by default: the sanitized build of the QP data's large function takes tens of seconds at -O2, and
+    on x86-64 (no FMA without -march) the answers are the same bits at any level."""
+    cc = cc or find_compiler()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    src = Path(str(resources.files("harness").joinpath("qp_replay.c")))
+    qp = low.qp.name()
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, "-g", "-DRBSTEER_REAL=double", f"-I{c_dir}",
+              *(SANITIZE_FLAGS if sanitize else ())]
+    defines = [f"-DRBS_QP={qp}", *(f"-DRBS_SZ_{x}={qp}_SZ_{x}" for x in ("ARG", "RES", "IW", "W")),
+               f'-DRBS_CASADI_HEADER="{low.prefix}_casadi.h"', f"-DRBS_NW={low.nw}"]
+    units = [(Path(c_dir) / f"{low.prefix}_casadi.c", list(STRICT_FLAGS)), (src, defines)]
+    return link_program(cc, common, units, out, sanitize)
+
+
+@dataclasses.dataclass(frozen=True)
+class Replay:
+    """A replay's outcome: the program's exit code, the sanitizer's first report line ("" if none), and per
+    QP answered (qrqp's return code, x, lam_x)."""
+
+    returncode: int
+    report: str
+    answers: list
+
+    @property
+    def clean(self) -> bool:
+        return self.returncode == 0 and not self.report
+
+
+def _qp_text(q) -> str:
+    vals = np.concatenate([np.asarray(q["h"], float).ravel(order="F")] + [np.asarray(q[k], float).ravel()
+                                                                           for k in QP_KEYS[1:]])
+    return " ".join(repr(float(v)) for v in vals)
+
+
+def replay(exe: Path, qps, iw_extra: int = 0) -> Replay:
+    """Run ``qps`` through the replay program ``exe``, in one process, with ``iw_extra`` ints added to the
+    header's integer work size (-1: CasADi's own size for qrqp)."""
+    text = "\n".join(_qp_text(q) for q in qps) + "\n"
+    run = subprocess.run([str(exe), str(int(iw_extra))], input=text, capture_output=True, text=True, check=False,
+                         env={"ASAN_OPTIONS": "detect_leaks=0", "PATH": "/usr/bin:/bin"})
+    report = next((line.strip() for line in run.stderr.splitlines()
+                   if re.search(r"ERROR: AddressSanitizer|runtime error:", line)), "")
+    answers = []
+    for line in run.stdout.splitlines():
+        parts = line.split()
+        vals = np.array([float(v) for v in parts[2:]])
+        answers.append((int(parts[1]), vals[:len(vals) // 2], vals[len(vals) // 2:]))
+    return Replay(run.returncode, report, answers)

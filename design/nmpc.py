@@ -34,13 +34,23 @@ from . import functions as _fn
 from .errors import DesignError
 from .plant import Plant
 from .rigid_body import rigid_body
+from .rules import Rule
 from .spec import Gain
 from .vector import RunTimeVector
 
-__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout"]
+__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU"]
 
 #: The claims an NMPC design makes (design.nmpc_claims decides them).
 NMPC_CLAIMS = ("torque-bound", "closed-loop-time")
+
+#: The largest terminal weight per unit of damping, rho / mu, the gains may take. The QP's Hessian is
+#: J_r'J_r + mu I, J_r carrying sqrt(rho) times the plan's sensitivities, so its condition number grows
+#: as rho / mu (measured 4.6e7 to 8.8e7 along nmpc-detumble's run at rho / mu = 1e10). On
+#: nmpc-detumble-m4f from x0 (30 s): rho / mu = 1e12 settles (rho = 1e8, mu = 1e-4: 20.6 s; rho = 1e10,
+#: mu = 1e-2: 27.8 s), 1e13 and above does not (rho = 1e9: |x| = 1.28 at 30 s; rho = 1e10: 1.54;
+#: rho = 1e12: 0.69), whatever rho itself (rho = 1e12, mu = 1e2 settles in 23.2 s). A numerical bound,
+#: conservative where eps / tau_max^2 also damps the inputs (mu = 1e-14 at rho = 1e6 settles too).
+RHO_OVER_MU = 1e12
 
 
 @dataclass(frozen=True)
@@ -125,6 +135,22 @@ class Nmpc(RunTimeVector):
     @property
     def param_names(self) -> tuple:
         return self.plant.param_names + self.gain_names
+
+    @property
+    def gain_rules(self) -> tuple:
+        """What the gains mean together, checked by params_set and every step as the plant's rules are:
+
+        - ``t_guess <= t_cap`` (exact): the cold plan's remaining time must lie within its own bounds
+          [0, t_cap]; above, the first QP's bounds on the step of Tr cross (lbx = -tr_step > ubx =
+          t_cap - t_guess), every QP is refused and every step applies the cold guess's torque, OK;
+        - ``rho <= RHO_OVER_MU * mu`` (numerical, `RHO_OVER_MU`): the damping keeps the QP's Hessian
+          conditioned enough for the double-precision solve to steer.
+        """
+        return (Rule(("t_guess",), "<=", (), "the cap on the remaining time",
+                     "the cold plan starts above t_cap, so every QP is infeasible and refused",
+                     const=float(self.t_cap)),
+                Rule(("rho",), "<=", ("mu",), "the QP's conditioning",
+                     "the QP's Hessian J'J + mu I is too ill-conditioned for its solve to steer", scale=RHO_OVER_MU))
 
     # -- the optimal control problem, as plain arithmetic on w, x, p, dt ----------------------------
 
@@ -222,6 +248,10 @@ def _validate(d: Nmpc) -> None:
     if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
                for v in (d.t_cap, d.tr_step, d.sample, d.t_final, d.qp_tol)):
         raise DesignError(f"{where}: t_cap, tr_step, sample, t_final and qp_tol must be finite and > 0")
+    defaults = dict(zip(d.gain_names, (g.default for g in d.gains)))
+    for r in d.gain_rules:
+        if not r.holds(defaults):
+            raise DesignError(f"{where}: the default gains break a rule: {r.violation(defaults, subject='gains')}")
     bad = [c for c in d.claims if c not in NMPC_CLAIMS]
     if bad or "torque-bound" not in d.claims:
         raise DesignError(f"{where}: an NMPC design claims from {list(NMPC_CLAIMS)}, with 'torque-bound' "

@@ -40,9 +40,15 @@ class RunTimeVector:
         return dict(self.plant.param_units, **{g.name: g.unit for g in self.gains})
 
     @property
+    def gain_rules(self) -> tuple:
+        """The rules a kind's gains need together, beyond each positive gain > 0 (none unless the kind says)."""
+        return ()
+
+    @property
     def rules(self) -> tuple:
-        """Validity rules of the run-time parameter vector: the plant's, and each positive gain > 0."""
-        return tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)
+        """Validity rules of the run-time parameter vector: the plant's, each positive gain > 0, and `gain_rules`."""
+        return (tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)
+                + tuple(self.gain_rules))
 
     def vector_valid(self, values) -> bool:
         """The C's parameter check: every value finite, every rule of `rules` holds."""

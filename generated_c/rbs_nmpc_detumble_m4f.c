@@ -99,6 +99,12 @@ static inline int params_physical(const rbsteer_real v[NP])
     if (!(v[7] > (rbsteer_real)0)) { /* t_guess > 0 */
         return 0;
     }
+    if (!(v[7] <= (rbsteer_real)100)) { /* t_guess <= 100 (the cap on the remaining time) */
+        return 0;
+    }
+    if (!(v[4] <= (rbsteer_real)1e+12 * v[5])) { /* rho <= 1e+12 * mu (the QP's conditioning) */
+        return 0;
+    }
     return 1;
 }
 

@@ -31,7 +31,8 @@
  * Validity rules of the parameters (params_set and every call refuse values that break
  * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
- * (the triangle inequality); tau_max > 0; rho > 0; mu > 0; eps > 0; t_guess > 0.
+ * (the triangle inequality); tau_max > 0; rho > 0; mu > 0; eps > 0; t_guess > 0; t_guess
+ * <= 100 (the cap on the remaining time); rho <= 1e+12 * mu (the QP's conditioning).
  *
  * Use: fill a rbs_nmpc_detumble_m4f_params (or rbs_nmpc_detumble_m4f_params_default), call
  * rbs_nmpc_detumble_m4f_init once, then rbs_nmpc_detumble_m4f_step at every sample with the measured x.

@@ -94,6 +94,12 @@ def _bad_inputs(d, p, warm_state) -> list:
         q = np.array(p, float)
         q[names.index(name)] = value
         out.append((x, 0.2, q, warm_state, CODE["ERR_PARAM"]))
+    for r in d.gain_rules:  # each rule the gains need together, broken just past its edge
+        broken = r.breaking(dict(zip(names, (float(v) for v in p))))
+        out.append((x, 0.2, np.array([broken[n] for n in names]), warm_state, CODE["ERR_PARAM"]))
+    q = np.array(p, float)
+    q[names.index("t_guess")] = 150.0  # issue 22: accepted once (> 0 was its only rule), every QP then refused
+    out.append((x, 0.2, q, warm_state, CODE["ERR_PARAM"]))
     bad = dict(warm_state, w=np.array(warm_state["w"], float))
     bad["w"][0] = math.nan
     out.append((x, 0.2, p, bad, CODE["ERR_STATE"]))

@@ -152,6 +152,15 @@ static int vectors(const char *path)
         fill_params(&prm, p);
         rc = FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau);
         check(rc == rc_e, "return code", record);
+        if (rc_e == RBSTEER_OK || rc_e == RBSTEER_ERR_PARAM) { /* params_set decides as step does */
+            params_t set;
+            rbsteer_real values[NP];
+            for (i = 0; i < NP; ++i) {
+                values[i] = (rbsteer_real)p[i];
+            }
+            check(FN(_params_set)(&set, values) == (rc_e == RBSTEER_OK ? RBSTEER_OK : RBSTEER_ERR_PARAM),
+                  "params_set's code", record);
+        }
         if (rc_e == RBSTEER_OK) {
             int same_tau = close_all(tau, tau_e, NU, tol[0] * 50.0, tol[1], &worst_tau);
             int same_w = close_all(s.w, w_e, NW, tol[0] * 50.0, tol[1], &worst_w);

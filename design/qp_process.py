@@ -11,9 +11,10 @@ lands on the heap's next chunk, which glibc detects later, anywhere, as an abort
 The reference (design.rti) therefore solves its QPs here: the same CasADi Function,
 called in a forked child with the same inputs, so the answers are bit-identical to
 an in-process call, and a write past the child's buffer corrupts the child only.
-If the child dies, `QpSolver.solve` raises `SolverCrash` (one line, an
-`RbsteerError`) instead of the command aborting; a child that survives its own
-corruption is ended with ``os._exit`` and never frees what it corrupted.
+If the child dies (glibc aborting on a heap an earlier QP corrupted), `QpSolver.solve`
+asks a fresh child again; if that one dies on the same QP it raises `SolverCrash`
+(one line, an `RbsteerError`) instead of the command aborting. A child that survives
+its own corruption is ended with ``os._exit`` and never frees what it corrupted.
 
 Examples
 --------
@@ -91,21 +92,27 @@ class QpSolver:
     def solve(self, **data) -> tuple[dict, bool]:
         """({"x": ..., "lam_x": ...}, success) of one QP, ``data`` the conic's inputs as arrays.
 
+        A child that dies is replaced and the QP asked again once: glibc may abort on the heap an
+        earlier QP corrupted, and a call keeps no state from the one before, so a fresh child's
+        answer is the answer.
+
         Raises
         ------
         SolverCrash
-            When the child died on this QP (its exit signal named).
+            When a fresh child dies on this QP too (its exit signal named).
         """
-        if self._proc is None or not self._proc.is_alive():
-            self._start()
-        try:
-            self._conn.send({k: np.asarray(v, float) for k, v in data.items()})
-            x, lam_x, ok = self._conn.recv()
-        except (EOFError, OSError):
-            self._proc.join(timeout=5)
-            code = self._proc.exitcode
-            how = f"signal {-code}" if code is not None and code < 0 else f"exit code {code}"
-            self._proc = None
-            raise SolverCrash(f"CasADi's QP solver {self.fn.name()} died ({how}) on a QP: a memory error in "
-                              "the solver, not a refused QP (CasADi 3.8.2's qrqp, see docs/findings.md)") from None
-        return {"x": x, "lam_x": lam_x}, ok
+        data = {k: np.asarray(v, float) for k, v in data.items()}
+        for _ in range(2):  # the QP, and once more in a fresh child
+            if self._proc is None or not self._proc.is_alive():
+                self._start()
+            try:
+                self._conn.send(data)
+                x, lam_x, ok = self._conn.recv()
+                return {"x": x, "lam_x": lam_x}, ok
+            except (EOFError, OSError):
+                self._proc.join(timeout=5)
+                code = self._proc.exitcode
+                self._proc = None
+        how = f"signal {-code}" if code is not None and code < 0 else f"exit code {code}"
+        raise SolverCrash(f"CasADi's QP solver {self.fn.name()} died ({how}) on a QP, twice: a memory error in "
+                          "the solver, not a refused QP (CasADi 3.8.2's qrqp, see docs/findings.md)")

@@ -19,6 +19,8 @@ from __future__ import annotations
 import dataclasses
 import re
 import subprocess
+import tempfile
+import time
 from importlib import resources
 from pathlib import Path
 
@@ -30,7 +32,7 @@ from design.rti import closed_loop
 from .build import SANITIZE_FLAGS, find_compiler, link_program
 
 __all__ = ["QP_KEYS", "RecordingSolver", "collect_qps", "write_corpus", "read_corpus", "build_qp_replay",
-           "replay", "Replay"]
+           "replay", "Replay", "corpus_replay", "same_answer"]
 
 #: A QP's data, in the order qp_replay.c reads them.
 QP_KEYS = ("h", "g", "lbx", "ubx", "lam_x0")
@@ -119,3 +121,40 @@ def replay(exe: Path, qps, iw_extra: int = 0) -> Replay:
         vals = np.array([float(v) for v in parts[2:]])
         answers.append((int(parts[1]), vals[:len(vals) // 2], vals[len(vals) // 2:]))
     return Replay(run.returncode, report, answers)
+
+
+def corpus_replay(design, starts: int = 40, t_final: float | None = None, seed: int = 0, spread: float = 1.5) -> dict:
+    """The long replay (`rbsteer bench`): the QPs of ``starts`` closed loops from states uniform in
+    [-spread, spread]^nx (the design's x0 first), replayed under AddressSanitizer and compared bit for bit.
+
+    Returns the figures: starts, QPs, the sanitizer's report ("" when clean), the answers that differ
+    from the reference's, and the seconds spent collecting and replaying."""
+    from codegen.generate import generate
+    from codegen.lowering import c_prefix
+    from design.rti import lower_nmpc
+
+    low = lower_nmpc(design, c_prefix(design))
+    rng = np.random.default_rng(seed)
+    xs = [tuple(design.x0)] + [tuple(rng.uniform(-spread, spread, design.plant.nx)) for _ in range(starts - 1)]
+    t0 = time.perf_counter()
+    qps = collect_qps(low, xs, design.t_final if t_final is None else t_final)
+    t1 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        generate([design], Path(tmp) / "c")
+        exe = build_qp_replay(low, Path(tmp) / "c", Path(tmp) / "obj" / "qp_replay")
+        out = replay(exe, qps)
+    t2 = time.perf_counter()
+    differ = sum(1 for q, (flag, x, lam) in zip(qps, out.answers)
+                 if not same_answer(low.solver.solve(**q), flag, x, lam))
+    nonfinite = sum(1 for flag, x, lam in out.answers if flag == 0 and not np.all(np.isfinite(x)))
+    return {"design": design.name, "starts": starts, "qps": len(qps), "answered": len(out.answers),
+            "report": out.report, "returncode": out.returncode, "differ": differ, "success_nonfinite": nonfinite,
+            "collect_s": t1 - t0, "replay_s": t2 - t1}
+
+
+def same_answer(reference, flag, x, lam) -> bool:
+    """The C's (return code, x, lam_x) and the reference's ``(sol, ok)`` alike, bit for bit. NaN equals NaN:
+    qrqp can report success with a non-finite x (the reference and the C then refuse the step alike)."""
+    sol, ok = reference
+    return ((flag == 0) == ok and np.array_equal(x, sol["x"], equal_nan=True)
+            and np.array_equal(lam, sol["lam_x"], equal_nan=True))

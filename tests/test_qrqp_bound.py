@@ -24,7 +24,7 @@ from design.loader import load_design
 from design.qp_process import QpSolver, SolverCrash
 from design.rti import lower_nmpc
 from harness.build import find_compiler, supports
-from harness.qp_replay import build_qp_replay, collect_qps, read_corpus, replay, write_corpus
+from harness.qp_replay import build_qp_replay, collect_qps, read_corpus, replay, same_answer, write_corpus
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -114,9 +114,7 @@ def test_a_short_corpus_from_closed_loops_replays_clean_and_bit_identical(oscill
     assert out.clean, out.report
     assert len(out.answers) == len(qps)
     for q, (flag, x, lam) in zip(qps, out.answers):
-        sol, ok = low.solver.solve(**q)
-        assert (flag == 0) == ok
-        assert np.array_equal(x, sol["x"]) and np.array_equal(lam, sol["lam_x"])
+        assert same_answer(low.solver.solve(**q), flag, x, lam)
 
 
 def test_a_solver_that_dies_is_one_error_not_an_abort():
@@ -129,8 +127,20 @@ def test_a_solver_that_dies_is_one_error_not_an_abort():
         def name(self):
             return "aborts"
 
-    with pytest.raises(SolverCrash, match=r"aborts died \(signal 6\)"):
+    with pytest.raises(SolverCrash, match=r"aborts died \(signal 6\) on a QP, twice"):
         QpSolver(Aborts()).solve(g=np.zeros(1))
+
+
+def test_a_child_killed_after_a_qp_is_replaced_and_the_qp_answered(oscillator):
+    """glibc may abort on a later QP than the one that corrupted the heap: a fresh child answers it."""
+    _, low = oscillator
+    q = _reproducer()
+    solver = QpSolver(low.qp)
+    first = solver.solve(**q)
+    solver._proc.kill()  # as if the corrupted heap had made glibc abort
+    solver._proc.join()
+    again = solver.solve(**q)
+    assert np.array_equal(first[0]["x"], again[0]["x"]) and first[1] == again[1]
 
 
 @pytest.mark.parametrize("command", ["verify", "harness"])

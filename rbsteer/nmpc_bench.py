@@ -9,7 +9,9 @@
   sample apart, and the caps that bound the worst case; as wall time and as the thread's
   CPU time (a shared machine's preemption inflates the first, not the second);
 - the Cortex-M4F configuration's image on the target (`harness.nmpc_target`: code, RAM with
-  the step's stack; targets 256 KB and 64 KB), where the cross tools are installed.
+  the step's stack; targets 256 KB and 64 KB), where the cross tools are installed;
+- the long QP replay (`harness.qp_replay.corpus_replay`): every QP of 40 closed loops from random
+  starts through the generated qrqp under AddressSanitizer, each answer against the reference's.
 """
 
 from __future__ import annotations
@@ -56,7 +58,20 @@ def nmpc_bench(designs, runs: int = 5) -> dict:
             entry["m4f_image"] = image.output.splitlines()[:2]
             entry["m4f_ok"] = res.ok
         out["designs"].append(entry)
+    out["qp_replay"] = [_replay(d) for d in designs]
     return out
+
+
+def _replay(d) -> dict:
+    from harness.build import HarnessBuildError, find_compiler, supports
+    from harness.qp_replay import corpus_replay
+
+    try:
+        if not supports(find_compiler(), "-fsanitize=address"):
+            return {"design": d.name, "skipped": "the C compiler has no AddressSanitizer"}
+        return corpus_replay(d)
+    except HarnessBuildError as exc:
+        return {"design": d.name, "skipped": str(exc)}
 
 
 def format_nmpc(rep: dict) -> str:
@@ -75,4 +90,13 @@ def format_nmpc(rep: dict) -> str:
                      f"sample ({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
         for line in e.get("m4f_image", []):
             lines.append(f"    on target: {line.strip()}")
+    for r in rep.get("qp_replay", []):
+        if "skipped" in r:
+            lines.append(f"  QP replay, {r['design']}: skipped ({r['skipped']})")
+            continue
+        verdict = "clean" if not r["report"] and r["returncode"] == 0 else f"FAILED: {r['report'] or r['returncode']}"
+        lines.append(f"  QP replay, {r['design']}: {r['qps']} QPs of {r['starts']} closed loops through the generated "
+                     f"qrqp under AddressSanitizer: {verdict}; {r['answered']} answered, {r['differ']} differ from "
+                     f"the reference, {r['success_nonfinite']} 'success' with a non-finite x (refused by the step); "
+                     f"{r['collect_s']:.0f} s collecting, {r['replay_s']:.0f} s building and replaying")
     return "\n".join(lines)

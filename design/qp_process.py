@@ -59,16 +59,20 @@ def _serve(fn, conn, other) -> None:
             data = conn.recv()
         except EOFError:
             os._exit(0)
-        sol = fn(**{k: ca.DM(v) for k, v in data.items()})
+        try:
+            sol = fn(**{k: ca.DM(v) for k, v in data.items()})
+        except Exception as exc:  # CasADi refusing the call: the caller's error, as in-process
+            conn.send(f"{type(exc).__name__}: {exc}")
+            continue
         conn.send((np.asarray(sol["x"].full()).ravel(), np.asarray(sol["lam_x"].full()).ravel(),
                    bool(fn.stats()["success"])))
 
 
 def _close(conn, proc) -> None:
+    """End a child: it holds nothing to save, and a later fork may hold its pipe open (so no EOF would come)."""
     conn.close()
-    proc.join(timeout=5)
-    if proc.is_alive():
-        proc.kill()
+    proc.kill()
+    proc.join()
 
 
 class QpSolver:
@@ -107,7 +111,10 @@ class QpSolver:
                 self._start()
             try:
                 self._conn.send(data)
-                x, lam_x, ok = self._conn.recv()
+                answer = self._conn.recv()
+                if isinstance(answer, str):
+                    raise RuntimeError(f"{self.fn.name()}: {answer}")
+                x, lam_x, ok = answer
                 return {"x": x, "lam_x": lam_x}, ok
             except (EOFError, OSError):
                 self._proc.join(timeout=5)

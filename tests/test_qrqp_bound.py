@@ -131,6 +131,12 @@ def test_a_solver_that_dies_is_one_error_not_an_abort():
         QpSolver(Aborts()).solve(g=np.zeros(1))
 
 
+def test_an_error_of_the_solver_call_is_raised_in_the_caller(oscillator):
+    _, low = oscillator
+    with pytest.raises(RuntimeError, match=low.qp.name()):
+        low.solver.solve(h=np.eye(3), g=np.zeros(3))  # the wrong size: CasADi refuses the call
+
+
 def test_a_child_killed_after_a_qp_is_replaced_and_the_qp_answered(oscillator):
     """glibc may abort on a later QP than the one that corrupted the heap: a fresh child answers it."""
     _, low = oscillator

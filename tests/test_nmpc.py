@@ -271,7 +271,7 @@ def test_simulate_reports_the_settling_time(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["--mode", "continuous"], "runs sampled only"),
-    (["--csv", "out.csv"], "runs sampled only"),
+    (["--delay", "2"], "--delay is for the closed-form designs"),
     (["--dt", "0"], "--dt must be > 0"),
     (["--tau-max", "-1"], "--tau-max must be > 0"),
     (["--body", "1,1,5"], "triangle"),

@@ -171,11 +171,13 @@ def build_parser() -> argparse.ArgumentParser:
     _design_arg(h)
     _method_arg(h)
     h.add_argument("--real", action="append", choices=("double", "float"), default=None,
-                   help="precision of the C build (repeatable; default double)")
+                   help="precision of the C build (repeatable; default double; with --target: each design's own, "
+                        "another refused)")
     h.add_argument("--sanitize", action="store_true", help="build with -fsanitize=address,undefined")
     h.add_argument("--target", choices=CROSS_NAMES, default=None,
-                   help="cross-compile the float build (an NMPC design: its double build) and run it on QEMU "
-                        "(mps2-an386, microbit) with semihosting, against Python and the host float build")
+                   help="cross-compile the float build (an NMPC design: its double build, M4F only) and run it on "
+                        "QEMU (mps2-an386, microbit) with semihosting, against Python and the host float build; "
+                        "a design that does not fit is skipped by name")
     h.set_defaults(run="harness")
 
     b = sub.add_parser(

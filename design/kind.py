@@ -50,6 +50,11 @@ class ControllerKind(Protocol):
         """None when its C is validated in ``real``, else why not, in one line."""
         ...
 
+    def symbolic_content(self) -> list:
+        """What its own code (laws, functions of its fields) computes, as SymPy expressions on symbols: with
+        its values, what its verdicts depend on (`design.cache` keys them by it)."""
+        ...
+
 
 def precision_refusal(design, real: str) -> str | None:
     """The usual `ControllerKind.precision_refusal`: refused unless ``real`` is in ``design.precisions``."""

@@ -137,6 +137,10 @@ class Nmpc(RunTimeVector):
     def precision_refusal(self, real: str) -> str | None:
         return precision_refusal(self, real)
 
+    def symbolic_content(self) -> list:
+        """None of its own: its problem is the code of this module (hashed with the checks) on its values."""
+        return []
+
     @property
     def layout(self) -> Layout:
         return Layout(self.plant.nx, self.plant.nu, self.horizon)

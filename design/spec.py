@@ -154,6 +154,11 @@ class Design(RunTimeVector):
     def precision_refusal(self, real: str) -> str | None:
         return precision_refusal(self, real)
 
+    def symbolic_content(self) -> list:
+        """The closed loop, the laws, the error map, V and the claimed V-dot, on symbols."""
+        cl = closed_loop(self)
+        return [cl.field, cl.u, cl.xi_dot, cl.error_map, cl.V_e, cl.vdot_claimed_e]
+
     def unit(self, name: str) -> str:
         """The unit of a controller state, an error coordinate or ``V``."""
         given = dict(self.units)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .cache import cached
 from .claim import Claim
 from .ledger import design_claims
 from .paper.claims import paper_claims, plant_claims
@@ -9,15 +10,17 @@ from .paper.claims import paper_claims, plant_claims
 __all__ = ["verify"]
 
 
-def verify(designs) -> list[Claim]:
-    """Every claim of ``designs``: the paper's (once, if a paper design is among them) and each design's own."""
+def verify(designs, use_cache: bool = True) -> list[Claim]:
+    """Every claim of ``designs``: the paper's (once, if a paper design is among them) and each design's own,
+    from the verdict cache where nothing they depend on changed (`design.cache`; ``use_cache=False``
+    decides every one afresh)."""
     out = []
     if any(d.paper for d in designs):
-        out += plant_claims()
+        out += cached(None, "plant-claims", plant_claims, use_cache)
     for d in designs:
         if d.paper:
-            out += paper_claims(d)
-        out += design_claims(d)
+            out += cached(d, "paper-claims", lambda d=d: paper_claims(d), use_cache)
+        out += cached(d, "claims", lambda d=d: design_claims(d), use_cache)
     return out
 
 

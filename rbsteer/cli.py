@@ -146,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     _design_arg(v)
     v.add_argument("--json", action="store_true", help="print the claims as JSON")
     v.add_argument("--report", metavar="FILE.md", help="also write a Markdown report")
+    v.add_argument("--no-cache", action="store_true",
+                   help="decide every claim afresh (default: verdicts whose design, checks and library versions "
+                        "did not change come from the cache in ~/.cache/rbsteer, or $XDG_CACHE_HOME)")
     v.set_defaults(run="verify")
 
     g = sub.add_parser(

@@ -12,6 +12,23 @@ from design.library import BUILTIN, builtin
 BUILTIN_NAMES = tuple(BUILTIN)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _verdict_cache(tmp_path_factory):
+    """No verdict cache (design.cache) in the tests, which patch checks at run time (no key can see that),
+    and a folder of their own should one turn it on (tests/test_cache.py): never the user's."""
+    import os
+
+    saved = {k: os.environ.get(k) for k in ("RBSTEER_CACHE", "RBSTEER_CACHE_DIR")}
+    os.environ["RBSTEER_CACHE"] = "off"
+    os.environ["RBSTEER_CACHE_DIR"] = str(tmp_path_factory.mktemp("verdicts"))
+    yield
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
 @pytest.fixture(params=BUILTIN_NAMES)
 def any_design(request):
     return builtin(request.param)

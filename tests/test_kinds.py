@@ -98,6 +98,9 @@ class Estimator:
     def precision_refusal(self, real):
         return precision_refusal(self, real)
 
+    def symbolic_content(self):
+        return []
+
 
 design = Estimator()
 ''', encoding="utf-8")

@@ -7,11 +7,11 @@ from . import Report, load, say
 __all__ = ["run"]
 
 
-def run(design=(), json=False, report=None, load_timeout=None, on_stuck=None, emit=say) -> Report:
+def run(design=(), json=False, report=None, no_cache=False, load_timeout=None, on_stuck=None, emit=say) -> Report:
     from design.report import markdown, table, to_json
     from design.verify import explanations, verify
 
-    claims = verify(load(design, load_timeout, on_stuck))
+    claims = verify(load(design, load_timeout, on_stuck), use_cache=not no_cache)
     if report:
         from codegen.atomic import write_text
 

@@ -1,0 +1,165 @@
+"""Verdicts cached by content: a design whose content, checks and libraries did not change is not decided again.
+
+The key of a design's verdicts is a SHA-256 of everything they depend on:
+
+- the design's content: every field that is a value (names, gains, x0, claims, the
+  plant's parameters, rules and values), and what every field that is code computes,
+  evaluated on SymPy symbols (`content`: the plant's dynamics and derived quantities;
+  a closed-form law's closed loop, errors, V and claimed V-dot);
+- the checks: the source of every module of the ``design`` package (a changed check
+  is a new key: no version to bump by hand);
+- the versions of rbsteer, SymPy, CasADi and NumPy, and Python's.
+
+Entries live in the user's cache folder (``$XDG_CACHE_HOME/rbsteer/verdicts``, by
+default ``~/.cache/rbsteer/verdicts``), never in the project tree; ``RBSTEER_CACHE_DIR``
+names another. An entry is written whole or not at all, and one that cannot be read
+or parsed is recomputed, never trusted. ``rbsteer verify --no-cache`` bypasses it, and so does
+``RBSTEER_CACHE=off`` in the environment (the tests set it: they patch checks at run time, which
+no key can see).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import sys
+import tempfile
+from functools import cache
+from importlib import metadata
+from pathlib import Path
+
+import sympy as sp
+
+from .claim import Claim
+
+__all__ = ["cache_dir", "content", "key", "load", "store", "cached"]
+
+#: Bump to drop every entry when the format of an entry changes.
+FORMAT = 1
+
+
+def cache_dir() -> Path:
+    """Where the verdicts are kept (see the module doc)."""
+    if os.environ.get("RBSTEER_CACHE_DIR"):
+        return Path(os.environ["RBSTEER_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "rbsteer" / "verdicts"
+
+
+def _plain(expr):
+    """``expr`` with every Dummy as a Symbol of its name (a Dummy's index differs from run to run)."""
+    expr = sp.sympify(expr)
+    return expr.xreplace({d: sp.Symbol(f"_{d.name}", **d.assumptions0) for d in expr.atoms(sp.Dummy)})
+
+
+def _srepr(items) -> str:
+    return "|".join(sp.srepr(_plain(sp.Matrix(list(v)) if isinstance(v, (list, tuple)) else v)) for v in items)
+
+
+def _values(obj) -> str:
+    """Every field of a dataclass that is a value, recursively; code (callables) is left to `content`."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        parts = []
+        for f in dataclasses.fields(obj):
+            if f.compare:
+                v = getattr(obj, f.name)
+                parts.append(f"{f.name}={'<code>' if callable(v) else _values(v)}")
+        return f"{type(obj).__qualname__}({', '.join(parts)})"
+    if isinstance(obj, (tuple, list)):
+        return "(" + ", ".join(_values(v) for v in obj) + ")"
+    if isinstance(obj, dict):
+        return "{" + ", ".join(f"{k!r}: {_values(v)}" for k, v in sorted(obj.items())) + "}"
+    return repr(obj)
+
+
+def _plant_code(pl) -> str:
+    """What the plant's code computes, on symbols: its dynamics with symbolic inputs, its derived quantities."""
+    x = pl.sympy_states()
+    u = tuple(sp.Symbol(f"u_{i}", real=True) for i in range(pl.nu))
+    params, definitions = pl.sympy_params()
+    return _srepr([pl.dynamics(x, u, params), list(params.values()), list(definitions.items())])
+
+
+def content(design) -> str:
+    """The design's content as text: its values, what its plant's code computes on symbols, and what its
+    own code computes (its kind's `design.kind.ControllerKind.symbolic_content`)."""
+    return "\n".join([type(design).__module__, type(design).__qualname__, _values(design),
+                      _plant_code(design.plant), _srepr(design.symbolic_content())])
+
+
+@cache
+def _environment() -> str:
+    """The checks' source (every module of the design package) and the libraries' versions."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    versions = [sys.version]
+    for dist in ("rbsteer", "sympy", "casadi", "numpy"):
+        try:
+            versions.append(f"{dist} {metadata.version(dist)}")
+        except metadata.PackageNotFoundError:
+            versions.append(f"{dist} absent")
+    return h.hexdigest() + "\n" + "\n".join(versions)
+
+
+def key(design, what: str) -> str:
+    """The key of ``what`` (a name for a set of claims) of ``design`` (None: claims of no design)."""
+    text = f"format {FORMAT}\n{what}\n{_environment()}\n{'' if design is None else content(design)}"
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _to_json(c: Claim) -> dict:
+    return {**dataclasses.asdict(c), "math": [(label, sp.srepr(_plain(e))) for label, e in c.math]}
+
+
+def _from_json(d: dict) -> Claim:
+    math = [(label, sp.sympify(text)) for label, text in d.pop("math")]
+    return Claim(**d, math=math)
+
+
+def load(k: str) -> list[Claim] | None:
+    """The claims stored under ``k``; None if there are none, or the entry cannot be read or parsed."""
+    path = cache_dir() / f"{k}.json"
+    try:
+        entry = json.loads(path.read_text(encoding="utf-8"))
+        if entry.get("key") != k:
+            return None
+        return [_from_json(dict(c)) for c in entry["claims"]]
+    except Exception:  # missing, unreadable, truncated, tampered: recompute, never trust
+        return None
+
+
+def store(k: str, claims) -> None:
+    """Keep ``claims`` under ``k``, written whole or not at all; a cache that cannot be written is skipped."""
+    folder = cache_dir()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump({"key": k, "claims": [_to_json(c) for c in claims]}, fh)
+        os.replace(tmp, folder / f"{k}.json")
+    except (OSError, TypeError, ValueError):
+        try:
+            os.unlink(tmp)
+        except (OSError, UnboundLocalError):
+            pass
+
+
+def cached(design, what: str, decide, use: bool = True) -> list[Claim]:
+    """``decide()``'s claims of ``design``, from the cache when ``use`` and it holds them, else decided and kept."""
+    if not use or os.environ.get("RBSTEER_CACHE", "").lower() == "off":
+        return decide()
+    try:
+        k = key(design, what)
+    except Exception:  # content that cannot be printed (a user's exotic value): no caching, same verdicts
+        return decide()
+    hit = load(k)
+    if hit is not None:
+        return hit
+    claims = decide()
+    store(k, claims)
+    return claims

@@ -12,6 +12,7 @@ from importlib import metadata
 
 import casadi as ca
 
+from design.cache import cached
 from design.claim import FAILS, UNDECIDED
 from design.errors import DesignError
 from design.ledger import design_claims
@@ -76,9 +77,11 @@ def design_ledger(design) -> list:
     """Every claim of ``design`` from the ledger: the paper's about it (a paper design) and its own.
 
     The requirement ``vdot`` is decided here too; a design whose requirement fails, or
-    that the checks cannot decide, is not generated.
+    that the checks cannot decide, is not generated. The verdicts come from the verdict cache
+    (`design.cache`, the keys of `rbsteer verify`) where nothing they depend on changed.
     """
-    claims = (paper_claims(design) if design.paper else []) + design_claims(design)
+    claims = ((cached(design, "paper-claims", lambda: paper_claims(design)) if design.paper else [])
+              + cached(design, "claims", lambda: design_claims(design)))
     (req,) = [c for c in claims if c.requirement]
     if req.verdict in (FAILS, UNDECIDED):
         what = {"vdot": "its claimed V-dot", "torque-bound": "its torque bound"}.get(req.id, f"its claim {req.id}")

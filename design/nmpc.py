@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 from . import functions as _fn
 from .errors import DesignError
+from .fallback import Fallback
 from .kind import PRECISIONS, precision_refusal
 from .plant import Plant
 from .rigid_body import rigid_body
@@ -41,8 +42,8 @@ from .vector import RunTimeVector
 
 __all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU"]
 
-#: The claims an NMPC design makes (design.nmpc_claims decides them).
-NMPC_CLAIMS = ("torque-bound", "closed-loop-time")
+#: The claims an NMPC design makes (design.nmpc_claims decides them); ``no-spin-up`` needs a fallback.
+NMPC_CLAIMS = ("torque-bound", "closed-loop-time", "no-spin-up")
 
 #: The largest terminal weight per unit of damping, rho / mu, the gains may take. The QP's Hessian is
 #: J_r'J_r + mu I, J_r carrying sqrt(rho) times the plan's sensitivities, so its condition number grows
@@ -99,6 +100,9 @@ class Nmpc(RunTimeVector):
     tr_step : the most one QP may change Tr, in seconds (a trust region).
     sample : the sample period the design is tuned for (dt of the harness and benchmarks), s.
     target : the hardware the sizes are chosen for, said in the header.
+    fallback : a `design.fallback.Fallback`: the verified law the step's monitor hands the actuators
+        to when the plan fails its checks (None: no monitor, and no claim ``no-spin-up``).
+    claims : ids from `NMPC_CLAIMS` (None: all that apply).
     """
 
     name: str
@@ -116,8 +120,9 @@ class Nmpc(RunTimeVector):
     plant: Plant = field(default_factory=rigid_body)
     x0: tuple | None = None
     t_final: float = 30.0
-    claims: tuple = NMPC_CLAIMS
+    claims: tuple | None = None
     target: str = "host"
+    fallback: Fallback | None = None
     notes: str = ""
     source: str = field(default="", compare=False)
 
@@ -138,8 +143,16 @@ class Nmpc(RunTimeVector):
         return precision_refusal(self, real)
 
     def symbolic_content(self) -> list:
-        """None of its own: its problem is the code of this module (hashed with the checks) on its values."""
-        return []
+        """Its fallback's storage, outputs and law on symbols; the rest of its problem is the code of this
+        module (hashed with the checks) on its values."""
+        if self.fallback is None:
+            return []
+        import sympy as sp
+
+        x = list(self.plant.sympy_states())
+        q = {n: sp.Symbol(n, real=True) for n in self.plant.param_names}
+        fb = self.fallback
+        return [fb.storage(x, q), list(fb.outputs(x, q)), fb.law(x, q, sp.Symbol("tau_max", positive=True))]
 
     @property
     def layout(self) -> Layout:
@@ -265,6 +278,13 @@ def _validate(d: Nmpc) -> None:
     for r in d.gain_rules:
         if not r.holds(defaults):
             raise DesignError(f"{where}: the default gains break a rule: {r.violation(defaults, subject='gains')}")
+    if d.fallback is not None and not isinstance(d.fallback, Fallback):
+        raise DesignError(f"{where}: fallback must be a design.fallback.Fallback or None, got "
+                          f"{type(d.fallback).__name__}")
+    if d.claims is None:
+        object.__setattr__(d, "claims", tuple(c for c in NMPC_CLAIMS if c != "no-spin-up" or d.fallback))
+    if "no-spin-up" in d.claims and d.fallback is None:
+        raise DesignError(f"{where}: claim 'no-spin-up' needs a fallback (design.fallback.Fallback)")
     bad = [c for c in d.claims if c not in NMPC_CLAIMS]
     if bad or "torque-bound" not in d.claims:
         raise DesignError(f"{where}: an NMPC design claims from {list(NMPC_CLAIMS)}, with 'torque-bound' "

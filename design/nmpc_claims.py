@@ -15,7 +15,8 @@ import sympy as sp
 
 from .claim import EXACT, FAILS, HOLDS, NUMERICAL, UNDECIDED, Claim
 
-__all__ = ["NMPC_REGISTRY", "nmpc_claims", "torque_bound_claim", "closed_loop_time_claim", "SETTLE_TOL", "starts"]
+__all__ = ["NMPC_REGISTRY", "nmpc_claims", "torque_bound_claim", "closed_loop_time_claim", "no_spin_up_claim",
+           "fallback_proof", "soak_runs", "SETTLE_TOL", "starts"]
 
 #: |x| below which the body counts as at rest (rad/s), as `rbsteer simulate --tol`'s default.
 SETTLE_TOL = 1e-3
@@ -126,6 +127,133 @@ def closed_loop_time_claim(d) -> Claim:
                  figure=f"t_s = {times[0]:.4g} s from x0, at most {max(times):.4g} s")
 
 
+def fallback_proof(d) -> tuple[bool | None, str]:
+    """(holds, evidence) of the fallback's energy argument, exactly: E' = sum_i tau_i y_i along the plant for
+    every input and parameter (an identity of rational functions), and tau_i y_i <= 0 for every y_i under the
+    law (the sets where it is > 0 solved over the reals). None when the law is not of the form the proof needs."""
+    fb, pl = d.fallback, d.plant
+    params, definitions = pl.sympy_params()
+    x = list(pl.sympy_states())
+    q = {n: params[n] for n in pl.param_names}
+    t = [sp.Symbol(f"t{i + 1}", real=True) for i in range(pl.nu)]
+    xdot = pl.dynamics(x, pl.normalised(t, params), params)
+    E = sp.sympify(fb.storage(x, q))
+    y = [sp.sympify(v) for v in fb.outputs(x, q)]
+    edot = sum(sp.diff(E, xi) * sp.sympify(fi) for xi, fi in zip(x, xdot))
+    residual = sp.cancel(sp.together((edot - sum(ti * yi for ti, yi in zip(t, y))).subs(definitions)))
+    if residual != 0:
+        return False, (f"exact: along the plant, E' - sum_i tau_i y_i = {residual} for E = {fb.storage_text}, "
+                       f"y = {fb.outputs_text}: E' is not the power of the inputs, so the law does not bound it")
+    T = sp.Symbol("tau_max", positive=True)
+    law = [sp.sympify(v) for v in fb.law(x, q, T)]
+    found = []
+    for i, (yi, li) in enumerate(zip(y, law)):
+        Y = sp.Symbol("Y", real=True)
+        li_y = li.subs(yi, Y) if not yi.is_Symbol else li.subs(yi, Y)
+        if li_y.free_symbols - {Y, T}:
+            return None, f"the fallback's {pl.input_names[i]} = {li} is not a function of y_{i + 1} = {yi} alone"
+        power = sp.piecewise_fold((Y * li_y).subs(T, 1).rewrite(sp.Piecewise))
+        up = sp.solveset(power > 0, Y, sp.S.Reals)
+        if not up.is_empty:
+            found.append(f"{pl.input_names[i]} y_{i + 1} = {sp.simplify(Y * li_y)} > 0 for y_{i + 1}/1 in {up}")
+    if found:
+        return False, "exact: E' = sum_i tau_i y_i along the plant, but " + "; ".join(found) + " (tau_max = 1)"
+    return True, (f"exact: along the plant, E' = sum_i tau_i y_i for every input and parameter (E = "
+                  f"{fb.storage_text}, y = {fb.outputs_text}: an identity of rational functions); under the law, "
+                  "tau_i y_i <= 0 for every real y_i (the set where it is > 0 is empty, solveset over the reals, "
+                  "at tau_max = 1 and by homogeneity every tau_max > 0): E' <= 0 while the fallback acts, on "
+                  "every body")
+
+
+#: The soak of claim no-spin-up: (x0, the true plant parameters' factors on the model's, gyro noise, seed):
+#: the design's start on its model body, and two runs of the flight world without a monitor end faster than
+#: they started (the first: E 1.07 times its start after 60 s) or leave rest far behind (the second: its body
+#: has j1 < j2, J12 the other sign from the model's, so the plan steers x3 the wrong way).
+SOAK = (((0.5, 0.5, 0.5), (1.0, 1.0, 1.0), 1e-3, 1),
+        ((-0.498, 0.542, -1.169), (0.984, 1.085, 0.955), 1e-3, 19),
+        ((0.443, 0.991, -0.738), (0.95, 1.089, 0.938), 1e-3, 12))
+SOAK_T = 60.0
+
+
+def soak_runs(d, cases=SOAK, t_final: float = SOAK_T) -> list:
+    """The real-time iteration with its monitor in closed loop on each case of ``cases``: (case, ClosedLoop)."""
+    from .rti import closed_loop, lower_nmpc
+
+    low = lower_nmpc(d)
+    p = np.asarray(d.vector_defaults, float)
+    npl = len(d.plant.params)
+    out = []
+    for x0, factors, noise, seed in cases:
+        true = p[:npl] * np.asarray(factors, float)
+        out.append(((x0, factors, noise, seed), closed_loop(low, x0, t_final, params=p, true_params=true,
+                                                            noise=noise, seed=seed)))
+    return out
+
+
+def _rule_says(d, run, p) -> list:
+    """The monitor's stated rule, recomputed from a run's record: 1 on each sample it hands over (latched)."""
+    fb = d.fallback
+    npl = len(d.plant.params)
+    base = dict(zip(d.plant.param_names, p[:npl]))
+    said, on, refused, e_start, t0, tr0 = [], 0, 0, 0.0, 0.0, 0.0
+    for k, (meas, taken, tr) in enumerate(zip(run.measured, run.taken, run.t_remaining)):
+        if not on:
+            refused = 0 if taken else min(refused + 1, fb.refused_samples)
+            e = float(fb.storage(list(meas), base))
+            if k == 0:  # the cold plan's energy envelope: the most storage over the states it predicts
+                nodes = d.rollout(list(run.cold_plan), list(meas), list(p), run.t[1] - run.t[0])
+                e_start, tr0 = max(float(fb.storage(list(v), base)) for v in nodes), tr
+            left = fb.deadline_ratio * tr0 - (run.t[k] - t0)  # the deadline, less the time since the cold start
+            late = tr > fb.rest_time and tr > left + 1e-9 * max(1.0, abs(left))
+            on = int(refused >= fb.refused_samples or not (0.0 <= tr <= d.t_cap)
+                     or e > fb.energy_ratio * e_start or late)
+        said.append(on)
+    return said
+
+
+def no_spin_up_claim(d) -> Claim:
+    """The fallback cannot raise the energy (exact), and the monitor hands over by its stated rule (a soak)."""
+    fb = d.fallback
+    statement = (f"while the fallback {fb.text} acts, E cannot increase; the monitor hands over on the first "
+                 f"sample where every QP was refused {fb.refused_samples} samples running, Tr leaves [0, "
+                 f"{d.t_cap:g}] s, E(x) exceeds {fb.energy_ratio:g} times the cold plan's energy envelope, or Tr "
+                 "exceeds "
+                 f"{fb.rest_time:g} s and {fb.deadline_ratio:g} times the cold plan's Tr less the time since")
+    holds, proof = fallback_proof(d)
+    if holds is None:
+        return Claim(d.name, "no-spin-up", "", statement, UNDECIDED, "", proof)
+    if not holds:
+        return Claim(d.name, "no-spin-up", "", statement, FAILS, "", proof + ".", kind=EXACT)
+    p = np.asarray(d.vector_defaults, float)
+    npl = len(d.plant.params)
+    notes, wrong, rose = [], [], []
+    for (x0, factors, noise, seed), run in soak_runs(d):
+        said = _rule_says(d, run, p)
+        if said != list(run.fallback):
+            k = next(i for i, (a, b) in enumerate(zip(said, run.fallback)) if a != b)
+            wrong.append(f"{x0} on the body x {factors}: the rule says {said[k]}, the step {run.fallback[k]}, "
+                         f"at sample {k}")
+        j = {n: v for n, v in zip(d.plant.param_names, p[:npl] * np.asarray(factors, float))}
+        E = np.array([float(fb.storage(list(v), j)) for v in run.x])
+        first = next((k for k, f in enumerate(run.fallback) if f), None)
+        if first is None:
+            notes.append(f"{x0}, body x {factors}: no hand-over, E {E[0]:.4g} -> {E[-1]:.4g} J")
+            continue
+        after = E[first:]
+        if after[-1] > after[0]:
+            rose.append(f"{x0}, body x {factors}: E {after[0]:.6g} J at the hand-over, {after[-1]:.6g} J at the end")
+        notes.append(f"{x0}, body x {factors}: handed over at t = {run.t[first]:.4g} s, E {E[0]:.4g} J at the "
+                     f"start, {after[0]:.4g} J at the hand-over, {after[-1]:.4g} J at {SOAK_T:g} s")
+    how = (f"numerical: the real-time iteration with its monitor on the true body (RK4, 20 sub-steps), gyro noise "
+           f"on the measurement, {SOAK_T:g} s from each start; the rule recomputed from each run's measurements, "
+           "QP counts and plans")
+    evidence = f"{proof}. Switching, {how}: " + "; ".join(notes)
+    if wrong or rose:
+        return Claim(d.name, "no-spin-up", "", statement, FAILS, "",
+                     evidence + ". Fails: " + "; ".join(wrong + rose) + ".", kind=NUMERICAL)
+    return Claim(d.name, "no-spin-up", "", statement, HOLDS, "", evidence + ".", kind=NUMERICAL)
+
+
 NMPC_REGISTRY = {
     "torque-bound": NmpcClaimCheck(
         torque_bound_claim, "every output satisfies |tau_i| <= tau_max by construction",
@@ -135,6 +263,10 @@ NMPC_REGISTRY = {
         closed_loop_time_claim, "|x| < 1e-3 from t_s on, measured in closed loop",
         "The real-time iteration run on the plant from the design's x0 and three states near it: the settling "
         "times, numerical evidence."),
+    "no-spin-up": NmpcClaimCheck(
+        no_spin_up_claim, "the fallback cannot raise the energy, and the monitor hands over by its rule",
+        "The step's monitor hands the actuators to a saturated damping law when the plan fails its checks: "
+        "E' <= 0 under that law is proved exactly on the plant; the switching is checked over a soak."),
 }
 
 

@@ -26,7 +26,11 @@ One sample of the controller (the same in the generated C and in `NmpcReference`
    stretch the intervals until the rollout overflows;
 3. the torque: tau_0 of w clipped to the bound;
 4. the next start: w and the multipliers shifted by dt (`shift`) onto the plan's
-   new time grid.
+   new time grid;
+5. the monitor (a design with a `design.fallback.Fallback`): ``monitor`` decides from the
+   measured x, the plan, the storage at the cold start and the samples running with every
+   QP refused whether the plan is handed over to the fallback law; once it is, every later
+   sample applies the fallback's torque (no QP) until the controller is initialised.
 
 Every buffer is sized at generation: the Functions have fixed sparsity, and the
 C calls them with work arrays from CasADi's size macros.
@@ -63,6 +67,8 @@ class LoweredNmpc:
     update: ca.Function  # (w, dw, lbx, ubx) -> (w_next, viol)
     shift: ca.Function  # (w, lam_x, dt) -> (w, lam_x) on the next sample's grid
     output: ca.Function  # (w, p) -> tau
+    #: (x, w, p, e_start, refused, warm, t_left, dt) -> (trip, e_ref, t_left, tau_fb), or None without a fallback
+    monitor: ca.Function | None = None
     method: str = "rk4"
     #: how the reference solves ``qp``: in a child process (design.qp_process), as the C runs qrqp with
     #: the work vector CasADi's virtual machine lacks
@@ -74,7 +80,8 @@ class LoweredNmpc:
 
     @property
     def functions(self) -> tuple:
-        return (self.guess, self.qp_data, self.qp, self.update, self.shift, self.output)
+        own = (self.guess, self.qp_data, self.qp, self.update, self.shift, self.output)
+        return own + ((self.monitor,) if self.monitor is not None else ())
 
     def iterate(self, w, lam_x, x, p, dt):
         """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when the QP is refused, as the C refuses it:
@@ -182,6 +189,47 @@ def _shift(d, prefix):
                        ["w", "lam_x", "dt"], ["w_next", "lam_x_next"], {"cse": True})
 
 
+#: The cap on the cold plan's energy envelope: a rollout that overflowed gives this, not inf or NaN (C99's
+#: fmin and fmax, and CasADi's, return the number when one argument is NaN).
+ENVELOPE_CAP = 1e300
+
+
+def _monitor(d, prefix) -> ca.Function:
+    """The monitor and the fallback law of `design.fallback` as one Function.
+
+    (x, w, p, e_start, refused, warm, t_left, dt) -> (trip, e_ref, t_left_ref, tau_fb), for the plan w
+    after this sample's QPs: on a cold sample (warm 0) e_ref is the plan's energy envelope (the largest
+    storage over its predicted states x_0 = x, ..., x_N, at most `ENVELOPE_CAP`) and t_left_ref =
+    deadline_ratio Tr, else e_ref = e_start and t_left_ref = t_left - dt; trip is 1 when ``refused``
+    (samples running with every QP refused, this one included) reaches the fallback's
+    ``refused_samples``, Tr lies outside [0, t_cap], E(x) exceeds ``energy_ratio`` e_ref, or Tr
+    exceeds both ``rest_time`` and t_left_ref; tau_fb = -tau_max clip(k y(x), 1).
+    """
+    fb, lay, pl = d.fallback, d.layout, d.plant
+    x, w, p = ca.SX.sym("x", pl.nx), ca.SX.sym("w", lay.nw), ca.SX.sym("p", len(d.vector_names))
+    e_start, refused, warm, t_left, dt = (ca.SX.sym(n) for n in ("e_start", "refused", "warm", "t_left", "dt"))
+    xs, ws, ps = [x[i] for i in range(pl.nx)], [w[i] for i in range(lay.nw)], [p[i] for i in range(p.numel())]
+    base, g = d._split_p(ps)
+    e = fb.storage(xs, base)
+    peak = e
+    for node in d.rollout(ws, xs, ps, dt)[1:]:
+        peak = ca.fmax(peak, fb.storage(node, base))
+    tr = w[lay.tr]
+    # arithmetic on 0/1 values, not CasADi's logic and if_else: their C applies || and ?: to reals, which
+    # strict compilers refuse (-Wfloat-conversion)
+    cold = 1 - warm
+    e_ref = warm * e_start + cold * ca.fmin(peak, ENVELOPE_CAP)
+    t_ref = warm * (t_left - dt) + cold * (fb.deadline_ratio * tr)
+    late = (tr > fb.rest_time) * (tr > t_ref)
+    trip = ca.fmax(ca.fmax(refused >= fb.refused_samples, ca.fmax(tr < 0, tr > d.t_cap)),
+                   ca.fmax(e > fb.energy_ratio * e_ref, late))
+    tau = _vec(fb.law(xs, base, g["tau_max"]))
+    return ca.Function(f"{prefix}_casadi_monitor", [x, w, p, e_start, refused, warm, t_left, dt],
+                       [trip, e_ref, t_ref, tau],
+                       ["x", "w", "p", "e_start", "refused", "warm", "t_left", "dt"],
+                       ["trip", "e_ref", "t_left_ref", "tau_fb"], {"cse": True})
+
+
 def lower_nmpc(d, prefix: str | None = None) -> LoweredNmpc:
     """Build the CasADi Functions of NMPC design ``d``, named ``<prefix>_casadi_{guess,qp_data,qp,update,shift,output}``
     (``prefix`` default: ``rbs_`` and the name, as the C's)."""
@@ -195,13 +243,16 @@ def lower_nmpc(d, prefix: str | None = None) -> LoweredNmpc:
     tau0 = [w[i] for i in range(lay.nu)]
     output = ca.Function(f"{prefix}_casadi_output", [w, p], [_vec(d.output(tau0, ps))], ["w", "p"], ["tau"])
     data, qp, update = _qp_parts(d, prefix)
-    return LoweredNmpc(d, prefix, guess, data, qp, update, _shift(d, prefix), output)
+    monitor = _monitor(d, prefix) if d.fallback is not None else None
+    return LoweredNmpc(d, prefix, guess, data, qp, update, _shift(d, prefix), output, monitor)
 
 
 class NmpcReference:
     """The controller's sample in Python, through CasADi's virtual machine: what the C must reproduce.
 
-    ``state`` is a dict with ``w``, ``lam_x`` (numpy arrays) and ``warm`` (bool), as the C's
+    ``state`` is a dict with ``w``, ``lam_x`` (numpy arrays), ``warm`` (bool) and, for a design with a
+    fallback, ``fallback`` (0 or 1), ``refused`` (samples running with every QP refused), ``e_start``
+    (the storage at the cold start) and ``t_left`` (what is left of the plan's deadline), as the C's
     state struct; `init` gives the cold one.
     """
 
@@ -209,12 +260,21 @@ class NmpcReference:
         self.low = low
 
     def init(self) -> dict:
-        return {"w": np.zeros(self.low.nw), "lam_x": np.zeros(self.low.nw), "warm": False}
+        nw = self.low.nw
+        state = {"w": np.zeros(nw), "lam_x": np.zeros(nw), "warm": False}
+        if self.low.monitor is not None:
+            state.update(fallback=0, refused=0, e_start=0.0, t_left=0.0)
+        return state
 
     def step(self, state: dict, x, p, dt) -> tuple[np.ndarray, dict, dict]:
         """(tau, next state, info): one sample, as the generated C runs it."""
         low, d = self.low, self.low.design
         x, p = np.asarray(x, float), np.asarray(p, float)
+        if low.monitor is not None and state["fallback"]:  # handed over: the fallback law, no QP
+            tau = low.monitor(x, state["w"], p, state["e_start"], state["refused"], 1, state["t_left"], dt)[3]
+            return tau.full().ravel(), dict(state, warm=True), {
+                "taken": 0, "iterations": 0, "t_remaining": float(state["w"][d.layout.tr]), "viol": 0.0,
+                "fallback": 1}
         if state["warm"]:
             w, lx, iters = state["w"], state["lam_x"], d.iterations
         else:
@@ -229,8 +289,18 @@ class NmpcReference:
             taken += 1
         tau = low.output(w, p).full().ravel()
         ws, lxs = (v.full().ravel() for v in low.shift(w, lx, dt))
-        return tau, {"w": ws, "lam_x": lxs, "warm": True}, {"taken": taken, "iterations": iters,
-                                                             "t_remaining": float(w[d.layout.tr]), "viol": viol}
+        nxt = {"w": ws, "lam_x": lxs, "warm": True}
+        info = {"taken": taken, "iterations": iters, "t_remaining": float(w[d.layout.tr]), "viol": viol, "plan": w}
+        if low.monitor is not None:
+            refused = 0 if taken else min(state["refused"] + 1, d.fallback.refused_samples)
+            trip, e_ref, t_ref, tau_fb = low.monitor(x, w, p, state["e_start"], refused, 1 if state["warm"] else 0,
+                                                     state["t_left"], dt)
+            fallback = int(float(trip) != 0)
+            if fallback:
+                tau = tau_fb.full().ravel()
+            nxt.update(fallback=fallback, refused=refused, e_start=float(e_ref), t_left=float(t_ref))
+            info["fallback"] = fallback
+        return tau, nxt, info
 
 
 @dataclass
@@ -242,6 +312,10 @@ class ClosedLoop:
     tau: np.ndarray  # (n, nu) torque applied on each sample
     taken: list  # QPs taken on each sample
     viol: list  # the worst QP bound violation before projection, per sample
+    fallback: list = field(default_factory=list)  # 1 on each sample the fallback law acted (with a monitor)
+    measured: list = field(default_factory=list)  # the x the controller was given on each sample
+    t_remaining: list = field(default_factory=list)  # Tr of the plan after each sample's QPs
+    cold_plan: np.ndarray | None = None  # the first sample's plan after its QPs
 
     def settle_time(self, tol: float) -> float | None:
         """The first sample time from which |x| < tol to the end; None if |x| >= tol at the end."""
@@ -272,7 +346,8 @@ def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, p
     rng = np.random.default_rng(seed)
     n = int(round(t_final / dt))
     x = np.asarray(x0, float)
-    xs, taus, taken, viol, state = [x], [], [], [], ref.init()
+    xs, taus, taken, viol, fallback, measured, trs, state = [x], [], [], [], [], [], [], ref.init()
+    cold = None
     for _ in range(n):
         meas = x + noise * rng.standard_normal(x.shape) if noise > 0 else x
         tau, state, info = ref.step(state, meas, p, dt)
@@ -283,4 +358,9 @@ def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, p
         taus.append(tau)
         taken.append(info["taken"])
         viol.append(info["viol"])
-    return ClosedLoop(dt * np.arange(n + 1), np.array(xs), np.array(taus), taken, viol)
+        fallback.append(info.get("fallback", 0))
+        measured.append(meas)
+        trs.append(info["t_remaining"])
+        cold = info["plan"] if cold is None else cold
+    return ClosedLoop(dt * np.arange(n + 1), np.array(xs), np.array(taus), taken, viol, fallback, measured, trs,
+                      cold)

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 1bd2170c1a20d8d9675a9a170df0a0204a399aba36789b0aa7fa743f9f4f5122
+ *   symbolic spec: sha256 af39806ed6ab3cf6c41c801026985ea44c0a6828a6ebf0cc348cd06478e125bd
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -13,6 +13,12 @@
  *     closed-loop-time: holds (numerical) -- from x0 = (0.5, 0.5, 0.5) and 3 states near
  *         it, with |tau| <= 50 N m and a sample of 0.2 s, |x| < 0.001 from t_s on,
  *         before t_final = 30 s [t_s = 20.4 s from x0, at most 22.6 s]
+ *     no-spin-up: holds (numerical) -- while the fallback tau_i = -tau_max clip(20 y_i,
+ *         1) with y = (x1, x2), which cannot raise E = (j1 x1^2 + j2 x2^2 + j3 x3^2)/2
+ *         acts, E cannot increase; the monitor hands over on the first sample where
+ *         every QP was refused 5 samples running, Tr leaves [0, 100] s, E(x) exceeds
+ *         1.25 times the cold plan's energy envelope, or Tr exceeds 10 s and 3 times the
+ *         cold plan's Tr less the time since
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -41,6 +47,15 @@
  * Build: compile both rbs_nmpc_detumble.c and rbs_nmpc_detumble_casadi.c, with the same RBSTEER_REAL
  * as every file that includes this header (the link names carry the precision, so a
  * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
+ * Monitor and fallback (claim no-spin-up): each step checks its plan and hands the
+ * actuators over to a verified fallback law, tau_i = -tau_max clip(20 y_i, 1) with y =
+ * (x1, x2), which cannot raise E = (j1 x1^2 + j2 x2^2 + j3 x3^2)/2 (E' = sum tau_i y_i
+ * <= 0 on every body), on the first sample where every QP was refused 5 samples running,
+ * Tr leaves [0, 100] s, E(x) exceeds 1.25 times the cold plan's energy envelope (the
+ * most E over its predicted states), or Tr exceeds 10 s and what is left of 3 times the
+ * cold plan's Tr. The hand-over is latched: state.fallback is 1 and every later step
+ * applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads
+ * state.fallback after each step.
  * Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the
  * largest, rbs_nmpc_detumble_casadi_qp_data's, 4552 reals and 42 ints, plus the step's
  * own 2102 reals (measured figures in docs/performance.md).
@@ -71,12 +86,17 @@ extern "C" {
 #define RBS_NMPC_DETUMBLE_COLD_ITERATIONS 30  /* QPs on the first sample */
 #define RBS_NMPC_DETUMBLE_ITERATIONS 1  /* QPs on every later sample */
 #define RBS_NMPC_DETUMBLE_QP_MAX_ITER 100  /* qrqp active-set iterations per QP, at most */
+#define RBS_NMPC_DETUMBLE_REFUSED_SAMPLES 5  /* samples with every QP refused before the fallback */
 
 /* Controller state: the plan and its bound multipliers, warm-started from sample to sample. */
 typedef struct {
     rbsteer_real w[41];      /* the plan: tau_0 .. tau_{N-1} [N m], then Tr [s] */
     rbsteer_real lam_x[41];  /* qrqp's bound multipliers of the plan */
     int warm;                   /* 0: the next step starts cold (init sets it); 1: warm */
+    int fallback;               /* 1: the monitor handed over, the fallback law acts until init; else 0 */
+    int refused;                /* samples running with every QP refused, 0 .. RBS_NMPC_DETUMBLE_REFUSED_SAMPLES */
+    rbsteer_real e_start;       /* the fallback's storage E at the cold start */
+    rbsteer_real t_left;        /* what is left of the cold plan's deadline [s] */
 } rbs_nmpc_detumble_state;
 
 /* Run-time parameters, in the order of rbs_nmpc_detumble_params_set. */
@@ -117,10 +137,12 @@ int rbs_nmpc_detumble_params_set(rbs_nmpc_detumble_params *params, const rbsteer
  *   dt:      sample period [s], finite and > 0 (the first interval of the plan)
  *   tau_out: torque tau1, tau2 [N m], RBS_NMPC_DETUMBLE_NU values, |tau_i| <= tau_max
  * Work: RBS_NMPC_DETUMBLE_COLD_ITERATIONS QPs on a cold state, RBS_NMPC_DETUMBLE_ITERATIONS after, each at most
- * RBS_NMPC_DETUMBLE_QP_MAX_ITER qrqp iterations: the worst case is bounded by these caps.
+ * RBS_NMPC_DETUMBLE_QP_MAX_ITER qrqp iterations: the worst case, a cold step, is bounded by these caps.
+ * After the hand-over (state.fallback 1) a step evaluates the fallback law only, and returns
+ * RBSTEER_OK: state.fallback, not the code, says which law acted.
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
  * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
- * finite, or warm not 0 or 1), RBSTEER_ERR_RESULT (the torque or the next plan would not be
+ * finite, or warm not 0 or 1, fallback not 0 or 1, refused outside 0 .. REFUSED_SAMPLES), RBSTEER_ERR_RESULT (the torque or the next plan would not be
  * finite), checked in that order. On error *state is left exactly as it was and tau_out is
  * zero: the caller can retry with the next sample. */
 int rbs_nmpc_detumble_step(rbs_nmpc_detumble_state *state, const rbs_nmpc_detumble_params *params,

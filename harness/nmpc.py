@@ -45,7 +45,7 @@ from design.rti import NmpcReference, closed_loop, lower_nmpc
 from .build import SANITIZE_FLAGS, find_compiler, harness_units, link_program, write_plant_c
 from .run import HarnessResult, _run_mode
 
-__all__ = ["TOLERANCES", "SUBSTEPS", "build_nmpc_harness", "nmpc_vectors", "run_nmpc_harness", "bench_nmpc"]
+__all__ = ["TOLERANCES", "SUBSTEPS", "MONITOR_FIELDS", "build_nmpc_harness", "harness_defines", "nmpc_vectors", "run_nmpc_harness", "bench_nmpc"]
 
 #: (abs, rel) per precision and mode; see the module docstring.
 TOLERANCES = {
@@ -66,16 +66,33 @@ def build_nmpc_harness(low, c_dir: Path, out: Path, real: str = "double", cc: st
     src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
     common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{out.parent}",
               f"-I{src.parent}", *(SANITIZE_FLAGS if sanitize else ())]
-    return link_program(cc, common, harness_units(low, c_dir, out.parent, src, npp), out, sanitize)
+    return link_program(cc, common, harness_units(low, c_dir, out.parent, src, npp, harness_defines(low)), out,
+                        sanitize)
+
+
+def harness_defines(low) -> list:
+    """nmpc_harness.c's defines for the design: RBS_FALLBACK when its state carries the monitor's fields."""
+    return ["-DRBS_FALLBACK=1"] if low.monitor is not None else []
 
 
 def _fmt(values) -> str:
     return " ".join(repr(float(v)) for v in np.ravel(values))
 
 
+#: The monitor's fields of the state (a design with a fallback): two ints, then two reals.
+MONITOR_FIELDS = ("fallback", "refused", "e_start", "t_left")
+
+
+def _monitor_fields(state) -> list:
+    if "fallback" not in state:
+        return []
+    return [str(int(state["fallback"])), str(int(state["refused"])), _fmt([state["e_start"], state["t_left"]])]
+
+
 def _record(rc, x, dt, p, state, tau, nxt) -> str:
     return " ".join(["R", str(rc), _fmt(x), repr(float(dt)), _fmt(p), str(int(state["warm"])), _fmt(state["w"]),
-                     _fmt(state["lam_x"]), _fmt(tau), _fmt(nxt["w"]), _fmt(nxt["lam_x"])])
+                     _fmt(state["lam_x"]), *_monitor_fields(state), _fmt(tau), _fmt(nxt["w"]), _fmt(nxt["lam_x"]),
+                     *_monitor_fields(nxt)])
 
 
 def _bad_inputs(d, p, warm_state) -> list:
@@ -106,7 +123,36 @@ def _bad_inputs(d, p, warm_state) -> list:
     out.append((x, 0.2, q, bad, CODE["ERR_PARAM"]))  # the parameters before the state
     flag = dict(warm_state, warm=2)
     out.append((x, 0.2, p, flag, CODE["ERR_STATE"]))
+    if "fallback" in warm_state:  # the monitor's fields, each outside what init and step can write
+        top = d.fallback.refused_samples
+        for field, value in (("fallback", 2), ("fallback", -1), ("refused", -1), ("refused", top + 1),
+                             ("e_start", math.nan), ("t_left", math.inf)):
+            out.append((x, 0.2, p, dict(warm_state, **{field: value}), CODE["ERR_STATE"]))
     return out
+
+
+def _monitor_vectors(low, ref, p, warm_state) -> list:
+    """Records through each of the monitor's rules, and the fallback law once handed over."""
+    d, fb = low.design, low.design.fallback
+    if fb is None:
+        return []
+    x = np.asarray(d.x0, float)
+    dt = d.sample
+    big = np.array([1e10, 0.0, 0.0])  # every QP refused (the rollout overflows)
+    cases = [dict(warm_state, refused=fb.refused_samples - 1), dict(warm_state, refused=fb.refused_samples - 2),
+             dict(warm_state, e_start=1e-3), dict(warm_state, t_left=0.0), dict(warm_state, t_left=-50.0),
+             dict(warm_state, fallback=1), dict(warm_state, fallback=1, refused=fb.refused_samples)]
+    lines = []
+    for st, meas in zip(cases, (big, big, x, x, x, x, -x)):
+        tau, nxt, _ = ref.step(st, meas, p, dt)
+        lines.append(_record(0, meas, dt, p, st, tau, nxt))
+    for meas in (x, 2 * x, np.zeros(d.plant.nx)):  # a run handed over on the energy rule, and on from there
+        st = dict(warm_state, e_start=1e-3)
+        for _ in range(2):
+            tau, nxt, _ = ref.step(st, meas, p, dt)
+            lines.append(_record(0, meas, dt, p, st, tau, nxt))
+            st = nxt
+    return lines
 
 
 def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list[str]:
@@ -135,7 +181,10 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
         lines.append(_record(0, x, d.sample, p, cold, tau, nxt))
         tau2, nxt2, _ = ref.step(nxt, x * 0.99, p, d.sample)
         lines.append(_record(0, x * 0.99, d.sample, p, nxt, tau2, nxt2))
+    lines += _monitor_vectors(low, ref, p, warm_state)
     zeros_u, zeros_w = np.zeros(d.plant.nu), {"w": np.zeros(low.nw), "lam_x": np.zeros(low.nw)}
+    if "fallback" in warm_state:
+        zeros_w.update(fallback=0, refused=0, e_start=0.0, t_left=0.0)
     for x, dt, q, st, code in _bad_inputs(d, p, warm_state):
         lines.append(_record(code, x, dt, q, st, zeros_u, zeros_w))
     return lines

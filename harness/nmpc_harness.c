@@ -15,6 +15,10 @@
  *                                   CPU time, which a shared machine's preemption does not inflate),
  *                                   and each run's settle time
  *                                   (not built with -DNMPC_HARNESS_NO_CLOCK, as on a bare-metal target)
+ *   nmpc_harness soak FILE          episodes in the flight world (the true body, gyro noise, each
+ *                                   step timed): the closed-loop header, then "episodes M SIGMA" and
+ *                                   M rows "pp[NPP] x0[NX] SEED"; one line per episode and the step
+ *                                   times' percentiles (see soak(); harness/nmpc_soak.py reads them)
  *
  * Tolerances are explicit (the file's header line gives them, see harness/nmpc.py; a negative one
  * reports the agreement without asserting it, for the float build); the last line
@@ -94,7 +98,16 @@ static int summary(void)
     return n_failed ? 1 : 0;
 }
 
-/* Header: "tol ABS REL" then records "R rc x[NX] dt p[NP] warm w[NW] lam[NW] tau[NU] w'[NW] lam'[NW]". */
+#ifdef RBS_FALLBACK
+/* The monitor's fields of a record: "fallback refused e_start t_left". */
+static int read_monitor(FILE *f, int *flags, double *reals)
+{
+    return fscanf(f, "%d %d", &flags[0], &flags[1]) == 2 && read_doubles(f, reals, 2);
+}
+#endif
+
+/* Header: "tol ABS REL" then records "R rc x[NX] dt p[NP] warm w[NW] lam[NW] [m] tau[NU] w'[NW] lam'[NW] [m']",
+ * [m] the monitor's fields (fallback refused e_start t_left) of a design with a fallback (RBS_FALLBACK). */
 static int vectors(const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -106,14 +119,22 @@ static int vectors(const char *path)
         return 2;
     }
     while (fscanf(f, "%7s", tag) == 1 && strcmp(tag, "R") == 0) {
-        int rc_e, warm, rc, i;
+        int rc_e, warm, rc, i, flags[2] = {0, 0}, flags_e[2] = {0, 0};
+        double reals[2] = {0, 0}, reals_e[2] = {0, 0};
         state_t s, before;
         params_t prm;
         rbsteer_real xr[NX], tau[NU];
-        if (fscanf(f, "%d", &rc_e) != 1 || !read_doubles(f, x, NX) || !read_doubles(f, &dt, 1) ||
-            !read_doubles(f, p, NP) || fscanf(f, "%d", &warm) != 1 || !read_doubles(f, w, NW) ||
-            !read_doubles(f, lam, NW) || !read_doubles(f, tau_e, NU) || !read_doubles(f, w_e, NW) ||
-            !read_doubles(f, lam_e, NW)) {
+        int ok = fscanf(f, "%d", &rc_e) == 1 && read_doubles(f, x, NX) && read_doubles(f, &dt, 1) &&
+                 read_doubles(f, p, NP) && fscanf(f, "%d", &warm) == 1 && read_doubles(f, w, NW) &&
+                 read_doubles(f, lam, NW);
+#ifdef RBS_FALLBACK
+        ok = ok && read_monitor(f, flags, reals);
+#endif
+        ok = ok && read_doubles(f, tau_e, NU) && read_doubles(f, w_e, NW) && read_doubles(f, lam_e, NW);
+#ifdef RBS_FALLBACK
+        ok = ok && read_monitor(f, flags_e, reals_e);
+#endif
+        if (!ok) {
             fprintf(stderr, "malformed record %ld in %s\n", record, path);
             fclose(f);
             return 2;
@@ -125,6 +146,14 @@ static int vectors(const char *path)
             s.lam_x[i] = (rbsteer_real)lam[i];
         }
         s.warm = warm;
+#ifdef RBS_FALLBACK
+        s.fallback = flags[0];
+        s.refused = flags[1];
+        s.e_start = (rbsteer_real)reals[0];
+        s.t_left = (rbsteer_real)reals[1];
+#endif
+        (void)flags;
+        (void)reals;
         before = s;
         for (i = 0; i < NX; ++i) {
             xr[i] = (rbsteer_real)x[i];
@@ -151,6 +180,21 @@ static int vectors(const char *path)
                 check(same_lam, "next multipliers", record);
             }
             check(s.warm == 1, "warm after a step", record);
+#ifdef RBS_FALLBACK
+            {
+                double worst_m = 0.0;
+                rbsteer_real got[2];
+                got[0] = s.e_start;
+                got[1] = s.t_left;
+                check(s.fallback == flags_e[0], "the monitor's hand-over", record);
+                check(s.refused == flags_e[1], "the refused-samples count", record);
+                if (tol[0] >= 0) {
+                    check(close_all(got, reals_e, 2, tol[0] * 50.0, tol[1], &worst_m), "e_start, t_left", record);
+                }
+            }
+#endif
+            (void)flags_e;
+            (void)reals_e;
             check(bounded(tau, prm.tau_max), "|tau| <= tau_max", record);
         } else {
             int zero = 1;
@@ -340,6 +384,136 @@ static int bench(const char *path, int runs)
     return 0;
 }
 
+/* splitmix64: the soak's noise, one stream per episode from its seed. */
+static double uniform01(unsigned long long *z)
+{
+    unsigned long long r;
+    *z += 0x9E3779B97F4A7C15ULL;
+    r = *z;
+    r = (r ^ (r >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    r = (r ^ (r >> 27)) * 0x94D049BB133111EBULL;
+    r ^= r >> 31;
+    return ((double)(r >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+
+static double gaussian(unsigned long long *z)
+{
+    double u = uniform01(z), v = uniform01(z);
+    return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
+}
+
+static int by_value(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* "P KIND COUNT P50 P99 MAX" of the step times (ns) in t[0 .. n). */
+static void percentiles(const char *kind, double *t, long n)
+{
+    if (n == 0) {
+        printf("P %s 0 0 0 0\n", kind);
+        return;
+    }
+    qsort(t, (size_t)n, sizeof *t, by_value);
+    printf("P %s %ld %.0f %.0f %.0f\n", kind, n, t[n / 2], t[(long)(0.99 * (double)(n - 1))], t[n - 1]);
+}
+
+/* Episodes of the flight world: each from x0 on its true body pp, the controller given x plus Gaussian
+ * noise of SIGMA on each axis at every sample. One line per episode:
+ *   "E INDEX NON_OK NON_FINITE HANDED_AT SETTLED_AT x0[NX] x_end[NX]"
+ * (HANDED_AT: the first sample the fallback acted, -1 if none; SETTLED_AT: the sample from which |x| < 1e-3
+ * to the end, -1 if not), then the step times' percentiles of cold, warm and fallback steps (CPU time). */
+static int soak(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    loop_t loop;
+    char tag[16];
+    long m, e, counts[3] = {0, 0, 0};
+    double sigma, *times[3];
+    int i, k;
+    if (!read_loop(f, &loop) || fscanf(f, "%15s %ld", tag, &m) != 2 || m < 1 || !read_doubles(f, &sigma, 1)) {
+        fprintf(stderr, "cannot read %s\n", path);
+        if (f != NULL) {
+            fclose(f);
+        }
+        return 2;
+    }
+    for (i = 0; i < 3; ++i) {
+        times[i] = malloc(sizeof(double) * (size_t)(m * loop.n));
+    }
+    if (times[0] == NULL || times[1] == NULL || times[2] == NULL) {
+        fprintf(stderr, "out of memory\n");
+        return 2;
+    }
+    for (e = 0; e < m; ++e) {
+        state_t s;
+        params_t prm;
+        double x[NX], x0[NX], seed;
+        unsigned long long z;
+        long non_ok = 0, non_finite = 0, handed = -1, settled = -1;
+        if (!read_doubles(f, loop.pp, NPP) || !read_doubles(f, x0, NX) || !read_doubles(f, &seed, 1)) {
+            fprintf(stderr, "malformed episode %ld in %s\n", e, path);
+            fclose(f);
+            return 2;
+        }
+        z = (unsigned long long)seed;
+        FN(_init)(&s);
+        fill_params(&prm, loop.p);
+        memcpy(x, x0, sizeof x);
+        for (k = 0; k < loop.n; ++k) {
+            rbsteer_real xr[NX], tau[NU];
+            double c0, c1, norm = 0.0;
+            int rc, kind;
+            for (i = 0; i < NX; ++i) {
+                xr[i] = (rbsteer_real)(x[i] + sigma * gaussian(&z));
+            }
+            kind = (s.warm == 0) ? 0 : 1;
+#ifdef RBS_FALLBACK
+            kind = (s.fallback != 0) ? 2 : kind; /* a step after the hand-over: the fallback law alone */
+#endif
+            c0 = now_ns(CLOCK_THREAD_CPUTIME_ID);
+            rc = FN(_step)(&s, &prm, xr, (rbsteer_real)loop.dt, tau);
+            c1 = now_ns(CLOCK_THREAD_CPUTIME_ID);
+#ifdef RBS_FALLBACK
+            if ((s.fallback != 0) && (handed < 0)) {
+                handed = k;
+            }
+#endif
+            times[kind][counts[kind]++] = c1 - c0;
+            non_ok += rc != RBSTEER_OK;
+            for (i = 0; i < NU; ++i) {
+                non_finite += !isfinite((double)tau[i]);
+            }
+            advance(x, tau, &loop);
+            for (i = 0; i < NX; ++i) {
+                norm += x[i] * x[i];
+            }
+            if (!(sqrt(norm) < 1e-3)) {
+                settled = -1;
+            } else if (settled < 0) {
+                settled = k + 1;
+            }
+        }
+        printf("E %ld %ld %ld %ld %ld", e, non_ok, non_finite, handed, settled);
+        for (i = 0; i < NX; ++i) {
+            printf(" %.17g", x0[i]);
+        }
+        for (i = 0; i < NX; ++i) {
+            printf(" %.17g", x[i]);
+        }
+        printf("\n");
+    }
+    fclose(f);
+    percentiles("cold", times[0], counts[0]);
+    percentiles("warm", times[1], counts[1]);
+    percentiles("fallback", times[2], counts[2]);
+    for (i = 0; i < 3; ++i) {
+        free(times[i]);
+    }
+    return 0;
+}
+
 #endif /* NMPC_HARNESS_NO_CLOCK */
 
 int main(int argc, char **argv)
@@ -357,7 +531,10 @@ int main(int argc, char **argv)
     if (argc >= 4 && strcmp(argv[1], "bench") == 0) {
         return bench(argv[2], atoi(argv[3]));
     }
+    if (argc >= 3 && strcmp(argv[1], "soak") == 0) {
+        return soak(argv[2]);
+    }
 #endif
-    fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api | bench FILE RUNS\n", argv[0]);
+    fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api | bench FILE RUNS | soak FILE\n", argv[0]);
     return 2;
 }

@@ -21,7 +21,7 @@ from codegen.lowering import c_prefix
 from design.rti import lower_nmpc
 
 from .build import HarnessBuildError, harness_units, write_plant_c
-from .nmpc import TOLERANCES, _closed_loop_file, nmpc_vectors
+from .nmpc import TOLERANCES, _closed_loop_file, harness_defines, nmpc_vectors
 from .run import HarnessResult, ModeResult
 from .stack import stack_usage
 from .target import CC, TARGETS, _cc, _folder, _qemu, _target_flags, missing_tools
@@ -90,7 +90,7 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
         src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
         common = [*_flags(c_dir, obj, tgt), f"-I{src.parent}"]
         prefix = low.prefix
-        units = harness_units(low, c_dir, obj, src, npp, ("-DNMPC_HARNESS_NO_CLOCK",))
+        units = harness_units(low, c_dir, obj, src, npp, ("-DNMPC_HARNESS_NO_CLOCK", *harness_defines(low)))
         objects = []
         for path, extra in units:
             o = obj / (path.stem + ".o")

@@ -323,6 +323,9 @@ def build_parser() -> argparse.ArgumentParser:
                   "(default 200; 0 skips)")
     _int_arg(n, "--campaign-repeats", 1, MAX_BENCH_RUNS, default=3, metavar="R",
              help="campaign repeats, median reported (default 3)")
+    _int_arg(n, "--soak-episodes", 0, default=1000, metavar="N",
+             help="NMPC soak: N episodes of 60 s in the flight world (gyro noise, a body within 10%%), with the "
+                  "monitor and without, for each NMPC design (default 1000; 0 skips)")
     n.set_defaults(run="bench")
     return p
 

@@ -11,7 +11,11 @@
 - the Cortex-M4F configuration's image on the target (`harness.nmpc_target`: code, RAM with
   the step's stack; targets 256 KB and 64 KB), where the cross tools are installed;
 - the long QP replay (`harness.qp_replay.corpus_replay`): every QP of 40 closed loops from random
-  starts through the generated qrqp under AddressSanitizer, each answer against the reference's.
+  starts through the generated qrqp under AddressSanitizer, each answer against the reference's;
+- the soak (`harness.nmpc_soak`, issue 22): ``soak_episodes`` episodes of 60 s in the flight world,
+  the design with its monitor and without, side by side on the same episodes; targets: no episode
+  ends with more energy than it started with, 0 torques not finite, 0 codes but OK, and no warm or
+  fallback step slower than the slowest cold one (the header's worst case).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ __all__ = ["nmpc_bench", "format_nmpc"]
 TARGET_RATIO = {"host": 1.02, "cortex-m4f": 1.10}
 
 
-def nmpc_bench(designs, runs: int = 5) -> dict:
+def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000) -> dict:
     from harness.nmpc import bench_nmpc
     from harness.nmpc_target import run_nmpc_target
     from harness.target import missing_tools
@@ -59,7 +63,22 @@ def nmpc_bench(designs, runs: int = 5) -> dict:
             entry["m4f_ok"] = res.ok
         out["designs"].append(entry)
     out["qp_replay"] = [_replay(d) for d in designs]
+    out["soak"] = [_soak(d, soak_episodes, monitor) for d in designs if d.fallback is not None and soak_episodes
+                   for monitor in (True, False)]
     return out
+
+
+def _soak(d, episodes: int, monitor: bool) -> dict:
+    from harness.nmpc_soak import format_soak, soak_nmpc
+
+    r = soak_nmpc(d, episodes=episodes, monitor=monitor)
+    return {"design": d.name, "monitor": monitor, "episodes": r.episodes, "seconds": r.seconds,
+            "spun_up": r.spun_up, "worst_energy_ratio": r.worst_ratio, "non_finite": r.non_finite,
+            "non_ok": r.non_ok, "handed_over": r.handed if monitor else None, "settled": r.settled,
+            "step_ms": {k: {"count": t[0], "p50": t[1] / 1e6, "p99": t[2] / 1e6, "max": t[3] / 1e6}
+                        for k, t in r.times.items()},
+            "worst_case_true": r.worst_case_true, "targets_met": r.targets_met if monitor else None,
+            "text": format_soak(r)}
 
 
 def _replay(d) -> dict:
@@ -99,4 +118,6 @@ def format_nmpc(rep: dict) -> str:
                      f"qrqp under AddressSanitizer: {verdict}; {r['answered']} answered, {r['differ']} differ from "
                      f"the reference, {r['success_nonfinite']} 'success' with a non-finite x (refused by the step); "
                      f"{r['collect_s']:.0f} s collecting, {r['replay_s']:.0f} s building and replaying")
+    for r in rep.get("soak", []):
+        lines.append("  " + r["text"])
     return "\n".join(lines)

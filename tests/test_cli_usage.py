@@ -85,6 +85,7 @@ def test_usage_errors_are_one_line_exit_2(capsys, argv, message):
     (["bench", "--runs", "0"], "--runs must be >= 1, got 0"),
     (["bench", "--runs", "65"], "--runs must be <= 64, got 65"),
     (["bench", "--latency-runs", "-1"], "--latency-runs must be >= 0, got -1"),
+    (["bench", "--soak-episodes", "-1"], "--soak-episodes must be >= 0, got -1"),
 ])
 def test_integer_options_are_checked_while_parsing(capsys, argv, message):
     assert main(argv) == 2

@@ -197,7 +197,11 @@ def test_the_c_matches_the_virtual_machine_bit_for_bit(small):
 
 @pytest.mark.c
 @pytest.mark.parametrize("old, new, caught", [
-    ("state->warm = 1;", "state->warm = 0;", "warm after a step"),  # re-plans cold at every sample
+    ("state->warm = 1;\n    state->fallback", "state->warm = 0;\n    state->fallback", "warm after a step"),  # cold
+    # the monitor: a hand-over forgotten, the fallback's torque not applied, the deadline not kept
+    ("state->fallback = (trip != (rbsteer_real)0) ? 1 : 0;", "state->fallback = 0;", "the monitor's hand-over"),
+    ("(void)memcpy(tau, tau_fb, sizeof tau);", "(void)tau_fb;", "tau"),
+    ("state->t_left = t_ref;", "state->t_left = e_ref;", "e_start, t_left"),
     ("call_shift(w, lam, &dt,", "call_shift(w, lam, &v[0],", "next plan"),  # shifts by j1 seconds, not dt
     ("(void)memcpy(state->lam_x, lam_next, sizeof lam_next);", "zero(state->lam_x, NW);", "next multipliers"),
 ])

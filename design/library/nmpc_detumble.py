@@ -11,6 +11,7 @@ stack within 256 KB of flash and 64 KB of RAM; figures in docs/performance.md).
 
 from __future__ import annotations
 
+from ..fallback import rigid_body_fallback
 from ..nmpc import Nmpc
 from ..rigid_body import rigid_body
 from ..spec import Gain
@@ -34,7 +35,7 @@ def make(plant=None) -> Nmpc:
         name="nmpc-detumble",
         description="Minimum-time NMPC by real-time iteration (qrqp), steering x to rest under |tau| <= tau_max",
         horizon=20, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
-        plant=plant if plant is not None else rigid_body(), notes=_NOTES)
+        plant=plant if plant is not None else rigid_body(), fallback=rigid_body_fallback(), notes=_NOTES)
 
 
 def make_m4f(plant=None) -> Nmpc:
@@ -42,4 +43,5 @@ def make_m4f(plant=None) -> Nmpc:
         name="nmpc-detumble-m4f",
         description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
         horizon=12, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
-        plant=plant if plant is not None else rigid_body(), target="cortex-m4f", notes=_NOTES)
+        plant=plant if plant is not None else rigid_body(), target="cortex-m4f",
+        fallback=rigid_body_fallback(), notes=_NOTES)

@@ -8,7 +8,7 @@ __all__ = ["run"]
 
 
 def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, latency_runs=3, campaign_runs=200,
-        campaign_repeats=3, load_timeout=None, on_stuck=None, emit=say) -> Report:
+        campaign_repeats=3, soak_episodes=1000, load_timeout=None, on_stuck=None, emit=say) -> Report:
     import json as _json
     import tempfile
     from pathlib import Path
@@ -20,7 +20,8 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
     groups: dict = {}  # each kind's part -> its designs, in the order given
     for d in designs:
         groups.setdefault(kinds.part(d), []).append(d)
-    sections = [(part.bench_key, *part.bench(ds, {"calls": calls, "runs": runs, "callgrind": not no_callgrind}))
+    sections = [(part.bench_key, *part.bench(ds, {"calls": calls, "runs": runs, "callgrind": not no_callgrind,
+                                                    "soak_episodes": soak_episodes}))
                 for part, ds in groups.items()]
     lat = None
     if latency_runs:

@@ -42,6 +42,20 @@ def _precision_doc(d) -> str:
             "not compile.")
 
 
+def _fallback_doc(d) -> list:
+    fb = d.fallback
+    if fb is None:
+        return []
+    return [f"Monitor and fallback (claim no-spin-up): each step checks its plan and hands the actuators over to "
+            f"a verified fallback law, {fb.text} (E' = sum tau_i y_i <= 0 on every body), on the first sample where "
+            f"every QP was refused {fb.refused_samples} samples running, Tr leaves [0, {d.t_cap:g}] s, E(x) exceeds "
+            f"{fb.energy_ratio:g} times the cold plan's energy envelope (the most E over its predicted states), or "
+            f"Tr exceeds {fb.rest_time:g} s and what is left of "
+            f"{fb.deadline_ratio:g} times the cold plan's Tr. The hand-over is latched: state.fallback is 1 and every "
+            "later step applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads "
+            "state.fallback after each step."]
+
+
 def nmpc_context(low) -> dict:
     d = low.design
     pl = d.plant
@@ -76,9 +90,17 @@ def nmpc_context(low) -> dict:
         "nonfinite_doc": _NONFINITE_DOC,
         "dt_checked_when": "",
         "state_refused": ("(finite_all(s->w, NW) == 0) || (finite_all(s->lam_x, NW) == 0) || "
-                          "((s->warm != 0) && (s->warm != 1))"),
+                          "((s->warm != 0) && (s->warm != 1))"
+                          + (" || ((s->fallback != 0) && (s->fallback != 1)) || (s->refused < 0) || "
+                             "(s->refused > REFUSED_SAMPLES) || (finite_all(&s->e_start, 1) == 0) || "
+                             "(finite_all(&s->t_left, 1) == 0)" if d.fallback else "")),
         "fail_outputs": [{"out": "out", "n": "n"}],
-        "init_statements": ["zero(state->w, NW);", "zero(state->lam_x, NW);", "state->warm = 0;"],
+        "init_statements": ["zero(state->w, NW);", "zero(state->lam_x, NW);", "state->warm = 0;"]
+        + (["state->fallback = 0;", "state->refused = 0;", "state->e_start = (rbsteer_real)0;",
+            "state->t_left = (rbsteer_real)0;"] if d.fallback else []),
+        "fallback": d.fallback is not None,
+        "refused_samples": d.fallback.refused_samples if d.fallback else 0,
+        "fallback_lines": wrap(_fallback_doc(d)),
         "claim_lines": claim_lines(claims),
         "plant_lines": wrap(plant),
         # the header contract's values for this kind (contract.h.j2)
@@ -115,7 +137,12 @@ def nmpc_context(low) -> dict:
                             ["plan", "lam_x", "dt"], ["w_out", "lam_out"]),
             function_entry("output", low.output, "const rbsteer_real *plan, const rbsteer_real *p, "
                             "rbsteer_real *tau", ["plan", "p"], ["tau"]),
-        ],
+        ] + ([function_entry("monitor", low.monitor, "const rbsteer_real *x, const rbsteer_real *plan, "
+                             "const rbsteer_real *p, const rbsteer_real *e_start, const rbsteer_real *refused, "
+                             "const rbsteer_real *warm, const rbsteer_real *t_left, const rbsteer_real *dt, "
+                             "rbsteer_real *trip, rbsteer_real *e_ref, rbsteer_real *t_ref, rbsteer_real *tau_fb",
+                             ["x", "plan", "p", "e_start", "refused", "warm", "t_left", "dt"],
+                             ["trip", "e_ref", "t_ref", "tau_fb"])] if low.monitor is not None else []),
         "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
         "step_indent": indent(prefix, "step"),
         "precision_lines": wrap([_precision_doc(d)]),

@@ -9,13 +9,18 @@ fails, hands the actuators to a law whose safety is proved.
 
 The law: per-axis saturated damping of the plant's passive outputs y,
 
-    tau_i = -tau_max clip(k y_i, 1),
+    tau_i = -clip(c_i y_i, tau_max),   c_i = beta m_i / dt,
 
 for a storage function E of the plant with E' = sum_i tau_i y_i along the
 dynamics, whatever the other terms (for the rigid body E = (j1 x1^2 + j2 x2^2 +
-j3 x3^2) / 2, y = (x1, x2): the gyroscopic terms do no work). Then E' = -tau_max
-sum_i y_i clip(k y_i, 1) <= 0: the energy cannot increase while the fallback acts,
-on every body (the identity holds for every inertia). Claim ``no-spin-up``
+j3 x3^2) / 2, y = (x1, x2): the gyroscopic terms do no work). Then E' = -sum_i
+y_i clip(c_i y_i, tau_max) <= 0: the energy cannot increase while the fallback
+acts, on every body (the identity holds for every inertia). The rate gain is
+scaled by the sample: m_i is the model's inertia on the axis, so unsaturated the
+law removes the fraction beta of y_i in one sample (y_i -> (1 - beta) y_i with the
+torque held), which a fixed gain would overshoot at a long sample or a large bound
+(at beta m_i / dt the held torque never reverses y_i while the model is within a
+factor 2 / beta of the body). Claim ``no-spin-up``
 (`design.nmpc_claims`) proves both steps exactly and checks the switching over a
 soak.
 
@@ -33,7 +38,10 @@ the first sample where
 4. the plan misses its own deadline: its remaining time Tr exceeds both ``rest_time``
    and what is left of ``deadline_ratio`` times the cold plan's Tr since the cold start
    (a plan the body follows keeps t + Tr near its cold value; on a body whose j1 - j2
-   has the other sign from the model's, t + Tr grows without end).
+   has the other sign from the model's, t + Tr grows without end);
+5. the plan is late by ``harm_deadline_ratio`` (with Tr above ``rest_time``) while the
+   energy is above its value at the cold start: a late plan that is not harming the
+   body is left to finish, one that is pumping energy in is not.
 
 The thresholds trade a spin-up stopped against a run that would have settled handed
 over; `harness.nmpc_soak` measures both (docs/nmpc.md).
@@ -57,48 +65,65 @@ class Fallback:
 
     storage : ``(x, q) -> E``, q the plant's parameter values by name (a dict): the energy.
     outputs : ``(x, q) -> y``, one per input: along the plant, E' = sum_i tau_i y_i.
-    gain : k of tau_i = -tau_max clip(k y_i, 1), per unit of y.
+    inertia : ``q -> m``, one per input: the model's inertia behind each passive output (y_i' = tau_i / m_i
+        + terms the input does not enter).
+    fraction : beta, the fraction of y_i the unsaturated law removes in one sample, in (0, 1].
     refused_samples : samples running with every QP refused before the fallback takes over.
     energy_ratio : E(x) above this times the cold plan's energy envelope hands over to the fallback.
     deadline_ratio : Tr above this times the cold plan's Tr, less the time since, hands over (when Tr >
         rest_time).
-    rest_time : a plan needing at most this long, s, is at rest for the deadline rule.
-    storage_text, outputs_text : the two in words, for the header and the claim.
+    harm_deadline_ratio : the same, a shorter deadline, that hands over only while E(x) is above its value
+        at the cold start.
+    rest_time : a plan needing at most this long, s, is at rest for the deadline rules.
+    storage_text, outputs_text, inertia_text : the three in words, for the header and the claim.
     """
 
     storage: Callable
     outputs: Callable
     storage_text: str
     outputs_text: str
-    gain: float = 20.0
+    inertia_text: str = ""
+    inertia: Callable = None
+    fraction: float = 0.5
     refused_samples: int = 5
     energy_ratio: float = 1.25
     deadline_ratio: float = 3.0
+    harm_deadline_ratio: float = 1.5
     rest_time: float = 10.0
 
     def __post_init__(self):
-        if not (isinstance(self.gain, (int, float)) and math.isfinite(self.gain) and self.gain > 0):
-            raise DesignError(f"fallback gain must be finite and > 0, got {self.gain!r}")
+        if not callable(self.inertia):
+            raise DesignError("fallback inertia must be a callable q -> the model's inertia per input")
+        b = self.fraction
+        if not (isinstance(b, (int, float)) and not isinstance(b, bool) and math.isfinite(b) and 0 < b <= 1):
+            raise DesignError(f"fallback fraction must be in (0, 1], got {b!r}")
         n = self.refused_samples
         if not isinstance(n, int) or isinstance(n, bool) or n < 1:
             raise DesignError(f"fallback refused_samples must be an integer >= 1, got {n!r}")
         for what, r, least in (("energy_ratio", self.energy_ratio, 1), ("deadline_ratio", self.deadline_ratio, 1),
+                               ("harm_deadline_ratio", self.harm_deadline_ratio, 1),
                                ("rest_time", self.rest_time, 0)):
             if not (isinstance(r, (int, float)) and not isinstance(r, bool) and math.isfinite(r) and r >= least):
                 raise DesignError(f"fallback {what} must be finite and >= {least}, got {r!r}")
 
-    def law(self, x, q, tau_max) -> list:
-        """tau_i = -tau_max clip(k y_i, 1), on SymPy, CasADi or floats."""
-        return [-tau_max * _fn.clip(self.gain * y, 1) for y in self.outputs(list(x), q)]
+    def rates(self, q, dt) -> list:
+        """c_i = beta m_i / dt, the rate gain of each input."""
+        return [self.fraction * m / dt for m in self.inertia(q)]
+
+    def law(self, x, q, tau_max, dt) -> list:
+        """tau_i = -clip(c_i y_i, tau_max), written -tau_max clip(c_i y_i / tau_max, 1); SymPy, CasADi or floats."""
+        return [-tau_max * _fn.clip(c * y / tau_max, 1) for c, y in zip(self.rates(q, dt), self.outputs(list(x), q))]
 
     @property
     def text(self) -> str:
-        return (f"tau_i = -tau_max clip({self.gain:g} y_i, 1) with y = {self.outputs_text}, which cannot raise "
+        return (f"tau_i = -clip({self.fraction:g} m_i y_i / dt, tau_max) with y = {self.outputs_text}, m = "
+                f"{self.inertia_text}, which cannot raise "
                 f"E = {self.storage_text}")
 
 
 def rigid_body_fallback(**kw) -> Fallback:
     """The rigid body's: E its kinetic energy, y the actuated rates (x1, x2)."""
     return Fallback(storage=lambda x, q: (q["j1"] * x[0] ** 2 + q["j2"] * x[1] ** 2 + q["j3"] * x[2] ** 2) / 2,
-                    outputs=lambda x, q: (x[0], x[1]), storage_text="(j1 x1^2 + j2 x2^2 + j3 x3^2)/2",
-                    outputs_text="(x1, x2)", **kw)
+                    outputs=lambda x, q: (x[0], x[1]), inertia=lambda q: (q["j1"], q["j2"]),
+                    storage_text="(j1 x1^2 + j2 x2^2 + j3 x3^2)/2", outputs_text="(x1, x2)", inertia_text="(j1, j2)",
+                    **kw)

@@ -152,7 +152,8 @@ class Nmpc(RunTimeVector):
         x = list(self.plant.sympy_states())
         q = {n: sp.Symbol(n, real=True) for n in self.plant.param_names}
         fb = self.fallback
-        return [fb.storage(x, q), list(fb.outputs(x, q)), fb.law(x, q, sp.Symbol("tau_max", positive=True))]
+        return [fb.storage(x, q), list(fb.outputs(x, q)),
+                fb.law(x, q, sp.Symbol("tau_max", positive=True), sp.Symbol("dt", positive=True))]
 
     @property
     def layout(self) -> Layout:

@@ -144,25 +144,33 @@ def fallback_proof(d) -> tuple[bool | None, str]:
     if residual != 0:
         return False, (f"exact: along the plant, E' - sum_i tau_i y_i = {residual} for E = {fb.storage_text}, "
                        f"y = {fb.outputs_text}: E' is not the power of the inputs, so the law does not bound it")
-    T = sp.Symbol("tau_max", positive=True)
-    law = [sp.sympify(v) for v in fb.law(x, q, T)]
+    T, dt = sp.Symbol("tau_max", positive=True), sp.Symbol("dt", positive=True)
+    pos = {n: sp.Symbol(n, positive=True) for n in pl.param_names}  # the law's gains need positive moments
+    law = [sp.sympify(v).subs({params[n]: pos[n] for n in pl.param_names}) for v in fb.law(x, q, T, dt)]
+    rates = [sp.sympify(c).subs({params[n]: pos[n] for n in pl.param_names}) for c in fb.rates(q, dt)]
     found = []
-    for i, (yi, li) in enumerate(zip(y, law)):
-        Y = sp.Symbol("Y", real=True)
-        li_y = li.subs(yi, Y) if not yi.is_Symbol else li.subs(yi, Y)
-        if li_y.free_symbols - {Y, T}:
-            return None, f"the fallback's {pl.input_names[i]} = {li} is not a function of y_{i + 1} = {yi} alone"
-        power = sp.piecewise_fold((Y * li_y).subs(T, 1).rewrite(sp.Piecewise))
-        up = sp.solveset(power > 0, Y, sp.S.Reals)
+    Z = sp.Symbol("Z", real=True)
+    for i, (yi, li, ci) in enumerate(zip(y, law, rates)):
+        if ci.is_positive is not True:
+            return None, f"the fallback's rate gain c_{i + 1} = {ci} is not positive for every value"
+        # with y_i = tau_max Z / c_i (a positive scaling, so y_i and Z have one sign), tau_i / tau_max must be
+        # a function of Z alone; then tau_i y_i = tau_max^2 / c_i (Z tau_i / tau_max) has the sign of Z tau_i
+        unit = sp.simplify(li.subs(yi, T * Z / ci) / T) if yi.is_Symbol else None
+        if unit is None or unit.free_symbols - {Z}:
+            return None, f"the fallback's {pl.input_names[i]} = {li} is not a function of c_{i + 1} y_{i + 1} / tau_max"
+        power = sp.piecewise_fold((Z * unit).rewrite(sp.Piecewise))
+        up = sp.solveset(power > 0, Z, sp.S.Reals)
         if not up.is_empty:
-            found.append(f"{pl.input_names[i]} y_{i + 1} = {sp.simplify(Y * li_y)} > 0 for y_{i + 1}/1 in {up}")
+            found.append(f"{pl.input_names[i]} y_{i + 1} > 0 where c_{i + 1} y_{i + 1} / tau_max lies in {up} "
+                         f"({pl.input_names[i]} = {li})")
     if found:
-        return False, "exact: E' = sum_i tau_i y_i along the plant, but " + "; ".join(found) + " (tau_max = 1)"
+        return False, "exact: E' = sum_i tau_i y_i along the plant, but " + "; ".join(found)
     return True, (f"exact: along the plant, E' = sum_i tau_i y_i for every input and parameter (E = "
                   f"{fb.storage_text}, y = {fb.outputs_text}: an identity of rational functions); under the law, "
-                  "tau_i y_i <= 0 for every real y_i (the set where it is > 0 is empty, solveset over the reals, "
-                  "at tau_max = 1 and by homogeneity every tau_max > 0): E' <= 0 while the fallback acts, on "
-                  "every body")
+                  "tau_i / tau_max is a function of z = c_i y_i / tau_max alone (c_i > 0 for every inertia and "
+                  "sample) and z tau_i <= 0 for every real z (the set where it is > 0 is empty, solveset over the "
+                  "reals), so tau_i y_i <= 0: E' <= 0 while the fallback acts, on every body, at every bound and "
+                  "sample")
 
 
 #: The soak of claim no-spin-up: (x0, the true plant parameters' factors on the model's, gyro noise, seed):
@@ -195,18 +203,22 @@ def _rule_says(d, run, p) -> list:
     fb = d.fallback
     npl = len(d.plant.params)
     base = dict(zip(d.plant.param_names, p[:npl]))
-    said, on, refused, e_start, t0, tr0 = [], 0, 0, 0.0, 0.0, 0.0
+    said, on, refused, envelope, e_cold, tr_cold = [], 0, 0, 0.0, 0.0, 0.0
     for k, (meas, taken, tr) in enumerate(zip(run.measured, run.taken, run.t_remaining)):
         if not on:
             refused = 0 if taken else min(refused + 1, fb.refused_samples)
             e = float(fb.storage(list(meas), base))
             if k == 0:  # the cold plan's energy envelope: the most storage over the states it predicts
                 nodes = d.rollout(list(run.cold_plan), list(meas), list(p), run.t[1] - run.t[0])
-                e_start, tr0 = max(float(fb.storage(list(v), base)) for v in nodes), tr
-            left = fb.deadline_ratio * tr0 - (run.t[k] - t0)  # the deadline, less the time since the cold start
-            late = tr > fb.rest_time and tr > left + 1e-9 * max(1.0, abs(left))
-            on = int(refused >= fb.refused_samples or not (0.0 <= tr <= d.t_cap)
-                     or e > fb.energy_ratio * e_start or late)
+                envelope, e_cold, tr_cold = max(float(fb.storage(list(v), base)) for v in nodes), e, tr
+            due = run.t[k] - run.t[0] + tr
+            slack = 1e-9 * max(1.0, due)  # the step sums its dt; the rule here multiplies
+
+            def past(ratio):
+                return tr > fb.rest_time and due > ratio * tr_cold + slack
+
+            on = int(refused >= fb.refused_samples or not (0.0 <= tr <= d.t_cap) or e > fb.energy_ratio * envelope
+                     or past(fb.deadline_ratio) or (past(fb.harm_deadline_ratio) and e > e_cold))
         said.append(on)
     return said
 
@@ -217,8 +229,8 @@ def no_spin_up_claim(d) -> Claim:
     statement = (f"while the fallback {fb.text} acts, E cannot increase; the monitor hands over on the first "
                  f"sample where every QP was refused {fb.refused_samples} samples running, Tr leaves [0, "
                  f"{d.t_cap:g}] s, E(x) exceeds {fb.energy_ratio:g} times the cold plan's energy envelope, or Tr "
-                 "exceeds "
-                 f"{fb.rest_time:g} s and {fb.deadline_ratio:g} times the cold plan's Tr less the time since")
+                 f"exceeds {fb.rest_time:g} s and the time since the cold start plus Tr exceeds {fb.deadline_ratio:g} "
+                 f"times the cold plan's Tr ({fb.harm_deadline_ratio:g} times while E(x) is above its cold value)")
     holds, proof = fallback_proof(d)
     if holds is None:
         return Claim(d.name, "no-spin-up", "", statement, UNDECIDED, "", proof)

@@ -45,7 +45,7 @@ import numpy as np
 
 from .qp_process import QpSolver
 
-__all__ = ["LoweredNmpc", "lower_nmpc", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop"]
+__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop"]
 
 #: qrqp quiet, returning its last iterate instead of raising (its return code decides).
 QP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
@@ -67,7 +67,7 @@ class LoweredNmpc:
     update: ca.Function  # (w, dw, lbx, ubx) -> (w_next, viol)
     shift: ca.Function  # (w, lam_x, dt) -> (w, lam_x) on the next sample's grid
     output: ca.Function  # (w, p) -> tau
-    #: (x, w, p, e_start, refused, warm, t_left, dt) -> (trip, e_ref, t_left, tau_fb), or None without a fallback
+    #: (x, w, p, m, refused, warm, dt) -> (trip, m_next, tau_fb), or None without a fallback
     monitor: ca.Function | None = None
     method: str = "rk4"
     #: how the reference solves ``qp``: in a child process (design.qp_process), as the C runs qrqp with
@@ -194,20 +194,26 @@ def _shift(d, prefix):
 ENVELOPE_CAP = 1e300
 
 
+#: The monitor's values in the controller state, in order (`NmpcReference` and the C's ``monitor`` array).
+MONITOR_VALUES = ("e_envelope", "e_cold", "tr_cold", "elapsed")
+
+
 def _monitor(d, prefix) -> ca.Function:
     """The monitor and the fallback law of `design.fallback` as one Function.
 
-    (x, w, p, e_start, refused, warm, t_left, dt) -> (trip, e_ref, t_left_ref, tau_fb), for the plan w
-    after this sample's QPs: on a cold sample (warm 0) e_ref is the plan's energy envelope (the largest
-    storage over its predicted states x_0 = x, ..., x_N, at most `ENVELOPE_CAP`) and t_left_ref =
-    deadline_ratio Tr, else e_ref = e_start and t_left_ref = t_left - dt; trip is 1 when ``refused``
+    (x, w, p, m, refused, warm, dt) -> (trip, m_next, tau_fb), for the plan w after this sample's QPs and
+    m the monitor's values (`MONITOR_VALUES`): on a cold sample (warm 0) m_next = (the plan's energy
+    envelope: the largest storage over its predicted states x_0 = x, ..., x_N, at most `ENVELOPE_CAP`;
+    E(x); the plan's Tr; 0), else m with dt added to the elapsed time. trip is 1 when ``refused``
     (samples running with every QP refused, this one included) reaches the fallback's
-    ``refused_samples``, Tr lies outside [0, t_cap], E(x) exceeds ``energy_ratio`` e_ref, or Tr
-    exceeds both ``rest_time`` and t_left_ref; tau_fb = -tau_max clip(k y(x), 1).
+    ``refused_samples``, Tr lies outside [0, t_cap], E(x) exceeds ``energy_ratio`` times the envelope,
+    or, with Tr above ``rest_time``, elapsed + Tr exceeds ``deadline_ratio`` tr_cold, or exceeds
+    ``harm_deadline_ratio`` tr_cold while E(x) is above e_cold; tau_fb the fallback's law
+    (`design.fallback.Fallback.law`).
     """
     fb, lay, pl = d.fallback, d.layout, d.plant
     x, w, p = ca.SX.sym("x", pl.nx), ca.SX.sym("w", lay.nw), ca.SX.sym("p", len(d.vector_names))
-    e_start, refused, warm, t_left, dt = (ca.SX.sym(n) for n in ("e_start", "refused", "warm", "t_left", "dt"))
+    m, refused, warm, dt = ca.SX.sym("m", len(MONITOR_VALUES)), ca.SX.sym("refused"), ca.SX.sym("warm"), ca.SX.sym("dt")
     xs, ws, ps = [x[i] for i in range(pl.nx)], [w[i] for i in range(lay.nw)], [p[i] for i in range(p.numel())]
     base, g = d._split_p(ps)
     e = fb.storage(xs, base)
@@ -218,16 +224,19 @@ def _monitor(d, prefix) -> ca.Function:
     # arithmetic on 0/1 values, not CasADi's logic and if_else: their C applies || and ?: to reals, which
     # strict compilers refuse (-Wfloat-conversion)
     cold = 1 - warm
-    e_ref = warm * e_start + cold * ca.fmin(peak, ENVELOPE_CAP)
-    t_ref = warm * (t_left - dt) + cold * (fb.deadline_ratio * tr)
-    late = (tr > fb.rest_time) * (tr > t_ref)
+    fresh = [ca.fmin(peak, ENVELOPE_CAP), e, tr, 0]
+    kept = [m[0], m[1], m[2], m[3] + dt]
+    nxt = [warm * a + cold * b for a, b in zip(kept, fresh)]
+    envelope, e_cold, tr_cold, elapsed = nxt
+    due = elapsed + tr
+    moving = tr > fb.rest_time
+    late = moving * (due > fb.deadline_ratio * tr_cold)
+    harm = moving * (due > fb.harm_deadline_ratio * tr_cold) * (e > e_cold)
     trip = ca.fmax(ca.fmax(refused >= fb.refused_samples, ca.fmax(tr < 0, tr > d.t_cap)),
-                   ca.fmax(e > fb.energy_ratio * e_ref, late))
-    tau = _vec(fb.law(xs, base, g["tau_max"]))
-    return ca.Function(f"{prefix}_casadi_monitor", [x, w, p, e_start, refused, warm, t_left, dt],
-                       [trip, e_ref, t_ref, tau],
-                       ["x", "w", "p", "e_start", "refused", "warm", "t_left", "dt"],
-                       ["trip", "e_ref", "t_left_ref", "tau_fb"], {"cse": True})
+                   ca.fmax(e > fb.energy_ratio * envelope, ca.fmax(late, harm)))
+    tau = _vec(fb.law(xs, base, g["tau_max"], dt))
+    return ca.Function(f"{prefix}_casadi_monitor", [x, w, p, m, refused, warm, dt], [trip, _vec(nxt), tau],
+                       ["x", "w", "p", "m", "refused", "warm", "dt"], ["trip", "m_next", "tau_fb"], {"cse": True})
 
 
 def lower_nmpc(d, prefix: str | None = None) -> LoweredNmpc:
@@ -251,9 +260,8 @@ class NmpcReference:
     """The controller's sample in Python, through CasADi's virtual machine: what the C must reproduce.
 
     ``state`` is a dict with ``w``, ``lam_x`` (numpy arrays), ``warm`` (bool) and, for a design with a
-    fallback, ``fallback`` (0 or 1), ``refused`` (samples running with every QP refused), ``e_start``
-    (the storage at the cold start) and ``t_left`` (what is left of the plan's deadline), as the C's
-    state struct; `init` gives the cold one.
+    fallback, ``fallback`` (0 or 1), ``refused`` (samples running with every QP refused) and ``monitor``
+    (the values of `MONITOR_VALUES`), as the C's state struct; `init` gives the cold one.
     """
 
     def __init__(self, low: LoweredNmpc):
@@ -263,7 +271,7 @@ class NmpcReference:
         nw = self.low.nw
         state = {"w": np.zeros(nw), "lam_x": np.zeros(nw), "warm": False}
         if self.low.monitor is not None:
-            state.update(fallback=0, refused=0, e_start=0.0, t_left=0.0)
+            state.update(fallback=0, refused=0, monitor=np.zeros(len(MONITOR_VALUES)))
         return state
 
     def step(self, state: dict, x, p, dt) -> tuple[np.ndarray, dict, dict]:
@@ -271,7 +279,7 @@ class NmpcReference:
         low, d = self.low, self.low.design
         x, p = np.asarray(x, float), np.asarray(p, float)
         if low.monitor is not None and state["fallback"]:  # handed over: the fallback law, no QP
-            tau = low.monitor(x, state["w"], p, state["e_start"], state["refused"], 1, state["t_left"], dt)[3]
+            tau = low.monitor(x, state["w"], p, state["monitor"], state["refused"], 1, dt)[2]
             return tau.full().ravel(), dict(state, warm=True), {
                 "taken": 0, "iterations": 0, "t_remaining": float(state["w"][d.layout.tr]), "viol": 0.0,
                 "fallback": 1}
@@ -293,12 +301,11 @@ class NmpcReference:
         info = {"taken": taken, "iterations": iters, "t_remaining": float(w[d.layout.tr]), "viol": viol, "plan": w}
         if low.monitor is not None:
             refused = 0 if taken else min(state["refused"] + 1, d.fallback.refused_samples)
-            trip, e_ref, t_ref, tau_fb = low.monitor(x, w, p, state["e_start"], refused, 1 if state["warm"] else 0,
-                                                     state["t_left"], dt)
+            trip, m_next, tau_fb = low.monitor(x, w, p, state["monitor"], refused, 1 if state["warm"] else 0, dt)
             fallback = int(float(trip) != 0)
             if fallback:
                 tau = tau_fb.full().ravel()
-            nxt.update(fallback=fallback, refused=refused, e_start=float(e_ref), t_left=float(t_ref))
+            nxt.update(fallback=fallback, refused=refused, monitor=m_next.full().ravel())
             info["fallback"] = fallback
         return tau, nxt, info
 

@@ -53,8 +53,8 @@ int rbs_nmpc_detumble_casadi_output(const rbsteer_real** arg, rbsteer_real** res
 #define rbs_nmpc_detumble_casadi_output_SZ_W 0
 #define rbs_nmpc_detumble_casadi_monitor RBSTEER_SYMBOL(rbs_nmpc_detumble_casadi_monitor)
 int rbs_nmpc_detumble_casadi_monitor(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
-#define rbs_nmpc_detumble_casadi_monitor_SZ_ARG 8
-#define rbs_nmpc_detumble_casadi_monitor_SZ_RES 4
+#define rbs_nmpc_detumble_casadi_monitor_SZ_ARG 7
+#define rbs_nmpc_detumble_casadi_monitor_SZ_RES 3
 #define rbs_nmpc_detumble_casadi_monitor_SZ_IW 0
 #define rbs_nmpc_detumble_casadi_monitor_SZ_W 0
 

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 95b5c87ad55257bca123e7421b5a95b4892513c3839f03b3cc8616a17b211a71
+ *   symbolic spec: sha256 6de2d5fbef2c65565f890e1e42168af0f1b7daefcd77cc15ffc55d365dd6c64b
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -13,12 +13,13 @@
  *     closed-loop-time: holds (numerical) -- from x0 = (0.5, 0.5, 0.5) and 3 states near
  *         it, with |tau| <= 50 N m and a sample of 0.2 s, |x| < 0.001 from t_s on,
  *         before t_final = 30 s [t_s = 20.6 s from x0, at most 22.8 s]
- *     no-spin-up: holds (numerical) -- while the fallback tau_i = -tau_max clip(20 y_i,
- *         1) with y = (x1, x2), which cannot raise E = (j1 x1^2 + j2 x2^2 + j3 x3^2)/2
- *         acts, E cannot increase; the monitor hands over on the first sample where
- *         every QP was refused 5 samples running, Tr leaves [0, 100] s, E(x) exceeds
- *         1.25 times the cold plan's energy envelope, or Tr exceeds 10 s and 3 times the
- *         cold plan's Tr less the time since
+ *     no-spin-up: holds (numerical) -- while the fallback tau_i = -clip(0.5 m_i y_i /
+ *         dt, tau_max) with y = (x1, x2), m = (j1, j2), which cannot raise E = (j1 x1^2
+ *         + j2 x2^2 + j3 x3^2)/2 acts, E cannot increase; the monitor hands over on the
+ *         first sample where every QP was refused 5 samples running, Tr leaves [0, 100]
+ *         s, E(x) exceeds 1.25 times the cold plan's energy envelope, or Tr exceeds 10 s
+ *         and the time since the cold start plus Tr exceeds 3 times the cold plan's Tr
+ *         (1.5 times while E(x) is above its cold value)
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -48,13 +49,14 @@
  * as every file that includes this header (the link names carry the precision, so a
  * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
  * Monitor and fallback (claim no-spin-up): each step checks its plan and hands the
- * actuators over to a verified fallback law, tau_i = -tau_max clip(20 y_i, 1) with y =
- * (x1, x2), which cannot raise E = (j1 x1^2 + j2 x2^2 + j3 x3^2)/2 (E' = sum tau_i y_i
- * <= 0 on every body), on the first sample where every QP was refused 5 samples running,
- * Tr leaves [0, 100] s, E(x) exceeds 1.25 times the cold plan's energy envelope (the
- * most E over its predicted states), or Tr exceeds 10 s and what is left of 3 times the
- * cold plan's Tr. The hand-over is latched: state.fallback is 1 and every later step
- * applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads
+ * actuators over to a verified fallback law, tau_i = -clip(0.5 m_i y_i / dt, tau_max)
+ * with y = (x1, x2), m = (j1, j2), which cannot raise E = (j1 x1^2 + j2 x2^2 + j3
+ * x3^2)/2 (E' = sum tau_i y_i <= 0 on every body), on the first sample where every QP
+ * was refused 5 samples running, Tr leaves [0, 100] s, E(x) exceeds 1.25 times the cold
+ * plan's energy envelope (the most E over its predicted states), or Tr exceeds 10 s and
+ * what is left of 3 times the cold plan's Tr, or 1.5 times it while E(x) is above its
+ * value at the cold start. The hand-over is latched: state.fallback is 1 and every later
+ * step applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads
  * state.fallback after each step.
  * Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the
  * largest, rbs_nmpc_detumble_m4f_casadi_qp_data's, 2040 reals and 26 ints, plus the
@@ -95,8 +97,8 @@ typedef struct {
     int warm;                   /* 0: the next step starts cold (init sets it); 1: warm */
     int fallback;               /* 1: the monitor handed over, the fallback law acts until init; else 0 */
     int refused;                /* samples running with every QP refused, 0 .. RBS_NMPC_DETUMBLE_M4F_REFUSED_SAMPLES */
-    rbsteer_real e_start;       /* the fallback's storage E at the cold start */
-    rbsteer_real t_left;        /* what is left of the cold plan's deadline [s] */
+    rbsteer_real monitor[4];   /* at the cold start: the plan's energy envelope, E(x), the plan's Tr [s];
+                                 * then the time since [s] */
 } rbs_nmpc_detumble_m4f_state;
 
 /* Run-time parameters, in the order of rbs_nmpc_detumble_m4f_params_set. */

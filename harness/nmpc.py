@@ -79,14 +79,20 @@ def _fmt(values) -> str:
     return " ".join(repr(float(v)) for v in np.ravel(values))
 
 
-#: The monitor's fields of the state (a design with a fallback): two ints, then two reals.
-MONITOR_FIELDS = ("fallback", "refused", "e_start", "t_left")
+#: The monitor's fields of the state (a design with a fallback): two ints, then the monitor's reals.
+MONITOR_FIELDS = ("fallback", "refused", "monitor")
 
 
 def _monitor_fields(state) -> list:
     if "fallback" not in state:
         return []
-    return [str(int(state["fallback"])), str(int(state["refused"])), _fmt([state["e_start"], state["t_left"]])]
+    return [str(int(state["fallback"])), str(int(state["refused"])), _fmt(state["monitor"])]
+
+
+def _with_monitor(state, index, value) -> dict:
+    m = np.array(state["monitor"], float)
+    m[index] = value
+    return dict(state, monitor=m)
 
 
 def _record(rc, x, dt, p, state, tau, nxt) -> str:
@@ -125,9 +131,10 @@ def _bad_inputs(d, p, warm_state) -> list:
     out.append((x, 0.2, p, flag, CODE["ERR_STATE"]))
     if "fallback" in warm_state:  # the monitor's fields, each outside what init and step can write
         top = d.fallback.refused_samples
-        for field, value in (("fallback", 2), ("fallback", -1), ("refused", -1), ("refused", top + 1),
-                             ("e_start", math.nan), ("t_left", math.inf)):
+        for field, value in (("fallback", 2), ("fallback", -1), ("refused", -1), ("refused", top + 1)):
             out.append((x, 0.2, p, dict(warm_state, **{field: value}), CODE["ERR_STATE"]))
+        for i, value in enumerate((math.nan, math.inf, -math.inf, math.nan)):
+            out.append((x, 0.2, p, _with_monitor(warm_state, i, value), CODE["ERR_STATE"]))
     return out
 
 
@@ -139,15 +146,18 @@ def _monitor_vectors(low, ref, p, warm_state) -> list:
     x = np.asarray(d.x0, float)
     dt = d.sample
     big = np.array([1e10, 0.0, 0.0])  # every QP refused (the rollout overflows)
-    cases = [dict(warm_state, refused=fb.refused_samples - 1), dict(warm_state, refused=fb.refused_samples - 2),
-             dict(warm_state, e_start=1e-3), dict(warm_state, t_left=0.0), dict(warm_state, t_left=-50.0),
-             dict(warm_state, fallback=1), dict(warm_state, fallback=1, refused=fb.refused_samples)]
+    low_energy = _with_monitor(warm_state, 0, 1e-3)  # the energy rule: E(x) far above the envelope
+    late = _with_monitor(warm_state, 3, 1e3)  # the deadline rule: a thousand seconds since the cold start
+    harm = _with_monitor(_with_monitor(warm_state, 3, 10.0), 1, 1e-3)  # late by the shorter one, E above e_cold
+    far = _with_monitor(warm_state, 0, 1e300)
+    cases = [dict(far, refused=fb.refused_samples - 1), dict(far, refused=fb.refused_samples - 2),
+             low_energy, late, harm, dict(warm_state, fallback=1), dict(warm_state, fallback=1, refused=fb.refused_samples)]
     lines = []
     for st, meas in zip(cases, (big, big, x, x, x, x, -x)):
         tau, nxt, _ = ref.step(st, meas, p, dt)
         lines.append(_record(0, meas, dt, p, st, tau, nxt))
     for meas in (x, 2 * x, np.zeros(d.plant.nx)):  # a run handed over on the energy rule, and on from there
-        st = dict(warm_state, e_start=1e-3)
+        st = low_energy
         for _ in range(2):
             tau, nxt, _ = ref.step(st, meas, p, dt)
             lines.append(_record(0, meas, dt, p, st, tau, nxt))
@@ -184,7 +194,7 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
     lines += _monitor_vectors(low, ref, p, warm_state)
     zeros_u, zeros_w = np.zeros(d.plant.nu), {"w": np.zeros(low.nw), "lam_x": np.zeros(low.nw)}
     if "fallback" in warm_state:
-        zeros_w.update(fallback=0, refused=0, e_start=0.0, t_left=0.0)
+        zeros_w.update(fallback=0, refused=0, monitor=np.zeros(len(warm_state["monitor"])))
     for x, dt, q, st, code in _bad_inputs(d, p, warm_state):
         lines.append(_record(code, x, dt, q, st, zeros_u, zeros_w))
     return lines

@@ -99,15 +99,17 @@ static int summary(void)
 }
 
 #ifdef RBS_FALLBACK
-/* The monitor's fields of a record: "fallback refused e_start t_left". */
+#define NMON ((int)(sizeof(((state_t *)0)->monitor) / sizeof(rbsteer_real)))
+typedef char nmon_fits_the_records[(NMON <= 8) ? 1 : -1]; /* vectors() reads at most 8 */
+/* The monitor's fields of a record: "fallback refused monitor[NMON]". */
 static int read_monitor(FILE *f, int *flags, double *reals)
 {
-    return fscanf(f, "%d %d", &flags[0], &flags[1]) == 2 && read_doubles(f, reals, 2);
+    return fscanf(f, "%d %d", &flags[0], &flags[1]) == 2 && read_doubles(f, reals, NMON);
 }
 #endif
 
 /* Header: "tol ABS REL" then records "R rc x[NX] dt p[NP] warm w[NW] lam[NW] [m] tau[NU] w'[NW] lam'[NW] [m']",
- * [m] the monitor's fields (fallback refused e_start t_left) of a design with a fallback (RBS_FALLBACK). */
+ * [m] the monitor's fields (fallback refused monitor[]) of a design with a fallback (RBS_FALLBACK). */
 static int vectors(const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -120,7 +122,7 @@ static int vectors(const char *path)
     }
     while (fscanf(f, "%7s", tag) == 1 && strcmp(tag, "R") == 0) {
         int rc_e, warm, rc, i, flags[2] = {0, 0}, flags_e[2] = {0, 0};
-        double reals[2] = {0, 0}, reals_e[2] = {0, 0};
+        double reals[8] = {0}, reals_e[8] = {0};
         state_t s, before;
         params_t prm;
         rbsteer_real xr[NX], tau[NU];
@@ -149,8 +151,9 @@ static int vectors(const char *path)
 #ifdef RBS_FALLBACK
         s.fallback = flags[0];
         s.refused = flags[1];
-        s.e_start = (rbsteer_real)reals[0];
-        s.t_left = (rbsteer_real)reals[1];
+        for (i = 0; i < NMON; ++i) {
+            s.monitor[i] = (rbsteer_real)reals[i];
+        }
 #endif
         (void)flags;
         (void)reals;
@@ -183,13 +186,11 @@ static int vectors(const char *path)
 #ifdef RBS_FALLBACK
             {
                 double worst_m = 0.0;
-                rbsteer_real got[2];
-                got[0] = s.e_start;
-                got[1] = s.t_left;
                 check(s.fallback == flags_e[0], "the monitor's hand-over", record);
                 check(s.refused == flags_e[1], "the refused-samples count", record);
                 if (tol[0] >= 0) {
-                    check(close_all(got, reals_e, 2, tol[0] * 50.0, tol[1], &worst_m), "e_start, t_left", record);
+                    check(close_all(s.monitor, reals_e, NMON, tol[0] * 50.0, tol[1], &worst_m), "the monitor's values",
+                          record);
                 }
             }
 #endif
@@ -421,8 +422,8 @@ static void percentiles(const char *kind, double *t, long n)
 
 /* Episodes of the flight world: each from x0 on its true body pp, the controller given x plus Gaussian
  * noise of SIGMA on each axis at every sample. One line per episode:
- *   "E INDEX NON_OK NON_FINITE HANDED_AT SETTLED_AT x0[NX] x_end[NX]"
- * (HANDED_AT: the first sample the fallback acted, -1 if none; SETTLED_AT: the sample from which |x| < 1e-3
+ *   "E INDEX NON_OK NON_FINITE HANDED_AT SETTLED_AT x0[NX] x_end[NX] x_handed[NX]"
+ * (HANDED_AT: the first sample the fallback acted, -1 if none, x_handed the true state then, else 0; SETTLED_AT: the sample from which |x| < 1e-3
  * to the end, -1 if not), then the step times' percentiles of cold, warm and fallback steps (CPU time). */
 static int soak(const char *path)
 {
@@ -449,7 +450,7 @@ static int soak(const char *path)
     for (e = 0; e < m; ++e) {
         state_t s;
         params_t prm;
-        double x[NX], x0[NX], seed;
+        double x[NX], x0[NX], x_handed[NX], seed;
         unsigned long long z;
         long non_ok = 0, non_finite = 0, handed = -1, settled = -1;
         if (!read_doubles(f, loop.pp, NPP) || !read_doubles(f, x0, NX) || !read_doubles(f, &seed, 1)) {
@@ -461,6 +462,7 @@ static int soak(const char *path)
         FN(_init)(&s);
         fill_params(&prm, loop.p);
         memcpy(x, x0, sizeof x);
+        memset(x_handed, 0, sizeof x_handed);
         for (k = 0; k < loop.n; ++k) {
             rbsteer_real xr[NX], tau[NU];
             double c0, c1, norm = 0.0;
@@ -478,6 +480,7 @@ static int soak(const char *path)
 #ifdef RBS_FALLBACK
             if ((s.fallback != 0) && (handed < 0)) {
                 handed = k;
+                memcpy(x_handed, x, sizeof x_handed);
             }
 #endif
             times[kind][counts[kind]++] = c1 - c0;
@@ -501,6 +504,9 @@ static int soak(const char *path)
         }
         for (i = 0; i < NX; ++i) {
             printf(" %.17g", x[i]);
+        }
+        for (i = 0; i < NX; ++i) {
+            printf(" %.17g", x_handed[i]);
         }
         printf("\n");
     }

@@ -43,6 +43,8 @@ class SoakReport:
     radius: float
     e0: np.ndarray  # the true body's storage at x(0), per episode
     e_end: np.ndarray  # at the end
+    e_handed: np.ndarray  # at the hand-over to the fallback (NaN: none)
+    handed_at: np.ndarray  # the sample of the hand-over (-1: none)
     non_ok: int
     non_finite: int
     handed: int  # episodes in which the fallback took over
@@ -124,7 +126,7 @@ def soak_nmpc(design, episodes: int = 1000, seconds: float = 60.0, sigma: float 
     if run.returncode != 0:
         raise RbsteerError(f"the soak of {design.name} failed: {run.stderr.strip()}")
     nx, names = design.plant.nx, design.plant.param_names
-    e0, e_end, non_ok, non_finite, handed, settled, times = [], [], 0, 0, 0, 0, {}
+    e0, e_end, e_handed, handed_at, non_ok, non_finite, handed, settled, times = [], [], [], [], 0, 0, 0, 0, {}
     for line in run.stdout.splitlines():
         parts = line.split()
         if parts[0] == "E":
@@ -133,14 +135,16 @@ def soak_nmpc(design, episodes: int = 1000, seconds: float = 60.0, sigma: float 
             non_finite += int(parts[3])
             handed += int(parts[4]) >= 0
             settled += int(parts[5]) >= 0
-            x0, xe = [float(v) for v in parts[6:6 + nx]], [float(v) for v in parts[6 + nx:6 + 2 * nx]]
+            x0, xe, xh = ([float(v) for v in parts[6 + j * nx:6 + (j + 1) * nx]] for j in range(3))
             q = dict(zip(names, (float(v) for v in draws[i][0])))
             e0.append(float(fb.storage(x0, q)))
             e_end.append(float(fb.storage(xe, q)))
+            handed_at.append(int(parts[4]))
+            e_handed.append(float(fb.storage(xh, q)) if int(parts[4]) >= 0 else float("nan"))
         elif parts[0] == "P":
             times[parts[1]] = (int(parts[2]), float(parts[3]), float(parts[4]), float(parts[5]))
-    return SoakReport(design.name, episodes, seconds, sigma, spread, radius, np.array(e0), np.array(e_end), non_ok,
-                      non_finite, handed, settled, times, monitor)
+    return SoakReport(design.name, episodes, seconds, sigma, spread, radius, np.array(e0), np.array(e_end),
+                      np.array(e_handed), np.array(handed_at), non_ok, non_finite, handed, settled, times, monitor)
 
 
 def format_soak(r: SoakReport) -> str:

@@ -46,12 +46,12 @@ def test_the_rigid_bodys_fallback_cannot_raise_its_energy(small):
 class _Pushing(Fallback):
     """A fallback built to fail: it pushes along the rates instead of against them."""
 
-    def law(self, x, q, tau_max):
-        return [-v for v in super().law(x, q, tau_max)]
+    def law(self, x, q, tau_max, dt):
+        return [-v for v in super().law(x, q, tau_max, dt)]
 
 
 @pytest.mark.parametrize("fallback, why", [
-    (_Pushing(**{f.name: getattr(rigid_body_fallback(), f.name) for f in dataclasses.fields(Fallback)}), "> 0 for"),
+    (_Pushing(**{f.name: getattr(rigid_body_fallback(), f.name) for f in dataclasses.fields(Fallback)}), "> 0 where"),
     # the storage without the inertia: the gyroscopic terms then do work
     (dataclasses.replace(rigid_body_fallback(), storage=lambda x, q: (x[0] ** 2 + x[1] ** 2 + x[2] ** 2) / 2),
      "is not the power of the inputs"),
@@ -61,6 +61,13 @@ def test_no_spin_up_fails_on_a_fallback_built_to_fail_it(small, fallback, why):
     bad = dataclasses.replace(small, fallback=fallback)
     c = no_spin_up_claim(bad)
     assert c.verdict == "fails" and c.kind == "exact" and why in c.evidence
+
+
+def test_a_rate_gain_that_can_be_negative_leaves_no_spin_up_undecided(small):
+    bad = dataclasses.replace(small, fallback=dataclasses.replace(
+        rigid_body_fallback(), inertia=lambda q: (q["j1"] - q["j2"], q["j2"])))
+    c = no_spin_up_claim(bad)
+    assert c.verdict == "undecided" and "not positive" in c.evidence
 
 
 def test_no_spin_up_fails_when_the_step_does_not_switch_by_its_rule(small, monkeypatch):
@@ -79,7 +86,8 @@ def test_no_spin_up_fails_when_the_step_does_not_switch_by_its_rule(small, monke
     assert c.verdict == "fails" and "the rule says" in c.evidence
 
 
-@pytest.mark.parametrize("kw, what", [(dict(gain=0.0), "gain"), (dict(refused_samples=0), "refused_samples"),
+@pytest.mark.parametrize("kw, what", [(dict(fraction=0.0), "fraction"), (dict(fraction=1.5), "fraction"),
+                                      (dict(refused_samples=0), "refused_samples"),
                                       (dict(energy_ratio=0.5), "energy_ratio"), (dict(rest_time=math.nan), "rest")])
 def test_a_fallback_with_unphysical_values_is_refused(kw, what):
     with pytest.raises(DesignError, match=what):
@@ -92,16 +100,34 @@ def test_no_spin_up_needs_a_fallback(small):
     assert "no-spin-up" not in dataclasses.replace(small, fallback=None, claims=None).claims
 
 
+def _monitor(state, index, value):
+    m = np.array(state["monitor"], float)
+    m[index] = value
+    return dict(state, monitor=m)
+
+
+def test_a_late_plan_hands_over_sooner_while_it_raises_the_energy(small, warm):
+    ref, p, state = warm
+    fb, tr_cold = small.fallback, state["monitor"][2]
+    elapsed = (fb.harm_deadline_ratio + 0.1) * tr_cold  # past the shorter deadline, within the longer one
+    assert elapsed < fb.deadline_ratio * tr_cold - 5
+    calm = _monitor(_monitor(state, 3, elapsed), 1, 1e9)  # the energy below its cold value: left alone
+    _, _, info = ref.step(calm, small.x0, p, small.sample)
+    assert info["fallback"] == 0
+    _, _, info = ref.step(_monitor(calm, 1, 1e-3), small.x0, p, small.sample)  # above it: handed over
+    assert info["fallback"] == 1
+
+
 # -- each rule of the monitor, in the reference (the harness holds the C to the same records) ---------------
 
 
 def test_the_energy_rule_hands_over_and_the_hand_over_is_latched(small, low, warm):
     ref, p, state = warm
-    tau, nxt, info = ref.step(dict(state, e_start=1e-3), small.x0, p, small.sample)
+    tau, nxt, info = ref.step(_monitor(state, 0, 1e-3), small.x0, p, small.sample)
     assert info["fallback"] == 1 and nxt["fallback"] == 1
-    fb = small.fallback
-    expect = [-p[small.vector_names.index("tau_max")] * max(-1.0, min(1.0, fb.gain * v)) for v in small.x0[:2]]
-    assert np.allclose(tau, expect, rtol=0, atol=1e-12)
+    fb, T, dt = small.fallback, p[small.vector_names.index("tau_max")], small.sample
+    expect = [-max(-T, min(T, fb.fraction * j * v / dt)) for j, v in zip(p[:2], small.x0[:2])]
+    assert np.allclose(tau, expect, rtol=1e-15, atol=0)
     tau2, nxt2, info2 = ref.step(nxt, (0.0, 0.0, 0.3), p, small.sample)  # latched: no QP, the law at rest rates
     assert info2["fallback"] == 1 and info2["taken"] == 0 and np.all(tau2 == 0.0) and nxt2["fallback"] == 1
 
@@ -109,7 +135,7 @@ def test_the_energy_rule_hands_over_and_the_hand_over_is_latched(small, low, war
 def test_samples_with_every_qp_refused_hand_over_after_the_stated_count(small, warm):
     ref, p, state = warm
     k = small.fallback.refused_samples
-    st = dict(state, e_start=1e300)  # so that the energy rule does not decide first
+    st = _monitor(state, 0, 1e300)  # so that the energy rule does not decide first
     for i in range(k):
         _, st, info = ref.step(st, (1e10, 0.0, 0.0), p, small.sample)  # every QP refused: the rollout overflows
         assert info["taken"] == 0 and st["refused"] == i + 1
@@ -118,10 +144,10 @@ def test_samples_with_every_qp_refused_hand_over_after_the_stated_count(small, w
 
 def test_a_plan_past_its_deadline_hands_over_but_not_at_rest(small, warm):
     ref, p, state = warm
-    _, _, info = ref.step(dict(state, t_left=0.0), small.x0, p, small.sample)
+    _, _, info = ref.step(_monitor(state, 3, 1e3), small.x0, p, small.sample)  # a thousand seconds late
     assert info["t_remaining"] > small.fallback.rest_time and info["fallback"] == 1
     at_rest = np.zeros_like(state["w"])  # a plan at rest (Tr = 0): one QP moves Tr by at most tr_step
-    _, _, info = ref.step(dict(state, w=at_rest, t_left=-100.0), (1e-4, 0.0, 0.0), p, small.sample)
+    _, _, info = ref.step(dict(_monitor(state, 3, 1e3), w=at_rest), (1e-4, 0.0, 0.0), p, small.sample)
     assert info["t_remaining"] <= small.fallback.rest_time and info["fallback"] == 0
 
 

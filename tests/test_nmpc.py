@@ -201,7 +201,7 @@ def test_the_c_matches_the_virtual_machine_bit_for_bit(small):
     # the monitor: a hand-over forgotten, the fallback's torque not applied, the deadline not kept
     ("state->fallback = (trip != (rbsteer_real)0) ? 1 : 0;", "state->fallback = 0;", "the monitor's hand-over"),
     ("(void)memcpy(tau, tau_fb, sizeof tau);", "(void)tau_fb;", "tau"),
-    ("state->t_left = t_ref;", "state->t_left = e_ref;", "e_start, t_left"),
+    ("(void)memcpy(state->monitor, m_next, sizeof m_next);", "zero(state->monitor, NM);", "the monitor's values"),
     ("call_shift(w, lam, &dt,", "call_shift(w, lam, &v[0],", "next plan"),  # shifts by j1 seconds, not dt
     ("(void)memcpy(state->lam_x, lam_next, sizeof lam_next);", "zero(state->lam_x, NW);", "next multipliers"),
 ])

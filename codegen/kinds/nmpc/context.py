@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from design.rti import MONITOR_VALUES
+
 from ...context import (
     c_sizes,
     claim_lines,
@@ -51,7 +53,8 @@ def _fallback_doc(d) -> list:
             f"every QP was refused {fb.refused_samples} samples running, Tr leaves [0, {d.t_cap:g}] s, E(x) exceeds "
             f"{fb.energy_ratio:g} times the cold plan's energy envelope (the most E over its predicted states), or "
             f"Tr exceeds {fb.rest_time:g} s and what is left of "
-            f"{fb.deadline_ratio:g} times the cold plan's Tr. The hand-over is latched: state.fallback is 1 and every "
+            f"{fb.deadline_ratio:g} times the cold plan's Tr, or {fb.harm_deadline_ratio:g} times it while E(x) is "
+            "above its value at the cold start. The hand-over is latched: state.fallback is 1 and every "
             "later step applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads "
             "state.fallback after each step."]
 
@@ -92,12 +95,12 @@ def nmpc_context(low) -> dict:
         "state_refused": ("(finite_all(s->w, NW) == 0) || (finite_all(s->lam_x, NW) == 0) || "
                           "((s->warm != 0) && (s->warm != 1))"
                           + (" || ((s->fallback != 0) && (s->fallback != 1)) || (s->refused < 0) || "
-                             "(s->refused > REFUSED_SAMPLES) || (finite_all(&s->e_start, 1) == 0) || "
-                             "(finite_all(&s->t_left, 1) == 0)" if d.fallback else "")),
+                             "(s->refused > REFUSED_SAMPLES) || (finite_all(s->monitor, NM) == 0)"
+                             if d.fallback else "")),
         "fail_outputs": [{"out": "out", "n": "n"}],
         "init_statements": ["zero(state->w, NW);", "zero(state->lam_x, NW);", "state->warm = 0;"]
-        + (["state->fallback = 0;", "state->refused = 0;", "state->e_start = (rbsteer_real)0;",
-            "state->t_left = (rbsteer_real)0;"] if d.fallback else []),
+        + (["state->fallback = 0;", "state->refused = 0;", "zero(state->monitor, NM);"] if d.fallback else []),
+        "monitor_values": len(MONITOR_VALUES),
         "fallback": d.fallback is not None,
         "refused_samples": d.fallback.refused_samples if d.fallback else 0,
         "fallback_lines": wrap(_fallback_doc(d)),
@@ -138,11 +141,11 @@ def nmpc_context(low) -> dict:
             function_entry("output", low.output, "const rbsteer_real *plan, const rbsteer_real *p, "
                             "rbsteer_real *tau", ["plan", "p"], ["tau"]),
         ] + ([function_entry("monitor", low.monitor, "const rbsteer_real *x, const rbsteer_real *plan, "
-                             "const rbsteer_real *p, const rbsteer_real *e_start, const rbsteer_real *refused, "
-                             "const rbsteer_real *warm, const rbsteer_real *t_left, const rbsteer_real *dt, "
-                             "rbsteer_real *trip, rbsteer_real *e_ref, rbsteer_real *t_ref, rbsteer_real *tau_fb",
-                             ["x", "plan", "p", "e_start", "refused", "warm", "t_left", "dt"],
-                             ["trip", "e_ref", "t_ref", "tau_fb"])] if low.monitor is not None else []),
+                             "const rbsteer_real *p, const rbsteer_real *m, const rbsteer_real *refused, "
+                             "const rbsteer_real *warm, const rbsteer_real *dt, rbsteer_real *trip, "
+                             "rbsteer_real *m_next, rbsteer_real *tau_fb",
+                             ["x", "plan", "p", "m", "refused", "warm", "dt"],
+                             ["trip", "m_next", "tau_fb"])] if low.monitor is not None else []),
         "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
         "step_indent": indent(prefix, "step"),
         "precision_lines": wrap([_precision_doc(d)]),

@@ -6,6 +6,6 @@
 """
 
 from . import closed_form, nmpc  # noqa: F401  (the built-in kinds register themselves)
-from .registry import HARNESS, KindHarness, part, refusal, run, run_on_target
+from .registry import HARNESS, KindHarness, fuzz_target, part, refusal, run, run_on_target
 
-__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target"]
+__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "fuzz_target"]

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from design.spec import Design
 
+from ..fuzz_target import FuzzTarget
 from ..run import run_harness
 from ..target import run_target_harness
 from .registry import HARNESS
 
-__all__ = ["ClosedFormHarness"]
+__all__ = ["ClosedFormHarness", "FUZZ_DT"]
+
+#: The fuzzed dt's usual value: rbsteer's default sample period of a closed-form law (1 ms).
+FUZZ_DT = 1e-3
 
 
 @HARNESS.register(Design)
@@ -23,3 +27,6 @@ class ClosedFormHarness:
 
     def target_refusal(self, design, target):
         return None
+
+    def fuzz(self, design):
+        return FuzzTarget("fuzz_closed_form.c", FUZZ_DT)  # the header states no torque bound

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from design.nmpc import Nmpc
 
+from ..fuzz_target import FuzzTarget
 from ..nmpc import run_nmpc_harness
 from ..nmpc_target import run_nmpc_target, target_refusal
 from .registry import HARNESS
@@ -23,3 +24,6 @@ class NmpcHarness:
 
     def target_refusal(self, design, target):
         return target_refusal(design, target)
+
+    def fuzz(self, design):
+        return FuzzTarget("fuzz_nmpc.c", design.sample, tau_bound="tau_max")  # |tau_i| <= tau_max, its header

@@ -6,9 +6,10 @@ from typing import Protocol
 
 from design.kind import KindRegistry
 
+from ..fuzz_target import FuzzTarget
 from ..run import HarnessResult
 
-__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target"]
+__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "fuzz_target"]
 
 
 class KindHarness(Protocol):
@@ -25,6 +26,9 @@ class KindHarness(Protocol):
 
     def target_refusal(self, design, target: str) -> str | None:
         """None when the design fits ``target``, else why not, in one line."""
+
+    def fuzz(self, design) -> FuzzTarget:
+        """Its libFuzzer program (harness/fuzz_<kind>.c) and what the oracle needs of ``design``."""
 
 
 HARNESS = KindRegistry("C harness")
@@ -51,3 +55,8 @@ def run(design, real: str = "double", method: str = "rk4", sanitize: bool = Fals
 def run_on_target(design, target: str, method: str = "rk4") -> HarnessResult:
     """The on-target harness of ``design``'s kind."""
     return part(design).run_on_target(design, target, method)
+
+
+def fuzz_target(design) -> FuzzTarget:
+    """The fuzz target of ``design``'s kind (harness/fuzz.py builds and runs it)."""
+    return part(design).fuzz(design)

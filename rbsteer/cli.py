@@ -300,6 +300,25 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", action="store_true", help="print every case as JSON")
     r.set_defaults(run="robustness")
 
+    z = sub.add_parser(
+        "fuzz", help="libFuzzer on each design's C API, with the contract as the oracle",
+        description="Build each design's C API with its kind's libFuzzer target (harness/fuzz_*.c; clang "
+                    "-fsanitize=fuzzer,address,undefined) and fuzz it for --seconds: x, dt, the parameters and the "
+                    "state from the fuzzer's bytes (NaN, infinities, huge values, denormals, any bits). The oracle: "
+                    "the codes in their documented order, the state bit-identical and the outputs zero on error, "
+                    "finite outputs (and |tau_i| <= tau_max where the header states it) on RBSTEER_OK, no heap use, "
+                    "each input within --timeout. Prints per design the executions, exec/s, corpus size and any "
+                    "violation with its reproducer. Exit 1 on a violation, 2 without clang's libFuzzer.")
+    _design_arg(z)
+    _int_arg(z, "--seconds", 1, default=60, metavar="N", help="seconds of fuzzing per design (default 60)")
+    z.add_argument("--real", action="append", choices=("double", "float"), default=None,
+                   help="precision of the C build (repeatable; default double)")
+    z.add_argument("--work", metavar="DIR",
+                   help="keep each design's corpus and crashes in DIR/<design>-<real> (reused by the next run; "
+                        "default: a temporary folder, kept only when a violation is found)")
+    _int_arg(z, "--timeout", 1, default=10, metavar="S", help="seconds one input may take (default 10)")
+    z.set_defaults(run="fuzz")
+
     n = sub.add_parser(
         "bench", help="benchmark the generated step against SymPy's C, hand-written C and CasADi's raw call",
         description="For each design and method (rk4, euler): ns/call (median of --runs runs of --calls "

@@ -342,6 +342,9 @@ def build_parser() -> argparse.ArgumentParser:
                   "(default 200; 0 skips)")
     _int_arg(n, "--campaign-repeats", 1, MAX_BENCH_RUNS, default=3, metavar="R",
              help="campaign repeats, median reported (default 3)")
+    _int_arg(n, "--fuzz-seconds", 0, default=5, metavar="N",
+             help="executions per second of each design's fuzz target (rbsteer fuzz), N seconds each (default 5; "
+                  "0 skips)")
     n.set_defaults(run="bench")
     return p
 

@@ -8,7 +8,7 @@ __all__ = ["run"]
 
 
 def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, latency_runs=3, campaign_runs=200,
-        campaign_repeats=3, load_timeout=None, on_stuck=None, emit=say) -> Report:
+        campaign_repeats=3, fuzz_seconds=5, load_timeout=None, on_stuck=None, emit=say) -> Report:
     import json as _json
     import tempfile
     from pathlib import Path
@@ -31,13 +31,16 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
         names = [n for n in design if n in campaign_bench.DESIGNS] if design else campaign_bench.DESIGNS
         if names:
             camp = campaign_bench.bench_campaigns(names, campaign_runs, campaign_repeats)
+    from harness.fuzz import bench_section
+
+    fuzz = bench_section(designs, fuzz_seconds)
     if json:
         values = {p.bench_key: p.bench_empty for p in kinds.RUNS.parts()}  # every kind's key, run or not
         values.update({key: value for key, value, _ in sections})
         emit(_json.dumps({**values, "latency": as_json([], lat)["latency"],
-                          "campaign": campaign_bench.as_json(camp)}, indent=2))
+                          "campaign": campaign_bench.as_json(camp), "fuzz": fuzz.json}, indent=2))
     else:
         parts = [text for _, _, text in sections if text]
-        parts += [format_report([], lat) if lat else "", campaign_bench.format_rows(camp)]
+        parts += [format_report([], lat) if lat else "", campaign_bench.format_rows(camp), fuzz.text]
         emit("\n\n".join(t for t in parts if t))
-    return Report(0, {"sections": sections, "latency": lat, "campaign": camp})
+    return Report(0, {"sections": sections, "latency": lat, "campaign": camp, "fuzz": fuzz.json})

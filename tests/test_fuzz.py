@@ -1,0 +1,171 @@
+"""The fuzz targets (harness/fuzz_*.c): a short run of each built-in's, and the oracle against C APIs built to
+break the contract (the shared contract template corrupted, as in tests/test_harness_catches.py)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+from test_harness_catches import ENTRY_ERROR, _with_template  # the same corruption of the templates
+
+import harness.fuzz
+from design.library import ALL, builtin
+from harness.fuzz import fuzz_design, fuzz_refusal
+from harness.kinds import fuzz_target
+from rbsteer.cli import main
+
+WHY = fuzz_refusal()
+needs_libfuzzer = pytest.mark.skipif(WHY is not None, reason=WHY or "")
+pytestmark = [pytest.mark.c]
+
+#: Inputs of a short run: a closed-form law's step takes microseconds, an NMPC's cold one about 0.1 s.
+SHORT = {"closed-form": {"runs": 20_000}, "nmpc": {"seconds": 3}}
+
+
+def _short(name):
+    return SHORT["nmpc" if fuzz_target(builtin(name)).program == "fuzz_nmpc.c" else "closed-form"]
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    """One work folder for the module: its objects/ serve every build of the same C (an NMPC's CasADi file
+    takes half a minute or more under the sanitizers); each run starts from an empty corpus (`_fresh`)."""
+    return tmp_path_factory.mktemp("fuzz")
+
+
+def _fresh(work, name):
+    shutil.rmtree(work / f"{name}-double", ignore_errors=True)
+    return work
+
+
+@needs_libfuzzer
+@pytest.mark.parametrize("name", list(ALL))
+def test_a_short_run_of_every_builtins_target_finds_no_violation(work, name):
+    res = fuzz_design(builtin(name), _fresh(work, name), **_short(name))
+    assert res.executions > 0, res.output[-2000:]
+    assert res.ok, f"{res.violation}\nreproducer: {res.reproducer}\n{res.output[-3000:]}"
+    assert res.corpus > 0 and res.reproducer is None
+
+
+@needs_libfuzzer
+def test_a_float_build_runs_too(work):
+    res = fuzz_design(builtin("paper-adaptive"), work, "float", runs=20_000)
+    assert res.executions > 0 and res.ok, res.violation
+
+
+def test_a_precision_a_named_design_refuses_is_one_line(capsys):
+    if WHY:
+        pytest.skip(WHY)
+    assert main(["fuzz", "--design", "nmpc-detumble", "--real", "float", "--seconds", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nmpc-detumble" in err and "double" in err
+
+
+def _caught(work, name, runs=200_000, timeout=harness.fuzz.TIMEOUT):
+    """The run of ``name``'s target built from the templates as corrupted now: it must find a violation."""
+    res = fuzz_design(builtin(name), _fresh(work, name), runs=runs, seconds=60, timeout=timeout)
+    assert not res.ok, "the fuzzer found nothing wrong in a broken API"
+    assert res.reproducer is not None and res.reproducer.exists()
+    again = subprocess.run([str(res.fuzzer), f"-timeout={timeout}", str(res.reproducer)], capture_output=True,
+                           text=True, check=False)
+    assert again.returncode != 0  # the reproducer reproduces
+    return res
+
+
+def _edit_contract(monkeypatch, old, new):
+    _with_template(monkeypatch, lambda s: s.replace(old, new), "contract.c.j2")
+
+
+@needs_libfuzzer
+@pytest.mark.parametrize("name", ["paper-known", "nmpc-detumble-m4f"])
+def test_the_oracle_catches_the_state_written_before_an_error_return(monkeypatch, work, name):
+    _edit_contract(monkeypatch, ENTRY_ERROR, ENTRY_ERROR.replace(
+        "{\n", "{\n        (void)memset((void *)state, 0xff, sizeof *state);\n", 1))
+    res = _caught(work, name)
+    assert "contract violation" in res.violation and "changed" in res.violation, res.violation
+
+
+@needs_libfuzzer
+def test_the_oracle_catches_a_nonzero_torque_on_error(monkeypatch, work):
+    _edit_contract(monkeypatch, "        zero({{ o.out }}, {{ o.n }});\n",
+                   "        zero({{ o.out }}, {{ o.n }});\n        {{ o.out }}[0] = (rbsteer_real)1;\n")
+    res = _caught(work, "paper-known")
+    assert "an output not zero on error" in res.violation, res.violation
+
+
+@needs_libfuzzer
+def test_the_oracle_catches_heap_use(monkeypatch, work):
+    _edit_contract(monkeypatch, "#include <string.h>\n", "#include <stdlib.h>\n#include <string.h>\n")
+    _edit_contract(monkeypatch, "    pack(params, v);\n",  # volatile: a malloc freed at once is optimised away
+                   "    {\n        void *volatile m = malloc(8);\n        free(m);\n    }\n    pack(params, v);\n")
+    res = _caught(work, "paper-known")
+    assert "used the heap" in res.violation, res.violation
+
+
+@needs_libfuzzer
+def test_the_oracle_catches_a_step_that_does_not_return(monkeypatch, work):
+    """A loop on an input the checks accept (x1 > 1e6): libFuzzer's -timeout ends the input, as a violation."""
+    spin = ("    {\n        volatile int spin = 1;\n        while ((spin != 0) && (x[0] > (rbsteer_real)1e6)) {\n"
+            "        }\n    }\n")
+    _edit_contract(monkeypatch, "        return fail({{ outputs }}, rc);\n    }\n",
+                   "        return fail({{ outputs }}, rc);\n    }\n" + spin)
+    res = _caught(work, "paper-known", timeout=2)
+    assert "ALARM: working on the last Unit for" in res.violation, res.violation
+
+
+@needs_libfuzzer
+def test_the_command_prints_each_target_and_exits_1_on_a_violation(monkeypatch, tmp_path, capsys):
+    work = tmp_path / "work"
+    assert main(["fuzz", "--design", "smooth-steering", "--seconds", "1", "--work", str(work)]) == 0
+    out = capsys.readouterr().out
+    assert "smooth-steering (double):" in out and "exec/s" in out and "no violation" in out
+    assert (work / "smooth-steering-double" / "corpus").is_dir()
+    _edit_contract(monkeypatch, "        zero({{ o.out }}, {{ o.n }});\n",
+                   "        zero({{ o.out }}, {{ o.n }});\n        {{ o.out }}[0] = (rbsteer_real)1;\n")
+    assert main(["fuzz", "--design", "smooth-steering", "--seconds", "30", "--work", str(tmp_path / "bad")]) == 1
+    out = capsys.readouterr().out
+    assert "VIOLATION: rbsteer-fuzz: contract violation:" in out and "reproducer: " in out
+
+
+def test_without_libfuzzer_the_command_says_what_is_missing_in_one_line(monkeypatch, capsys):
+    monkeypatch.setattr(harness.fuzz, "_clang", lambda: None)
+    harness.fuzz.fuzz_refusal.cache_clear()
+    try:
+        assert main(["fuzz", "--design", "paper-known", "--seconds", "1"]) == 2
+    finally:
+        harness.fuzz.fuzz_refusal.cache_clear()
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs clang" in err
+
+
+def test_a_missing_libfuzzer_runtime_is_named(monkeypatch, tmp_path):
+    """clang there, its runtime not (Debian's clang without libclang-rt-dev): the refusal names the archive."""
+    fake = tmp_path / "clang"
+    fake.write_text("#!/bin/sh\necho '/usr/bin/ld: cannot find /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/"
+                    "libclang_rt.fuzzer-x86_64.a: No such file or directory' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setattr(harness.fuzz, "_clang", lambda: str(fake))
+    harness.fuzz.fuzz_refusal.cache_clear()
+    try:
+        why = fuzz_refusal()
+    finally:
+        harness.fuzz.fuzz_refusal.cache_clear()
+    assert "libclang_rt.fuzzer-x86_64.a is missing" in why and "libclang-rt-dev" in why
+
+
+def test_bench_fuzz_seconds_0_skips_the_section():
+    from harness.fuzz import bench_section
+
+    sec = bench_section([builtin("paper-known")], 0)
+    assert sec.rows == [] and sec.text == "" and sec.json == {"rows": [], "skipped": None}
+
+
+@needs_libfuzzer
+def test_bench_reports_each_targets_executions_per_second():
+    from harness.fuzz import bench_section
+
+    sec = bench_section([builtin("paper-known")], 1)
+    (row,) = sec.rows
+    assert row["design"] == "paper-known" and row["program"] == "fuzz_closed_form.c" and row["exec_per_s"] > 0
+    assert row["violation"] is None and "| paper-known | fuzz_closed_form.c |" in sec.text

@@ -10,7 +10,7 @@ from rbsteer.cli import main
 
 pytestmark = pytest.mark.c
 
-FAST_STEP = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0"]
+FAST_STEP = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--fuzz-seconds", "0"]
 
 
 def test_bench_prints_the_campaign_rows_side_by_side(capsys):

@@ -85,6 +85,8 @@ def test_usage_errors_are_one_line_exit_2(capsys, argv, message):
     (["bench", "--runs", "0"], "--runs must be >= 1, got 0"),
     (["bench", "--runs", "65"], "--runs must be <= 64, got 65"),
     (["bench", "--latency-runs", "-1"], "--latency-runs must be >= 0, got -1"),
+    (["bench", "--fuzz-seconds", "-1"], "--fuzz-seconds must be >= 0, got -1"),
+    (["fuzz", "--seconds", "0"], "--seconds must be >= 1, got 0"),
 ])
 def test_integer_options_are_checked_while_parsing(capsys, argv, message):
     assert main(argv) == 2
@@ -136,7 +138,8 @@ def test_a_design_file_named_like_a_builtin_is_refused(tmp_path, capsys, name):
     assert f"clashes with the built-in design {builtin}" in one_line_error(capsys)
 
 
-FAST_BENCH = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--campaign-runs", "0"]
+FAST_BENCH = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--campaign-runs", "0",
+              "--fuzz-seconds", "0"]
 NO_REFERENCE = "harness/reference.c has no hand-written law for rate-damper"
 
 

@@ -157,7 +157,7 @@ def test_hand_written_reference_and_sympy_agree_with_the_generated_c(tmp_path, n
 
 def test_bench_command_prints_every_row(capsys):
     assert main(["bench", "--design", "smooth-steering", "--calls", "1000", "--runs", "1",
-                 "--latency-runs", "0", "--campaign-runs", "0"]) == 0
+                 "--latency-runs", "0", "--campaign-runs", "0", "--fuzz-seconds", "0"]) == 0
     out = capsys.readouterr().out
     for method in ("rk4", "euler"):
         assert f"smooth-steering, {method}: CasADi graph" in out

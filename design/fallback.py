@@ -17,19 +17,19 @@ j3 x3^2) / 2, y = (x1, x2): the gyroscopic terms do no work). Then E' = -sum_i
 y_i clip(c_i y_i, tau_max) <= 0: the energy cannot increase while the fallback
 acts, on every body (the identity holds for every inertia). The rate gain is
 scaled by the sample: m_i is the model's inertia on the axis, so unsaturated the
-law removes the fraction beta of y_i in one sample (y_i -> (1 - beta) y_i with the
-torque held), which a fixed gain would overshoot at a long sample or a large bound
-(at beta m_i / dt the held torque never reverses y_i while the model is within a
-factor 2 / beta of the body). Claim ``no-spin-up``
-(`design.nmpc_claims`) proves both steps exactly and checks the switching over a
-soak.
+law removes the fraction beta of y_i in one sample, where a fixed gain would
+overshoot at a long sample or a large bound (on a body of inertia j_i, y_i ->
+(1 - beta m_i / j_i) y_i with the torque held: it never reverses y_i while the
+model's m_i is below j_i / beta, twice the body's at beta = 0.5). Claim
+``no-spin-up`` (`design.nmpc_claims`) proves both steps exactly and checks the
+switching over a soak.
 
 The monitor (the same CasADi Function in the C and in `design.rti.NmpcReference`):
 the fallback takes over, and stays until the controller is initialised again, on
 the first sample where
 
 1. every QP was refused on ``refused_samples`` samples running (the plan is stale);
-2. the plan's remaining time Tr is outside [0, t_cap] or not finite;
+2. the plan's remaining time Tr is outside [0, t_cap];
 3. the storage E(x) of the measured state exceeds ``energy_ratio`` times the cold plan's
    energy envelope, the largest E over the states it predicts (a minimum-time plan may
    raise E on the way, and predicts how far: on nmpc-detumble's model body the peak of
@@ -50,8 +50,8 @@ over; `harness.nmpc_soak` measures both (docs/nmpc.md).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from . import functions as _fn
 from .errors import DesignError

@@ -213,12 +213,10 @@ def _rule_says(d, run, p) -> list:
                 envelope, e_cold, tr_cold = max(float(fb.storage(list(v), base)) for v in nodes), e, tr
             due = run.t[k] - run.t[0] + tr
             slack = 1e-9 * max(1.0, due)  # the step sums its dt; the rule here multiplies
-
-            def past(ratio):
-                return tr > fb.rest_time and due > ratio * tr_cold + slack
-
+            late, harm = (tr > fb.rest_time and due > ratio * tr_cold + slack
+                          for ratio in (fb.deadline_ratio, fb.harm_deadline_ratio))
             on = int(refused >= fb.refused_samples or not (0.0 <= tr <= d.t_cap) or e > fb.energy_ratio * envelope
-                     or past(fb.deadline_ratio) or (past(fb.harm_deadline_ratio) and e > e_cold))
+                     or late or (harm and e > e_cold))
         said.append(on)
     return said
 
@@ -239,7 +237,7 @@ def no_spin_up_claim(d) -> Claim:
     p = np.asarray(d.vector_defaults, float)
     npl = len(d.plant.params)
     notes, wrong, rose = [], [], []
-    for (x0, factors, noise, seed), run in soak_runs(d):
+    for (x0, factors, _noise, _seed), run in soak_runs(d):
         said = _rule_says(d, run, p)
         if said != list(run.fallback):
             k = next(i for i, (a, b) in enumerate(zip(said, run.fallback)) if a != b)

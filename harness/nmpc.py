@@ -45,7 +45,8 @@ from design.rti import NmpcReference, closed_loop, lower_nmpc
 from .build import SANITIZE_FLAGS, find_compiler, harness_units, link_program, write_plant_c
 from .run import HarnessResult, _run_mode
 
-__all__ = ["TOLERANCES", "SUBSTEPS", "MONITOR_FIELDS", "build_nmpc_harness", "harness_defines", "nmpc_vectors", "run_nmpc_harness", "bench_nmpc"]
+__all__ = ["TOLERANCES", "SUBSTEPS", "MONITOR_FIELDS", "build_nmpc_harness", "harness_defines", "nmpc_vectors",
+           "run_nmpc_harness", "bench_nmpc"]
 
 #: (abs, rel) per precision and mode; see the module docstring.
 TOLERANCES = {
@@ -148,10 +149,12 @@ def _monitor_vectors(low, ref, p, warm_state) -> list:
     big = np.array([1e10, 0.0, 0.0])  # every QP refused (the rollout overflows)
     low_energy = _with_monitor(warm_state, 0, 1e-3)  # the energy rule: E(x) far above the envelope
     late = _with_monitor(warm_state, 3, 1e3)  # the deadline rule: a thousand seconds since the cold start
-    harm = _with_monitor(_with_monitor(warm_state, 3, 10.0), 1, 1e-3)  # late by the shorter one, E above e_cold
+    # late by the shorter deadline (20 s + Tr past 1.5 times the cold plan's Tr), E above its cold value
+    harm = _with_monitor(_with_monitor(warm_state, 3, 20.0), 1, 1e-3)
     far = _with_monitor(warm_state, 0, 1e300)
     cases = [dict(far, refused=fb.refused_samples - 1), dict(far, refused=fb.refused_samples - 2),
-             low_energy, late, harm, dict(warm_state, fallback=1), dict(warm_state, fallback=1, refused=fb.refused_samples)]
+             low_energy, late, harm, dict(warm_state, fallback=1),
+             dict(warm_state, fallback=1, refused=fb.refused_samples)]
     lines = []
     for st, meas in zip(cases, (big, big, x, x, x, x, -x)):
         tau, nxt, _ = ref.step(st, meas, p, dt)

@@ -58,6 +58,11 @@ class SoakReport:
         return int(np.sum(self.e_end > self.e0))
 
     @property
+    def quiet(self) -> int:
+        """Episodes that end with less than 1% of the energy they started with."""
+        return int(np.sum(self.e_end < 0.01 * self.e0))
+
+    @property
     def worst_ratio(self) -> float:
         return float(np.max(self.e_end / self.e0))
 
@@ -151,11 +156,12 @@ def format_soak(r: SoakReport) -> str:
     ms = {k: tuple(v / 1e6 for v in t[1:]) for k, t in r.times.items()}
     steps = "; ".join(f"{k} steps {r.times[k][0]:,}: p50 {m[0]:.3f} ms, p99 {m[1]:.3f}, max {m[2]:.3f}"
                       for k, m in ms.items() if r.times[k][0])
-    verdict = "met" if r.targets_met else "NOT met"
     which = "" if r.monitor else " without its monitor"
-    return (f"soak {r.design}{which}: {r.episodes} episodes of {r.seconds:g} s (gyro noise {r.sigma:g} rad/s, each moment "
-            f"within {r.spread:.0%} of the model's, |x(0)| <= {r.radius:g}): final energy above the initial in "
-            f"{r.spun_up} (worst E_end/E_0 {r.worst_ratio:.3g}); {r.non_finite} torques not finite; {r.non_ok} codes "
-            f"but OK; {f'fallback took over in {r.handed}; ' if r.monitor else ''}|x| < 1e-3 at the end in {r.settled}; {steps}; the header's "
-            f"worst case (a cold step) {'true' if r.worst_case_true else 'FALSE'}" + (f"; targets {verdict}" if r.monitor
-                                                                                     else ""))
+    handed = f"fallback took over in {r.handed}; " if r.monitor else ""
+    worst = "true" if r.worst_case_true else "FALSE"
+    targets = f"; targets {'met' if r.targets_met else 'NOT met'}" if r.monitor else ""
+    return (f"soak {r.design}{which}: {r.episodes} episodes of {r.seconds:g} s (gyro noise {r.sigma:g} rad/s, each "
+            f"moment within {r.spread:.0%} of the model's, |x(0)| <= {r.radius:g}): final energy above the initial "
+            f"in {r.spun_up} (worst E_end/E_0 {r.worst_ratio:.3g}); below 1% of it in {r.quiet}; {r.non_finite} "
+            f"torques not finite; {r.non_ok} codes but OK; {handed}|x| < 1e-3 at the end in {r.settled}; {steps}; "
+            f"the header's worst case (a cold step) {worst}{targets}")

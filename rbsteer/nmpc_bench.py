@@ -73,7 +73,7 @@ def _soak(d, episodes: int, monitor: bool) -> dict:
 
     r = soak_nmpc(d, episodes=episodes, monitor=monitor)
     return {"design": d.name, "monitor": monitor, "episodes": r.episodes, "seconds": r.seconds,
-            "spun_up": r.spun_up, "worst_energy_ratio": r.worst_ratio, "non_finite": r.non_finite,
+            "spun_up": r.spun_up, "worst_energy_ratio": r.worst_ratio, "quiet": r.quiet, "non_finite": r.non_finite,
             "non_ok": r.non_ok, "handed_over": r.handed if monitor else None, "settled": r.settled,
             "step_ms": {k: {"count": t[0], "p50": t[1] / 1e6, "p99": t[2] / 1e6, "max": t[3] / 1e6}
                         for k, t in r.times.items()},

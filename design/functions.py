@@ -33,7 +33,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names", "clip"]
+__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names", "clip", "atanh",
+           "fmax"]
 
 
 def _casadi():
@@ -118,6 +119,30 @@ def clip(v, bound):
         ca = _casadi()
         return ca.fmin(ca.fmax(v, -bound), bound)
     return min(max(float(v), -float(bound)), float(bound))
+
+
+def fmax(a, b):
+    """The larger of a and b, exactly, on SymPy, CasADi or floats (like `clip`, not one of `FUNCTIONS`)."""
+    kinds = {_backend(a), _backend(b)}
+    if "sympy" in kinds:
+        return sp.Max(a, b)
+    if "casadi" in kinds:
+        return _casadi().fmax(a, b)
+    return max(float(a), float(b))
+
+
+def atanh(v):
+    """The inverse hyperbolic tangent of v in (-1, 1), on SymPy, CasADi or floats.
+
+    Not one of `FUNCTIONS` (no law's V-dot uses it): the estimator's projection onto the
+    couplings' physical set (`design.library.ekf_rigid_body`), where tanh(a1) + ... is solved in a.
+    """
+    kind = _backend(v)
+    if kind == "sympy":
+        return sp.atanh(v)
+    if kind == "casadi":
+        return _casadi().atanh(v)
+    return math.atanh(float(v))
 
 
 def sympy_names() -> dict:

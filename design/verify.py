@@ -26,8 +26,9 @@ def verify(designs, use_cache: bool = True) -> list[Claim]:
 
 def explanations() -> dict:
     """Plain-words explanation of every claim id: the paper's notes and the registry's entries."""
+    from .estimator_claims import ESTIMATOR_REGISTRY
     from .ledger import CLAIMS
     from .nmpc_claims import NMPC_REGISTRY
     from .paper.notes import EXPLANATIONS
 
-    return {**EXPLANATIONS, **{cid: c.explanation for cid, c in {**CLAIMS, **NMPC_REGISTRY}.items()}}
+    return {**EXPLANATIONS, **{cid: c.explanation for cid, c in {**CLAIMS, **NMPC_REGISTRY, **ESTIMATOR_REGISTRY}.items()}}

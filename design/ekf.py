@@ -12,7 +12,7 @@ One sample of the filter (the same in the generated C and in `EkfReference`):
   physical set (``step``);
 - the outputs: x, theta = s eta (physical units) and the diagonal of P in physical units (``output``).
 
-P is a row-major n x n array in the state; every Function has fixed sparsity, so the C sizes every
+P is a row-major n x n array in the state; every Function's outputs are dense, with fixed sizes, so the C sizes every
 buffer from CasADi's size macros.
 """
 
@@ -82,7 +82,7 @@ def lower_ekf(d, prefix: str | None = None) -> LoweredEkf:
     # init
     z0 = _vec([y[i] for i in range(nx)] + d.nominal(ps))
     P0 = ca.diag(_vec([r] * nx + p0))
-    init = ca.Function(f"{prefix}_casadi_init", [y, p], [z0, ca.reshape(P0, n * n, 1)], ["y", "p"], ["z", "P"],
+    init = ca.Function(f"{prefix}_casadi_init", [y, p], [ca.densify(z0), ca.densify(ca.reshape(P0, n * n, 1))], ["y", "p"], ["z", "P"],
                        {"cse": True})
     # step: predict
     zp = _vec(d.discrete(zs, [tau[k] for k in range(pl.nu)], ps, dt))
@@ -103,13 +103,13 @@ def lower_ekf(d, prefix: str | None = None) -> LoweredEkf:
     eta = [zc[i] for i in range(nx, n)]
     P = (P + P.T) / 2
     z_next = _vec([zc[i] for i in range(nx)] + d.project(eta))
-    step = ca.Function(f"{prefix}_casadi_step", [z, Pf, y, tau, p, dt], [z_next, ca.reshape(P.T, n * n, 1)],
+    step = ca.Function(f"{prefix}_casadi_step", [z, Pf, y, tau, p, dt], [ca.densify(z_next), ca.densify(ca.reshape(P.T, n * n, 1))],
                        ["z", "P", "y", "tau", "p", "dt"], ["z_next", "P_next"], {"cse": True})
     # output
     Pm = ca.reshape(Pf, n, n)
     s = [1] * nx + d.scales(ps)
     out = [zs[i] for i in range(nx)] + d.physical(zs[nx:], ps) + [Pm[i, i] * s[i] * s[i] for i in range(n)]
-    output = ca.Function(f"{prefix}_casadi_output", [z, Pf, p], [_vec(out)], ["z", "P", "p"], ["out"],
+    output = ca.Function(f"{prefix}_casadi_output", [z, Pf, p], [ca.densify(_vec(out))], ["z", "P", "p"], ["out"],
                          {"cse": True})
     return LoweredEkf(d, prefix, init, step, output)
 

@@ -31,4 +31,5 @@ def explanations() -> dict:
     from .nmpc_claims import NMPC_REGISTRY
     from .paper.notes import EXPLANATIONS
 
-    return {**EXPLANATIONS, **{cid: c.explanation for cid, c in {**CLAIMS, **NMPC_REGISTRY, **ESTIMATOR_REGISTRY}.items()}}
+    registries = {**CLAIMS, **NMPC_REGISTRY, **ESTIMATOR_REGISTRY}
+    return {**EXPLANATIONS, **{cid: c.explanation for cid, c in registries.items()}}

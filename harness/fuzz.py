@@ -233,4 +233,4 @@ def bench_section(designs, seconds: float) -> FuzzBench:
     why = fuzz_refusal()
     if why:
         return FuzzBench([], why)
-    return FuzzBench(bench_fuzz([d for d in designs if not refusal(d, "double")], seconds))
+    return FuzzBench(bench_fuzz([d for d in designs if not refusal(d, "double", fuzz=True)], seconds))

@@ -139,3 +139,41 @@ def test_consistency_holds_and_fails_for_an_overconfident_filter(ekf):
     wrong = dataclasses.replace(ekf, name="ekf-overconfident", gains=told)  # told sigma 1e-4, the gyros have 1e-3
     bad = consistency_claim(wrong)
     assert bad.verdict == "fails" and "0 below" in bad.evidence, bad.evidence
+
+
+@pytest.mark.c
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_the_generated_c_matches_the_reference_and_keeps_the_contract(ekf, real):
+    from harness.estimator import run_estimator_harness
+
+    res = run_estimator_harness(ekf, real)
+    assert res.ok, "\n".join(m.output for m in res.modes)
+    vectors, api = res.modes
+    assert vectors.passed > 2000 and api.passed >= 17
+
+
+@pytest.mark.c
+def test_the_harness_fails_on_a_wrong_step(ekf, monkeypatch):
+    """A reference with the gyro variance doubled: the C (built from the right one) is caught on every warm record."""
+    import harness.estimator as he
+    from design.ekf import EkfReference
+
+    step = EkfReference.step
+
+    def wrong(self, state, y, tau, p, dt):
+        q = np.array(p, float)
+        q[list(ekf.vector_names).index("r")] *= 2
+        return step(self, state, y, tau, q, dt)
+
+    monkeypatch.setattr(EkfReference, "step", wrong)
+    res = he.run_estimator_harness(ekf, "double")
+    assert not res.ok and res.modes[0].failed > 300
+
+
+def test_the_closed_loop_commands_refuse_an_estimator_in_one_line(capsys):
+    from rbsteer.cli import main
+
+    for argv in (["simulate", "--design", "ekf-rigid-body"], ["robustness", "--design", "ekf-rigid-body"]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "estimator" in err, (argv, err)

@@ -28,5 +28,8 @@ class ClosedFormHarness:
     def target_refusal(self, design, target):
         return None
 
+    def fuzz_refusal(self, design):
+        return None
+
     def fuzz(self, design):
         return FuzzTarget("fuzz_closed_form.c", FUZZ_DT)  # the header states no torque bound

@@ -25,5 +25,8 @@ class NmpcHarness:
     def target_refusal(self, design, target):
         return target_refusal(design, target)
 
+    def fuzz_refusal(self, design):
+        return None
+
     def fuzz(self, design):
         return FuzzTarget("fuzz_nmpc.c", design.sample, tau_bound="tau_max")  # |tau_i| <= tau_max, its header

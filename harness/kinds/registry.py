@@ -30,6 +30,9 @@ class KindHarness(Protocol):
     def fuzz(self, design) -> FuzzTarget:
         """Its libFuzzer program (harness/fuzz_<kind>.c) and what the oracle needs of ``design``."""
 
+    def fuzz_refusal(self, design) -> str | None:
+        """None when it has a fuzz target, else why not, in one line."""
+
 
 HARNESS = KindRegistry("C harness")
 
@@ -38,9 +41,11 @@ def part(design) -> KindHarness:
     return HARNESS.part(design)
 
 
-def refusal(design, real: str | None = None, target: str | None = None) -> str | None:
-    """Why ``design`` is not checked in ``real`` (None: any) or on ``target`` (None: the host), or None."""
-    why = (real and design.precision_refusal(real)) or (target and part(design).target_refusal(design, target))
+def refusal(design, real: str | None = None, target: str | None = None, fuzz: bool = False) -> str | None:
+    """Why ``design`` is not checked in ``real`` (None: any), on ``target`` (None: the host) or, with ``fuzz``,
+    fuzzed, or None."""
+    why = ((real and design.precision_refusal(real)) or (target and part(design).target_refusal(design, target))
+           or (fuzz and part(design).fuzz_refusal(design)))
     if not why and target and real and real != part(design).target_real:
         why = (f"--target runs {design.name}'s {part(design).target_real} build only (its on-target harness "
                f"compares that build with Python and the host), not --real {real}")

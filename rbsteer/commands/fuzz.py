@@ -33,7 +33,7 @@ def run(design=(), seconds=DEFAULT_SECONDS, real=None, work=None, timeout=None, 
     results, skipped = [], {}
     for d in designs:
         for r in real or ("double",):
-            refused = kinds.refusal(d, r)
+            refused = kinds.refusal(d, r, fuzz=True)
             if refused and design:
                 raise RbsteerError(refused)
             if refused:

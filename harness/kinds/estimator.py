@@ -1,0 +1,34 @@
+"""The harness's part of an estimator: estimator_harness.c against the reference filter (harness/estimator.py)."""
+
+from __future__ import annotations
+
+from design.errors import RbsteerError
+from design.estimator import Ekf
+
+from ..estimator import run_estimator_harness
+from .registry import HARNESS
+
+__all__ = ["EstimatorHarness", "NOT_YET"]
+
+#: Why an estimator is not run on a target or fuzzed yet (issue 18 §2 ships the host harness).
+NOT_YET = "an estimator has a host harness only so far: no on-target harness and no fuzz target yet"
+
+
+@HARNESS.register(Ekf)
+class EstimatorHarness:
+    target_real = "float"
+
+    def run(self, design, real, method, sanitize):
+        return run_estimator_harness(design, real, sanitize=sanitize)  # the model's RK4 whatever ``method``
+
+    def run_on_target(self, design, target, method):
+        raise RbsteerError(NOT_YET)
+
+    def target_refusal(self, design, target):
+        return NOT_YET
+
+    def fuzz_refusal(self, design):
+        return NOT_YET
+
+    def fuzz(self, design):
+        raise RbsteerError(NOT_YET)

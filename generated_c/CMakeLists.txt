@@ -163,6 +163,23 @@ install(TARGETS rbs_nmpc_detumble_m4f EXPORT rbsteerTargets
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 endif()
 
+add_library(rbs_ekf_rigid_body STATIC rbs_ekf_rigid_body.c rbs_ekf_rigid_body_casadi.c)
+add_library(rbsteer::rbs_ekf_rigid_body ALIAS rbs_ekf_rigid_body)
+set_target_properties(rbs_ekf_rigid_body PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_ekf_rigid_body.h;rbs_ekf_rigid_body_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_ekf_rigid_body PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_ekf_rigid_body PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_ekf_rigid_body PUBLIC ${RBSTEER_LIBM})
+endif()
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_ekf_rigid_body PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_ekf_rigid_body EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
 install(EXPORT rbsteerTargets NAMESPACE rbsteer:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rbsteer)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/rbsteerConfig.cmake
   "include(\"\${CMAKE_CURRENT_LIST_DIR}/rbsteerTargets.cmake\")\n")

@@ -22,9 +22,11 @@ from rbsteer.commands import simulate as simulate_command
 ROOT = Path(__file__).resolve().parents[1]
 #: Asking a design which kind it is: a string compared, a type tested, a kind's name in a shared module.
 #: (a C item's ``kind`` in codegen.casadi_c is not a design's)
-ASKS = re.compile(r'getattr\([^)]*"kind"|\b(d|design)\.kind\s*(==|!=|in\b)|"nmpc"|isinstance\([^)]*\b(Nmpc|Design)\b')
+ASKS = re.compile(r'getattr\([^)]*"kind"|\b(d|design)\.kind\s*(==|!=|in\b)|"nmpc"'
+                  r'|isinstance\([^)]*\b(Nmpc|Design|Ekf)\b')
 #: A kind's own files: its value, its lowering and claims, and its part in each layer.
-OWN = re.compile(r"(^|/)(nmpc[^/]*|closed_form[^/]*|rti\.py|spec\.py)$|/kinds/(closed_form|nmpc)(/|\.py$)")
+OWN = re.compile(r"(^|/)(nmpc[^/]*|closed_form[^/]*|estimator[^/]*|rti\.py|ekf\.py|spec\.py)$"
+                 r"|/kinds/(closed_form|nmpc|estimator)(/|\.py$)")
 
 
 def test_no_shared_module_asks_which_kind_it_holds():
@@ -41,7 +43,8 @@ def test_no_shared_module_asks_which_kind_it_holds():
 
 
 def test_the_pattern_finds_the_asks_it_is_written_for():
-    for line in ('if getattr(d, "kind", "") == "nmpc":', "if isinstance(d, (Design, Nmpc)):", 'd.kind == "nmpc"'):
+    for line in ('if getattr(d, "kind", "") == "nmpc":', "if isinstance(d, (Design, Nmpc)):", 'd.kind == "nmpc"',
+                 "isinstance(d, Ekf)"):
         assert ASKS.search(line), line
     assert not ASKS.search("part(design).lower(design, method)")
 
@@ -123,8 +126,10 @@ def test_harness_on_a_target_over_every_builtin_skips_by_name_what_does_not_fit(
     lines = []
     report = harness_command.run(target="cortex-m0", emit=lines.append)
     assert report.code == 0
-    assert set(report.values["skipped"]) == {"nmpc-detumble", "nmpc-detumble-m4f"}
-    assert all("runs on --target cortex-m4f only" in why for why in report.values["skipped"].values())
+    assert set(report.values["skipped"]) == {"nmpc-detumble", "nmpc-detumble-m4f", "ekf-rigid-body"}
+    assert all("runs on --target cortex-m4f only" in why for n, why in report.values["skipped"].items()
+               if n.startswith("nmpc"))
+    assert "no on-target harness" in report.values["skipped"]["ekf-rigid-body"]
     assert ran == [n for n in ALL if n not in report.values["skipped"]]
     assert lines[-1] == f"{len(ran)} passed, 0 failed"
 

@@ -2,6 +2,7 @@
 
 from . import (
     adaptive_steering,
+    ekf_rigid_body,
     fast_steering,
     nmpc_detumble,
     paper_adaptive,
@@ -10,7 +11,7 @@ from . import (
     smooth_steering,
 )
 
-__all__ = ["ALL", "BUILTIN", "NMPC", "ROBUSTNESS_DEFAULT", "builtin"]
+__all__ = ["ALL", "BUILTIN", "ESTIMATORS", "NMPC", "ROBUSTNESS_DEFAULT", "builtin"]
 
 #: The closed-form laws (`design.spec.Design`), name -> factory ``make(plant=None)``
 BUILTIN = {
@@ -28,8 +29,12 @@ NMPC = {
     "nmpc-detumble": nmpc_detumble.make,
     "nmpc-detumble-m4f": nmpc_detumble.make_m4f,
 }
-#: Every built-in design: the closed-form laws (`BUILTIN`), then the NMPC designs.
-ALL = {**BUILTIN, **NMPC}
+#: The estimators (`design.estimator.Ekf`): the plant's state and parameters from its measurements.
+ESTIMATORS = {
+    "ekf-rigid-body": ekf_rigid_body.make,
+}
+#: Every built-in design: the closed-form laws (`BUILTIN`), the NMPC designs, then the estimators.
+ALL = {**BUILTIN, **NMPC, **ESTIMATORS}
 #: The designs `rbsteer robustness` compares when none is named: the fastest of each kind, and the smooth law.
 ROBUSTNESS_DEFAULT = ("nmpc-detumble", "fast-steering", "smooth-steering")
 

@@ -82,8 +82,8 @@ def lower_ekf(d, prefix: str | None = None) -> LoweredEkf:
     # init
     z0 = _vec([y[i] for i in range(nx)] + d.nominal(ps))
     P0 = ca.diag(_vec([r] * nx + p0))
-    init = ca.Function(f"{prefix}_casadi_init", [y, p], [ca.densify(z0), ca.densify(ca.reshape(P0, n * n, 1))], ["y", "p"], ["z", "P"],
-                       {"cse": True})
+    init = ca.Function(f"{prefix}_casadi_init", [y, p], [ca.densify(z0), ca.densify(ca.reshape(P0, n * n, 1))],
+                       ["y", "p"], ["z", "P"], {"cse": True})
     # step: predict
     zp = _vec(d.discrete(zs, [tau[k] for k in range(pl.nu)], ps, dt))
     A = ca.jacobian(zp, z)
@@ -103,7 +103,8 @@ def lower_ekf(d, prefix: str | None = None) -> LoweredEkf:
     eta = [zc[i] for i in range(nx, n)]
     P = (P + P.T) / 2
     z_next = _vec([zc[i] for i in range(nx)] + d.project(eta))
-    step = ca.Function(f"{prefix}_casadi_step", [z, Pf, y, tau, p, dt], [ca.densify(z_next), ca.densify(ca.reshape(P.T, n * n, 1))],
+    step = ca.Function(f"{prefix}_casadi_step", [z, Pf, y, tau, p, dt],
+                       [ca.densify(z_next), ca.densify(ca.reshape(P.T, n * n, 1))],
                        ["z", "P", "y", "tau", "p", "dt"], ["z_next", "P_next"], {"cse": True})
     # output
     Pm = ca.reshape(Pf, n, n)

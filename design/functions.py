@@ -33,8 +33,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names", "clip", "atanh",
-           "fmax"]
+__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names", "clip",
+           "atanh", "fmax"]
 
 
 def _casadi():

@@ -8,12 +8,14 @@ from pathlib import Path
 import pytest
 
 from codegen.lowering import c_prefix, lower
-from design.library import BUILTIN, NMPC, builtin
+from design.library import ALL, BUILTIN, NMPC, builtin
 
 pytestmark = pytest.mark.c
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "generated_c"
 PREFIXES = [lower(builtin(n)).prefix for n in BUILTIN]
+#: Every built-in validated in each precision: what the Makefile builds for REAL=double and REAL=float.
+IN_PRECISION = {r: sorted(c_prefix(builtin(n)) for n in ALL if r in builtin(n).precisions) for r in ("double", "float")}
 #: The NMPC designs: built in double only (their C refuses float; tests/test_nmpc.py shows it).
 DOUBLE_ONLY = [c_prefix(builtin(n)) for n in NMPC if builtin(n).precisions == ("double",)]
 #: The issue's flag set, and no other warning flag: what a firmware build turns on.
@@ -66,8 +68,7 @@ def test_the_makefile_builds_a_folder_per_precision_with_arch_flags(tmp_path, re
     run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={real}",
                           "EXTRA_CFLAGS=-Werror -DRBSTEER_TEST_EXTRA=1"], capture_output=True, text=True)
     assert run.returncode == 0 and not run.stderr, run.stderr
-    want = PREFIXES + (DOUBLE_ONLY if real == "double" else [])
-    assert sorted(p.name for p in (build / real).glob("*.a")) == sorted(f"lib{p}.a" for p in want)
+    assert sorted(p.name for p in (build / real).glob("*.a")) == [f"lib{p}.a" for p in IN_PRECISION[real]]
     other = "float" if real == "double" else "double"
     again = subprocess.run(["make", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={other}"],
                            capture_output=True, text=True)
@@ -182,4 +183,4 @@ def test_cmake_cross_compiles_with_the_toolchain_file(tmp_path):
     assert run.returncode == 0, run.stderr
     run = subprocess.run(["cmake", "--build", str(build)], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout[-2000:]
-    assert len(list(build.glob("*.a"))) == len(PREFIXES)
+    assert len(list(build.glob("*.a"))) == len(IN_PRECISION["float"])

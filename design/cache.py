@@ -34,7 +34,7 @@ import sympy as sp
 
 from .claim import Claim
 
-__all__ = ["cache_dir", "content", "key", "load", "store", "cached"]
+__all__ = ["cache_dir", "content", "key", "load", "store", "cached", "cached_all", "enabled"]
 
 #: Bump to drop every entry when the format of an entry changes.
 FORMAT = 1
@@ -82,11 +82,19 @@ def _plant_code(pl) -> str:
     return _srepr([pl.dynamics(x, u, params), list(params.values()), list(definitions.items())])
 
 
+#: id(design) -> (design, its content): a design is a value, so its content is computed once a process
+_CONTENT: dict = {}
+
+
 def content(design) -> str:
     """The design's content as text: its values, what its plant's code computes on symbols, and what its
     own code computes (its kind's `design.kind.ControllerKind.symbolic_content`)."""
-    return "\n".join([type(design).__module__, type(design).__qualname__, _values(design),
-                      _plant_code(design.plant), _srepr(design.symbolic_content())])
+    kept = _CONTENT.get(id(design))
+    if kept is None or kept[0] is not design:
+        kept = _CONTENT[id(design)] = (design, "\n".join([
+            type(design).__module__, type(design).__qualname__, _values(design), _plant_code(design.plant),
+            _srepr(design.symbolic_content())]))
+    return kept[1]
 
 
 @cache
@@ -149,17 +157,41 @@ def store(k: str, claims) -> None:
             pass
 
 
+def enabled() -> bool:
+    """False when ``RBSTEER_CACHE=off`` is in the environment."""
+    return os.environ.get("RBSTEER_CACHE", "").lower() != "off"
+
+
+def _off(use: bool) -> bool:
+    return not use or not enabled()
+
+
+def _key_or_none(design, what: str) -> str | None:
+    try:
+        return key(design, what)
+    except Exception:  # content that cannot be printed (a user's exotic value): no caching, same verdicts
+        return None
+
+
+def cached_all(tasks, use: bool = True, run=None, counts: dict | None = None) -> list[list[Claim]]:
+    """The claims of each ``(design, what, decide)`` of ``tasks``, in order: from the cache when ``use`` and it
+    holds them; the others decided by ``run`` (a map of a list of callables to their results, in order;
+    default: one by one here, e.g. `design.parallel.ordered_map` to spread them over the cores) and kept.
+    ``counts``, if given, gets how many were ``cached`` and how many ``decided``."""
+    tasks = list(tasks)
+    run = run or (lambda fns: [f() for f in fns])
+    keys = [None if _off(use) else _key_or_none(d, what) for d, what, _ in tasks]
+    out = [None if k is None else load(k) for k in keys]
+    missing = [i for i, claims in enumerate(out) if claims is None]
+    if counts is not None:
+        counts.update(cached=len(tasks) - len(missing), decided=len(missing))
+    for i, claims in zip(missing, run([tasks[i][2] for i in missing])):
+        out[i] = claims
+        if keys[i] is not None:
+            store(keys[i], claims)
+    return out
+
+
 def cached(design, what: str, decide, use: bool = True) -> list[Claim]:
     """``decide()``'s claims of ``design``, from the cache when ``use`` and it holds them, else decided and kept."""
-    if not use or os.environ.get("RBSTEER_CACHE", "").lower() == "off":
-        return decide()
-    try:
-        k = key(design, what)
-    except Exception:  # content that cannot be printed (a user's exotic value): no caching, same verdicts
-        return decide()
-    hit = load(k)
-    if hit is not None:
-        return hit
-    claims = decide()
-    store(k, claims)
-    return claims
+    return cached_all([(design, what, decide)], use)[0]

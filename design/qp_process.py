@@ -68,8 +68,11 @@ def _serve(fn, conn, other) -> None:
                    bool(fn.stats()["success"])))
 
 
-def _close(conn, proc) -> None:
-    """End a child: it holds nothing to save, and a later fork may hold its pipe open (so no EOF would come)."""
+def _close(conn, proc, owner: int) -> None:
+    """End a child: it holds nothing to save, and a later fork may hold its pipe open (so no EOF would come).
+    Only its ``owner`` process ends it: a forked copy of the solver leaves its creator's child alone."""
+    if os.getpid() != owner:
+        return
     conn.close()
     proc.kill()
     proc.join()
@@ -77,12 +80,17 @@ def _close(conn, proc) -> None:
 
 class QpSolver:
     """A CasADi conic Function ``fn`` (inputs by name; outputs ``x``, ``lam_x``; ``stats()["success"]``),
-    called in a child process forked on the first `solve`."""
+    called in a child process forked on the first `solve`.
+
+    A copy of the solver in a process forked from its creator (`design.parallel`'s workers) starts a
+    child of its own: the creator's pipe is the creator's, and two processes talking on it would take
+    each other's answers."""
 
     def __init__(self, fn):
         self.fn = fn
         self._conn = None
         self._proc = None
+        self._owner = os.getpid()
 
     def _start(self) -> None:
         ctx = multiprocessing.get_context("fork")  # the child inherits fn: nothing to pickle or import
@@ -91,7 +99,8 @@ class QpSolver:
         self._proc.start()
         child.close()
         self._conn = parent
-        weakref.finalize(self, _close, parent, self._proc)
+        self._owner = os.getpid()
+        weakref.finalize(self, _close, parent, self._proc, self._owner)
 
     def solve(self, **data) -> tuple[dict, bool]:
         """({"x": ..., "lam_x": ...}, success) of one QP, ``data`` the conic's inputs as arrays.
@@ -106,6 +115,8 @@ class QpSolver:
             When a fresh child dies on this QP too (its exit signal named).
         """
         data = {k: np.asarray(v, float) for k, v in data.items()}
+        if self._owner != os.getpid():  # forked: the child and its pipe belong to the creator
+            self._conn = self._proc = None
         for _ in range(2):  # the QP, and once more in a fresh child
             if self._proc is None or not self._proc.is_alive():
                 self._start()

@@ -2,26 +2,29 @@
 
 from __future__ import annotations
 
-from .cache import cached
+from functools import partial
+
+from .cache import cached_all
 from .claim import Claim
 from .ledger import design_claims
 from .paper.claims import paper_claims, plant_claims
+from .parallel import ordered_map
 
 __all__ = ["verify"]
 
 
-def verify(designs, use_cache: bool = True) -> list[Claim]:
+def verify(designs, use_cache: bool = True, jobs: int | None = None, counts: dict | None = None) -> list[Claim]:
     """Every claim of ``designs``: the paper's (once, if a paper design is among them) and each design's own,
     from the verdict cache where nothing they depend on changed (`design.cache`; ``use_cache=False``
-    decides every one afresh)."""
-    out = []
-    if any(d.paper for d in designs):
-        out += cached(None, "plant-claims", plant_claims, use_cache)
+    decides every one afresh). The rest are decided on up to ``jobs`` cores (`design.parallel`; default one
+    a core, ``RBSTEER_JOBS`` caps it); the claims come in the same order either way. ``counts``, if given,
+    gets how many sets of claims were ``cached`` and ``decided``."""
+    tasks = [(None, "plant-claims", plant_claims)] if any(d.paper for d in designs) else []
     for d in designs:
         if d.paper:
-            out += cached(d, "paper-claims", lambda d=d: paper_claims(d), use_cache)
-        out += cached(d, "claims", lambda d=d: design_claims(d), use_cache)
-    return out
+            tasks.append((d, "paper-claims", lambda d=d: paper_claims(d)))
+        tasks.append((d, "claims", lambda d=d: design_claims(d)))
+    return [c for claims in cached_all(tasks, use_cache, partial(ordered_map, jobs=jobs), counts) for c in claims]
 
 
 def explanations() -> dict:

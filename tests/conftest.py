@@ -18,8 +18,9 @@ def _verdict_cache(tmp_path_factory):
     and a folder of their own should one turn it on (tests/test_cache.py): never the user's."""
     import os
 
-    saved = {k: os.environ.get(k) for k in ("RBSTEER_CACHE", "RBSTEER_CACHE_DIR")}
+    saved = {k: os.environ.get(k) for k in ("RBSTEER_CACHE", "RBSTEER_CACHE_DIR", "RBSTEER_JOBS")}
     os.environ["RBSTEER_CACHE"] = "off"
+    os.environ["RBSTEER_JOBS"] = "1"  # the test workers (pytest-xdist) already take the cores
     os.environ["RBSTEER_CACHE_DIR"] = str(tmp_path_factory.mktemp("verdicts"))
     yield
     for k, v in saved.items():
@@ -27,6 +28,19 @@ def _verdict_cache(tmp_path_factory):
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
+
+
+@pytest.fixture(scope="session")
+def builtin_designs():
+    return [builtin(n) for n in BUILTIN_NAMES]
+
+
+@pytest.fixture(scope="session")
+def builtin_ledger(builtin_designs):
+    """Every claim of every built-in design, decided once per test process (serially: RBSTEER_JOBS=1)."""
+    from design.verify import verify
+
+    return verify(builtin_designs)
 
 
 @pytest.fixture(params=BUILTIN_NAMES)

@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 from design.claim import VERDICTS
-from design.library import BUILTIN, builtin
+from design.library import builtin
 from design.verify import explanations, verify
 
 EXPECTED = {
@@ -69,8 +69,8 @@ EXPECTED = {
 
 
 @pytest.fixture(scope="module")
-def ledger():
-    return verify([builtin(n) for n in BUILTIN])
+def ledger(builtin_ledger):
+    return builtin_ledger
 
 
 def test_every_verdict_pinned(ledger):

@@ -38,7 +38,8 @@ from codegen.toolchain import STD_FLAGS
 from .build import HarnessBuildError, find_compiler, supports
 from .stack import stack_usage
 
-__all__ = ["IMPLS", "BenchRow", "sympy_c", "op_count", "bench_design", "latency", "format_report"]
+__all__ = ["IMPLS", "LATENCY", "LATENCY_TARGETS", "BenchRow", "sympy_c", "op_count", "bench_design", "latency",
+           "format_report"]
 
 IMPLS = {
     "a": "generated API step",
@@ -221,21 +222,44 @@ def _host_stack(cc: str, base, work: Path, prefix: str) -> dict:
     return {fn: u.bytes for fn, u in zip(API_FUNCTIONS, usage)}
 
 
-def latency(runs: int = 3, work: Path | None = None) -> dict:
-    """Cold wall time of the toolchain's commands: name -> (median, runs)."""
+#: latency()'s rows: name -> (command, whether it runs on the cache of the row before, with nothing changed)
+LATENCY = {
+    "verify cold": (["verify"], False),
+    "verify cached": (["verify"], True),
+    "generate": (["generate", "--out", "{out}/lat-generate"], False),
+    "harness": (["harness"], False),
+    "build cold": (["build", "--out", "{out}/lat-build"], False),
+    "build cached": (["build", "--out", "{out}/lat-build"], True),
+}
+#: issue 21's targets on the 2-core machine, seconds
+LATENCY_TARGETS = {"verify cold": 5.0, "verify cached": 1.0, "build cold": 25.0, "build cached": 4.0}
+
+
+def latency(runs: int = 3, work: Path | None = None, on_step=None) -> dict:
+    """Wall time of the toolchain's commands in a fresh process: name (`LATENCY`) -> (median, runs).
+
+    Cold: an empty cache folder (``RBSTEER_CACHE_DIR``) and a fresh output folder; cached: the same
+    command again on the cache and the folder the row before left, nothing changed. The rows are
+    interleaved run by run, so the machine's load falls on all of them. ``on_step(label, weight)``
+    is told as each run begins.
+    """
+    import os
+    import tempfile
+
     out = Path(work) if work else Path(".")
-    cmds = {
-        "verify": ["verify"],
-        "generate": ["generate", "--out", str(out / "lat-generate")],
-        "harness": ["harness"],
-        "build": ["build", "--out", str(out / "lat-build")],
-    }
-    res = {k: [] for k in cmds}
-    for _ in range(runs):
-        for k, args in cmds.items():
+    res = {k: [] for k in LATENCY}
+    env = {k: v for k, v in os.environ.items() if k != "RBSTEER_CACHE"}  # the cache on, in folders of our own
+    for i in range(runs):
+        cache = None
+        for k, (args, again) in LATENCY.items():
+            if not again:
+                cache = tempfile.mkdtemp(prefix="rbsteer-bench-cache-", dir=out)
+                shutil.rmtree(out / "lat-build", ignore_errors=True)
+            if on_step:
+                on_step(f"latency: rbsteer {k}, run {i + 1} of {runs}", 1)
             t0 = time.perf_counter()
-            run = subprocess.run([sys.executable, "-m", "rbsteer.cli", *args], capture_output=True, text=True,
-                                 check=False)
+            run = subprocess.run([sys.executable, "-m", "rbsteer.cli", *(a.format(out=out) for a in args)],
+                                 capture_output=True, text=True, check=False, env={**env, "RBSTEER_CACHE_DIR": cache})
             res[k].append(time.perf_counter() - t0)
             if run.returncode != 0:
                 raise HarnessBuildError(f"bench: rbsteer {k} failed: {run.stderr.strip()[-300:]}")
@@ -272,9 +296,12 @@ def format_report(results: list[BenchResult], lat: dict | None) -> str:
                          + ", ".join(f"{fn} {n} B" for fn, n in r.stack.items()))
         lines.append("")
     if lat:
-        lines.append("toolchain latency, cold process (median of runs):")
+        lines.append("toolchain latency, a fresh process (median of runs; cold: an empty cache folder, cached: "
+                     "the same command again, nothing changed):")
         for k, (med, runs) in lat.items():
-            lines.append(f"  rbsteer {k:<9} {med:6.2f} s   runs {' '.join(f'{v:.2f}' for v in runs)}")
+            target = LATENCY_TARGETS.get(k)
+            mark = f"  target {target:g} s: {'met' if med <= target else 'missed'}" if target else ""
+            lines.append(f"  rbsteer {k:<14} {med:6.2f} s   runs {' '.join(f'{v:.2f}' for v in runs)}{mark}")
     return "\n".join(lines)
 
 

@@ -20,7 +20,6 @@ import json
 import math
 import os
 import shlex
-import sys
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -34,6 +33,7 @@ from codegen.lowering import lower
 from codegen.sampled import delayed_sample_function
 from design.errors import RbsteerError
 
+from . import progress
 from .simulate import make_setup, with_true_plant
 from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
 
@@ -273,8 +273,6 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
     else:
         raw, seconds = (_run_c if backend == "c" else _run_casadi)(setup, runs, steps, threads, progress)
         executor = f"this process, {threads} thread{'s' if threads > 1 else ''}"
-    if progress and sys.stderr.isatty():
-        sys.stderr.write("\n")
     outcomes = [_outcome(r, setup, steps) for r in raw]
     if out is not None:
         _write_runs(out, setup, runs, outcomes)
@@ -336,10 +334,14 @@ def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", worke
 
             client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
         reports = []
-        for d, n, b in todo:
-            reports.append(run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw))
-            if on_report is not None:
-                on_report(reports[-1])
+        # a design's share of the line: its runs' simulated time (a 200 s campaign takes ten of a 20 s one)
+        weights = [(kw.get("t_final") or d.t_final) * kw.get("samples", 100) for d, _, _ in todo]
+        with progress.steps(sum(weights), "sweep"):
+            for i, ((d, n, b), w) in enumerate(zip(todo, weights)):
+                progress.step(f"{n} ({i + 1} of {len(todo)})", weight=w)
+                reports.append(run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw))
+                if on_report is not None:
+                    on_report(reports[-1])
     return reports, skipped
 
 
@@ -378,16 +380,14 @@ def _summary(setup, design_arg, backend, runs, outcomes, radius, seed, body_spre
 
 
 def _progress(enabled, done, total, t0):
+    """The campaign's share of the command's progress line (`rbsteer.progress`; a terminal only)."""
     elapsed = time.perf_counter() - t0
-    if not enabled or not sys.stderr.isatty() or elapsed < 1.0:
+    if not enabled or elapsed < 1.0:
         return
     rate = done / elapsed
-    left = (total - done) / rate if rate > 0 else math.inf
-    width = 30
+    width = 20
     filled = int(width * done / total)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {rate:.0f} runs/s, "
-                     f"{left:.0f} s left")
-    sys.stderr.flush()
+    progress.part(done / total, f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, {rate:.0f} runs/s")
 
 
 def format_report(rep: CampaignReport) -> str:

@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass
 
 from design.library import builtin
 
+from . import progress
 from .campaign import run_campaign
 
 __all__ = ["CampaignBenchRow", "bench_campaigns", "format_rows", "main", "WORLD", "DESIGNS", "TARGET"]
@@ -68,6 +69,8 @@ def bench_campaigns(names=DESIGNS, samples: int = 200, repeats: int = 3, workers
                 n_workers = len(client.nthreads())
                 c, ref, dask, over = [], [], [], []
                 for rep in range(repeats):
+                    progress.step(f"campaign: {name}, {'issue' if world else 'ideal'} world, repeat {rep + 1} "
+                                  f"of {repeats}")
                     c.append(run_campaign(d, samples=samples, seed=rep, threads=1, **kw).runs_per_second)
                     ref.append(run_campaign(d, samples=casadi_samples, seed=rep, threads=1, backend="casadi",
                                             **kw).runs_per_second)

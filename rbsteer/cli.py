@@ -316,13 +316,17 @@ def build_parser() -> argparse.ArgumentParser:
              help=f"timing runs, median reported (default 5, at most {MAX_BENCH_RUNS})")
     n.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
     _int_arg(n, "--latency-runs", 0, default=3, metavar="N",
-             help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
+             help="runs of verify and build (cold: an empty cache; cached: again, nothing changed), generate "
+                  "and harness timed, each a fresh process (default 3; 0 skips)")
     _int_arg(n, "--campaign-runs", 0, default=200, metavar="N",
              help="campaign throughput: N runs of 20 s at 1 ms a repeat, on smooth-steering and paper-adaptive "
                   "(those of them given with --design), C on one core, CasADi, and C on a Dask LocalCluster "
                   "(default 200; 0 skips)")
     _int_arg(n, "--campaign-repeats", 1, MAX_BENCH_RUNS, default=3, metavar="R",
              help="campaign repeats, median reported (default 3)")
+    n.add_argument("--quick", action="store_true",
+                   help="every section from fewer, shorter runs (at most --calls 20000 --runs 1 --latency-runs 1 "
+                        "--campaign-runs 40 --campaign-repeats 1), marked quick in the text and the JSON")
     n.set_defaults(run="bench")
     return p
 

@@ -24,6 +24,8 @@ import numpy as np
 
 from design.errors import RbsteerError
 
+from . import progress
+
 __all__ = ["MinTime", "min_time", "switching_times", "CVODES_OPTIONS", "IPOPT_OPTIONS"]
 
 CVODES_OPTIONS = {"abstol": 1e-12, "reltol": 1e-10, "max_num_steps": 1_000_000}
@@ -158,19 +160,22 @@ def min_time(plant, x0, tau_max, radius: float = 0.0, intervals: int = 200, valu
     t_guess = _estimate(plant, x0, tau_max, values)
     guesses = _guesses(plant, x0, tau_max, t_guess)[:max_guesses]
     best, converged = None, 0
-    for T0, tau0 in guesses:
-        sol = _solve(ode, x0, tau_max, radius, N, nx, nu, rk4_substeps, T0, tau0)
-        if sol is None:
-            continue
-        converged += 1
-        if best is None or sol[0] < best[0]:
-            best = sol
-    if best is None:
-        raise RbsteerError(f"IPOPT found no feasible steering from x0 = {tuple(x0)} in {len(guesses)} initial "
-                           "guesses (is the state reachable with these inputs?)")
-    T, X, U = best
-    t = np.linspace(0.0, T, N + 1)
-    x_end = _cvodes_check(ode, x0, U, T / N)
+    with progress.steps(len(guesses) + 1, "mintime"):
+        for i, (T0, tau0) in enumerate(guesses):
+            progress.step(f"IPOPT from initial guess {i + 1} of {len(guesses)} (T = {T0:.3g} s)")
+            sol = _solve(ode, x0, tau_max, radius, N, nx, nu, rk4_substeps, T0, tau0)
+            if sol is None:
+                continue
+            converged += 1
+            if best is None or sol[0] < best[0]:
+                best = sol
+        if best is None:
+            raise RbsteerError(f"IPOPT found no feasible steering from x0 = {tuple(x0)} in {len(guesses)} initial "
+                               "guesses (is the state reachable with these inputs?)")
+        progress.step("checking the best input with CVODES")
+        T, X, U = best
+        t = np.linspace(0.0, T, N + 1)
+        x_end = _cvodes_check(ode, x0, U, T / N)
     by_input = switching_times(t, U, plant.input_names, tau_max)
     switches = tuple(sorted(v for vs in by_input.values() for v in vs))
     end_error = max(0.0, float(np.linalg.norm(x_end)) - radius)

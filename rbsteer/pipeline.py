@@ -21,7 +21,7 @@ from design.verify import verify
 from harness import kinds
 from harness.build import find_compiler
 
-from . import stages
+from . import progress, stages
 
 __all__ = ["build"]
 
@@ -66,11 +66,16 @@ def _harness(design, real: str, method: str):
 
 def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",), emit=print, designs=None) -> int:
     """Every stage for ``designs`` (default: every built-in); emits the summary and returns the exit status."""
-    out = Path(out)
     designs = [builtin(n) for n in ALL] if designs is None else list(designs)
+    with progress.steps(3 + len(designs) * len(reals), "build"):
+        return _build(Path(out), method, reals, emit, designs)
+
+
+def _build(out: Path, method: str, reals, emit, designs) -> int:
     ok = True
     emit("rbsteer build")
     counts: dict = {}
+    progress.step(f"verify: the claims of {len(designs)} designs")
     claims = verify(designs, counts=counts)
     paper_ids = set(STATEMENTS)
     false_paper = [c.id for c in claims if c.id in paper_ids and c.verdict == FAILS]
@@ -85,6 +90,7 @@ def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",
         files = generate(designs, out, method)
         return True, f"{len(files)} files in {out} ({len(designs)} designs, xi by {method})", files
 
+    progress.step("generate: the C")
     note, skipped, _ = _stage("generate", out, stages.key("generate", designs, method), gen)
     emit(f"  generate: {SKIPPED} ({note})" if skipped else f"  generate: {note}")
     cc = find_compiler()
@@ -94,6 +100,7 @@ def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",
         return compiled, f"{out}/Makefile: {note}", ()
 
     k = stages.key("compile", (), stages.folder_digest(out), stages.compiler_id(cc), shutil.which("make"), _cflags())
+    progress.step("compile: the Makefile")
     note, skipped, compiled = _stage("compile", out, k, comp)
     ok &= compiled
     emit(f"  compile:  {SKIPPED} ({note})" if skipped else f"  compile:  {note}")
@@ -103,6 +110,7 @@ def build(out: str | Path = "generated_c", method: str = "rk4", reals=("double",
     names = [f"harness {d.name} {real}" for d, real in runs]  # one record each
     records = [None if why else stages.recall(name, out, k) for why, name, k in zip(whys, names, keys)]
     todo = [i for i, (why, rec) in enumerate(zip(whys, records)) if not why and rec is None]
+    progress.step(f"harness: {len(todo)} runs", weight=max(len(runs), 1))
     done = dict(zip(todo, ordered_map([lambda d=runs[i][0], r=runs[i][1]: _harness(d, r, method) for i in todo])))
     for i, ((d, real), why) in enumerate(zip(runs, whys)):
         if why:

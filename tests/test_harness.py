@@ -1,5 +1,6 @@
 """The C harness: every built-in design in double and float, under sanitizers, and proof it can fail."""
 
+import json
 import subprocess
 from pathlib import Path
 
@@ -165,3 +166,32 @@ def test_bench_command_prints_every_row(capsys):
                  "(d) hand-written reference"):
         assert out.count(impl) == 2
     assert out.count("targets:") == 2
+
+
+def test_bench_quick_is_marked_in_the_text_and_the_json(capsys):
+    args = ["bench", "--quick", "--design", "smooth-steering", "--calls", "500", "--no-callgrind", "--latency-runs",
+            "0", "--campaign-runs", "0"]
+    assert main(args) == 0
+    assert capsys.readouterr().out.startswith("quick bench (--quick: calls 20000, runs 1,")
+    assert main([*args, "--json"]) == 0
+    values = json.loads(capsys.readouterr().out)
+    assert values["quick"] is True and {r["design"] for r in values["results"]} == {"smooth-steering"}
+
+
+def test_latency_rows_time_verify_and_build_cold_and_cached_side_by_side(tmp_path, monkeypatch):
+    from harness import bench
+
+    caches = []
+
+    def fake_run(args, env, **kw):
+        caches.append((args[3], env["RBSTEER_CACHE_DIR"], "RBSTEER_CACHE" in env))
+        return subprocess.CompletedProcess(args, 0, "", "")
+
+    monkeypatch.setattr(bench.subprocess, "run", fake_run)
+    lat = bench.latency(2, tmp_path)
+    assert list(lat) == list(bench.LATENCY) and all(len(runs) == 2 for _, runs in lat.values())
+    first = dict(zip(bench.LATENCY, caches[:6]))
+    assert first["verify cached"][1] == first["verify cold"][1] != first["build cold"][1] == first["build cached"][1]
+    assert len({c for _, c, _ in caches}) == 2 * 4 and not any(off for _, _, off in caches)  # fresh cold caches
+    text = bench.format_report([], lat)
+    assert "rbsteer verify cold" in text and "rbsteer build cached" in text and "target 4 s: met" in text

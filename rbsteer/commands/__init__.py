@@ -28,7 +28,11 @@ class Report:
 
 
 def say(text: str) -> None:
-    """A command's default ``emit``: a line on stdout, flushed (a pipe sees each report as it is done)."""
+    """A command's default ``emit``: a line on stdout, flushed (a pipe sees each report as it is done), the
+    progress line on a terminal (`rbsteer.progress`) taken off first."""
+    from rbsteer import progress
+
+    progress.clear()
     print(text, flush=True)
 
 

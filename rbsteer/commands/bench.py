@@ -1,43 +1,55 @@
-"""`rbsteer bench`: each kind's benchmark section, the toolchain's cold latency and the campaign throughput."""
+"""`rbsteer bench`: each kind's section, the toolchain's latency (cold and cached) and the campaign throughput."""
 
 from __future__ import annotations
 
 from . import Report, load, say
 
-__all__ = ["run"]
+__all__ = ["QUICK", "run"]
+
+#: --quick: every section's figures from fewer, shorter runs (it caps these options)
+QUICK = {"calls": 20_000, "runs": 1, "latency_runs": 1, "campaign_runs": 40, "campaign_repeats": 1}
 
 
 def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, latency_runs=3, campaign_runs=200,
-        campaign_repeats=3, load_timeout=None, on_stuck=None, emit=say) -> Report:
+        campaign_repeats=3, quick=False, load_timeout=None, on_stuck=None, emit=say) -> Report:
     import json as _json
     import tempfile
     from pathlib import Path
 
     from harness.bench import as_json, format_report, latency
-    from rbsteer import campaign_bench, kinds
+    from rbsteer import campaign_bench, kinds, progress
 
+    if quick:
+        calls, runs, latency_runs, campaign_runs, campaign_repeats = (min(v, QUICK[k]) for k, v in (
+            ("calls", calls), ("runs", runs), ("latency_runs", latency_runs), ("campaign_runs", campaign_runs),
+            ("campaign_repeats", campaign_repeats)))
     designs = load(design, load_timeout, on_stuck)
     groups: dict = {}  # each kind's part -> its designs, in the order given
     for d in designs:
         groups.setdefault(kinds.part(d), []).append(d)
-    sections = [(part.bench_key, *part.bench(ds, {"calls": calls, "runs": runs, "callgrind": not no_callgrind}))
-                for part, ds in groups.items()]
-    lat = None
-    if latency_runs:
-        with tempfile.TemporaryDirectory() as tmp:
-            lat = latency(latency_runs, Path(tmp))
-    camp = []
-    if campaign_runs:
-        names = [n for n in design if n in campaign_bench.DESIGNS] if design else campaign_bench.DESIGNS
-        if names:
-            camp = campaign_bench.bench_campaigns(names, campaign_runs, campaign_repeats)
+    names = [n for n in design if n in campaign_bench.DESIGNS] if design else campaign_bench.DESIGNS
+    names = names if campaign_runs else []
+    total = 2 * len(designs) + latency_runs * 6 + len(names) * 2 * campaign_repeats
+    with progress.steps(total, "bench --quick" if quick else "bench"):
+        sections = []
+        for part, ds in groups.items():
+            progress.step(f"{part.bench_key}: {', '.join(d.name for d in ds)}", weight=2 * len(ds))
+            sections.append((part.bench_key, *part.bench(ds, {"calls": calls, "runs": runs,
+                                                              "callgrind": not no_callgrind})))
+        lat = None
+        if latency_runs:
+            with tempfile.TemporaryDirectory() as tmp:
+                lat = latency(latency_runs, Path(tmp), on_step=progress.step)
+        camp = campaign_bench.bench_campaigns(names, campaign_runs, campaign_repeats) if names else []
     if json:
         values = {p.bench_key: p.bench_empty for p in kinds.RUNS.parts()}  # every kind's key, run or not
         values.update({key: value for key, value, _ in sections})
-        emit(_json.dumps({**values, "latency": as_json([], lat)["latency"],
+        emit(_json.dumps({"quick": quick, **values, "latency": as_json([], lat)["latency"],
                           "campaign": campaign_bench.as_json(camp)}, indent=2))
     else:
-        parts = [text for _, _, text in sections if text]
+        parts = [f"quick bench (--quick: {', '.join(f'{k} {v}' for k, v in QUICK.items())}): "
+                 "fewer and shorter runs, noisier figures"] if quick else []
+        parts += [text for _, _, text in sections if text]
         parts += [format_report([], lat) if lat else "", campaign_bench.format_rows(camp)]
         emit("\n\n".join(t for t in parts if t))
-    return Report(0, {"sections": sections, "latency": lat, "campaign": camp})
+    return Report(0, {"sections": sections, "latency": lat, "campaign": camp, "quick": quick})

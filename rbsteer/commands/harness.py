@@ -10,37 +10,47 @@ __all__ = ["run"]
 def run(design=(), method="rk4", real=None, sanitize=False, target=None, load_timeout=None,
         on_stuck=None, emit=say) -> Report:
     """``real``: the precisions (default double; on a target, each design's own, `harness.kinds`)."""
-    from harness import kinds
+    from rbsteer import progress
 
     designs = load(design, load_timeout, on_stuck)
-    if target:
-        return _on_target(designs, bool(design), target, method, real or [None], emit)
+    runs = [(d, r) for d in designs for r in (real or [None] if target else real or ("double",))]
+    with progress.steps(len(runs), f"harness{f' --target {target}' if target else ''}"):
+        if target:
+            return _on_target(runs, bool(design), target, method, emit)
+        return _on_host(runs, method, sanitize, emit)
+
+
+def _on_host(runs, method: str, sanitize: bool, emit) -> Report:
+    from harness import kinds
+    from rbsteer import progress
+
     failed = False
     results = []
-    for d in designs:
-        for r in real or ("double",):
-            why = kinds.refusal(d, r)
-            if why:
-                emit(f"== {d.name} ({r}) ==\nnot built: {why}")
-                continue
-            res = kinds.run(d, r, method, sanitize)
-            emit(f"== {d.name} ({r}) ==")
-            for m in res.modes:
-                emit(m.output)
-            results.append(res)
-            failed |= not res.ok
+    for d, r in runs:
+        why = kinds.refusal(d, r)
+        if why:
+            emit(f"== {d.name} ({r}) ==\nnot built: {why}")
+            continue
+        progress.step(f"{d.name} ({r}): compiling and checking")
+        res = kinds.run(d, r, method, sanitize)
+        emit(f"== {d.name} ({r}) ==")
+        for m in res.modes:
+            emit(m.output)
+        results.append(res)
+        failed |= not res.ok
     return Report(1 if failed else 0, {"results": results})
 
 
-def _on_target(designs, named: bool, target: str, method: str, reals, emit) -> Report:
-    """Each design on ``target`` in each of ``reals`` (None: its own); one that does not fit it is an error
-    when named, else skipped by name."""
+def _on_target(runs, named: bool, target: str, method: str, emit) -> Report:
+    """Each (design, precision) of ``runs`` on ``target`` (precision None: its own); one that does not fit it
+    is an error when named, else skipped by name."""
     from design.errors import RbsteerError
     from harness import kinds
+    from rbsteer import progress
 
     passed = failed = 0
     results, skipped = [], {}
-    for d, r in ((d, r) for d in designs for r in reals):
+    for d, r in runs:
         why = kinds.refusal(d, r, target)
         if why and named:
             raise RbsteerError(why)
@@ -48,6 +58,7 @@ def _on_target(designs, named: bool, target: str, method: str, reals, emit) -> R
             emit(f"== {d.name} ==\nskipped on {target}: {why}")
             skipped[d.name] = why
             continue
+        progress.step(f"{d.name}: cross-compiling and running on QEMU")
         res = kinds.run_on_target(d, target, method)
         emit(f"== {d.name} ({res.real}) ==")
         for m in res.modes:

@@ -47,8 +47,13 @@ class ClosedFormRuns:
 
         from harness.bench import as_json, bench_design, format_report
 
-        with tempfile.TemporaryDirectory() as tmp:
-            results = [bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=options["calls"],
-                                    runs=options["runs"], callgrind=options["callgrind"])
-                       for d in designs for method in ("rk4", "euler")]
+        from .. import progress
+
+        with tempfile.TemporaryDirectory() as tmp, progress.steps(2 * len(designs), "step"):
+            results = []
+            for d in designs:
+                for method in ("rk4", "euler"):
+                    progress.step(f"{d.name}, {method}")
+                    results.append(bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=options["calls"],
+                                                runs=options["runs"], callgrind=options["callgrind"]))
         return as_json(results, None)["results"], format_report(results, None)

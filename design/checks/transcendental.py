@@ -155,7 +155,7 @@ def reduce_identity(lhs, rhs) -> Reduction:
     work, table, domain, nonzero, back = _abstract(diff)
     num, den = sp.fraction(sp.together(work))
     residual = _reduce(num, table)
-    named = ", ".join(sp.sstr(o) for _, o, _ in table) or "none"
+    named = ", ".join(sorted(sp.sstr(o) for _, o, _ in table)) or "none"  # sorted: the same text in any process
     conditions = []
     for side in (lhs, rhs):
         d_side = sp.fraction(sp.together(_abstract(side)[0]))[1]

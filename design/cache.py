@@ -23,29 +23,17 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-import sys
-import tempfile
 from functools import cache
-from importlib import metadata
-from pathlib import Path
 
 import sympy as sp
 
+from .cache_folder import cache_dir, enabled, sources, versions, write_entry
 from .claim import Claim
 
 __all__ = ["cache_dir", "content", "key", "load", "store", "cached", "cached_all", "enabled"]
 
 #: Bump to drop every entry when the format of an entry changes.
 FORMAT = 1
-
-
-def cache_dir() -> Path:
-    """Where the verdicts are kept (see the module doc)."""
-    if os.environ.get("RBSTEER_CACHE_DIR"):
-        return Path(os.environ["RBSTEER_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "rbsteer" / "verdicts"
 
 
 def _plain(expr):
@@ -97,21 +85,9 @@ def content(design) -> str:
     return kept[1]
 
 
-@cache
 def _environment() -> str:
     """The checks' source (every module of the design package) and the libraries' versions."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parent
-    for path in sorted(root.rglob("*.py")):
-        h.update(path.relative_to(root).as_posix().encode())
-        h.update(path.read_bytes())
-    versions = [sys.version]
-    for dist in ("rbsteer", "sympy", "casadi", "numpy"):
-        try:
-            versions.append(f"{dist} {metadata.version(dist)}")
-        except metadata.PackageNotFoundError:
-            versions.append(f"{dist} absent")
-    return h.hexdigest() + "\n" + "\n".join(versions)
+    return sources("design") + "\n" + versions()
 
 
 def key(design, what: str) -> str:
@@ -124,8 +100,14 @@ def _to_json(c: Claim) -> dict:
     return {**dataclasses.asdict(c), "math": [(label, sp.srepr(_plain(e))) for label, e in c.math]}
 
 
+@cache
+def _sympy_names() -> dict:
+    return {**vars(sp), "__builtins__": {}}
+
+
 def _from_json(d: dict) -> Claim:
-    math = [(label, sp.sympify(text)) for label, text in d.pop("math")]
+    # srepr is SymPy's constructors by name: evaluated in SymPy's namespace (as sympify would, 10x faster)
+    math = [(label, sp.sympify(eval(text, _sympy_names()))) for label, text in d.pop("math")]
     return Claim(**d, math=math)
 
 
@@ -143,23 +125,11 @@ def load(k: str) -> list[Claim] | None:
 
 def store(k: str, claims) -> None:
     """Keep ``claims`` under ``k``, written whole or not at all; a cache that cannot be written is skipped."""
-    folder = cache_dir()
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump({"key": k, "claims": [_to_json(c) for c in claims]}, fh)
-        os.replace(tmp, folder / f"{k}.json")
-    except (OSError, TypeError, ValueError):
-        try:
-            os.unlink(tmp)
-        except (OSError, UnboundLocalError):
-            pass
-
-
-def enabled() -> bool:
-    """False when ``RBSTEER_CACHE=off`` is in the environment."""
-    return os.environ.get("RBSTEER_CACHE", "").lower() != "off"
+        entry = {"key": k, "claims": [_to_json(c) for c in claims]}
+    except (TypeError, ValueError):  # a claim that cannot be printed: not kept
+        return
+    write_entry(cache_dir() / f"{k}.json", entry)
 
 
 def _off(use: bool) -> bool:

@@ -16,6 +16,8 @@ __all__ = ["main", "build_parser", "parse_args"]
 
 #: rbsteer.campaign.MAX_DELAY, here so that building the parser imports no CasADi (a test ties them)
 MAX_DELAY = 1000
+#: design.loader.DEFAULT_LOAD_TIMEOUT, here so that building the parser imports no SymPy (a test ties them)
+LOAD_TIMEOUT = 30.0
 #: bench.c keeps at most this many timing runs
 MAX_BENCH_RUNS = 64
 
@@ -87,10 +89,8 @@ def _positive_arg(p, name: str, **kw):
 
 
 def _load_timeout_arg(p):
-    from design.loader import DEFAULT_LOAD_TIMEOUT
-
-    _positive_arg(p, "--load-timeout", default=DEFAULT_LOAD_TIMEOUT, metavar="S",
-                  help=f"seconds a design file may take to load (default {DEFAULT_LOAD_TIMEOUT:g})")
+    _positive_arg(p, "--load-timeout", default=LOAD_TIMEOUT, metavar="S",
+                  help=f"seconds a design file may take to load (default {LOAD_TIMEOUT:g})")
 
 
 def _design_arg(p):

@@ -17,33 +17,18 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import subprocess
-import tempfile
 from functools import cache
 from pathlib import Path
 
 from design.cache import cache_dir, enabled
 from design.cache import key as verdict_key
+from design.cache_folder import sources, write_entry
 
-__all__ = ["compiler_id", "file_digests", "folder_digest", "key", "recall", "remember", "sources"]
+__all__ = ["compiler_id", "file_digests", "folder_digest", "key", "recall", "remember"]
 
 #: Bump to drop every record when the format of a record changes.
 FORMAT = 1
-
-
-@cache
-def sources(*packages: str) -> str:
-    """A digest of the source files (.py, .c, .h, .j2, .ld, Makefile, CMakeLists.txt) of ``packages``."""
-    root = Path(__file__).resolve().parents[1]
-    h = hashlib.sha256()
-    for package in packages:
-        for path in sorted((root / package).rglob("*")):
-            if path.is_file() and (path.suffix in (".py", ".c", ".h", ".j2", ".ld")
-                                   or path.name in ("Makefile", "CMakeLists.txt")):
-                h.update(path.relative_to(root).as_posix().encode())
-                h.update(path.read_bytes())
-    return h.hexdigest()
 
 
 @cache
@@ -107,17 +92,4 @@ def remember(stage: str, where, k: str, summary: str, files=()) -> None:
     not at all; a cache that cannot be written is skipped."""
     if not enabled():
         return
-    path = _path(stage, where)
-    tmp = None
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump({"key": k, "summary": summary, "files": file_digests(files)}, fh)
-        os.replace(tmp, path)
-    except OSError:
-        if tmp:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
+    write_entry(_path(stage, where), {"key": k, "summary": summary, "files": file_digests(files)})

@@ -108,3 +108,23 @@ def test_a_cache_that_cannot_be_written_costs_nothing_but_time(tmp_path, folder,
     monkeypatch.setenv("RBSTEER_CACHE_DIR", str(blocker / "verdicts"))  # a folder under a file
     assert main(["verify", "--design", _file(tmp_path, DAMPER)]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_verify_of_built_ins_prints_its_kept_output_without_deciding(folder, decisions, capsys, monkeypatch):
+    assert main(["verify", "--design", "smooth-steering", "--json"]) == 0
+    first = capsys.readouterr().out
+    kept = list((folder / "outputs").glob("*.json"))
+    assert len(kept) == 1 and decisions == ["smooth-steering"]
+    real = verify_module.verify
+    monkeypatch.setattr(verify_module, "verify", lambda *a, **k: pytest.fail("decided again"))
+    assert main(["verify", "--design", "smooth-steering", "--json"]) == 0
+    assert capsys.readouterr().out == first
+    kept[0].write_text("{not json", encoding="utf-8")  # corrupt: decided again, never trusted
+    monkeypatch.setattr(verify_module, "verify", real)
+    assert main(["verify", "--design", "smooth-steering", "--json"]) == 0
+    assert capsys.readouterr().out == first and json.loads(kept[0].read_text(encoding="utf-8"))["code"] == 0
+
+
+def test_a_design_files_output_is_not_kept(tmp_path, folder, capsys):
+    assert main(["verify", "--design", _file(tmp_path, DAMPER)]) == 0
+    assert not (folder / "outputs").exists()

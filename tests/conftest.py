@@ -36,11 +36,41 @@ def builtin_designs():
 
 
 @pytest.fixture(scope="session")
-def builtin_ledger(builtin_designs):
-    """Every claim of every built-in design, decided once per test process (serially: RBSTEER_JOBS=1)."""
+def builtin_verdicts(builtin_designs, tmp_path_factory):
+    """A verdict cache folder holding every built-in design's claims, decided once for the whole run: by the
+    first test process (pytest-xdist worker) that asks, under a lock, the others reading it. Decided before
+    any test patches a check (a session fixture), with the checks as they are."""
+    import os
+
+    from filelock import FileLock
+
     from design.verify import verify
 
-    return verify(builtin_designs)
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base  # xdist: the workers' common folder
+    folder = shared / "builtin-verdicts"
+    with FileLock(str(folder) + ".lock"):
+        saved = os.environ.pop("RBSTEER_CACHE"), os.environ["RBSTEER_CACHE_DIR"]
+        os.environ["RBSTEER_CACHE_DIR"] = str(folder)
+        try:
+            claims = verify(builtin_designs)
+        finally:
+            os.environ["RBSTEER_CACHE"], os.environ["RBSTEER_CACHE_DIR"] = saved
+    return folder, claims
+
+
+@pytest.fixture(scope="session")
+def builtin_ledger(builtin_verdicts):
+    """Every claim of every built-in design (`builtin_verdicts`)."""
+    return builtin_verdicts[1]
+
+
+@pytest.fixture
+def with_builtin_verdicts(builtin_verdicts, monkeypatch):
+    """The verdict cache on, in the folder of `builtin_verdicts`: a test of a command over every built-in reads
+    their claims rather than deciding them again (it patches no check)."""
+    monkeypatch.delenv("RBSTEER_CACHE", raising=False)
+    monkeypatch.setenv("RBSTEER_CACHE_DIR", str(builtin_verdicts[0]))
 
 
 @pytest.fixture(params=BUILTIN_NAMES)

@@ -38,7 +38,7 @@ def design_file(tmp_path, **over):
     return str(path)
 
 
-def test_default_table_covers_every_builtin(capsys):
+def test_default_table_covers_every_builtin(capsys, with_builtin_verdicts):
     assert main(["verify"]) == 0
     out = capsys.readouterr().out
     for name in ("paper", *ALL):  # the paper's own claims, then every design of the registry

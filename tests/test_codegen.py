@@ -23,19 +23,19 @@ COMMITTED = ROOT / "generated_c"
 ALL = [builtin(n) for n in BUILTIN]
 
 
-def test_committed_generated_c_matches_a_fresh_regeneration(capsys):
+def test_committed_generated_c_matches_a_fresh_regeneration(capsys, with_builtin_verdicts):
     assert main(["generate", "--check", "--out", str(COMMITTED)]) == 0
     assert "up to date" in capsys.readouterr().out
 
 
-def test_output_is_byte_identical_run_to_run(tmp_path):
+def test_output_is_byte_identical_run_to_run(tmp_path, with_builtin_verdicts):
     a, b = generate(ALL, tmp_path / "a"), generate(ALL, tmp_path / "b")
     assert [p.name for p in a] == [p.name for p in b]
     _, mismatch, errors = filecmp.cmpfiles(tmp_path / "a", tmp_path / "b", [p.name for p in a], shallow=False)
     assert not mismatch and not errors
 
 
-def test_check_lists_changed_missing_and_stale_files(tmp_path, capsys):
+def test_check_lists_changed_missing_and_stale_files(tmp_path, capsys, with_builtin_verdicts):
     copy = tmp_path / "c"
     shutil.copytree(COMMITTED, copy)
     (copy / "rbs_paper_known.c").write_text((copy / "rbs_paper_known.c").read_text() + "/* edited */\n")

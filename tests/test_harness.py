@@ -135,7 +135,7 @@ def test_missing_compiler_is_a_clear_error(monkeypatch, capsys):
     assert "no C compiler found" in capsys.readouterr().err
 
 
-def test_build_is_the_main_job(tmp_path, capsys):
+def test_build_is_the_main_job(tmp_path, capsys, with_builtin_verdicts):
     assert main(["build", "--out", str(tmp_path / "gen")]) == 0
     out = capsys.readouterr().out
     assert f"requirements held {len(ALL)}/{len(ALL)}" in out and "result:   ok" in out

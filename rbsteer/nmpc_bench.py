@@ -28,7 +28,7 @@ __all__ = ["nmpc_bench", "format_nmpc"]
 TARGET_RATIO = {"host": 1.02, "cortex-m4f": 1.10}
 
 
-def nmpc_bench(designs, runs: int = 5) -> dict:
+def nmpc_bench(designs, runs: int = 5, replay_starts: int = 40) -> dict:
     from harness.nmpc import bench_nmpc
     from harness.nmpc_target import run_nmpc_target
     from harness.target import missing_tools
@@ -58,18 +58,18 @@ def nmpc_bench(designs, runs: int = 5) -> dict:
             entry["m4f_image"] = image.output.splitlines()[:2]
             entry["m4f_ok"] = res.ok
         out["designs"].append(entry)
-    out["qp_replay"] = [_replay(d) for d in designs]
+    out["qp_replay"] = [_replay(d, replay_starts) for d in designs]
     return out
 
 
-def _replay(d) -> dict:
+def _replay(d, starts: int) -> dict:
     from harness.build import HarnessBuildError, find_compiler, supports
     from harness.qp_replay import corpus_replay
 
     try:
         if not supports(find_compiler(), "-fsanitize=address"):
             return {"design": d.name, "skipped": "the C compiler has no AddressSanitizer"}
-        return corpus_replay(d)
+        return corpus_replay(d, starts=starts)
     except HarnessBuildError as exc:
         return {"design": d.name, "skipped": str(exc)}
 

@@ -47,5 +47,5 @@ class NmpcRuns:
     def bench(self, designs, options):
         from ..nmpc_bench import format_nmpc, nmpc_bench
 
-        rep = nmpc_bench(designs, runs=options["runs"])
+        rep = nmpc_bench(designs, runs=options["runs"], replay_starts=4 if options.get("quick") else 40)
         return rep, format_nmpc(rep)

@@ -1,6 +1,8 @@
 """rbsteer's symbolic core: plants, designs, and the checks of their claims."""
 
 import importlib
+import sys
+import types
 
 #: Each public name -> its module, imported when the name is first asked for (PEP 562), so that a light
 #: module of the package (``design.cache_folder``) is imported without SymPy.
@@ -23,6 +25,19 @@ def __getattr__(name: str):
 
 def __dir__():
     return sorted([*globals(), *_WHERE])
+
+
+class _Package(types.ModuleType):
+    """The package, whose public name stays the function when a submodule of that name is imported
+    (``design.rigid_body``, the module, sets the attribute ``rigid_body``, the factory), as eager imports did."""
+
+    def __setattr__(self, name, value):
+        if name in _WHERE and isinstance(value, types.ModuleType) and hasattr(value, name):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 __all__ = [

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import sys
 import time
 
@@ -66,6 +67,12 @@ class Progress:
         left = elapsed / done * max(self.total - done, 0.0) if done > 0 else math.nan
         line = (f"{self.what} [{100 * min(done / self.total, 1.0):.0f}% done] {label}; "
                 f"{elapsed:.0f} s so far, {left_text(left)}")
+        try:  # one row: a line that wraps cannot be redrawn in place
+            columns = os.get_terminal_size(self.stream.fileno()).columns
+        except (AttributeError, OSError, ValueError):
+            columns = 0
+        if columns > 20 and len(line) >= columns:
+            line = line[:columns - 2] + "…"
         self.stream.write("\r" + line.ljust(self._width))
         self.stream.flush()
         self._width = len(line)

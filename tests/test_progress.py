@@ -80,10 +80,26 @@ def test_bench_on_a_terminal_shows_progress_and_prints_the_same_json():
         os.close(leader)
         if follower is not None:
             os.close(follower)
-    assert b"bench [0% done] results: smooth-steering: smooth-steering, rk4;" in seen, seen
+    assert b"bench [0% done] results (1 design): smooth-steering, rk4;" in seen, seen
     assert b"smooth-steering, euler" in seen and b"so far" in seen
     piped = _bench(subprocess.PIPE)
     assert piped.stderr == ""  # not a terminal: nothing
     plain = json.loads(piped.stdout)
     assert json.loads(out).keys() == plain.keys() and plain["quick"] is False
     assert [r["design"] for r in json.loads(out)["results"]] == [r["design"] for r in plain["results"]]
+
+
+def test_the_line_fits_the_terminal_so_it_can_be_redrawn_in_place():
+    import fcntl
+    import struct
+    import termios
+
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 40, 0, 0))
+    with os.fdopen(follower, "w", encoding="utf-8") as stream:
+        p = progress.Progress(2, "bench", stream)
+        p.step("a step whose label is far longer than the forty columns of this terminal")
+        p.close()
+        lines = os.read(leader, 4096).decode().replace("\r\n", "\r").split("\r")
+    os.close(leader)
+    assert p.tty and max(len(line) for line in lines) < 40

@@ -33,7 +33,7 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
     with progress.steps(total, "bench --quick" if quick else "bench"):
         sections = []
         for part, ds in groups.items():
-            progress.step(f"{part.bench_key}: {', '.join(d.name for d in ds)}", weight=2 * len(ds))
+            progress.step(f"{part.bench_key} ({len(ds)} design{'s' if len(ds) > 1 else ''})", weight=2 * len(ds))
             sections.append((part.bench_key, *part.bench(ds, {"calls": calls, "runs": runs, "quick": quick,
                                                               "callgrind": not no_callgrind})))
         lat = None

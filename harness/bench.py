@@ -222,14 +222,15 @@ def _host_stack(cc: str, base, work: Path, prefix: str) -> dict:
     return {fn: u.bytes for fn, u in zip(API_FUNCTIONS, usage)}
 
 
-#: latency()'s rows: name -> (command, whether it runs on the cache of the row before, with nothing changed)
+#: latency()'s rows: name -> (command, whether it runs on the cache of the row before with nothing changed,
+#: its rough share of a run's time, for the progress line's estimate)
 LATENCY = {
-    "verify cold": (["verify"], False),
-    "verify cached": (["verify"], True),
-    "generate": (["generate", "--out", "{out}/lat-generate"], False),
-    "harness": (["harness"], False),
-    "build cold": (["build", "--out", "{out}/lat-build"], False),
-    "build cached": (["build", "--out", "{out}/lat-build"], True),
+    "verify cold": (["verify"], False, 3),
+    "verify cached": (["verify"], True, 0.1),
+    "generate": (["generate", "--out", "{out}/lat-generate"], False, 2),
+    "harness": (["harness"], False, 6),
+    "build cold": (["build", "--out", "{out}/lat-build"], False, 10),
+    "build cached": (["build", "--out", "{out}/lat-build"], True, 0.3),
 }
 #: issue 21's targets on the 2-core machine, seconds
 LATENCY_TARGETS = {"verify cold": 5.0, "verify cached": 1.0, "build cold": 25.0, "build cached": 4.0}
@@ -241,7 +242,7 @@ def latency(runs: int = 3, work: Path | None = None, on_step=None) -> dict:
     Cold: an empty cache folder (``RBSTEER_CACHE_DIR``) and a fresh output folder; cached: the same
     command again on the cache and the folder the row before left, nothing changed. The rows are
     interleaved run by run, so the machine's load falls on all of them. ``on_step(label, weight)``
-    is told as each run begins.
+    is told as each run begins (its weight from `LATENCY`).
     """
     import os
     import tempfile
@@ -251,12 +252,12 @@ def latency(runs: int = 3, work: Path | None = None, on_step=None) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "RBSTEER_CACHE"}  # the cache on, in folders of our own
     for i in range(runs):
         cache = None
-        for k, (args, again) in LATENCY.items():
+        for k, (args, again, weight) in LATENCY.items():
             if not again:
                 cache = tempfile.mkdtemp(prefix="rbsteer-bench-cache-", dir=out)
                 shutil.rmtree(out / "lat-build", ignore_errors=True)
             if on_step:
-                on_step(f"latency: rbsteer {k}, run {i + 1} of {runs}", 1)
+                on_step(f"latency: rbsteer {k}, run {i + 1} of {runs}", weight)
             t0 = time.perf_counter()
             run = subprocess.run([sys.executable, "-m", "rbsteer.cli", *(a.format(out=out) for a in args)],
                                  capture_output=True, text=True, check=False, env={**env, "RBSTEER_CACHE_DIR": cache})

@@ -16,7 +16,7 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
     import tempfile
     from pathlib import Path
 
-    from harness.bench import as_json, format_report, latency
+    from harness.bench import LATENCY, as_json, format_report, latency
     from rbsteer import campaign_bench, kinds, progress
 
     if quick:
@@ -29,7 +29,7 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
         groups.setdefault(kinds.part(d), []).append(d)
     names = [n for n in design if n in campaign_bench.DESIGNS] if design else campaign_bench.DESIGNS
     names = names if campaign_runs else []
-    total = 2 * len(designs) + latency_runs * 6 + len(names) * 2 * campaign_repeats
+    total = 2 * len(designs) + latency_runs * sum(w for _, _, w in LATENCY.values()) + len(names) * 2 * campaign_repeats
     with progress.steps(total, "bench --quick" if quick else "bench"):
         sections = []
         for part, ds in groups.items():

@@ -23,29 +23,17 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-import sys
-import tempfile
 from functools import cache
-from importlib import metadata
-from pathlib import Path
 
 import sympy as sp
 
+from .cache_folder import cache_dir, enabled, sources, versions, write_entry
 from .claim import Claim
 
-__all__ = ["cache_dir", "content", "key", "load", "store", "cached"]
+__all__ = ["cache_dir", "content", "key", "load", "store", "cached", "cached_all", "enabled"]
 
 #: Bump to drop every entry when the format of an entry changes.
 FORMAT = 1
-
-
-def cache_dir() -> Path:
-    """Where the verdicts are kept (see the module doc)."""
-    if os.environ.get("RBSTEER_CACHE_DIR"):
-        return Path(os.environ["RBSTEER_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "rbsteer" / "verdicts"
 
 
 def _plain(expr):
@@ -82,28 +70,24 @@ def _plant_code(pl) -> str:
     return _srepr([pl.dynamics(x, u, params), list(params.values()), list(definitions.items())])
 
 
+#: id(design) -> (design, its content): a design is a value, so its content is computed once a process
+_CONTENT: dict = {}
+
+
 def content(design) -> str:
     """The design's content as text: its values, what its plant's code computes on symbols, and what its
     own code computes (its kind's `design.kind.ControllerKind.symbolic_content`)."""
-    return "\n".join([type(design).__module__, type(design).__qualname__, _values(design),
-                      _plant_code(design.plant), _srepr(design.symbolic_content())])
+    kept = _CONTENT.get(id(design))
+    if kept is None or kept[0] is not design:
+        kept = _CONTENT[id(design)] = (design, "\n".join([
+            type(design).__module__, type(design).__qualname__, _values(design), _plant_code(design.plant),
+            _srepr(design.symbolic_content())]))
+    return kept[1]
 
 
-@cache
 def _environment() -> str:
     """The checks' source (every module of the design package) and the libraries' versions."""
-    h = hashlib.sha256()
-    root = Path(__file__).resolve().parent
-    for path in sorted(root.rglob("*.py")):
-        h.update(path.relative_to(root).as_posix().encode())
-        h.update(path.read_bytes())
-    versions = [sys.version]
-    for dist in ("rbsteer", "sympy", "casadi", "numpy"):
-        try:
-            versions.append(f"{dist} {metadata.version(dist)}")
-        except metadata.PackageNotFoundError:
-            versions.append(f"{dist} absent")
-    return h.hexdigest() + "\n" + "\n".join(versions)
+    return sources("design") + "\n" + versions()
 
 
 def key(design, what: str) -> str:
@@ -116,8 +100,14 @@ def _to_json(c: Claim) -> dict:
     return {**dataclasses.asdict(c), "math": [(label, sp.srepr(_plain(e))) for label, e in c.math]}
 
 
+@cache
+def _sympy_names() -> dict:
+    return {**vars(sp), "__builtins__": {}}
+
+
 def _from_json(d: dict) -> Claim:
-    math = [(label, sp.sympify(text)) for label, text in d.pop("math")]
+    # srepr is SymPy's constructors by name: evaluated in SymPy's namespace (as sympify would, 10x faster)
+    math = [(label, sp.sympify(eval(text, _sympy_names()))) for label, text in d.pop("math")]
     return Claim(**d, math=math)
 
 
@@ -135,31 +125,43 @@ def load(k: str) -> list[Claim] | None:
 
 def store(k: str, claims) -> None:
     """Keep ``claims`` under ``k``, written whole or not at all; a cache that cannot be written is skipped."""
-    folder = cache_dir()
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump({"key": k, "claims": [_to_json(c) for c in claims]}, fh)
-        os.replace(tmp, folder / f"{k}.json")
-    except (OSError, TypeError, ValueError):
-        try:
-            os.unlink(tmp)
-        except (OSError, UnboundLocalError):
-            pass
+        entry = {"key": k, "claims": [_to_json(c) for c in claims]}
+    except (TypeError, ValueError):  # a claim that cannot be printed: not kept
+        return
+    write_entry(cache_dir() / f"{k}.json", entry)
+
+
+def _off(use: bool) -> bool:
+    return not use or not enabled()
+
+
+def _key_or_none(design, what: str) -> str | None:
+    try:
+        return key(design, what)
+    except Exception:  # content that cannot be printed (a user's exotic value): no caching, same verdicts
+        return None
+
+
+def cached_all(tasks, use: bool = True, run=None, counts: dict | None = None) -> list[list[Claim]]:
+    """The claims of each ``(design, what, decide)`` of ``tasks``, in order: from the cache when ``use`` and it
+    holds them; the others decided by ``run`` (a map of a list of callables to their results, in order;
+    default: one by one here, e.g. `design.parallel.ordered_map` to spread them over the cores) and kept.
+    ``counts``, if given, gets how many were ``cached`` and how many ``decided``."""
+    tasks = list(tasks)
+    run = run or (lambda fns: [f() for f in fns])
+    keys = [None if _off(use) else _key_or_none(d, what) for d, what, _ in tasks]
+    out = [None if k is None else load(k) for k in keys]
+    missing = [i for i, claims in enumerate(out) if claims is None]
+    if counts is not None:
+        counts.update(cached=len(tasks) - len(missing), decided=len(missing))
+    for i, claims in zip(missing, run([tasks[i][2] for i in missing])):
+        out[i] = claims
+        if keys[i] is not None:
+            store(keys[i], claims)
+    return out
 
 
 def cached(design, what: str, decide, use: bool = True) -> list[Claim]:
     """``decide()``'s claims of ``design``, from the cache when ``use`` and it holds them, else decided and kept."""
-    if not use or os.environ.get("RBSTEER_CACHE", "").lower() == "off":
-        return decide()
-    try:
-        k = key(design, what)
-    except Exception:  # content that cannot be printed (a user's exotic value): no caching, same verdicts
-        return decide()
-    hit = load(k)
-    if hit is not None:
-        return hit
-    claims = decide()
-    store(k, claims)
-    return claims
+    return cached_all([(design, what, decide)], use)[0]

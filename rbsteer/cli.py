@@ -16,6 +16,8 @@ __all__ = ["main", "build_parser", "parse_args"]
 
 #: rbsteer.campaign.MAX_DELAY, here so that building the parser imports no CasADi (a test ties them)
 MAX_DELAY = 1000
+#: design.loader.DEFAULT_LOAD_TIMEOUT, here so that building the parser imports no SymPy (a test ties them)
+LOAD_TIMEOUT = 30.0
 #: bench.c keeps at most this many timing runs
 MAX_BENCH_RUNS = 64
 
@@ -87,10 +89,8 @@ def _positive_arg(p, name: str, **kw):
 
 
 def _load_timeout_arg(p):
-    from design.loader import DEFAULT_LOAD_TIMEOUT
-
-    _positive_arg(p, "--load-timeout", default=DEFAULT_LOAD_TIMEOUT, metavar="S",
-                  help=f"seconds a design file may take to load (default {DEFAULT_LOAD_TIMEOUT:g})")
+    _positive_arg(p, "--load-timeout", default=LOAD_TIMEOUT, metavar="S",
+                  help=f"seconds a design file may take to load (default {LOAD_TIMEOUT:g})")
 
 
 def _design_arg(p):
@@ -335,7 +335,8 @@ def build_parser() -> argparse.ArgumentParser:
              help=f"timing runs, median reported (default 5, at most {MAX_BENCH_RUNS})")
     n.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts")
     _int_arg(n, "--latency-runs", 0, default=3, metavar="N",
-             help="cold runs of verify/generate/harness/build timed (default 3; 0 skips)")
+             help="runs of verify and build (cold: an empty cache; cached: again, nothing changed), generate "
+                  "and harness timed, each a fresh process (default 3; 0 skips)")
     _int_arg(n, "--campaign-runs", 0, default=200, metavar="N",
              help="campaign throughput: N runs of 20 s at 1 ms a repeat, on smooth-steering and paper-adaptive "
                   "(those of them given with --design), C on one core, CasADi, and C on a Dask LocalCluster "
@@ -348,6 +349,9 @@ def build_parser() -> argparse.ArgumentParser:
     _int_arg(n, "--fuzz-seconds", 0, default=5, metavar="N",
              help="executions per second of each design's fuzz target (rbsteer fuzz), N seconds each (default 5; "
                   "0 skips)")
+    n.add_argument("--quick", action="store_true",
+                   help="every section from fewer, shorter runs (at most --calls 20000 --runs 1 --latency-runs 1 "
+                        "--campaign-runs 40 --campaign-repeats 1), marked quick in the text and the JSON")
     n.set_defaults(run="bench")
     return p
 

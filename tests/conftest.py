@@ -18,8 +18,9 @@ def _verdict_cache(tmp_path_factory):
     and a folder of their own should one turn it on (tests/test_cache.py): never the user's."""
     import os
 
-    saved = {k: os.environ.get(k) for k in ("RBSTEER_CACHE", "RBSTEER_CACHE_DIR")}
+    saved = {k: os.environ.get(k) for k in ("RBSTEER_CACHE", "RBSTEER_CACHE_DIR", "RBSTEER_JOBS")}
     os.environ["RBSTEER_CACHE"] = "off"
+    os.environ["RBSTEER_JOBS"] = "1"  # the test workers (pytest-xdist) already take the cores
     os.environ["RBSTEER_CACHE_DIR"] = str(tmp_path_factory.mktemp("verdicts"))
     yield
     for k, v in saved.items():
@@ -27,6 +28,49 @@ def _verdict_cache(tmp_path_factory):
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
+
+
+@pytest.fixture(scope="session")
+def builtin_designs():
+    return [builtin(n) for n in BUILTIN_NAMES]
+
+
+@pytest.fixture(scope="session")
+def builtin_verdicts(builtin_designs, tmp_path_factory):
+    """A verdict cache folder holding every built-in design's claims, decided once for the whole run: by the
+    first test process (pytest-xdist worker) that asks, under a lock, the others reading it. Decided before
+    any test patches a check (a session fixture), with the checks as they are."""
+    import os
+
+    from filelock import FileLock
+
+    from design.verify import verify
+
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base  # xdist: the workers' common folder
+    folder = shared / "builtin-verdicts"
+    with FileLock(str(folder) + ".lock"):
+        saved = os.environ.pop("RBSTEER_CACHE"), os.environ["RBSTEER_CACHE_DIR"]
+        os.environ["RBSTEER_CACHE_DIR"] = str(folder)
+        try:
+            claims = verify(builtin_designs)
+        finally:
+            os.environ["RBSTEER_CACHE"], os.environ["RBSTEER_CACHE_DIR"] = saved
+    return folder, claims
+
+
+@pytest.fixture(scope="session")
+def builtin_ledger(builtin_verdicts):
+    """Every claim of every built-in design (`builtin_verdicts`)."""
+    return builtin_verdicts[1]
+
+
+@pytest.fixture
+def with_builtin_verdicts(builtin_verdicts, monkeypatch):
+    """The verdict cache on, in the folder of `builtin_verdicts`: a test of a command over every built-in reads
+    their claims rather than deciding them again (it patches no check)."""
+    monkeypatch.delenv("RBSTEER_CACHE", raising=False)
+    monkeypatch.setenv("RBSTEER_CACHE_DIR", str(builtin_verdicts[0]))
 
 
 @pytest.fixture(params=BUILTIN_NAMES)

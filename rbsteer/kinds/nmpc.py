@@ -47,5 +47,6 @@ class NmpcRuns:
     def bench(self, designs, options):
         from ..nmpc_bench import format_nmpc, nmpc_bench
 
-        rep = nmpc_bench(designs, runs=options["runs"], soak_episodes=options.get("soak_episodes", 1000))
+        rep = nmpc_bench(designs, runs=options["runs"], soak_episodes=options.get("soak_episodes", 1000),
+                         replay_starts=4 if options.get("quick") else 40)
         return rep, format_nmpc(rep)

@@ -15,12 +15,15 @@ from codegen.generate import generate
 from codegen.lowering import c_prefix, lower
 from codegen.render import environment
 from design import DesignError
-from design.library import BUILTIN, NMPC, builtin
+from design.library import ALL as ALL_NAMES
+from design.library import BUILTIN, builtin
 from rbsteer.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "generated_c"
 ALL = [builtin(n) for n in BUILTIN]
+#: Every built-in of every kind validated in each precision: what `make REAL=...` builds.
+IN_PRECISION = {r: [builtin(n) for n in ALL_NAMES if r in builtin(n).precisions] for r in ("double", "float")}
 
 
 def test_committed_generated_c_matches_a_fresh_regeneration(capsys, with_builtin_verdicts):
@@ -120,7 +123,7 @@ def test_generated_folder_builds_with_zero_warnings(tmp_path, cc):
         pytest.skip(f"{cc} is not installed")
     run, build = _make(tmp_path, cc, "double")
     assert run.returncode == 0 and not run.stderr, run.stderr
-    every = [f"lib{lower(d).prefix}.a" for d in ALL] + [f"lib{c_prefix(builtin(n))}.a" for n in NMPC]
+    every = [f"lib{c_prefix(d)}.a" for d in IN_PRECISION["double"]]
     assert sorted(p.name for p in build.glob("*.a")) == sorted(every)
 
 
@@ -134,7 +137,7 @@ def test_float_build_is_single_precision(tmp_path, cc, warn):
     assert run.returncode == 0 and not run.stderr, run.stderr
     double_ops = re.compile(r"\b(cvtss2sd|cvtsd2ss|addsd|subsd|mulsd|divsd|sqrtsd)\b")
     objects = list(build.glob("*.o"))
-    assert len(objects) == 2 * len(ALL)  # the NMPC designs are double only: not in the float build
+    assert len(objects) == 2 * len(IN_PRECISION["float"])  # the NMPC designs are double only
     for obj in objects:
         dis = subprocess.run(["objdump", "-d", str(obj)], capture_output=True, text=True, check=True).stdout
         assert not double_ops.search(dis), f"double-precision arithmetic in {obj.name}"

@@ -12,7 +12,7 @@ from test_harness_catches import ENTRY_ERROR, _with_template  # the same corrupt
 import harness.fuzz
 from design.library import ALL, builtin
 from harness.fuzz import fuzz_design, fuzz_refusal
-from harness.kinds import fuzz_target
+from harness.kinds import fuzz_target, refusal
 from rbsteer.cli import main
 
 WHY = fuzz_refusal()
@@ -41,7 +41,7 @@ def _fresh(work, name):
 
 #: Every built-in but nmpc-detumble, whose C is nmpc-detumble-m4f's at N = 20 (the same target, a 275 KB
 #: CasADi file that takes 90 s to build under the sanitizers); `rbsteer fuzz` runs it.
-SHORT_RUN = [n for n in ALL if n != "nmpc-detumble"]
+SHORT_RUN = [n for n in ALL if n != "nmpc-detumble" and refusal(builtin(n), fuzz=True) is None]
 
 
 @needs_libfuzzer

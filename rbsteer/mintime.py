@@ -41,10 +41,12 @@ IPOPT_OPTIONS = {"tol": 1e-10, "acceptable_tol": 1e-8, "max_iter": 3000, "print_
 #: parameter and bound push keep IPOPT there instead of pushing the start into the interior
 #: (about 23 iterations instead of 130 at N = 200).
 WARM_IPOPT_OPTIONS = {**IPOPT_OPTIONS, "mu_init": 1e-4, "bound_push": 1e-8, "bound_frac": 1e-8}
-#: The intervals of the coarse solves that pick the basin (from 200 intervals: T within 0.03%).
-COARSE_INTERVALS = 20
+#: The intervals of the coarse solves that pick the basin. Their times are within 0.05% of the
+#: 200-interval ones; at 20 intervals (0.23 s each on a 4.5 s manoeuvre) one body at 500 N m
+#: showed only the worse of its two minima (4.584 s against 4.540 s).
+COARSE_INTERVALS = 40
 #: Coarse local minima within this fraction of the best are each refined (the coarse times of
-#: one basin are within 0.1% of its fine time; the rigid body's other minimum is 58% longer).
+#: one basin are within 0.1% of its fine time; minima 1% apart occur, as above).
 REFINE_MARGIN = 0.02
 _MAX_REFINED = 3
 

@@ -1,13 +1,15 @@
-"""`rbsteer mintime`: the minimum time under a torque bound, on cases with a known answer, and the anchor."""
+"""`rbsteer mintime`: the minimum time under a torque bound, on cases with a known answer, the anchor, and the
+solutions of the nine-guess solver it replaced."""
 
 import json
 
 import pytest
 
-from design.errors import RbsteerError
+from design.errors import ParameterError, RbsteerError
 from design.rigid_body import rigid_body
+from rbsteer import mintime
 from rbsteer.cli import main
-from rbsteer.mintime import min_time, switching_times
+from rbsteer.mintime import MinTimeSolver, min_time, switching_times
 
 #: j2 = j3 makes J23 = 0, so x1' = tau1 / j1 exactly: from (a, 0, 0) the minimum time is j1 |a| / T.
 SYMMETRIC = (900.0, 600.0, 600.0)
@@ -63,3 +65,58 @@ def test_cli_text_and_plot(tmp_path, capsys):
 def test_bad_input(kw, match):
     with pytest.raises(RbsteerError, match=match):
         min_time(rigid_body(), (0.5, 0.5, 0.5), intervals=10, **kw)
+
+
+#: The answers of the solver before the coarse-to-fine one (nine IPOPT solves at 200 intervals through
+#: CasADi Opti, 17-24 s each), from `rbsteer mintime --inertia J --x0 X --tau-max T --radius R --json`
+#: at commit a9dd1c2: (J, X, T, R) -> (t_min, switches).
+OLD = [
+    ((900, 800, 600), (0.5, 0.5, 0.5), 50.0, 1e-3, 20.010005, (4.0019, 7.1682, 19.6995)),  # the reference
+    ((900, 800, 600), (0.5, 0.5, 0.5), 50.0, 0.0, 20.026526, (4.0006, 7.1669, 19.7057)),  # a minimum at 31.68 too
+    ((900, 800, 600), (0.5, 0.5, 0.5), 500.0, 1e-3, 4.681386, (1.9985, 2.3521)),
+    ((1000, 700, 650), (0.3, -0.4, 0.6), 50.0, 1e-3, 12.070252, (0.2831, 3.5782)),
+    ((850, 880, 620), (0.5, 0.5, 0.5), 50.0, 1e-3, 38.355816, (14.1573, 18.0498, 27.0015)),  # j1 < j2
+    ((950, 760, 560), (-0.2, 0.1, 0.4), 100.0, 0.0, 8.727492, (2.9741, 4.0254)),
+    # two minima 1% apart; coarse solves on 20 intervals saw only the other one (4.5837 s)
+    ((844.3, 783.2, 624.3), (0.2, -0.286, -0.275), 500.0, 1e-3, 4.539636, (2.1542, 2.3749)),
+]
+
+
+@pytest.mark.parametrize("inertia, x0, tau_max, radius, t_old, switches_old", OLD)
+def test_the_same_minimum_as_the_nine_guess_solver(inertia, x0, tau_max, radius, t_old, switches_old):
+    r = min_time(rigid_body(inertia), x0, tau_max, radius=radius, intervals=200)
+    assert r.t_min == pytest.approx(t_old, abs=1e-4)  # the issue asks for 1e-3 s; they agree to 1e-9
+    assert r.switches == pytest.approx(switches_old, abs=1e-3)
+    assert r.end_error < (1e-5 if radius else 1e-7)
+
+
+def test_one_solver_for_many_bodies_gives_the_one_shot_answer():
+    """A campaign's solver: one NLP for every body, x0 and bound (the body and x0 are its parameters)."""
+    solver = MinTimeSolver(rigid_body(), intervals=200, radius=1e-3)
+    first = solver.solve((0.5, 0.5, 0.5), 500.0, values=(900, 800, 600))
+    built = mintime._nlp.cache_info().misses
+    inertia, x0, tau_max, _, t_old, _ = OLD[4]
+    r = solver.solve(x0, tau_max, values=inertia)
+    assert mintime._nlp.cache_info().misses == built  # nothing rebuilt for another body and bound
+    assert first.t_min == pytest.approx(OLD[2][4], abs=1e-4) and r.t_min == pytest.approx(t_old, abs=1e-4)
+    one_shot = min_time(rigid_body(inertia), x0, tau_max, radius=1e-3, intervals=200)
+    assert r.t_min == pytest.approx(one_shot.t_min, abs=1e-9)
+    assert r.tau == pytest.approx(one_shot.tau, abs=1e-6) and r.end_error == pytest.approx(one_shot.end_error)
+
+
+@pytest.mark.parametrize("build, solve, error, match", [
+    (dict(intervals=1), {}, RbsteerError, "--intervals must be >= 2, got 1"),
+    (dict(radius=-1.0), {}, RbsteerError, "--radius must be >= 0"),
+    ({}, dict(x0=(0.5, 0.5), tau_max=50.0), RbsteerError, r"--x0 needs 3 finite values \(x1, x2, x3\)"),
+    ({}, dict(x0=(0.5, 0.5, 0.5), tau_max=float("nan")), RbsteerError, "--tau-max must be > 0, got nan"),
+    ({}, dict(x0=(0.5, 0.5, 0.5), tau_max=50.0, values=(900, 200, 600)), ParameterError, "triangle inequality"),
+])
+def test_solver_bad_input(build, solve, error, match):
+    with pytest.raises(error, match=match):
+        MinTimeSolver(rigid_body(), **{"intervals": 10, **build}).solve(**solve)
+
+
+def test_cli_bad_input_is_one_line(capsys):
+    assert main(["mintime", "--tau-max", "-5", "--intervals", "10"]) == 2
+    err = capsys.readouterr().err
+    assert err == "rbsteer: error: --tau-max must be > 0, got -5.0\n"

@@ -229,6 +229,7 @@ def latency(runs: int = 3, work: Path | None = None) -> dict:
         "generate": ["generate", "--out", str(out / "lat-generate")],
         "harness": ["harness"],
         "build": ["build", "--out", str(out / "lat-build")],
+        "mintime": ["mintime", "--radius", "1e-3"],  # the reference minimum time, 20.010 s
     }
     res = {k: [] for k in cmds}
     for _ in range(runs):

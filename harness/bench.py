@@ -231,6 +231,7 @@ LATENCY = {
     "harness": (["harness"], False, 6),
     "build cold": (["build", "--out", "{out}/lat-build"], False, 10),
     "build cached": (["build", "--out", "{out}/lat-build"], True, 0.3),
+    "mintime": (["mintime", "--radius", "1e-3"], False, 0.5),  # the reference minimum time, 20.010 s
 }
 #: issue 21's targets on the 2-core machine, seconds
 LATENCY_TARGETS = {"verify cold": 5.0, "verify cached": 1.0, "build cold": 25.0, "build cached": 4.0}

@@ -190,8 +190,9 @@ def test_latency_rows_time_verify_and_build_cold_and_cached_side_by_side(tmp_pat
     monkeypatch.setattr(bench.subprocess, "run", fake_run)
     lat = bench.latency(2, tmp_path)
     assert list(lat) == list(bench.LATENCY) and all(len(runs) == 2 for _, runs in lat.values())
-    first = dict(zip(bench.LATENCY, caches[:6]))
+    first = dict(zip(bench.LATENCY, caches[:len(bench.LATENCY)]))
     assert first["verify cached"][1] == first["verify cold"][1] != first["build cold"][1] == first["build cached"][1]
-    assert len({c for _, c, _ in caches}) == 2 * 4 and not any(off for _, _, off in caches)  # fresh cold caches
+    cold = sum(1 for _, again, _ in bench.LATENCY.values() if not again)  # each starts on a fresh cache
+    assert cold >= 4 and len({c for _, c, _ in caches}) == 2 * cold and not any(off for _, _, off in caches)
     text = bench.format_report([], lat)
     assert "rbsteer verify cold" in text and "rbsteer build cached" in text and "target 4 s: met" in text

@@ -335,12 +335,15 @@ class ClosedLoop:
 
 
 def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, params=None, true_params=None,
-                tau_max: float | None = None, substeps: int = 20, noise: float = 0.0, seed: int = 0) -> ClosedLoop:
+                tau_max: float | None = None, substeps: int = 20, noise: float = 0.0, seed: int = 0,
+                lag: float = 0.0) -> ClosedLoop:
     """Run the controller every dt on the plant integrated by RK4 (``substeps`` per sample), the torque held.
 
     ``params``: the controller's run-time vector (default: the design's); ``true_params``: the
     plant's (default: the controller's); ``tau_max``: the actuator's clip (default: none beyond the
-    controller's own); ``noise``: the standard deviation of Gaussian noise on the measured x.
+    controller's own); ``noise``: the standard deviation of Gaussian noise on the measured x;
+    ``lag``: the new torque reaches the plant ``lag`` s into the sample, the previous one (zero
+    before the first) held until then by one RK4 step, the rest of the sample by ``substeps``.
     """
     from .integrate import plant_rk4
 
@@ -349,6 +352,8 @@ def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, p
     p = np.asarray(d.vector_defaults if params is None else params, float)
     pp = np.asarray(p[:len(d.plant.params)] if true_params is None else true_params, float)
     F = plant_rk4(d.plant, substeps)
+    F1 = plant_rk4(d.plant, 1) if lag > 0 else None
+    held = np.zeros(d.plant.nu)
     ref = NmpcReference(low)
     rng = np.random.default_rng(seed)
     n = int(round(t_final / dt))
@@ -360,7 +365,10 @@ def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, p
         tau, state, info = ref.step(state, meas, p, dt)
         if tau_max is not None:
             tau = np.clip(tau, -tau_max, tau_max)
-        x = np.asarray(F(x, tau, pp, dt)).ravel()
+        if lag > 0:
+            x = np.asarray(F1(x, held, pp, lag)).ravel()
+            held = tau
+        x = np.asarray(F(x, tau, pp, dt - lag)).ravel()
         xs.append(x)
         taus.append(tau)
         taken.append(info["taken"])

@@ -19,6 +19,10 @@
  *                                   step timed): the closed-loop header, then "episodes M SIGMA" and
  *                                   M rows "pp[NPP] x0[NX] SEED"; one line per episode and the step
  *                                   times' percentiles (see soak(); harness/nmpc_soak.py reads them)
+ *   nmpc_harness campaign FILE NOISE  the runs of a campaign (rbsteer sweep): the closed-loop header, then
+ *                                   "runs M TOL LAG CLIP" and M rows "pp[NPP] x0[NX]"; NOISE is a file of
+ *                                   M * n * NX doubles (this machine's order), the noise on each measured
+ *                                   x, or "-" for none; one line a run (see campaign())
  *
  * Tolerances are explicit (the file's header line gives them, see harness/nmpc.py; a negative one
  * reports the agreement without asserting it, for the float build); the last line
@@ -520,6 +524,120 @@ static int soak(const char *path)
     return 0;
 }
 
+/* The plant over one sample with the actuators' lag: the held torque for LAG s (one RK4 step), then the new
+ * one for the rest of the sample (l->substeps steps), as design.rti.closed_loop integrates it. */
+static void advance_lagged(double x[NX], double held[NU], const rbsteer_real tau[NU], double lag, const loop_t *l)
+{
+    int i;
+    if (lag > 0.0) {
+        plant_step(x, held, l->pp, lag);
+        for (i = 0; i < NU; ++i) {
+            held[i] = (double)tau[i];
+        }
+    }
+    for (i = 0; i < l->substeps; ++i) {
+        double taud[NU];
+        int j;
+        for (j = 0; j < NU; ++j) {
+            taud[j] = (double)tau[j];
+        }
+        plant_step(x, taud, l->pp, (l->dt - lag) / l->substeps);
+    }
+}
+
+/* A campaign's runs: each from x0 on its true body pp, the controller given x plus the run's noise, its torque
+ * clipped to CLIP per axis (0: no clip) and reaching the body LAG s into the sample. One line a run:
+ *   "R INDEX NON_OK NON_FINITE SETTLED_AT PEAK x_end[NX]"
+ * (SETTLED_AT: the sample from which the true |x| < TOL to the end, -1 if not; PEAK: the largest |tau|
+ * applied). */
+static int campaign(const char *path, const char *noise_path)
+{
+    FILE *f = fopen(path, "r");
+    FILE *nf = NULL;
+    loop_t loop;
+    char tag[16];
+    long m, r;
+    double tol, lag, clip;
+    int i, k;
+    if (!read_loop(f, &loop) || fscanf(f, "%15s %ld", tag, &m) != 2 || m < 1 || !read_doubles(f, &tol, 1) ||
+        !read_doubles(f, &lag, 1) || !read_doubles(f, &clip, 1) || !(lag >= 0.0 && lag < loop.dt)) {
+        fprintf(stderr, "cannot read %s\n", path);
+        if (f != NULL) {
+            fclose(f);
+        }
+        return 2;
+    }
+    if (strcmp(noise_path, "-") != 0 && (nf = fopen(noise_path, "rb")) == NULL) {
+        fprintf(stderr, "cannot read %s\n", noise_path);
+        fclose(f);
+        return 2;
+    }
+    for (r = 0; r < m; ++r) {
+        state_t s;
+        params_t prm;
+        double x[NX], held[NU], peak = 0.0;
+        long non_ok = 0, non_finite = 0, settled = -1;
+        if (!read_doubles(f, loop.pp, NPP) || !read_doubles(f, x, NX)) {
+            fprintf(stderr, "malformed run %ld in %s\n", r, path);
+            fclose(f);
+            if (nf != NULL) {
+                fclose(nf);
+            }
+            return 2;
+        }
+        FN(_init)(&s);
+        fill_params(&prm, loop.p);
+        memset(held, 0, sizeof held);
+        {
+            double norm0 = 0.0;
+            for (i = 0; i < NX; ++i) {
+                norm0 += x[i] * x[i];
+            }
+            settled = (sqrt(norm0) < tol) ? 0 : -1; /* at rest from the start: settled at t = 0 */
+        }
+        for (k = 0; k < loop.n; ++k) {
+            rbsteer_real xr[NX], tau[NU];
+            double noise[NX], norm = 0.0;
+            if (nf != NULL && fread(noise, sizeof(double), NX, nf) != NX) {
+                fprintf(stderr, "%s ends before run %ld, sample %d\n", noise_path, r, k);
+                fclose(f);
+                fclose(nf);
+                return 2;
+            }
+            for (i = 0; i < NX; ++i) {
+                xr[i] = (rbsteer_real)(x[i] + (nf != NULL ? noise[i] : 0.0));
+            }
+            non_ok += FN(_step)(&s, &prm, xr, (rbsteer_real)loop.dt, tau) != RBSTEER_OK;
+            for (i = 0; i < NU; ++i) {
+                non_finite += !isfinite((double)tau[i]);
+                if (clip > 0.0 && fabs((double)tau[i]) > clip) {
+                    tau[i] = (rbsteer_real)(tau[i] > 0 ? clip : -clip);
+                }
+                peak = fabs((double)tau[i]) > peak ? fabs((double)tau[i]) : peak;
+            }
+            advance_lagged(x, held, tau, lag, &loop);
+            for (i = 0; i < NX; ++i) {
+                norm += x[i] * x[i];
+            }
+            if (!(sqrt(norm) < tol)) {
+                settled = -1;
+            } else if (settled < 0) {
+                settled = k + 1;
+            }
+        }
+        printf("R %ld %ld %ld %ld %.17g", r, non_ok, non_finite, settled, peak);
+        for (i = 0; i < NX; ++i) {
+            printf(" %.17g", x[i]);
+        }
+        printf("\n");
+    }
+    fclose(f);
+    if (nf != NULL) {
+        fclose(nf);
+    }
+    return 0;
+}
+
 #endif /* NMPC_HARNESS_NO_CLOCK */
 
 int main(int argc, char **argv)
@@ -540,7 +658,11 @@ int main(int argc, char **argv)
     if (argc >= 3 && strcmp(argv[1], "soak") == 0) {
         return soak(argv[2]);
     }
+    if (argc >= 4 && strcmp(argv[1], "campaign") == 0) {
+        return campaign(argv[2], argv[3]);
+    }
 #endif
-    fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api | bench FILE RUNS | soak FILE\n", argv[0]);
+    fprintf(stderr, "usage: %s vectors FILE | closed-loop FILE | api | bench FILE RUNS | soak FILE | "
+                    "campaign FILE NOISE\n", argv[0]);
     return 2;
 }

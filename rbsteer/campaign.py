@@ -37,7 +37,8 @@ from . import progress
 from .simulate import make_setup, with_true_plant
 from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
 
-__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command",
+__all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command", "draw_body",
+           "check_options",
            "BACKENDS", "MAX_DELAY", "format_report", "supports", "run_campaigns"]
 
 BACKENDS = ("c", "casadi")
@@ -58,7 +59,7 @@ class Outcome:
     x_final: list
     norm_final: float
     settle_time: float | None  # from then to the end |x| < tol; None: not settled by the end
-    v_nonincreasing: bool
+    v_nonincreasing: bool | None  # None: the design has no V (an NMPC design)
     peak_tau: float
     bad_rc: int  # steps whose return code was not RBSTEER_OK (the C path; 0 for CasADi's)
 
@@ -81,7 +82,7 @@ class CampaignReport:
     fraction_settled: float
     settle_time: dict | None  # quantile -> s, over the runs that settle
     final_norm: dict  # quantile -> |x(T)|
-    fraction_v_nonincreasing: float
+    fraction_v_nonincreasing: float | None  # None: the design has no V
     peak_tau: float
     bad_rc: int
     worst: dict
@@ -90,11 +91,14 @@ class CampaignReport:
     executor: str = "threads"  # where the runs ran (threads, or Dask's workers and batches)
     extra: dict = field(default_factory=dict)
     tau_unit: str = ""  # the plant's input unit, for the text (not a JSON key: the JSON stays as it was)
+    fixed_start: dict | None = None  # the same runs from the design's x(0) (`run_campaigns`' fixed_start)
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d.pop("extra")
         d.pop("tau_unit")
+        if d["fixed_start"] is None:  # a campaign of drawn starts only: the JSON stays as it was
+            d.pop("fixed_start")
         return d
 
 
@@ -108,24 +112,31 @@ def supports(design) -> str | None:
     return f"not a Design (a {type(design).__name__}): a campaign runs a Design's generated step and its V"
 
 
-def draw_runs(setup, samples: int, radius: float, seed: int, body_spread: float = 0.0) -> list[Run]:
-    """The campaign's runs, the same for the same arguments (three streams of ``seed``)."""
+def _draw_body(pl, base, spread: float, rng) -> tuple:
+    """One true body: each parameter of ``base`` x (1 + U(-spread, spread)), redrawn until the plant's rules hold."""
+    for _ in range(1000):
+        cand = tuple(float(v) for v in base * (1 + rng.uniform(-spread, spread, base.size)))
+        if pl.valid(cand):
+            return cand
+    raise RbsteerError(f"--body-spread {spread}: 1000 draws broke the plant's rules")
+
+
+def draw_body(pl, base, spread: float, seed: int) -> tuple:
+    """The true body of the first run of a campaign of ``seed`` (what `rbsteer simulate --seed S` flies)."""
+    return _draw_body(pl, np.asarray(base, float), spread, np.random.default_rng([seed, 1]))
+
+
+def draw_runs(setup, samples: int, radius: float, seed: int, body_spread: float = 0.0, x0=None) -> list[Run]:
+    """The campaign's runs, the same for the same arguments (three streams of ``seed``); ``x0``: every run
+    starts there, its body and noise seed as drawn (else x(0) is drawn too)."""
     pl = setup.design.plant
-    x0s = initial_states(samples, radius, seed, pl.nx)
+    x0s = initial_states(samples, radius, seed, pl.nx) if x0 is None else np.tile(np.asarray(x0, float), (samples, 1))
     base = np.array(setup.true_params, float)
     rng_body = np.random.default_rng([seed, 1])
     seeds = np.random.default_rng([seed, 2]).integers(0, 2**31 - 1, size=samples)
     runs = []
     for i in range(samples):
-        body = tuple(float(v) for v in base)
-        if body_spread > 0:
-            for _ in range(1000):
-                cand = tuple(float(v) for v in base * (1 + rng_body.uniform(-body_spread, body_spread, base.size)))
-                if pl.valid(cand):
-                    body = cand
-                    break
-            else:
-                raise RbsteerError(f"--body-spread {body_spread}: 1000 draws broke the plant's rules")
+        body = _draw_body(pl, base, body_spread, rng_body) if body_spread > 0 else tuple(float(v) for v in base)
         runs.append(Run(i, tuple(float(v) for v in x0s[i]), body, int(seeds[i])))
     return runs
 
@@ -232,20 +243,8 @@ def reproduce_command(setup, design_arg: str, run: Run) -> str:
     return shlex.join(cmd)
 
 
-def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_final: float | None = None,
-                 dt: float = 1e-3, tol: float = 1e-3, tau_max: float | None = None, body=None,
-                 body_spread: float = 0.0, noise: float = 0.0, delay: int = 0, backend: str = "c",
-                 threads: int | None = None, progress: bool = False, out=None, design_arg: str | None = None,
-                 keep_outcomes: bool = False, scheduler: str = "threads", workers: int | None = None,
-                 client=None, on_batch=None) -> CampaignReport:
-    """Run ``samples`` closed loops and summarise them; ``out`` (a path) gets one JSON line a run.
-
-    ``scheduler`` (the C backend): ``"threads"`` runs them in this process on ``threads`` threads;
-    ``"local"`` on a Dask LocalCluster of ``workers`` processes (default one a core) started and
-    closed here; ``"tcp://HOST:PORT"`` on that Dask scheduler's workers; ``client``, a
-    ``dask.distributed.Client``, on its cluster. ``on_batch(done, total)`` is called as Dask's
-    batches come in. ``progress``: a bar on stderr when it is a terminal.
-    """
+def check_options(samples, radius, body_spread, delay, backend) -> None:
+    """A campaign's own options, each refused in one line when out of range."""
     if samples < 1:
         raise RbsteerError(f"--samples must be >= 1, got {samples}")
     if not (math.isfinite(radius) and radius > 0):
@@ -256,16 +255,36 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
         raise RbsteerError(f"--delay must be in 0..{MAX_DELAY} samples, got {delay}")
     if backend not in BACKENDS:
         raise RbsteerError(f"unknown backend {backend!r} (choose from {', '.join(BACKENDS)})")
+
+
+def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0, t_final: float | None = None,
+                 dt: float | None = None, tol: float = 1e-3, tau_max: float | None = None, body=None,
+                 body_spread: float = 0.0, noise: float = 0.0, delay: int = 0, backend: str = "c",
+                 threads: int | None = None, progress: bool = False, out=None, design_arg: str | None = None,
+                 keep_outcomes: bool = False, scheduler: str = "threads", workers: int | None = None,
+                 client=None, on_batch=None, gyro_dt: float | None = None, x0=None) -> CampaignReport:
+    """Run ``samples`` closed loops of a closed-form law and summarise them; ``out`` (a path) gets one JSON
+    line a run. ``dt``: the law's sample (default the gyros' ``gyro_dt``, else 1 ms); ``x0``: every run
+    starts there (its body and noise as drawn), else x(0) is drawn.
+
+    ``scheduler`` (the C backend): ``"threads"`` runs them in this process on ``threads`` threads;
+    ``"local"`` on a Dask LocalCluster of ``workers`` processes (default one a core) started and
+    closed here; ``"tcp://HOST:PORT"`` on that Dask scheduler's workers; ``client``, a
+    ``dask.distributed.Client``, on its cluster. ``on_batch(done, total)`` is called as Dask's
+    batches come in. ``progress``: a bar on stderr when it is a terminal.
+    """
+    check_options(samples, radius, body_spread, delay, backend)
     dask = _check_scheduler(scheduler, backend) or client is not None
     if dask and backend != "c":
         raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
     why = supports(design)
     if why:
         raise RbsteerError(f"design {getattr(design, 'name', design)}: {why}")
+    dt = dt if dt is not None else gyro_dt if gyro_dt is not None else 1e-3
     setup = with_true_plant(make_setup(design, t_final=t_final, mode="sampled", dt=dt), body=body,
                             tau_max=tau_max, noise=noise, tol=tol, delay=delay)
     steps = int(round(setup.t_final / dt))
-    runs = draw_runs(setup, samples, radius, seed, body_spread)
+    runs = draw_runs(setup, samples, radius, seed, body_spread, x0=x0)
     threads = threads or os.cpu_count() or 1
     extra = {}
     if dask:
@@ -317,10 +336,14 @@ def _check_scheduler(scheduler: str, backend: str) -> bool:
 
 
 def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", workers: int | None = None,
-                  on_report=None, **kw):
-    """`run_campaign` on each design it `supports` (``names``: how the user named them, for the worst runs'
-    commands; ``bodies``: each one's true plant, or None), on one Dask cluster for them all;
-    ``on_report(report)`` as each is done. Returns (reports, {name: why it was skipped})."""
+                  on_report=None, fixed_start: bool = False, **kw):
+    """Each design's campaign, by its kind (`rbsteer.kinds`: `run_campaign` for a law), on each design it
+    `supports` (``names``: how the user named them, for the worst runs' commands; ``bodies``: each one's true
+    plant, or None), on one Dask cluster for them all; ``on_report(report)`` as each is done.
+    ``fixed_start``: also the same runs from the design's own x(0), in the report's ``fixed_start``.
+    Returns (reports, {name: why it was skipped})."""
+    from .kinds import part
+
     bodies = bodies or [None] * len(designs)
     todo = [(d, n, b) for d, n, b in zip(designs, names, bodies) if supports(d) is None]
     skipped = {n: supports(d) for d, n in zip(designs, names) if supports(d) is not None}
@@ -339,10 +362,21 @@ def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", worke
         with progress.steps(sum(weights), "sweep"):
             for i, ((d, n, b), w) in enumerate(zip(todo, weights)):
                 progress.step(f"{n} ({i + 1} of {len(todo)})", weight=w)
-                reports.append(run_campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw))
+                rep = part(d).campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw)
+                if fixed_start:
+                    rep.fixed_start = _fixed_start(
+                        part(d).campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client,
+                                         **dict(kw, x0=tuple(d.x0), out=None)))
+                reports.append(rep)
                 if on_report is not None:
                     on_report(reports[-1])
     return reports, skipped
+
+
+def _fixed_start(rep: CampaignReport) -> dict:
+    """The figures of a campaign whose runs all start at one x(0) (the worst run's command included)."""
+    return {"x0": rep.worst["x0"], "fraction_settled": rep.fraction_settled, "settle_time": rep.settle_time,
+            "final_norm": rep.final_norm, "bad_rc": rep.bad_rc, "worst": rep.worst}
 
 
 def _write_runs(path, setup, runs, outcomes):
@@ -370,6 +404,7 @@ def _summary(setup, design_arg, backend, runs, outcomes, radius, seed, body_spre
         float(np.mean([o.settle_time is not None for o in outcomes])),
         quantiles(settles) if settles.size else None,
         quantiles(np.where(np.isfinite(norms), norms, np.finfo(float).max)),
+        None if any(o.v_nonincreasing is None for o in outcomes) else
         float(np.mean([o.v_nonincreasing for o in outcomes])), float(max(o.peak_tau for o in outcomes)),
         int(sum(o.bad_rc for o in outcomes)), worst, seconds, len(runs) / seconds if seconds > 0 else math.inf)
     units = {i.unit for i in setup.design.plant.inputs}
@@ -397,15 +432,25 @@ def format_report(rep: CampaignReport) -> str:
              f"{rep.seed}), {rep.t_final:g} s at dt = {rep.dt:g} s, {rep.runs_per_second:.1f} runs/s",
              f"  ran on: {rep.executor}",
              f"  body spread {rep.body_spread:g}" + (f" about {rep.body}" if rep.body else "")
-             + f", noise {rep.noise:g}, torque bound {bound}, delay {rep.delay} samples",
+             + f", noise {rep.noise:g}, torque bound {bound}, delay {rep.delay} samples"
+             + (f" of the gyros (the torque {1e3 * rep.extra['lag']:g} ms into each)" if "lag" in rep.extra else ""),
              f"  {'quantile':<13}" + "  ".join(f"{float(q):>9.2f}" for q in rep.final_norm),
              f"  {'|x|(T)':<13}" + "  ".join(f"{v:9.3g}" for v in rep.final_norm.values())]
     if rep.settle_time:
         lines.append(f"  {'settled at':<13}" + "  ".join(f"{v:9.4g}" for v in rep.settle_time.values()) + "  s")
     lines += [f"  settled (|x| < {rep.tol:g} to the end): {100 * rep.fraction_settled:.1f}%",
-              f"  V non-increasing at every sample: {100 * rep.fraction_v_nonincreasing:.1f}%",
+              "  V non-increasing at every sample: " + ("none (the design has no V)"
+                                                        if rep.fraction_v_nonincreasing is None
+                                                        else f"{100 * rep.fraction_v_nonincreasing:.1f}%"),
               f"  peak torque: {rep.peak_tau:.4g}{' ' + rep.tau_unit if rep.tau_unit else ''}; "
               f"non-OK return codes: {rep.bad_rc}",
               f"  worst: run {rep.worst['run']} ends at |x| = {rep.worst['norm_final']:.4g}; alone:",
               f"    {rep.worst['command']}"]
+    f = rep.fixed_start
+    if f:
+        at = ", ".join(f"{v:g}" for v in f["x0"])
+        median = f" (median {f['settle_time']['0.5']:.4g} s)" if f["settle_time"] else ""
+        lines += [f"  from x(0) = ({at}), the same bodies and noise: settled {100 * f['fraction_settled']:.1f}%"
+                  f"{median}; non-OK return codes: {f['bad_rc']}; worst ends at |x| = "
+                  f"{f['worst']['norm_final']:.4g}"]
     return "\n".join(lines)

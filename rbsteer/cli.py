@@ -11,6 +11,7 @@ import sys
 from codegen.targets import CROSS_NAMES
 from rbsteer import __version__
 from rbsteer.commands import DEFAULT_DT, DEFAULT_OUT
+from rbsteer.world import WORLDS
 
 __all__ = ["main", "build_parser", "parse_args"]
 
@@ -106,23 +107,34 @@ def _run_args(p, what: str, one: bool = True):
         _load_timeout_arg(p)
     else:
         _design_arg(p)
-    p.add_argument("--t-final", type=float, metavar="T", help="simulated time [s] (default: the design's)")
+    p.add_argument("--t-final", type=float, metavar="T",
+                   help="simulated time [s] (default: the world's, else the design's)")
     p.add_argument("--dt", type=float, default=None, metavar="DT",
-                   help=f"sample period {what} [s] (default {DEFAULT_DT:g}; an NMPC design: its own, 0.2 s)")
+                   help=f"sample period {what} [s] (default: the world's gyro period, else {DEFAULT_DT:g}; an NMPC "
+                        "design: its own, 0.2 s)")
 
 
 def _reality_args(p):
     """--tau-max and --body: shared by simulate and sweep."""
     p.add_argument("--tau-max", type=float, metavar="T",
                    help="clip every physical input to |tau| <= T, per axis, as an actuator would (the rigid body: "
-                        "N m; default: the plant's bounds, none for the rigid body)")
+                        "N m; default: the world's, else the plant's bounds, none for the rigid body)")
     p.add_argument("--body", metavar="P1,P2,...", help="the true plant's parameters, while the controller keeps "
                                                       "--inertia (default: the same)")
 
 
 def _delay_arg(p, note: str = ""):
-    _int_arg(p, "--delay", 0, MAX_DELAY, default=0, metavar="K",
-             help=f"the controller measures x K whole samples late ({note}default 0)")
+    _int_arg(p, "--delay", 0, MAX_DELAY, default=None, metavar="K",
+             help=f"the controller measures x K whole samples late (an NMPC design: its torque reaches the "
+                  f"body K gyro samples of 1 ms into its sample; {note}default: the world's, 0 unless flight)")
+
+
+def _world_arg(p):
+    """--world: the named conditions (rbsteer.world); each option given alone still wins over it."""
+    p.add_argument("--world", choices=tuple(WORLDS), default=None,
+                   help="named conditions, each of whose options can still be given alone: "
+                        + "; ".join(f"{w.name}: {w.summary}" for w in WORLDS.values()).replace("%", "%%")
+                        + " (default ideal; docs/worlds.md)")
 
 
 def _method_arg(p):
@@ -210,11 +222,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mode", choices=("continuous", "sampled"), default=None,
                    help="default continuous; an NMPC design runs sampled only")
     _reality_args(s)
-    s.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
-                   help="Gaussian noise of std SIGMA on the measured x, seeded by --seed (--mode sampled; default 0)")
-    _int_arg(s, "--seed", 0, default=0, metavar="S", help="seed of the --noise (default 0)")
+    _world_arg(s)
+    s.add_argument("--noise", type=float, default=None, metavar="SIGMA",
+                   help="Gaussian noise of std SIGMA on the measured x, seeded by --seed (--mode sampled; default: "
+                        "the world's, 0 unless flight)")
+    _int_arg(s, "--seed", 0, default=0, metavar="S",
+             help="seed of the --noise and, in a world with a body spread, of the true body (default 0)")
     _delay_arg(s, "--mode sampled; ")
-    _positive_arg(s, "--tol", default=1e-3, metavar="TOL",
+    _positive_arg(s, "--tol", default=None, metavar="TOL",
                   help="report the time from which |x| < TOL to the end (default 1e-3)")
     s.add_argument("--plot", metavar="FILE.png|.svg|.pdf", help="write a plot of x, errors, V and torques")
     s.add_argument("--csv", metavar="FILE", help="write every signal, header row with units")
@@ -241,15 +256,17 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--radius", type=float, default=0.5, metavar="R",
                    help="ball radius, in the plant's state units (default 0.5)")
     _int_arg(w, "--seed", 0, default=0, metavar="S", help="random seed (default 0)")
-    _positive_arg(w, "--tol", default=1e-3, metavar="TOL",
+    _positive_arg(w, "--tol", default=None, metavar="TOL",
                   help="a run has settled when |x| < TOL from some sample to the end, in the state units "
                        "(default 1e-3)")
     _reality_args(w)
-    w.add_argument("--body-spread", type=float, default=0.0, metavar="S",
+    _world_arg(w)
+    w.add_argument("--body-spread", type=float, default=None, metavar="S",
                    help="each run's true body: each plant parameter x (1 + U(-S, S)), redrawn until the plant's "
-                        "rules hold (the rigid body: triangle inequalities; default 0)")
-    w.add_argument("--noise", type=float, default=0.0, metavar="SIGMA",
-                   help="Gaussian noise of std SIGMA on the measured x, each run its own seed (default 0)")
+                        "rules hold (the rigid body: triangle inequalities; default: the world's, 0 unless flight)")
+    w.add_argument("--noise", type=float, default=None, metavar="SIGMA",
+                   help="Gaussian noise of std SIGMA on the measured x, each run its own seed (default: the "
+                        "world's, 0 unless flight)")
     _delay_arg(w)
     w.add_argument("--backend", choices=("c", "casadi"), default="c",
                    help="c: the generated C controller and the plant's C, built once (default); casadi: the "

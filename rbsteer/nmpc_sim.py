@@ -21,7 +21,7 @@ from design.rti import ClosedLoop, closed_loop, lower_nmpc
 from .robustness import CASES, Row
 from .simulate import MAX_SAMPLES, Trajectory, parse_gains
 
-__all__ = ["NmpcRun", "simulate_nmpc", "run_nmpc", "summary_nmpc", "trajectory_nmpc", "robustness_nmpc"]
+__all__ = ["NmpcRun", "check_run", "simulate_nmpc", "run_nmpc", "summary_nmpc", "trajectory_nmpc", "robustness_nmpc"]
 
 
 @dataclass
@@ -33,25 +33,13 @@ class NmpcRun:
 
 
 def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=None, body=None, tau_max=None,
-                  noise: float = 0.0, seed: int = 0, tol: float = 1e-3) -> NmpcRun:
-    """One sampled closed loop of NMPC design ``d``; every value checked, one-line errors."""
+                  noise: float = 0.0, seed: int = 0, tol: float = 1e-3, lag: float = 0.0) -> NmpcRun:
+    """One sampled closed loop of NMPC design ``d``; every value checked, one-line errors. ``lag``: the
+    torque computed at a sample reaches the body this many seconds later (the previous one held till then)."""
     pl = d.plant
     plant_params = tuple(pl.check(plant_params if plant_params is not None else pl.numeric_values))
     body = tuple(pl.check(body)) if body is not None else plant_params
-    t_final = d.t_final if t_final is None else t_final
-    dt = d.sample if dt is None else dt
-    for name, v in (("--t-final", t_final), ("--dt", dt), ("--tol", tol)):
-        if not (math.isfinite(v) and v > 0):
-            raise RbsteerError(f"{name} must be > 0, got {v}")
-    if dt > t_final:
-        raise RbsteerError(f"--dt {dt:g} s is longer than --t-final {t_final:g} s")
-    if not t_final / dt <= MAX_SAMPLES:
-        raise RbsteerError(f"--t-final {t_final:g} s at --dt {dt:g} s is {t_final / dt:.3g} samples; a sampled "
-                           f"run takes at most {MAX_SAMPLES:,}")
-    if tau_max is not None and not (math.isfinite(tau_max) and tau_max > 0):
-        raise RbsteerError(f"--tau-max must be > 0, got {tau_max}")
-    if not (math.isfinite(noise) and noise >= 0):
-        raise RbsteerError(f"--noise must be >= 0, got {noise}")
+    t_final, dt = check_run(d, t_final, dt, tol, tau_max, noise, lag)
     x0 = tuple(x0) if x0 is not None else tuple(d.x0)
     if len(x0) != pl.nx:
         raise RbsteerError(f"--x0 needs {pl.nx} values ({', '.join(pl.state_names)})")
@@ -59,19 +47,44 @@ def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=No
     p = list(plant_params) + [g[n] for n in d.gain_names]
     with np.errstate(all="ignore"):  # a state that overflows is a result (it does not settle), not a warning
         run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max,
-                          noise=noise, seed=seed)
+                          noise=noise, seed=seed, lag=lag)
     return NmpcRun(run, run.settle_time(tol), tol, dt)
 
 
+def check_run(d, t_final, dt, tol, tau_max, noise, lag) -> tuple:
+    """(t_final, dt) of a sampled run of NMPC design ``d`` (None: its own), every value checked in one line."""
+    t_final = d.t_final if t_final is None else t_final
+    dt = d.sample if dt is None else dt
+    for name, v in (("--t-final", t_final), ("--dt", dt), ("--tol", tol)):
+        if not (math.isfinite(v) and v > 0):
+            raise RbsteerError(f"{name} must be > 0, got {v}")
+    if dt > t_final:
+        raise RbsteerError(f"--dt {dt:g} s is longer than --t-final {t_final:g} s")
+    if not (math.isfinite(lag) and 0 <= lag < dt):
+        raise RbsteerError(f"the actuators' lag ({lag:g} s: --delay gyro samples) must be shorter than the "
+                           f"controller's sample ({dt:g} s)")
+    if not t_final / dt <= MAX_SAMPLES:
+        raise RbsteerError(f"--t-final {t_final:g} s at --dt {dt:g} s is {t_final / dt:.3g} samples; a sampled "
+                           f"run takes at most {MAX_SAMPLES:,}")
+    if tau_max is not None and not (math.isfinite(tau_max) and tau_max > 0):
+        raise RbsteerError(f"--tau-max must be > 0, got {tau_max}")
+    if not (math.isfinite(noise) and noise >= 0):
+        raise RbsteerError(f"--noise must be >= 0, got {noise}")
+    return float(t_final), float(dt)
+
+
 def run_nmpc(d, x0=None, xi0=None, plant_params=None, gains=None, t_final=None, mode=None, dt=None, body=None,
-             tau_max=None, noise=0.0, seed=0, tol=1e-3, delay=0) -> NmpcRun:
-    """`rbsteer simulate` of an NMPC design: sampled every ``dt`` (its own sample period by default)."""
-    if mode == "continuous" or xi0 or delay:
-        raise RbsteerError(f"design {d.name} is an NMPC controller: it runs sampled only (no --mode continuous), "
-                           "has no controller state (--xi0) and measures on time (--delay is for the closed-form "
-                           "designs)")
+             tau_max=None, noise=0.0, seed=0, tol=1e-3, delay=0, gyro_dt=None) -> NmpcRun:
+    """`rbsteer simulate` of an NMPC design: sampled every ``dt`` (its own sample period by default), its
+    torque reaching the body ``delay`` gyro samples (of ``gyro_dt``, else 1 ms) into the sample."""
+    from .commands import DEFAULT_DT
+
+    if mode == "continuous" or xi0:
+        raise RbsteerError(f"design {d.name} is an NMPC controller: it runs sampled only (no --mode continuous) "
+                           "and has no controller state (--xi0)")
+    lag = delay * (DEFAULT_DT if gyro_dt is None else gyro_dt)
     return simulate_nmpc(d, x0=x0, plant_params=plant_params, gains=gains, t_final=t_final, dt=dt, body=body,
-                         tau_max=tau_max, noise=noise, seed=seed, tol=tol)
+                         tau_max=tau_max, noise=noise, seed=seed, tol=tol, lag=lag)
 
 
 def trajectory_nmpc(r: NmpcRun, d) -> Trajectory:

@@ -354,13 +354,14 @@ def read_csv(path) -> tuple[list, np.ndarray]:
 
 
 def run_closed_form(design, x0=None, xi0=None, plant_params=None, gains=None, t_final=None, mode=None, dt=None,
-                    body=None, tau_max=None, noise=0.0, seed=0, tol=1e-3, delay=0) -> Trajectory:
-    """`rbsteer simulate` of a closed-form design: continuous by default, sampled every ``dt``
-    (`rbsteer.commands.DEFAULT_DT` by default)."""
+                    body=None, tau_max=None, noise=0.0, seed=0, tol=1e-3, delay=0, gyro_dt=None) -> Trajectory:
+    """`rbsteer simulate` of a closed-form design: continuous by default, sampled every ``dt`` (the
+    gyros' period ``gyro_dt`` of the world, else `rbsteer.commands.DEFAULT_DT`), ``delay`` samples late."""
     from .commands import DEFAULT_DT
 
+    dt = dt if dt is not None else gyro_dt if gyro_dt is not None else DEFAULT_DT
     setup = make_setup(design, x0=x0, xi0=xi0, plant_params=plant_params, gains=gains, t_final=t_final,
-                       mode=mode or "continuous", dt=DEFAULT_DT if dt is None else dt)
+                       mode=mode or "continuous", dt=dt)
     return simulate(with_true_plant(setup, body=body, tau_max=tau_max, noise=noise, seed=seed, tol=tol,
                                     delay=delay))
 

@@ -85,9 +85,10 @@ def test_sweep_runs_every_builtin_on_a_local_cluster(capsys, monkeypatch):
     for name in ALL:
         assert (f"{name}: 4 runs (c)" in out) == (name in runnable)
         assert (f"skipped {name}: " in out) == (name not in runnable)
-    for name in NMPC:
-        assert f"skipped {name}: an NMPC controller, not a Design" in out
-    assert out.count("ran on: Dask LocalCluster: 2 workers") == len(runnable) >= 6
+    for name in NMPC:  # its runs go to harness processes of this one, not to the cluster
+        assert f"{name}: 4 runs (c)" in out
+    assert out.count("harness processes of the generated C") == len(NMPC)
+    assert out.count("ran on: Dask LocalCluster: 2 workers") == len(runnable) - len(NMPC) >= 6
     assert "skipped not-a-design: not a Design (a object)" in out
     assert err == ""  # no progress bar off a terminal, no Dask logs
 

@@ -275,7 +275,7 @@ def test_simulate_reports_the_settling_time(capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["--mode", "continuous"], "runs sampled only"),
-    (["--delay", "2"], "--delay is for the closed-form designs"),
+    (["--delay", "200"], "must be shorter than the controller's sample"),
     (["--dt", "0"], "--dt must be > 0"),
     (["--tau-max", "-1"], "--tau-max must be > 0"),
     (["--body", "1,1,5"], "triangle"),
@@ -286,10 +286,6 @@ def test_simulate_refuses_bad_input_in_one_line(capsys, argv, message):
     assert message in err and "Traceback" not in err and err.count("\n") == 1
 
 
-def test_sweep_refuses_an_nmpc_design(capsys):
-    assert main(["sweep", "--design", SMALL, "--samples", "2"]) == 2
-    err = capsys.readouterr().err
-    assert "no design a campaign can run" in err and "an NMPC controller" in err and err.count("\n") == 1
 
 
 def test_verify_lists_both_claims_with_their_kinds(capsys):

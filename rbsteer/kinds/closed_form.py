@@ -41,6 +41,11 @@ class ClosedFormRuns:
     def campaign_refusal(self, design):
         return None
 
+    def campaign(self, design, **options):
+        from ..campaign import run_campaign
+
+        return run_campaign(design, **options)
+
     def bench(self, designs, options):
         import tempfile
         from pathlib import Path

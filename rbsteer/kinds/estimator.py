@@ -40,5 +40,8 @@ class EstimatorRuns:
     def campaign_refusal(self, design):
         return WHY
 
+    def campaign(self, design, **options):
+        raise RbsteerError(f"{design.name}: {WHY}")
+
     def bench(self, designs, options):
         return {"skipped": {d.name: WHY for d in designs}}, "\n".join(f"{d.name}: skipped: {WHY}" for d in designs)

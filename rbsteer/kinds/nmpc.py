@@ -1,4 +1,5 @@
-"""The commands' part of an NMPC design: rbsteer.nmpc_sim (simulate, robustness) and rbsteer.nmpc_bench."""
+"""The commands' part of an NMPC design: rbsteer.nmpc_sim (simulate, robustness), rbsteer.nmpc_campaign
+(sweep) and rbsteer.nmpc_bench."""
 
 from __future__ import annotations
 
@@ -41,8 +42,12 @@ class NmpcRuns:
         return robustness_nmpc(design, tau_max, t_final=t_final, tol=tol)  # at its own sample period
 
     def campaign_refusal(self, design):
-        return ("an NMPC controller, not a Design: a campaign runs a closed-form law's generated step and its V "
-                "(rbsteer simulate and rbsteer robustness run an NMPC design)")
+        return None
+
+    def campaign(self, design, **options):
+        from ..nmpc_campaign import run_nmpc_campaign
+
+        return run_nmpc_campaign(design, **options)
 
     def bench(self, designs, options):
         from ..nmpc_bench import format_nmpc, nmpc_bench

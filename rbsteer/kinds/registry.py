@@ -32,6 +32,9 @@ class KindRuns(Protocol):
     def campaign_refusal(self, design) -> str | None:
         """None when `rbsteer sweep` can run it, else why not."""
 
+    def campaign(self, design, **options):
+        """Its campaign (`rbsteer.campaign.CampaignReport`) with the options of `rbsteer.campaign.run_campaign`."""
+
     def bench(self, designs, options) -> tuple:
         """(its ``--json`` section's value, its text) for ``designs`` of this kind."""
 

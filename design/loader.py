@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .errors import DesignError, RbsteerError
 from .kind import ControllerKind
-from .library import ALL, builtin
+from .library import ALL, COMPOSITIONS, builtin
 
 __all__ = ["DEFAULT_LOAD_TIMEOUT", "load_design", "load_designs", "one_line"]
 
@@ -170,6 +170,8 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
     """
     if name_or_file in ALL:
         return builtin(name_or_file)
+    if name_or_file in COMPOSITIONS:
+        return COMPOSITIONS[name_or_file]()
     if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
         raise DesignError(f"--load-timeout must be a number of seconds > 0, got {timeout}")
     path = Path(name_or_file)
@@ -179,8 +181,8 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
         why = getattr(exc, "strerror", None) or one_line(str(exc))
         raise DesignError(f"design file {one_line(name_or_file, 120)}: {why}") from None
     if path.suffix != ".py" and not exists:
-        raise DesignError(f"unknown design {name_or_file!r}: not a built-in ({', '.join(ALL)}) "
-                          "and not a design file")
+        raise DesignError(f"unknown design {name_or_file!r}: not a built-in ({', '.join(ALL)}), not a "
+                          f"composition ({', '.join(COMPOSITIONS)}) and not a design file")
     if not exists:
         raise DesignError(f"design file {name_or_file} does not exist")
     if not is_file:
@@ -192,7 +194,7 @@ def load_design(name_or_file: str, timeout: float | None = DEFAULT_LOAD_TIMEOUT,
         raise DesignError(f"design file {path}: `design` is a {type(value).__name__}, not a Design or an Nmpc "
                           "(a controller kind: design.kind.ControllerKind)")
     clash = value.name.replace("_", "-")  # '-' and '_' give the same C symbols (rbs_paper_known)
-    if clash in ALL:
+    if clash in ALL or clash in COMPOSITIONS:
         raise DesignError(f"design file {path}: name {value.name!r} clashes with the built-in design "
                           f"{clash}; give the design another name")
     object.__setattr__(value, "source", name_or_file)  # how the user named it, for headers and hints

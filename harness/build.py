@@ -17,7 +17,7 @@ from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 
 __all__ = ["find_compiler", "supports", "compile_harness", "write_plant_c", "harness_units", "link_program",
-           "PLANT_FUNCTION", "SANITIZE_FLAGS", "HarnessBuildError"]
+           "PLANT_FUNCTION", "SANITIZE_FLAGS", "HarnessBuildError", "write_function_c"]
 
 #: The C name of the plant's RK4 step in the harness.
 PLANT_FUNCTION = "rbsteer_plant_rk4"
@@ -51,18 +51,23 @@ def write_plant_c(plant, c_dir: Path) -> int:
     same operations as the Python reference (codegen.sampled.plant_rk4). Returns
     the number of plant parameters.
     """
-    f = plant_rk4(plant, 1, PLANT_FUNCTION)
-    cg = ca.CodeGenerator(f"{PLANT_FUNCTION}.c", {"with_header": True, "casadi_real": "double",
-                                                  "casadi_int": "int", "with_export": False})
+    write_function_c(plant_rk4(plant, 1, PLANT_FUNCTION), c_dir)
+    return len(plant.params)
+
+
+def write_function_c(f: ca.Function, c_dir: Path) -> None:
+    """CasADi Function ``f`` as ``<name>.c`` and ``<name>.h`` in ``c_dir``: CasADi's C in double, cleaned as the
+    generated controllers' is (`codegen.casadi_c.clean`), for a harness program to call."""
+    name = f.name()
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double", "casadi_int": "int",
+                                        "with_export": False})
     cg.add(f)
     c_dir = Path(c_dir)
     cg.generate(str(c_dir) + "/")
-    src, hdr = c_dir / f"{PLANT_FUNCTION}.c", c_dir / f"{PLANT_FUNCTION}.h"
-    out = clean(src.read_text(), hdr.read_text(), [PLANT_FUNCTION], hdr.name, real="double", includes=(),
-                symbol_macro=None)
+    src, hdr = c_dir / f"{name}.c", c_dir / f"{name}.h"
+    out = clean(src.read_text(), hdr.read_text(), [name], hdr.name, real="double", includes=(), symbol_macro=None)
     src.write_text(out.source)
     hdr.write_text(out.header)
-    return len(plant.params)
 
 
 def compile_harness(low, c_dir: Path, out: Path, real: str = "double", cc: str | None = None,

@@ -42,6 +42,9 @@
 #define NW M(_NW)
 #define NPP RBS_NPP
 
+#ifndef NMPC_HARNESS_NO_CLOCK
+#include "noise.h" /* the soak's noise (a host mode) */
+#endif
 #include "plant_step.h"
 
 typedef FN(_state) state_t;
@@ -387,24 +390,6 @@ static int bench(const char *path, int runs)
         printf("S %.6g\n", settle);
     }
     return 0;
-}
-
-/* splitmix64: the soak's noise, one stream per episode from its seed. */
-static double uniform01(unsigned long long *z)
-{
-    unsigned long long r;
-    *z += 0x9E3779B97F4A7C15ULL;
-    r = *z;
-    r = (r ^ (r >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    r = (r ^ (r >> 27)) * 0x94D049BB133111EBULL;
-    r ^= r >> 31;
-    return ((double)(r >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-}
-
-static double gaussian(unsigned long long *z)
-{
-    double u = uniform01(z), v = uniform01(z);
-    return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
 }
 
 static int by_value(const void *a, const void *b)

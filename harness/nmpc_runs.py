@@ -25,7 +25,7 @@ from design.rti import lower_nmpc
 
 from .nmpc import SUBSTEPS, _fmt, build_nmpc_harness
 
-__all__ = ["NmpcRunner", "RunResult", "build_nmpc_runner"]
+__all__ = ["NmpcRunner", "RunResult", "build_nmpc_runner", "run_lines"]
 
 
 @dataclass(frozen=True)
@@ -54,26 +54,27 @@ class NmpcRunner:
         head = ["tol 0 0", f"n {n}", f"substeps {self.substeps}", f"dt {dt!r}", _fmt(d.x0), _fmt(params),
                 _fmt(d.plant.numeric_values), f"runs {len(runs)} {tol!r} {lag!r} {float(clip or 0.0)!r}"]
         rows = [f"{_fmt(pp)} {_fmt(x0)}" for pp, x0 in runs]
-        with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "runs.txt"
-            path.write_text("\n".join(head + rows) + "\n", encoding="utf-8")
-            noise_arg = "-"
-            if noise is not None:
-                noise_arg = str(Path(tmp) / "noise.bin")
-                np.ascontiguousarray(noise, dtype=np.float64).tofile(noise_arg)
-            run = subprocess.run([str(self.exe), "campaign", str(path), noise_arg], capture_output=True, text=True,
-                                 check=False)
-        if run.returncode != 0:
-            raise RbsteerError(f"the compiled runs of {d.name} failed: {run.stderr.strip() or run.returncode}")
-        out = []
-        for line in run.stdout.splitlines():
-            parts = line.split()
-            if parts and parts[0] == "R":
-                out.append(RunResult(int(parts[2]), int(parts[3]), int(parts[4]), float(parts[5]),
-                                     tuple(float(v) for v in parts[6:6 + nx])))
-        if len(out) != len(runs):
-            raise RbsteerError(f"the compiled runs of {d.name} gave {len(out)} results for {len(runs)} runs")
-        return out
+        return [RunResult(int(p[2]), int(p[3]), int(p[4]), float(p[5]), tuple(float(v) for v in p[6:6 + nx]))
+                for p in run_lines(self.exe, "campaign", head + rows, noise, d.name, len(runs))]
+
+
+def run_lines(exe, mode: str, lines: list, noise, name: str, runs: int) -> list:
+    """Run ``exe mode FILE NOISE`` on ``lines`` (FILE) and ``noise`` (an array written as doubles, or None: "-");
+    the fields of each "R ..." line it prints, one a run, checked to be ``runs`` of them."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "runs.txt"
+        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        noise_arg = "-"
+        if noise is not None:
+            noise_arg = str(Path(tmp) / "noise.bin")
+            np.ascontiguousarray(noise, dtype=np.float64).tofile(noise_arg)
+        run = subprocess.run([str(exe), mode, str(path), noise_arg], capture_output=True, text=True, check=False)
+    if run.returncode != 0:
+        raise RbsteerError(f"the compiled runs of {name} failed: {run.stderr.strip() or run.returncode}")
+    out = [p for p in (line.split() for line in run.stdout.splitlines()) if p and p[0] == "R"]
+    if len(out) != runs:
+        raise RbsteerError(f"the compiled runs of {name} gave {len(out)} results for {runs} runs")
+    return out
 
 
 def build_nmpc_runner(design, work: Path, cc: str | None = None) -> NmpcRunner:

@@ -7,6 +7,8 @@
 #ifndef RBSTEER_HARNESS_PREAMBLE_H
 #define RBSTEER_HARNESS_PREAMBLE_H
 
+#include "read_doubles.h"
+
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -18,19 +20,5 @@
 #define NU M(_NU)
 #define NP M(_NP)
 #define NXI M(_NXI) /* a closed-form design's controller states (an NMPC design has none) */
-
-/* n doubles from f, each as strtod reads it (so "nan", "inf" and hex floats too); 0 on a short read. */
-static inline int read_doubles(FILE *f, double *v, int n)
-{
-    int i;
-    char tok[64];
-    for (i = 0; i < n; ++i) {
-        if (fscanf(f, "%63s", tok) != 1) {
-            return 0;
-        }
-        v[i] = strtod(tok, NULL);
-    }
-    return 1;
-}
 
 #endif /* RBSTEER_HARNESS_PREAMBLE_H */

@@ -39,7 +39,7 @@ from .sweep import QUANTILES, V_INCREASE_TOL, initial_states
 
 __all__ = ["Run", "Outcome", "CampaignReport", "draw_runs", "run_campaign", "reproduce_command", "draw_body",
            "check_options",
-           "BACKENDS", "MAX_DELAY", "format_report", "supports", "run_campaigns"]
+           "BACKENDS", "MAX_DELAY", "format_report"]
 
 BACKENDS = ("c", "casadi")
 #: The longest --delay, in samples (harness/campaign.c keeps the buffer on the stack).
@@ -92,24 +92,16 @@ class CampaignReport:
     extra: dict = field(default_factory=dict)
     tau_unit: str = ""  # the plant's input unit, for the text (not a JSON key: the JSON stays as it was)
     fixed_start: dict | None = None  # the same runs from the design's x(0) (`run_campaigns`' fixed_start)
+    reference: dict | None = None  # settle times against each run's minimum time (`rbsteer.references.summary`)
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d.pop("extra")
         d.pop("tau_unit")
-        if d["fixed_start"] is None:  # a campaign of drawn starts only: the JSON stays as it was
-            d.pop("fixed_start")
+        for key in ("fixed_start", "reference"):  # without them the JSON stays as it was
+            if d[key] is None:
+                d.pop(key)
         return d
-
-
-def supports(design) -> str | None:
-    """None when a campaign can run ``design``, else why not: its kind's reason (`rbsteer.kinds`)."""
-    from .kinds import find
-
-    part = find(design)
-    if part is not None:
-        return part.campaign_refusal(design)
-    return f"not a Design (a {type(design).__name__}): a campaign runs a Design's generated step and its V"
 
 
 def _draw_body(pl, base, spread: float, rng) -> tuple:
@@ -277,9 +269,6 @@ def run_campaign(design, samples: int = 100, radius: float = 0.5, seed: int = 0,
     dask = _check_scheduler(scheduler, backend) or client is not None
     if dask and backend != "c":
         raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
-    why = supports(design)
-    if why:
-        raise RbsteerError(f"design {getattr(design, 'name', design)}: {why}")
     dt = dt if dt is not None else gyro_dt if gyro_dt is not None else 1e-3
     setup = with_true_plant(make_setup(design, t_final=t_final, mode="sampled", dt=dt), body=body,
                             tau_max=tau_max, noise=noise, tol=tol, delay=delay)
@@ -333,50 +322,6 @@ def _check_scheduler(scheduler: str, backend: str) -> bool:
     if scheduler != "threads" and backend != "c":
         raise RbsteerError("--backend casadi (the reference) runs in this process: --scheduler is for the C runs")
     return scheduler != "threads"
-
-
-def run_campaigns(designs, names, bodies=None, scheduler: str = "threads", workers: int | None = None,
-                  on_report=None, fixed_start: bool = False, **kw):
-    """Each design's campaign, by its kind (`rbsteer.kinds`: `run_campaign` for a law), on each design it
-    `supports` (``names``: how the user named them, for the worst runs' commands; ``bodies``: each one's true
-    plant, or None), on one Dask cluster for them all; ``on_report(report)`` as each is done.
-    ``fixed_start``: also the same runs from the design's own x(0), in the report's ``fixed_start``.
-    Returns (reports, {name: why it was skipped})."""
-    from .kinds import part
-
-    bodies = bodies or [None] * len(designs)
-    todo = [(d, n, b) for d, n, b in zip(designs, names, bodies) if supports(d) is None]
-    skipped = {n: supports(d) for d, n in zip(designs, names) if supports(d) is not None}
-    if not todo:
-        raise RbsteerError("no design a campaign can run: " + "; ".join(f"{n}: {w}" for n, w in skipped.items()))
-    dask = _check_scheduler(scheduler, kw.get("backend", "c"))
-    with contextlib.ExitStack() as stack:
-        client = None
-        if dask:
-            from .campaign_dask import connect
-
-            client = stack.enter_context(connect(None if scheduler == "local" else scheduler, workers))
-        reports = []
-        # a design's share of the line: its runs' simulated time (a 200 s campaign takes ten of a 20 s one)
-        weights = [(kw.get("t_final") or d.t_final) * kw.get("samples", 100) for d, _, _ in todo]
-        with progress.steps(sum(weights), "sweep"):
-            for i, ((d, n, b), w) in enumerate(zip(todo, weights)):
-                progress.step(f"{n} ({i + 1} of {len(todo)})", weight=w)
-                rep = part(d).campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client, **kw)
-                if fixed_start:
-                    rep.fixed_start = _fixed_start(
-                        part(d).campaign(d, design_arg=n, body=b, scheduler=scheduler, client=client,
-                                         **dict(kw, x0=tuple(d.x0), out=None)))
-                reports.append(rep)
-                if on_report is not None:
-                    on_report(reports[-1])
-    return reports, skipped
-
-
-def _fixed_start(rep: CampaignReport) -> dict:
-    """The figures of a campaign whose runs all start at one x(0) (the worst run's command included)."""
-    return {"x0": rep.worst["x0"], "fraction_settled": rep.fraction_settled, "settle_time": rep.settle_time,
-            "final_norm": rep.final_norm, "bad_rc": rep.bad_rc, "worst": rep.worst}
 
 
 def _write_runs(path, setup, runs, outcomes):
@@ -446,6 +391,10 @@ def format_report(rep: CampaignReport) -> str:
               f"non-OK return codes: {rep.bad_rc}",
               f"  worst: run {rep.worst['run']} ends at |x| = {rep.worst['norm_final']:.4g}; alone:",
               f"    {rep.worst['command']}"]
+    if rep.reference:
+        from .references import format_reference
+
+        lines.append(format_reference(rep.reference, rep.t_final))
     f = rep.fixed_start
     if f:
         at = ", ".join(f"{v:g}" for v in f["x0"])

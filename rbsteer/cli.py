@@ -268,6 +268,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Gaussian noise of std SIGMA on the measured x, each run its own seed (default: the "
                         "world's, 0 unless flight)")
     _delay_arg(w)
+    _int_arg(w, "--reference", 0, default=0, metavar="N",
+             help="also solve, for the first N runs, each one's minimum time to |x| <= TOL on its true body at the "
+                  "torque bound (rbsteer mintime, as Dask tasks), and report settle time / minimum time (default 0)")
     w.add_argument("--backend", choices=("c", "casadi"), default="c",
                    help="c: the generated C controller and the plant's C, built once (default); casadi: the "
                         "reference, CasADi fold and map over threads, in this process")

@@ -28,7 +28,7 @@ from design.errors import RbsteerError
 from .campaign import MAX_DELAY, Outcome, _progress, _summary, _write_runs, check_options, draw_runs
 from .nmpc_sim import check_run
 
-__all__ = ["NmpcSetup", "run_nmpc_campaign"]
+__all__ = ["NmpcSetup", "run_nmpc_campaign", "in_blocks", "finish"]
 
 
 @dataclass(frozen=True)
@@ -85,24 +85,29 @@ def _run_c(setup, runs, threads, progress, cc=None):
 
     with tempfile.TemporaryDirectory() as tmp:
         runner = build_nmpc_runner(setup.design, Path(tmp), cc)
-        t0 = time.perf_counter()
-        per = max(1, min(50, -(-len(runs) // threads)))
-        blocks = [runs[i:i + per] for i in range(0, len(runs), per)]
 
         def one(block):
             noise = None if setup.noise <= 0 else np.stack([_noise(setup, r) for r in block])
             return runner.batch(setup.params, [(r.body, r.x0) for r in block], setup.samples, setup.dt, noise,
                                 setup.tol, setup.lag, setup.tau_max)
 
-        out = []
-        with ThreadPoolExecutor(threads) as pool:
-            for res in pool.map(one, blocks):
-                out += res
-                _progress(progress, len(out), len(runs), t0)
-        seconds = time.perf_counter() - t0
+        out, seconds = in_blocks(one, runs, threads, 50, progress)
     # a torque that is not finite makes the peak infinite: the report shows it (the codes count only codes)
     return [Outcome(list(r.x_end), _norm(r.x_end), r.settled_at * setup.dt if r.settled_at >= 0 else None, None,
                     math.inf if r.non_finite else r.peak, r.non_ok) for r in out], seconds
+
+
+def in_blocks(one, runs, threads: int, most: int, progress) -> tuple[list, float]:
+    """``one(block)`` over blocks of at most ``most`` runs on ``threads`` threads (each a harness process): the
+    results in run order, and the seconds from the first block to the last."""
+    t0 = time.perf_counter()
+    per = max(1, min(most, -(-len(runs) // threads)))
+    out = []
+    with ThreadPoolExecutor(threads) as pool:
+        for res in pool.map(one, [runs[i:i + per] for i in range(0, len(runs), per)]):
+            out += res
+            _progress(progress, len(out), len(runs), t0)
+    return out, time.perf_counter() - t0
 
 
 def _run_casadi(setup, runs, progress):
@@ -138,16 +143,19 @@ def run_nmpc_campaign(design, samples: int = 100, radius: float = 0.5, seed: int
     setup = _setup(design, t_final, dt, tol, tau_max, body, noise, delay, gyro_dt)
     runs = draw_runs(setup, samples, radius, seed, body_spread, x0=x0)
     threads = threads or os.cpu_count() or 1
-    if backend == "c":
-        outcomes, seconds = _run_c(setup, runs, threads, progress)
-        executor = f"this process, {threads} harness process{'es' if threads > 1 else ''} of the generated C"
-    else:
-        outcomes, seconds = _run_casadi(setup, runs, progress)
-        executor = "this process, the Python reference (CasADi's virtual machine)"
+    outcomes, seconds = (_run_c(setup, runs, threads, progress) if backend == "c"
+                         else _run_casadi(setup, runs, progress))
+    return finish(setup, runs, outcomes, seconds, backend, threads, out, design_arg or design.name, radius, seed,
+                  body_spread, keep_outcomes)
+
+
+def finish(setup, runs, outcomes, seconds, backend, threads, out, design_arg, radius, seed, body_spread, keep):
+    """The report of a campaign run by harness processes (``backend`` c) or the Python reference; ``out``: a
+    path for one JSON line a run."""
     if out is not None:
         _write_runs(out, setup, runs, outcomes)
-    rep = _summary(setup, design_arg or design.name, backend, runs, outcomes, radius, seed, body_spread, seconds,
-                   keep_outcomes)
-    rep.executor = executor
+    rep = _summary(setup, design_arg, backend, runs, outcomes, radius, seed, body_spread, seconds, keep)
+    rep.executor = (f"this process, {threads} harness process{'es' if threads > 1 else ''} of the generated C"
+                    if backend == "c" else "this process, the Python reference (CasADi's virtual machine)")
     rep.extra["lag"] = setup.lag
     return rep

@@ -10,8 +10,9 @@ import signal
 import pytest
 
 from design.library import ALL, NMPC, builtin
-from rbsteer.campaign import run_campaign, supports
+from rbsteer.campaign import run_campaign
 from rbsteer.campaign_dask import batch_size, connect
+from rbsteer.campaigns import supports
 from rbsteer.cli import main
 
 distributed = pytest.importorskip("dask.distributed")

@@ -11,7 +11,12 @@ from . import (
     smooth_steering,
 )
 
-__all__ = ["ALL", "BUILTIN", "ESTIMATORS", "NMPC", "ROBUSTNESS_DEFAULT", "builtin"]
+#: The compositions (`design.composition.Composition`, an estimator feeding a controller), name -> factory:
+#: `rbsteer simulate` and `rbsteer sweep --design NAME` fly them; they are not in `ALL` (verify, generate and
+#: harness serve their parts, which are).
+from .compositions import COMPOSITIONS
+
+__all__ = ["ALL", "BUILTIN", "COMPOSITIONS", "ESTIMATORS", "NMPC", "ROBUSTNESS_DEFAULT", "builtin"]
 
 #: The closed-form laws (`design.spec.Design`), name -> factory ``make(plant=None)``
 BUILTIN = {

@@ -34,9 +34,9 @@ def run(design, x0=None, xi0=None, inertia=None, gains=None, t_final=None, mode=
         emit(f"world {world}: {WORLDS[world].summary}{drawn}")
     result = part.simulate(
         d, x0=parse_vector(x0, d.plant.nx, "--x0"), xi0=parse_vector(xi0, len(d.xi_names), "--xi0"),
-        plant_params=plant_params, gains=parse_gains(gains, d), t_final=w["t_final"], mode=w["mode"], dt=dt,
-        gyro_dt=w["gyro_dt"], body=body, tau_max=w["tau_max"], noise=w["noise"], seed=seed, tol=w["tol"],
-        delay=w["delay"])
+        plant_params=plant_params, gains=parse_gains(gains, d) if gains else None, t_final=w["t_final"],
+        mode=w["mode"], dt=dt, gyro_dt=w["gyro_dt"], body=body, tau_max=w["tau_max"], noise=w["noise"], seed=seed,
+        tol=w["tol"], delay=w["delay"])
     if plot:
         part.plot(d, result, plot)
     if csv:

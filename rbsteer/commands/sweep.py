@@ -10,14 +10,15 @@ __all__ = ["run"]
 
 
 def run(design=(), t_final=None, dt=None, samples=100, radius=0.5, seed=0, tol=None, tau_max=None, body=None,
-        body_spread=None, noise=None, delay=None, world=None, backend="c", scheduler=None, workers=None, out=None,
-        json=False, load_timeout=None, on_stuck=None, emit=say) -> Report:
+        body_spread=None, noise=None, delay=None, world=None, reference=0, backend="c", scheduler=None, workers=None,
+        out=None, json=False, load_timeout=None, on_stuck=None, emit=say) -> Report:
     """The options as the command line names them; None: the ``world``'s value (`rbsteer.world`). A world
     other than ideal also runs each design's campaign from its own x(0) (the same bodies and noise)."""
     import json as _json
 
     from design.library import ALL
-    from rbsteer.campaign import format_report, run_campaigns, supports
+    from rbsteer.campaign import format_report
+    from rbsteer.campaigns import run_campaigns, supports
     from rbsteer.simulate import parse_vector
     from rbsteer.world import resolve
 
@@ -35,7 +36,7 @@ def run(design=(), t_final=None, dt=None, samples=100, radius=0.5, seed=0, tol=N
         designs, names, bodies, scheduler=scheduler, workers=workers, samples=samples, radius=radius, seed=seed,
         t_final=w["t_final"], dt=dt, gyro_dt=DEFAULT_DT if w["gyro_dt"] is None else w["gyro_dt"], tol=w["tol"],
         tau_max=w["tau_max"], body_spread=w["body_spread"], noise=w["noise"], delay=w["delay"], backend=backend,
-        fixed_start=world not in (None, "ideal"), progress=not json, out=out,
+        fixed_start=world not in (None, "ideal"), reference=reference, progress=not json, out=out,
         on_report=None if json else lambda r: emit(format_report(r) + "\n"))
     if json:
         one = len(design) == 1 and not skipped

@@ -4,7 +4,7 @@
 the commands (`rbsteer.commands`) call only what `KindRuns` lists.
 """
 
-from . import closed_form, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
+from . import closed_form, composition, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
 from .registry import RUNS, KindRuns, find, part
 
 __all__ = ["KindRuns", "RUNS", "part", "find"]

@@ -41,6 +41,23 @@ class ClosedFormRuns:
     def campaign_refusal(self, design):
         return None
 
+    def reference(self, design):
+        import numpy as np
+
+        from codegen.lowering import lower
+
+        step = lower(design).step
+
+        class Law:
+            def init(self):
+                return np.asarray(design.xi0, float)
+
+            def step(self, xi, x, p, dt):
+                tau, xi_next = step(x, xi, p, dt)
+                return np.asarray(tau.full()).ravel(), np.asarray(xi_next.full()).ravel()
+
+        return Law()
+
     def campaign(self, design, **options):
         from ..campaign import run_campaign
 

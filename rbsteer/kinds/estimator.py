@@ -14,8 +14,8 @@ from .registry import RUNS
 __all__ = ["EstimatorRuns", "WHY"]
 
 #: The one line of every command that runs a closed loop.
-WHY = ("an estimator steers nothing: it runs in closed loop composed with a controller, not yet built "
-       "(rbsteer verify, generate and harness serve it)")
+WHY = ("an estimator steers nothing: it runs in closed loop composed with a controller (ekf-nmpc-detumble, "
+       "ekf-fast-steering; rbsteer verify, generate and harness serve it alone)")
 
 
 @RUNS.register(Ekf)
@@ -42,6 +42,9 @@ class EstimatorRuns:
 
     def campaign(self, design, **options):
         raise RbsteerError(f"{design.name}: {WHY}")
+
+    def reference(self, design):
+        raise RbsteerError(f"{design.name} estimates; a composition's controller steers (design.composition)")
 
     def bench(self, designs, options):
         return {"skipped": {d.name: WHY for d in designs}}, "\n".join(f"{d.name}: skipped: {WHY}" for d in designs)

@@ -44,6 +44,23 @@ class NmpcRuns:
     def campaign_refusal(self, design):
         return None
 
+    def reference(self, design):
+        import numpy as np
+
+        from design.rti import NmpcReference, lower_nmpc
+
+        ref = NmpcReference(lower_nmpc(design))
+
+        class Planner:
+            def init(self):
+                return ref.init()
+
+            def step(self, state, x, p, dt):
+                tau, state, _ = ref.step(state, x, p, dt)
+                return np.asarray(tau, float).ravel(), state
+
+        return Planner()
+
     def campaign(self, design, **options):
         from ..nmpc_campaign import run_nmpc_campaign
 

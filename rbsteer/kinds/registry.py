@@ -32,6 +32,10 @@ class KindRuns(Protocol):
     def campaign_refusal(self, design) -> str | None:
         """None when `rbsteer sweep` can run it, else why not."""
 
+    def reference(self, design):
+        """Its sample in Python, for a composition to call: an object with ``init() -> state`` and
+        ``step(state, x, p, dt) -> (tau, state)`` (the C's operations, through CasADi)."""
+
     def campaign(self, design, **options):
         """Its campaign (`rbsteer.campaign.CampaignReport`) with the options of `rbsteer.campaign.run_campaign`."""
 

@@ -9,7 +9,8 @@
  *
  *   composed runs FILE NOISE
  *
- * FILE: "n N" (gyro samples a run), "every E" (gyro samples a controller sample), "dt GDT CDT" (the gyro
+ * FILE: "n N" (gyro samples a run), "every E" (gyro samples a controller sample), "check K" (the gyro sample
+ * after which the estimator's outputs are reported too, -1: none), "dt GDT CDT" (the gyro
  * and the controller samples), "p P[NPC]" (the controller's run-time vector; its plant parameters are
  * replaced at every controller sample), "replan K CHANGE I[K]" (indices into the estimator's outputs, watched:
  * a change of sign since the controller's last cold start, or a change by more than CHANGE of the value then,
@@ -23,10 +24,13 @@
  * parameters set from the estimates (params_set; a refusal keeps the last ones and is counted), a step
  * from the estimated x; the torque, clipped to CLIP per axis (0: none), reaches the body DELAY gyro
  * samples later (zero before); the body moves over the sample by one RK4 step. One line a run:
- *   "R INDEX NON_OK_EST NON_OK_CTL NON_FINITE REFUSED REPLANS SETTLED_AT PEAK x_end[NX] out_end[NO]"
- * (SETTLED_AT: the gyro sample from which the true |x| < TOL to the end, -1 if not).
+ *   "R INDEX NON_OK_EST NON_OK_CTL NON_FINITE REFUSED REPLANS SETTLED_AT PEAK EST_NS CTL_NS x_end[NX]
+ *    out_end[NO] out_check[NO]"
+ * (SETTLED_AT: the gyro sample from which the true |x| < TOL to the end, -1 if not; EST_NS and CTL_NS: the
+ * slowest estimator and controller step of the run, this thread's CPU time; out_check: zero without a check).
  */
 #define _POSIX_C_SOURCE 200112L
+#include <time.h>
 #include EST_HEADER
 #include CTL_HEADER
 #include "noise.h"
@@ -70,8 +74,15 @@ static void mapped(const rbsteer_real out[NO], double pp[NPP])
     rbsteer_composed_params(arg, res, iw, w, 0);
 }
 
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
 typedef struct {
-    long n, every, runs, delay;
+    long n, every, check, runs, delay;
     double gdt, cdt, p[NPC], tol, clip, sigma, change;
     int replan[MAX_REPLAN], nreplan;
 } setup_t;
@@ -82,6 +93,7 @@ static int read_setup(FILE *f, setup_t *s)
     int i;
     double idx;
     if (f == NULL || fscanf(f, "%15s %ld", tag, &s->n) != 2 || fscanf(f, "%15s %ld", tag, &s->every) != 2 ||
+        fscanf(f, "%15s %ld", tag, &s->check) != 2 ||
         fscanf(f, "%15s", tag) != 1 || !read_doubles(f, &s->gdt, 1) || !read_doubles(f, &s->cdt, 1) ||
         fscanf(f, "%15s", tag) != 1 || !read_doubles(f, s->p, NPC) || fscanf(f, "%15s %d", tag, &s->nreplan) != 2 ||
         s->nreplan < 0 || s->nreplan > MAX_REPLAN || !read_doubles(f, &s->change, 1) || !(s->change >= 0.0)) {
@@ -105,9 +117,9 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
     EFN(_params) ep;
     CFN(_state) cs;
     CFN(_params) cp;
-    rbsteer_real out[NO], cmd[NU], pv[NPC];
+    rbsteer_real out[NO], checked[NO], cmd[NU], pv[NPC];
     static double queue[MAX_DELAY + 1][NU];
-    double applied[NU], peak = 0.0;
+    double applied[NU], peak = 0.0, est_ns = 0.0, ctl_ns = 0.0;
     long k, head = 0, non_ok_est = 0, non_ok_ctl = 0, non_finite = 0, refused = 0, replans = 0, settled = -1;
     int i, started = 0;
     double then[MAX_REPLAN];
@@ -126,6 +138,7 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
     memset(applied, 0, sizeof applied);
     memset(cmd, 0, sizeof cmd);
     memset(out, 0, sizeof out);
+    memset(checked, 0, sizeof checked);
     {
         double norm0 = 0.0;
         for (i = 0; i < NX; ++i) {
@@ -152,7 +165,15 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
         for (i = 0; i < NU; ++i) {
             tau_last[i] = (rbsteer_real)applied[i];
         }
-        non_ok_est += EFN(_step)(&es, &ep, y, tau_last, (rbsteer_real)su->gdt, out) != RBSTEER_OK;
+        {
+            double t0 = now_ns(), t1;
+            non_ok_est += EFN(_step)(&es, &ep, y, tau_last, (rbsteer_real)su->gdt, out) != RBSTEER_OK;
+            t1 = now_ns();
+            est_ns = (t1 - t0 > est_ns) ? t1 - t0 : est_ns;
+        }
+        if (k == su->check) {
+            memcpy(checked, out, sizeof checked);
+        }
         if (k % su->every == 0) {
             int changed = 0;
             double pp_hat[NPP];
@@ -175,7 +196,12 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
             if (CFN(_params_set)(&cp, pv) != RBSTEER_OK) {
                 refused++; /* cp keeps the last parameters it accepted */
             }
-            non_ok_ctl += CFN(_step)(&cs, &cp, out, (rbsteer_real)su->cdt, cmd) != RBSTEER_OK;
+            {
+                double t0 = now_ns(), t1;
+                non_ok_ctl += CFN(_step)(&cs, &cp, out, (rbsteer_real)su->cdt, cmd) != RBSTEER_OK;
+                t1 = now_ns();
+                ctl_ns = (t1 - t0 > ctl_ns) ? t1 - t0 : ctl_ns;
+            }
             for (i = 0; i < NU; ++i) {
                 non_finite += !isfinite((double)cmd[i]);
                 if (su->clip > 0.0 && fabs((double)cmd[i]) > su->clip) {
@@ -202,13 +228,16 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
             settled = k + 1;
         }
     }
-    printf("R %ld %ld %ld %ld %ld %ld %ld %.17g", r, non_ok_est, non_ok_ctl, non_finite, refused, replans, settled,
-           peak);
+    printf("R %ld %ld %ld %ld %ld %ld %ld %.17g %.0f %.0f", r, non_ok_est, non_ok_ctl, non_finite, refused, replans,
+           settled, peak, est_ns, ctl_ns);
     for (i = 0; i < NX; ++i) {
         printf(" %.17g", x[i]);
     }
     for (i = 0; i < NO; ++i) {
         printf(" %.17g", (double)out[i]);
+    }
+    for (i = 0; i < NO; ++i) {
+        printf(" %.17g", (double)checked[i]);
     }
     printf("\n");
     return 1;

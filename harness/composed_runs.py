@@ -39,8 +39,11 @@ class ComposedResult:
     replans: int  # cold starts for a change of sign
     settled_at: int  # the gyro sample from which the true |x| < tol to the end; -1: not settled
     peak: float
+    estimator_ns: float  # the run's slowest estimator step, this thread's CPU time
+    controller_ns: float  # and controller step
     x_end: tuple
     out_end: tuple  # the estimator's last outputs
+    out_check: tuple  # its outputs after the gyro sample ``check`` of `ComposedRunner.batch` (zeros: none)
 
 
 def params_function(c) -> ca.Function:
@@ -58,22 +61,24 @@ class ComposedRunner:
     composition: object
 
     def batch(self, params, runs, n: int, tol: float = 1e-3, delay: int = 0, clip: float | None = None,
-              sigma: float = 0.0, noise=None) -> list[ComposedResult]:
+              sigma: float = 0.0, noise=None, check: int = -1) -> list[ComposedResult]:
         """Run ``runs`` ((true plant parameters, x0, seed) each) for ``n`` gyro samples with the controller's
-        run-time vector ``params``; ``noise``: an array (runs, n, nx) to add instead of drawing it."""
+        run-time vector ``params``; ``noise``: an array (runs, n, nx) to add instead of drawing it; ``check``: a
+        gyro sample after which the estimator's outputs are reported too."""
         c = self.composition
         nx, no = c.plant.nx, 2 * c.estimator.nz
         if noise is not None and np.shape(noise) != (len(runs), n, nx):
             raise ValueError(f"noise must have the shape {(len(runs), n, nx)}, got {np.shape(noise)}")
         names = c.estimator.estimated_names
         watch = [nx + names.index(q) for q in c.replan_on]
-        head = [f"n {n}", f"every {c.every}", f"dt {c.gyro_dt!r} {c.controller_sample!r}",
+        head = [f"n {n}", f"every {c.every}", f"check {int(check)}", f"dt {c.gyro_dt!r} {c.controller_sample!r}",
                 "p " + " ".join(repr(float(v)) for v in params),
                 f"replan {len(watch)} {float(c.replan_change)!r} " + " ".join(map(str, watch)),
                 f"runs {len(runs)} {tol!r} {int(delay)} {float(clip or 0.0)!r} {float(sigma)!r}"]
         rows = [" ".join(repr(float(v)) for v in (*pp, *x0)) + f" {int(seed)}" for pp, x0, seed in runs]
-        return [ComposedResult(*(int(v) for v in p[2:8]), float(p[8]), tuple(float(v) for v in p[9:9 + nx]),
-                               tuple(float(v) for v in p[9 + nx:9 + nx + no]))
+        return [ComposedResult(*(int(v) for v in p[2:8]), float(p[8]), float(p[9]), float(p[10]),
+                               tuple(float(v) for v in p[11:11 + nx]), tuple(float(v) for v in p[11 + nx:11 + nx + no]),
+                               tuple(float(v) for v in p[11 + nx + no:11 + nx + 2 * no]))
                 for p in run_lines(self.exe, "runs", head + rows, noise, c.name, len(runs))]
 
 

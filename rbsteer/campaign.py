@@ -93,12 +93,15 @@ class CampaignReport:
     tau_unit: str = ""  # the plant's input unit, for the text (not a JSON key: the JSON stays as it was)
     fixed_start: dict | None = None  # the same runs from the design's x(0) (`run_campaigns`' fixed_start)
     reference: dict | None = None  # settle times against each run's minimum time (`rbsteer.references.summary`)
+    figures: dict | None = None  # a kind's own figures (a composition's: its estimates, its steps' times)
+    notes: tuple = ()  # those figures as lines of the text (not a JSON key)
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d.pop("extra")
         d.pop("tau_unit")
-        for key in ("fixed_start", "reference"):  # without them the JSON stays as it was
+        d.pop("notes")
+        for key in ("fixed_start", "reference", "figures"):  # without them the JSON stays as it was
             if d[key] is None:
                 d.pop(key)
         return d
@@ -391,6 +394,7 @@ def format_report(rep: CampaignReport) -> str:
               f"non-OK return codes: {rep.bad_rc}",
               f"  worst: run {rep.worst['run']} ends at |x| = {rep.worst['norm_final']:.4g}; alone:",
               f"    {rep.worst['command']}"]
+    lines += [f"  {n}" for n in rep.notes]
     if rep.reference:
         from .references import format_reference
 

@@ -369,9 +369,15 @@ def build_parser() -> argparse.ArgumentParser:
     _int_arg(n, "--fuzz-seconds", 0, default=5, metavar="N",
              help="executions per second of each design's fuzz target (rbsteer fuzz), N seconds each (default 5; "
                   "0 skips)")
+    _int_arg(n, "--flight-runs", 0, default=1000, metavar="N",
+             help="the flight world: N runs of rbsteer sweep --world flight for each composition and today's "
+                  "designs, against issue 18's targets (default 1000; 0 skips)")
+    _int_arg(n, "--flight-references", 0, default=100, metavar="M",
+             help="the first M of those runs get their own minimum time on their true body (default 100)")
     n.add_argument("--quick", action="store_true",
                    help="every section from fewer, shorter runs (at most --calls 20000 --runs 1 --latency-runs 1 "
-                        "--campaign-runs 40 --campaign-repeats 1), marked quick in the text and the JSON")
+                        "--campaign-runs 40 --campaign-repeats 1 --soak-episodes 50 --fuzz-seconds 2 "
+                        "--flight-runs 20 --flight-references 4), marked quick in the text and the JSON")
     n.set_defaults(run="bench")
     return p
 

@@ -24,7 +24,11 @@ from .campaign import Outcome, _progress, check_options, draw_runs
 from .composed_sim import check_values
 from .nmpc_campaign import NmpcSetup, _norm, finish, in_blocks
 
-__all__ = ["run_composed_campaign"]
+__all__ = ["run_composed_campaign", "CHECK_AT", "COUPLING_TOL"]
+
+#: When the couplings are checked against the true body (issue 18 §5: within 2% by t = 10 s).
+CHECK_AT = 10.0
+COUPLING_TOL = 0.02
 
 
 def _setup(c, t_final, tol, tau_max, body, noise, delay) -> NmpcSetup:
@@ -45,9 +49,11 @@ def _run_c(setup, runs, threads, progress):
     with tempfile.TemporaryDirectory() as tmp:
         runner = build_composed_runner(c, Path(tmp))
 
+        check = min(setup.samples, int(round(CHECK_AT / c.gyro_dt))) - 1
+
         def one(block):
             return runner.batch(setup.params, [(r.body, r.x0, r.seed) for r in block], setup.samples, setup.tol,
-                                setup.delay, setup.tau_max, setup.noise)
+                                setup.delay, setup.tau_max, setup.noise, check=check)
 
         res, seconds = in_blocks(one, runs, threads, 25, progress)
     outcomes = [Outcome(list(r.x_end), _norm(r.x_end), r.settled_at * setup.dt if r.settled_at >= 0 else None, None,
@@ -93,4 +99,33 @@ def run_composed_campaign(design, controller=None, samples: int = 100, radius: f
     rep = finish(setup, runs, outcomes, seconds, backend, threads, out, design_arg or c.name, radius, seed,
                  body_spread, keep_outcomes)
     rep.extra["results"] = res  # each run's own figures: the estimates at the end, the re-plans
+    if backend == "c":
+        rep.figures = _figures(c, runs, res, setup)
+        rep.notes = _notes(rep.figures)
     return rep
+
+
+def _figures(c, runs, res, setup) -> dict:
+    """The estimator's couplings against each run's true body at `CHECK_AT` s (or the end of a shorter run), the
+    re-plans and refusals, and the slowest estimator and controller steps of the campaign."""
+    pl, est = c.plant, c.estimator
+    nx, names = pl.nx, est.estimated_names
+    couplings = [i for i, q in enumerate(est.estimated) if not q.scaled and not q.input]
+    within = []
+    for r, got in zip(runs, res):
+        truth = pl.evaluate(dict(zip(pl.param_names, r.body)))
+        errs = [abs(got.out_check[nx + i] / float(est.estimated[i].value(truth)) - 1) for i in couplings]
+        within.append(max(errs) <= COUPLING_TOL)
+    return {"check_at": min(CHECK_AT, setup.t_final), "couplings": [names[i] for i in couplings],
+            "couplings_within": float(np.mean(within)), "coupling_tol": COUPLING_TOL,
+            "replans": int(sum(g.replans for g in res)), "refused": int(sum(g.refused for g in res)),
+            "estimator_step_max_ns": float(max(g.estimator_ns for g in res)),
+            "controller_step_max_ns": float(max(g.controller_ns for g in res))}
+
+
+def _notes(f: dict) -> tuple:
+    return (f"couplings {', '.join(f['couplings'])} within {f['coupling_tol']:.0%} of the true body's at t = "
+            f"{f['check_at']:g} s: {100 * f['couplings_within']:.1f}% of runs; {f['replans']} re-plans, "
+            f"{f['refused']} parameter vectors refused",
+            f"slowest steps (CPU time): estimator {f['estimator_step_max_ns'] / 1e3:.1f} us, controller "
+            f"{f['controller_step_max_ns'] / 1e3:.1f} us")

@@ -19,6 +19,7 @@ from design.errors import RbsteerError
 __all__ = ["reference_times", "ratios", "summary", "format_reference"]
 
 _SOLVERS: dict = {}
+_BIG = np.finfo(float).max
 
 
 def _one(plant, x0, body, tau_max, tol) -> float | None:
@@ -68,9 +69,10 @@ def summary(settle_times, t_min, t_final: float) -> dict:
     def q(v, p):
         if not v.size:
             return None
-        with np.errstate(invalid="ignore"):  # inf among the ratios: the quantile is inf, or NaN between two
-            x = float(np.quantile(v, p))
-        return x if math.isfinite(x) else None
+        # an unsettled run's ratio is inf; as the largest float, a quantile that falls on a finite ratio is that
+        # ratio (numpy's interpolation towards inf itself gives NaN) and one beyond it is inf (None)
+        x = float(np.quantile(np.where(np.isinf(v), _BIG, v), p))
+        return x if x < _BIG / 2 else None
 
     return {"runs": len(r), "with_reference": int(have.size), "unsettled": int(np.sum(np.isinf(have))),
             "ratio_median": q(have, 0.5), "ratio_p95": q(have, 0.95),

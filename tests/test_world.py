@@ -102,3 +102,34 @@ def test_an_nmpc_campaign_refuses_bad_input_in_one_line(capsys):
     assert main(["sweep", "--design", NMPC, "--samples", "2", "--tau-max", "-3"]) == 2
     err = capsys.readouterr().err
     assert "--tau-max must be > 0" in err and err.count("\n") == 1
+
+
+def test_each_run_is_set_against_its_own_minimum_time():
+    from rbsteer.references import ratios, summary
+
+    r = ratios([10.0, None, 30.0, 5.0], [8.0, 20.0, None, 5.0])
+    assert r[0] == 1.25 and np.isinf(r[1]) and np.isnan(r[2]) and r[3] == 1.0
+    s = summary([10.0, None, 30.0, 5.0], [8.0, 20.0, None, 70.0], t_final=60.0)
+    assert (s["runs"], s["with_reference"], s["unsettled"], s["over_t_final"]) == (4, 3, 1, 1)
+    assert s["ratio_median"] == pytest.approx(10 / 8) and s["ratio_p95"] is None  # the unsettled run: inf
+    assert s["t_min_median"] == 20.0
+
+
+def test_the_flight_section_names_each_target_it_misses():
+    from rbsteer.flight_bench import TARGETS, FlightRow
+
+    def row(name, settled, median, p95):
+        return FlightRow(name, 1000, settled, median, p95, 100, 2, 0, None)
+
+    assert row("ekf-nmpc-detumble", 0.995, 1.05, 1.2).missed() == []
+    assert row("ekf-nmpc-detumble", 0.90, 1.24, None).missed() == [
+        "settled 90.0% < 99%", "ratio median 1.24 > 1.1", "ratio p95 inf > 1.3"]
+    assert row("ekf-fast-steering", 0.96, 1.6, None).missed() == ["ratio median 1.6 > 1.5"]
+    assert row("fast-steering", 0.0, None, None).missed() == [] and "fast-steering" not in TARGETS
+
+
+def test_sweep_reference_needs_a_torque_bound(capsys):
+    assert main(["sweep", "--design", "paper-known", "--samples", "2", "--t-final", "0.1", "--reference", "1",
+                 "--scheduler", "threads"]) == 2
+    err = capsys.readouterr().err
+    assert "--reference needs a torque bound" in err and err.count("\n") == 1

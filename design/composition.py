@@ -5,8 +5,10 @@ any kind on the same plant, and says how they are wired (python-control's interc
 model): at every gyro sample the estimator takes the measured x and the input applied over the last
 sample; every ``every`` gyro samples the controller takes the estimated x, and its run-time vector
 gets, in place of the plant's nominal parameters, the parameters the estimates stand for
-(``parameters``, plain arithmetic on the estimates, so that SymPy, CasADi and floats all run it).
-Nothing else of the controller changes: its gains, its rules, its C.
+(``parameters``, plain arithmetic on the estimates, so that SymPy, CasADi and floats all run it),
+and the gains that depend on the body and the state (``tuned``: for an NMPC design, its cold
+start's guess of the time needed) are set from the estimates too. Nothing else of the controller
+changes: its other gains, its rules, its C.
 
 A controller that plans (an NMPC design) keeps a plan made for the body it was given, and its
 monitor judges the plan against the first one it made (docs/nmpc.md). When an estimated quantity
@@ -39,6 +41,7 @@ class Composition:
     gyro_dt: float = 1e-3  # the estimator's sample [s]: the gyros'
     replan_on: tuple = ()  # estimated quantities whose change of sign starts the controller cold
     replan_change: float = 0.0  # ... or whose relative change since the last cold start exceeds this (0: sign only)
+    tuned: Callable | None = None  # (estimates, x, gains: name -> value) -> the controller's gains that follow them
 
     def __post_init__(self):
         est, ctrl = self.estimator, self.controller
@@ -95,7 +98,7 @@ class Composition:
 
     @property
     def gains(self) -> tuple:
-        """A composition has no gains of its own: its parts run with theirs."""
+        """A composition has no gains of its own (``--gains``): its parts run with theirs."""
         return ()
 
     @property
@@ -114,7 +117,12 @@ class Composition:
         return any((a > 0) != (b > 0) or abs(a - b) > self.replan_change * abs(b) > 0
                    for a, b in zip(now, then))
 
-    def controller_vector(self, estimates: dict, values) -> list:
-        """The controller's run-time vector ``values`` with the plant's parameters from ``estimates``."""
+    def controller_vector(self, estimates: dict, x, values) -> list:
+        """The controller's run-time vector ``values`` with the plant's parameters from ``estimates`` and the gains
+        that ``tuned`` sets from them and the estimated ``x`` (plain arithmetic: floats, SymPy or CasADi)."""
         n = len(self.plant.params)
-        return list(self.parameters(estimates)) + list(values)[n:]
+        names = self.controller.gain_names
+        gains = dict(zip(names, list(values)[n:]))
+        if self.tuned is not None:
+            gains.update(self.tuned(estimates, list(x), gains))
+        return list(self.parameters(estimates)) + [gains[g] for g in names]

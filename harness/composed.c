@@ -4,8 +4,8 @@
  *   -DEST=<estimator prefix> -DEST_UP=<PREFIX> -DEST_HEADER="<prefix>.h"
  *   -DCTL=<controller prefix> -DCTL_UP=<PREFIX> -DCTL_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters>
  * and linked with both parts' generated C, the plant's RK4 (rbsteer_plant_rk4.c, double) and the map from
- * the estimates to the plant's parameters (rbsteer_composed_params.c, CasADi's C of the composition's
- * `parameters`).
+ * the estimates to the controller's run-time vector (rbsteer_composed_params.c, CasADi's C of the
+ * composition's `controller_vector`).
  *
  *   composed runs FILE NOISE
  *
@@ -21,7 +21,7 @@
  *
  * Every gyro sample: measure (x + noise), step the estimator with it and the torque applied over the last
  * sample; every E samples, a cold start of the controller if a watched estimate moved (see above), its
- * parameters set from the estimates (params_set; a refusal keeps the last ones and is counted), a step
+ * parameters and tuned gains set from the estimates (params_set; a refusal keeps the last ones and is counted), a step
  * from the estimated x; the torque, clipped to CLIP per axis (0: none), reaches the body DELAY gyro
  * samples later (zero before); the body moves over the sample by one RK4 step. One line a run:
  *   "R INDEX NON_OK_EST NON_OK_CTL NON_FINITE REFUSED REPLANS SETTLED_AT PEAK EST_NS CTL_NS x_end[NX]
@@ -57,8 +57,9 @@
 
 #include "plant_step.h"
 
-/* The plant's parameters the estimates stand for (CasADi's C of the composition's map). */
-static void mapped(const rbsteer_real out[NO], double pp[NPP])
+/* The controller's run-time vector p with the plant's parameters and the tuned gains the estimates stand for
+ * (CasADi's C of the composition's map, design.composition.Composition.controller_vector). */
+static void mapped(const rbsteer_real out[NO], const double p[NPC], double p_next[NPC])
 {
     const double *arg[rbsteer_composed_params_SZ_ARG + 1];
     double *res[rbsteer_composed_params_SZ_RES + 1];
@@ -70,7 +71,8 @@ static void mapped(const rbsteer_real out[NO], double pp[NPP])
         outd[i] = (double)out[i];
     }
     arg[0] = outd;
-    res[0] = pp;
+    arg[1] = p;
+    res[0] = p_next;
     rbsteer_composed_params(arg, res, iw, w, 0);
 }
 
@@ -176,7 +178,7 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
         }
         if (k % su->every == 0) {
             int changed = 0;
-            double pp_hat[NPP];
+            double p_hat[NPC];
             for (i = 0; i < su->nreplan && started; ++i) {
                 double a = (double)out[su->replan[i]], b = then[i];
                 changed |= ((a > 0) != (b > 0)) || ((fabs(a - b) > su->change * fabs(b)) && (su->change * fabs(b) > 0));
@@ -189,9 +191,9 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
                 then[i] = (double)out[su->replan[i]];
             }
             started = 1;
-            mapped(out, pp_hat);
-            for (i = 0; i < NPP; ++i) {
-                pv[i] = (rbsteer_real)pp_hat[i];
+            mapped(out, su->p, p_hat);
+            for (i = 0; i < NPC; ++i) {
+                pv[i] = (rbsteer_real)p_hat[i];
             }
             if (CFN(_params_set)(&cp, pv) != RBSTEER_OK) {
                 refused++; /* cp keeps the last parameters it accepted */

@@ -47,12 +47,15 @@ class ComposedResult:
 
 
 def params_function(c) -> ca.Function:
-    """The composition's map as a CasADi Function: the estimator's outputs -> the plant's parameters."""
+    """The composition's map as a CasADi Function: (the estimator's outputs, the controller's run-time vector) ->
+    that vector with the plant's parameters and the tuned gains from the estimates (`Composition.controller_vector`)."""
     est = c.estimator
     nx, names = est.plant.nx, est.estimated_names
     out = ca.SX.sym("out", 2 * est.nz)
+    p = ca.SX.sym("p", len(c.controller.vector_names))
     e = {n: out[nx + i] for i, n in enumerate(names)}
-    return ca.Function(MAP_FUNCTION, [out], [ca.vertcat(*c.parameters(e))], ["out"], ["pp"])
+    v = c.controller_vector(e, [out[i] for i in range(nx)], [p[i] for i in range(p.numel())])
+    return ca.Function(MAP_FUNCTION, [out, p], [ca.vertcat(*v)], ["out", "p"], ["p_next"])
 
 
 @dataclass(frozen=True)

@@ -100,7 +100,7 @@ def simulate_composed(c, controller, x0=None, t_final=None, body=None, tau_max=N
             if c.replans(now, then):
                 cs, replans, then = controller.init(), replans + 1, now
             then = now if then is None else then
-            p = c.controller_vector(e, pc)
+            p = c.controller_vector(e, out[:nx], pc)
             if ctrl.vector_valid(p):
                 p_last = p
             else:  # the C's params_set refuses it and keeps the last it accepted

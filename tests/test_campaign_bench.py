@@ -10,7 +10,8 @@ from rbsteer.cli import main
 
 pytestmark = pytest.mark.c
 
-FAST_STEP = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--fuzz-seconds", "0"]
+FAST_STEP = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--fuzz-seconds", "0",
+             "--flight-runs", "0"]
 
 
 def test_bench_prints_the_campaign_rows_side_by_side(capsys):

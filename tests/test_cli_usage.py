@@ -87,6 +87,7 @@ def test_usage_errors_are_one_line_exit_2(capsys, argv, message):
     (["bench", "--latency-runs", "-1"], "--latency-runs must be >= 0, got -1"),
     (["bench", "--soak-episodes", "-1"], "--soak-episodes must be >= 0, got -1"),
     (["bench", "--fuzz-seconds", "-1"], "--fuzz-seconds must be >= 0, got -1"),
+    (["bench", "--flight-runs", "-1"], "--flight-runs must be >= 0, got -1"),
     (["fuzz", "--seconds", "0"], "--seconds must be >= 1, got 0"),
 ])
 def test_integer_options_are_checked_while_parsing(capsys, argv, message):
@@ -140,7 +141,7 @@ def test_a_design_file_named_like_a_builtin_is_refused(tmp_path, capsys, name):
 
 
 FAST_BENCH = ["--calls", "1000", "--runs", "1", "--no-callgrind", "--latency-runs", "0", "--campaign-runs", "0",
-              "--fuzz-seconds", "0"]
+              "--fuzz-seconds", "0", "--flight-runs", "0"]
 NO_REFERENCE = "harness/reference.c has no hand-written law for rate-damper"
 
 

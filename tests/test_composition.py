@@ -123,3 +123,25 @@ def test_compositions_are_loaded_by_name_and_not_among_the_built_ins():
     assert isinstance(load_design("ekf-nmpc-detumble"), Composition)
     assert not set(COMPOSITIONS) & set(ALL)
     assert builtin("ekf-rigid-body").estimated_names == ("J23", "J31", "J12", "b1", "b2")
+
+
+def test_the_nmpcs_cold_guess_of_the_time_follows_the_body():
+    """time_guess: 21.8 s on the model from (0.5, 0.5, 0.5) (the minimum time is 20.0 s), longer as |J12| shrinks,
+    never above t_cap (the NMPC's rule t_guess <= t_cap), the same on CasADi as on floats (the C's map)."""
+    import casadi as ca
+
+    from design.library.compositions import time_guess
+
+    def est(j1, j2, j3):
+        return {"J23": (j2 - j3) / j1, "J31": (j3 - j1) / j2, "J12": (j1 - j2) / j3, "b1": 1 / j1, "b2": 1 / j2}
+
+    g = {"tau_max": 50.0}
+    x = [0.5, 0.5, 0.5]
+    assert time_guess(est(900, 800, 600), x, g)["t_guess"] == pytest.approx(21.8, abs=0.05)
+    slow = time_guess(est(833.5, 841.9, 655.1), [-0.39, -0.04, -0.21], g)["t_guess"]  # mintime: 42.1 s
+    assert 30 < slow < 50
+    assert time_guess(est(850, 849.999, 600), x, g)["t_guess"] == 100.0
+    e = {k: ca.SX.sym(k) for k in ("J23", "J31", "J12", "b1", "b2")}
+    xs = [ca.SX.sym(f"x{i}") for i in range(3)]
+    f = ca.Function("f", [*e.values(), *xs], [time_guess(e, xs, g)["t_guess"]])
+    assert float(f(*est(900, 800, 600).values(), *x)) == time_guess(est(900, 800, 600), x, g)["t_guess"]

@@ -158,7 +158,7 @@ def test_hand_written_reference_and_sympy_agree_with_the_generated_c(tmp_path, n
 
 def test_bench_command_prints_every_row(capsys):
     assert main(["bench", "--design", "smooth-steering", "--calls", "1000", "--runs", "1",
-                 "--latency-runs", "0", "--campaign-runs", "0", "--fuzz-seconds", "0"]) == 0
+                 "--latency-runs", "0", "--campaign-runs", "0", "--fuzz-seconds", "0", "--flight-runs", "0"]) == 0
     out = capsys.readouterr().out
     for method in ("rk4", "euler"):
         assert f"smooth-steering, {method}: CasADi graph" in out
@@ -170,7 +170,7 @@ def test_bench_command_prints_every_row(capsys):
 
 def test_bench_quick_is_marked_in_the_text_and_the_json(capsys):
     args = ["bench", "--quick", "--design", "smooth-steering", "--calls", "500", "--no-callgrind", "--latency-runs",
-            "0", "--campaign-runs", "0"]
+            "0", "--campaign-runs", "0", "--flight-runs", "0"]
     assert main(args) == 0
     assert capsys.readouterr().out.startswith("quick bench (--quick: calls 20000, runs 1,")
     assert main([*args, "--json"]) == 0

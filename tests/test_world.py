@@ -133,3 +133,13 @@ def test_sweep_reference_needs_a_torque_bound(capsys):
                  "--scheduler", "threads"]) == 2
     err = capsys.readouterr().err
     assert "--reference needs a torque bound" in err and err.count("\n") == 1
+
+
+@pytest.mark.c
+def test_bench_flies_the_flight_world_for_the_designs_given(capsys):
+    assert main(["bench", "--design", "fast-steering", "--calls", "200", "--runs", "1", "--no-callgrind",
+                 "--latency-runs", "0", "--campaign-runs", "0", "--fuzz-seconds", "0", "--flight-runs", "2",
+                 "--flight-references", "1", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["flight"]
+    assert [(r["design"], r["runs"], r["references"]) for r in rows] == [("fast-steering", 2, 1)]
+    assert rows[0]["targets"] is None and rows[0]["missed"] == [] and rows[0]["non_ok"] == 0

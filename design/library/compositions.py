@@ -12,14 +12,15 @@ division is defined.
 from __future__ import annotations
 
 from ..composition import Composition
+from ..functions import abs_, clip, fmax
 from . import ekf_rigid_body, fast_steering, nmpc_detumble
 
-__all__ = ["COMPOSITIONS", "inertia", "REPLAN_CHANGE"]
+__all__ = ["COMPOSITIONS", "inertia", "time_guess", "REPLAN_CHANGE"]
 
-#: nmpc-detumble re-plans when J12 moves by this much of its value at the last cold start. Its monitor's
-#: deadline is 3 times the first plan's time; a plan made for the nominal J12 = 0.167 on a body whose J12 is
-#: 0.035 needs about 18 s where it planned 6, and the monitor hands over to the damping fallback, which
-#: cannot touch x3 (measured: x3 held at 0.10 rad/s to the end of a 60 s flight-world run).
+#: nmpc-detumble re-plans when J12 moves by this much of its value at the last cold start. Its monitor judges
+#: the plan against the first one's time and energy; a plan made for the nominal J12 = 0.167 on a body whose J12
+#: is 0.035 runs late against it, and the monitor hands over to the damping fallback, which cannot touch x3
+#: (measured: x3 held at 0.10 rad/s to the end of a 60 s flight-world run).
 REPLAN_CHANGE = 0.25
 
 
@@ -31,11 +32,24 @@ def inertia(e) -> tuple:
     return (s, s * j2, s * j3)
 
 
+def time_guess(e, x, g, t_cap: float = 100.0):
+    """nmpc-detumble's cold guess of the time needed, from the estimated body and x: the longer of cancelling x1 and
+    x2 at full torque, j_i |x_i| / tau_max, and of moving x3 through J12 x1 x2 with x1 and x2 ramped up and down
+    at full torque over T (triangles peaking at tau_max T / (2 j_i): their product integrates to
+    tau_max^2 T^3 / (12 j1 j2)), T3 = (12 j1 j2 |x3| / (|J12| tau_max^2))^(1/3); at most t_cap (the NMPC's rule
+    t_guess <= t_cap). On the model from (0.5, 0.5, 0.5) it is 21.8 s (the minimum time: 20.0 s)."""
+    j1, j2, _ = inertia(e)
+    tau = g["tau_max"]
+    t12 = fmax(j1 * abs_(x[0]) / tau, j2 * abs_(x[1]) / tau)
+    t3 = (12 * j1 * j2 * abs_(x[2]) / ((abs_(e["J12"]) + 1e-12) * tau * tau) + 1e-12) ** (1.0 / 3.0)
+    return {"t_guess": clip(fmax(fmax(t12, t3), 1.0), t_cap)}
+
+
 def _ekf_nmpc(plant=None):
     return Composition("ekf-nmpc-detumble", "ekf-rigid-body feeding nmpc-detumble: the estimated rates and inertia "
                        "at every 0.2 s sample; J12 changing sign or by a quarter re-plans from cold",
                        ekf_rigid_body.make(plant), nmpc_detumble.make(plant), inertia, replan_on=("J12",),
-                       replan_change=REPLAN_CHANGE)
+                       replan_change=REPLAN_CHANGE, tuned=time_guess)
 
 
 def _ekf_fast(plant=None):

@@ -117,6 +117,15 @@ class Composition:
         return any((a > 0) != (b > 0) or abs(a - b) > self.replan_change * abs(b) > 0
                    for a, b in zip(now, then))
 
+    def controller_defaults(self, tau_max: float | None = None) -> list:
+        """The controller's default run-time vector; a controller with a bound of its own (the gain ``tau_max``,
+        a planner's) is told the actuators' ``tau_max`` when there is one."""
+        p = list(self.controller.vector_defaults)
+        names = self.controller.gain_names
+        if tau_max is not None and "tau_max" in names:
+            p[len(self.plant.params) + names.index("tau_max")] = float(tau_max)
+        return p
+
     def controller_vector(self, estimates: dict, x, values) -> list:
         """The controller's run-time vector ``values`` with the plant's parameters from ``estimates`` and the gains
         that ``tuned`` sets from them and the estimated ``x`` (plain arithmetic: floats, SymPy or CasADi)."""

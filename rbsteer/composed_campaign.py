@@ -33,10 +33,7 @@ COUPLING_TOL = 0.02
 
 def _setup(c, t_final, tol, tau_max, body, noise, delay) -> NmpcSetup:
     t_final = check_values(c, t_final, tol, tau_max, noise, delay)
-    ctrl = c.controller
-    p = list(ctrl.vector_defaults)
-    if tau_max is not None and "tau_max" in ctrl.gain_names:
-        p[len(c.plant.params) + ctrl.gain_names.index("tau_max")] = float(tau_max)
+    p = c.controller_defaults(tau_max)
     return NmpcSetup(c, tuple(c.plant.numeric_values), tuple(float(v) for v in p), float(t_final), c.gyro_dt,
                      float(tol), None if tau_max is None else float(tau_max), float(noise), int(delay),
                      delay * c.gyro_dt, None if body is None else tuple(c.plant.check(body)))

@@ -78,9 +78,7 @@ def simulate_composed(c, controller, x0=None, t_final=None, body=None, tau_max=N
     est, ctrl = c.estimator, c.controller
     estimator = EkfReference(lower_ekf(est))
     pe = np.asarray(est.vector_defaults, float)
-    pc = list(ctrl.vector_defaults)
-    if tau_max is not None and "tau_max" in ctrl.gain_names:  # a planner is told its actuators' bound
-        pc[len(pl.params) + ctrl.gain_names.index("tau_max")] = float(tau_max)
+    pc = c.controller_defaults(tau_max)
     F = plant_rk4(pl, 1)
     g = gaussian_stream(seed)
     n, gdt, nx, names = int(round(t_final / c.gyro_dt)), c.gyro_dt, pl.nx, est.estimated_names

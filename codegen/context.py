@@ -19,7 +19,7 @@ from design.ledger import design_claims
 from design.paper.claims import paper_claims
 
 from .api import RETURN_CODES
-from .lowering import Lowered, param_names
+from .lowering import Lowered, c_prefix, param_names
 from .render import CMAKE_TOOLCHAIN
 from .targets import CMAKE_DEFAULT, CROSS
 from .toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
@@ -215,7 +215,7 @@ def global_context(lowered: list[Lowered]) -> dict:
         "casadi_version": ca.__version__,
         "rbsteer_version": RBSTEER_VERSION,
         "codes": [{"name": n, "value": v, "doc": doc} for n, v, doc in RETURN_CODES],
-        "designs": [{"prefix": low.prefix, "float": "float" in low.design.precisions}
-                    for low in lowered],
+        "designs": [{"prefix": low.prefix, "float": "float" in low.design.precisions,
+                     "parts": [c_prefix(q) for q in getattr(low.design, "parts", ())]} for low in lowered],
     }
 

@@ -19,8 +19,8 @@ from .kinds import part
 from .lowering import Lowered
 from .render import MANIFEST, render
 
-__all__ = ["casadi_outputs", "generate", "check", "CheckResult", "MARKER", "written_by_rbsteer", "lower_any",
-           "context_any"]
+__all__ = ["casadi_outputs", "generate", "with_parts", "check", "CheckResult", "MARKER", "written_by_rbsteer",
+           "lower_any", "context_any"]
 
 #: CasADi code generator options: our scalar type, plain int indices, no DLL export noise.
 CASADI_OPTIONS = {"with_header": True, "casadi_real": "rbsteer_real", "casadi_int": "int", "with_export": False}
@@ -29,6 +29,18 @@ CASADI_OPTIONS = {"with_header": True, "casadi_real": "rbsteer_real", "casadi_in
 def casadi_outputs(low: Lowered) -> tuple[str, str]:
     """File names of the CasADi part of a design."""
     return f"{low.prefix}_casadi.c", f"{low.prefix}_casadi.h"
+
+
+def with_parts(designs) -> list:
+    """``designs`` with the parts of each composition among them (an estimator, a controller) put before it, once
+    each: a composition's C includes its parts' headers."""
+    out, names = [], set()
+    for d in designs:
+        for x in (*getattr(d, "parts", ()), d):
+            if x.name not in names:
+                names.add(x.name)
+                out.append(x)
+    return out
 
 
 def lower_any(design, method: str = "rk4"):
@@ -126,7 +138,7 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
     a file without rbsteer's marker (`MARKER`) unless ``force``.
     """
     out = _out_folder(out)
-    lowered = [lower_any(d, method) for d in designs]
+    lowered = [lower_any(d, method) for d in with_parts(designs)]
     contexts = [context_any(low) for low in lowered]  # decides the requirements first
     prefixes = [low.prefix for low in lowered]
     if len(set(prefixes)) != len(prefixes):

@@ -24,6 +24,8 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import casadi as ca
+
 from .errors import DesignError
 
 __all__ = ["Composition"]
@@ -91,6 +93,38 @@ class Composition:
     def every(self) -> int:
         """Gyro samples per controller sample."""
         return int(round(self.controller_sample / self.gyro_dt))
+
+    @property
+    def parts(self) -> tuple:
+        """The estimator, then the controller."""
+        return (self.estimator, self.controller)
+
+    @property
+    def precisions(self) -> tuple:
+        """The C precisions both parts are validated in (an NMPC controller: double only)."""
+        return tuple(r for r in self.estimator.precisions if r in self.controller.precisions)
+
+    def precision_refusal(self, real: str) -> str | None:
+        """None when both parts are validated in ``real``, else why not (the part's own reason), in one line."""
+        whys = [w for w in (q.precision_refusal(real) for q in self.parts) if w]
+        return f"composition {self.name}: {'; '.join(whys)}" if whys else None
+
+    @property
+    def watched(self) -> tuple:
+        """The positions of ``replan_on`` in the estimator's outputs (x, then the estimated quantities)."""
+        names = self.estimator.estimated_names
+        return tuple(self.plant.nx + names.index(q) for q in self.replan_on)
+
+    def map_function(self, name: str) -> ca.Function:
+        """`controller_vector` as a CasADi Function ``name``: (the estimator's outputs, the controller's run-time
+        vector) -> that vector with the plant's parameters and the tuned gains from the estimates."""
+        est = self.estimator
+        nx = est.plant.nx
+        out = ca.SX.sym("out", 2 * est.nz)
+        p = ca.SX.sym("p", len(self.controller.vector_names))
+        e = {n: out[nx + i] for i, n in enumerate(est.estimated_names)}
+        v = self.controller_vector(e, [out[i] for i in range(nx)], [p[i] for i in range(p.numel())])
+        return ca.Function(name, [out, p], [ca.vertcat(*v)], ["out", "p"], ["p_next"])
 
     @property
     def xi_names(self) -> tuple:

@@ -180,6 +180,47 @@ install(TARGETS rbs_ekf_rigid_body EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 
+# rbs_ekf_nmpc_detumble is validated in double only (see its header): left out of a float build.
+if(RBSTEER_REAL STREQUAL "double")
+add_library(rbs_ekf_nmpc_detumble STATIC rbs_ekf_nmpc_detumble.c rbs_ekf_nmpc_detumble_casadi.c)
+add_library(rbsteer::rbs_ekf_nmpc_detumble ALIAS rbs_ekf_nmpc_detumble)
+set_target_properties(rbs_ekf_nmpc_detumble PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_ekf_nmpc_detumble.h;rbs_ekf_nmpc_detumble_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_ekf_nmpc_detumble PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_ekf_nmpc_detumble PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_ekf_nmpc_detumble PUBLIC ${RBSTEER_LIBM})
+endif()
+# A composition: its glue calls nothing of its parts but includes their headers; a consumer links all three.
+target_link_libraries(rbs_ekf_nmpc_detumble PUBLIC rbs_ekf_rigid_body rbs_nmpc_detumble)
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_ekf_nmpc_detumble PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_ekf_nmpc_detumble EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+endif()
+
+add_library(rbs_ekf_fast_steering STATIC rbs_ekf_fast_steering.c rbs_ekf_fast_steering_casadi.c)
+add_library(rbsteer::rbs_ekf_fast_steering ALIAS rbs_ekf_fast_steering)
+set_target_properties(rbs_ekf_fast_steering PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_ekf_fast_steering.h;rbs_ekf_fast_steering_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_ekf_fast_steering PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_ekf_fast_steering PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_ekf_fast_steering PUBLIC ${RBSTEER_LIBM})
+endif()
+# A composition: its glue calls nothing of its parts but includes their headers; a consumer links all three.
+target_link_libraries(rbs_ekf_fast_steering PUBLIC rbs_ekf_rigid_body rbs_fast_steering)
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_ekf_fast_steering PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_ekf_fast_steering EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
 install(EXPORT rbsteerTargets NAMESPACE rbsteer:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rbsteer)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/rbsteerConfig.cmake
   "include(\"\${CMAKE_CURRENT_LIST_DIR}/rbsteerTargets.cmake\")\n")

@@ -22,8 +22,8 @@ ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_
 OUT = $(BUILD)/$(REAL)
 
 # A design validated in double only (an NMPC design: see its header) is left out of the float build.
-LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_rigid_body.a
-LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_ekf_rigid_body.a
+LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble.a $(OUT)/librbs_ekf_fast_steering.a
+LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_fast_steering.a
 LIBS = $(LIBS_$(REAL))
 
 
@@ -111,6 +111,24 @@ $(OUT)/rbs_ekf_rigid_body.o: rbs_ekf_rigid_body.c rbs_ekf_rigid_body.h rbs_ekf_r
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/rbs_ekf_rigid_body_casadi.o: rbs_ekf_rigid_body_casadi.c rbs_ekf_rigid_body_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_ekf_nmpc_detumble.a: $(OUT)/rbs_ekf_nmpc_detumble.o $(OUT)/rbs_ekf_nmpc_detumble_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_ekf_nmpc_detumble.o: rbs_ekf_nmpc_detumble.c rbs_ekf_nmpc_detumble.h rbs_ekf_nmpc_detumble_casadi.h rbsteer_common.h rbs_ekf_rigid_body.h rbs_nmpc_detumble.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_ekf_nmpc_detumble_casadi.o: rbs_ekf_nmpc_detumble_casadi.c rbs_ekf_nmpc_detumble_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_ekf_fast_steering.a: $(OUT)/rbs_ekf_fast_steering.o $(OUT)/rbs_ekf_fast_steering_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_ekf_fast_steering.o: rbs_ekf_fast_steering.c rbs_ekf_fast_steering.h rbs_ekf_fast_steering_casadi.h rbsteer_common.h rbs_ekf_rigid_body.h rbs_fast_steering.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_ekf_fast_steering_casadi.o: rbs_ekf_fast_steering_casadi.c rbs_ekf_fast_steering_casadi.h rbsteer_common.h | $(OUT)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 clean:

@@ -1,27 +1,26 @@
 /* composed.c: a composition's closed loop in C, its estimator feeding its controller, run after run.
  *
  * Built per composition by harness/composed_runs.py with
- *   -DEST=<estimator prefix> -DEST_UP=<PREFIX> -DEST_HEADER="<prefix>.h"
- *   -DCTL=<controller prefix> -DCTL_UP=<PREFIX> -DCTL_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters>
- * and linked with both parts' generated C, the plant's RK4 (rbsteer_plant_rk4.c, double) and the map from
- * the estimates to the controller's run-time vector (rbsteer_composed_params.c, CasADi's C of the
- * composition's `controller_vector`).
+ *   -DEST=<estimator prefix> -DEST_UP=<PREFIX> -DCTL=<controller prefix> -DCTL_UP=<PREFIX>
+ *   -DCMP=<composition prefix> -DCMP_HEADER="<prefix>.h" -DRBS_NPP=<plant parameters> [-DRBSTEER_REAL=float]
+ * and linked with the composition's generated C (its call sequence, its map from the estimates to the
+ * controller's run-time vector and its re-plan rule: codegen/kinds/composition), both parts' and the
+ * plant's RK4 (rbsteer_plant_rk4.c, double).
  *
  *   composed runs FILE NOISE
  *
  * FILE: "n N" (gyro samples a run), "every E" (gyro samples a controller sample), "check K" (the gyro sample
  * after which the estimator's outputs are reported too, -1: none), "dt GDT CDT" (the gyro
  * and the controller samples), "p P[NPC]" (the controller's run-time vector; its plant parameters are
- * replaced at every controller sample), "replan K CHANGE I[K]" (indices into the estimator's outputs, watched:
- * a change of sign since the controller's last cold start, or a change by more than CHANGE of the value then,
- * starts it cold; design.composition.Composition.replans), "runs M TOL DELAY CLIP SIGMA", then M rows
+ * replaced at every controller sample), "runs M TOL DELAY CLIP SIGMA", then M rows
  * "pp[NPP] x0[NX] SEED".
  * NOISE: "-" to draw the gyros' noise here (noise.h, SIGMA times a normal a state a sample, from the run's
  * SEED), or a file of M * N * NX doubles (this machine's order) to add instead.
  *
  * Every gyro sample: measure (x + noise), step the estimator with it and the torque applied over the last
- * sample; every E samples, a cold start of the controller if a watched estimate moved (see above), its
- * parameters and tuned gains set from the estimates (params_set; a refusal keeps the last ones and is counted), a step
+ * sample; every E samples, the call sequence of the composition's header: a cold start of the controller if a
+ * watched estimate moved (its _replan), its parameters and tuned gains set from the estimates (its
+ * _controller_params, then params_set; a refusal keeps the last ones and is counted), a step
  * from the estimated x; the torque, clipped to CLIP per axis (0: none), reaches the body DELAY gyro
  * samples later (zero before); the body moves over the sample by one RK4 step. One line a run:
  *   "R INDEX NON_OK_EST NON_OK_CTL NON_FINITE REFUSED REPLANS SETTLED_AT PEAK EST_NS CTL_NS x_end[NX]
@@ -31,11 +30,9 @@
  */
 #define _POSIX_C_SOURCE 200112L
 #include <time.h>
-#include EST_HEADER
-#include CTL_HEADER
+#include CMP_HEADER
 #include "noise.h"
 #include "read_doubles.h"
-#include "rbsteer_composed_params.h"
 #include "rbsteer_plant_rk4.h"
 
 #include <math.h>
@@ -47,34 +44,15 @@
 #define CAT(a, b) CAT_(a, b)
 #define EFN(name) CAT(EST, name)
 #define CFN(name) CAT(CTL, name)
+#define MFN(name) CAT(CMP, name)
 #define NX CAT(CTL_UP, _NX)
 #define NU CAT(CTL_UP, _NU)
 #define NPC CAT(CTL_UP, _NP)
 #define NO CAT(EST_UP, _NO)
 #define NPP RBS_NPP
 #define MAX_DELAY 1000
-#define MAX_REPLAN 8
 
 #include "plant_step.h"
-
-/* The controller's run-time vector p with the plant's parameters and the tuned gains the estimates stand for
- * (CasADi's C of the composition's map, design.composition.Composition.controller_vector). */
-static void mapped(const rbsteer_real out[NO], const double p[NPC], double p_next[NPC])
-{
-    const double *arg[rbsteer_composed_params_SZ_ARG + 1];
-    double *res[rbsteer_composed_params_SZ_RES + 1];
-    int iw[rbsteer_composed_params_SZ_IW + 1];
-    double w[rbsteer_composed_params_SZ_W + 1];
-    double outd[NO];
-    int i;
-    for (i = 0; i < NO; ++i) {
-        outd[i] = (double)out[i];
-    }
-    arg[0] = outd;
-    arg[1] = p;
-    res[0] = p_next;
-    rbsteer_composed_params(arg, res, iw, w, 0);
-}
 
 static double now_ns(void)
 {
@@ -85,27 +63,17 @@ static double now_ns(void)
 
 typedef struct {
     long n, every, check, runs, delay;
-    double gdt, cdt, p[NPC], tol, clip, sigma, change;
-    int replan[MAX_REPLAN], nreplan;
+    double gdt, cdt, p[NPC], tol, clip, sigma;
 } setup_t;
 
 static int read_setup(FILE *f, setup_t *s)
 {
     char tag[16];
-    int i;
-    double idx;
     if (f == NULL || fscanf(f, "%15s %ld", tag, &s->n) != 2 || fscanf(f, "%15s %ld", tag, &s->every) != 2 ||
         fscanf(f, "%15s %ld", tag, &s->check) != 2 ||
         fscanf(f, "%15s", tag) != 1 || !read_doubles(f, &s->gdt, 1) || !read_doubles(f, &s->cdt, 1) ||
-        fscanf(f, "%15s", tag) != 1 || !read_doubles(f, s->p, NPC) || fscanf(f, "%15s %d", tag, &s->nreplan) != 2 ||
-        s->nreplan < 0 || s->nreplan > MAX_REPLAN || !read_doubles(f, &s->change, 1) || !(s->change >= 0.0)) {
+        fscanf(f, "%15s", tag) != 1 || !read_doubles(f, s->p, NPC)) {
         return 0;
-    }
-    for (i = 0; i < s->nreplan; ++i) {
-        if (!read_doubles(f, &idx, 1) || idx < 0 || idx >= NO) {
-            return 0;
-        }
-        s->replan[i] = (int)idx;
     }
     return fscanf(f, "%15s %ld", tag, &s->runs) == 2 && read_doubles(f, &s->tol, 1) &&
            fscanf(f, "%ld", &s->delay) == 1 && read_doubles(f, &s->clip, 1) && read_doubles(f, &s->sigma, 1) &&
@@ -119,20 +87,21 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
     EFN(_params) ep;
     CFN(_state) cs;
     CFN(_params) cp;
-    rbsteer_real out[NO], checked[NO], cmd[NU], pv[NPC];
+    MFN(_watch) watch;
+    rbsteer_real out[NO], checked[NO], cmd[NU], pv[NPC], base[NPC];
     static double queue[MAX_DELAY + 1][NU];
     double applied[NU], peak = 0.0, est_ns = 0.0, ctl_ns = 0.0;
     long k, head = 0, non_ok_est = 0, non_ok_ctl = 0, non_finite = 0, refused = 0, replans = 0, settled = -1;
-    int i, started = 0;
-    double then[MAX_REPLAN];
+    int i;
     unsigned long long z = seed;
     EFN(_init)(&es);
     EFN(_params_default)(&ep);
     CFN(_init)(&cs);
+    MFN(_watch_init)(&watch);
     for (i = 0; i < NPC; ++i) {
-        pv[i] = (rbsteer_real)su->p[i];
+        base[i] = (rbsteer_real)su->p[i];
     }
-    if (CFN(_params_set)(&cp, pv) != RBSTEER_OK) {
+    if (CFN(_params_set)(&cp, base) != RBSTEER_OK) {
         fprintf(stderr, "the controller's run-time vector is refused\n");
         return 0;
     }
@@ -177,25 +146,15 @@ static int run(const setup_t *su, long r, const double pp[NPP], double x[NX], un
             memcpy(checked, out, sizeof checked);
         }
         if (k % su->every == 0) {
-            int changed = 0;
-            double p_hat[NPC];
-            for (i = 0; i < su->nreplan && started; ++i) {
-                double a = (double)out[su->replan[i]], b = then[i];
-                changed |= ((a > 0) != (b > 0)) || ((fabs(a - b) > su->change * fabs(b)) && (su->change * fabs(b) > 0));
+            int cold = 0;
+            if (MFN(_replan)(&watch, out, &cold) != RBSTEER_OK) {
+                refused++; /* a watched estimate not finite: the controller keeps its plan */
             }
-            if (changed) {
+            if (cold) {
                 CFN(_init)(&cs);
                 replans++;
             }
-            for (i = 0; i < su->nreplan && (changed || !started); ++i) {
-                then[i] = (double)out[su->replan[i]];
-            }
-            started = 1;
-            mapped(out, su->p, p_hat);
-            for (i = 0; i < NPC; ++i) {
-                pv[i] = (rbsteer_real)p_hat[i];
-            }
-            if (CFN(_params_set)(&cp, pv) != RBSTEER_OK) {
+            if ((MFN(_controller_params)(out, base, pv) != RBSTEER_OK) || (CFN(_params_set)(&cp, pv) != RBSTEER_OK)) {
                 refused++; /* cp keeps the last parameters it accepted */
             }
             {

@@ -1,9 +1,10 @@
 """Compiled runs of a composition: its estimator's and its controller's generated C in one loop (harness/composed.c).
 
-`build_composed_runner` generates both parts' C afresh into the work folder (with the strict flags
-a firmware build uses), the plant's RK4 and the map from the estimator's outputs to the plant's
-parameters (the composition's ``parameters``, CasADi's C of it: no second copy of the map), and
-compiles ``harness/composed.c`` with them. `ComposedRunner.batch` runs a list of runs in one process:
+`build_composed_runner` generates the composition's C afresh into the work folder: its glue (the call
+sequence its header states, the map from the estimator's outputs to the controller's run-time vector,
+CasADi's C of it, and the re-plan rule: codegen/kinds/composition) and both parts', all with the strict
+flags a firmware build uses; it compiles ``harness/composed.c`` with them and the plant's RK4, in double
+or, where both parts allow, in float. `ComposedRunner.batch` runs a list of runs in one process:
 each its true body, x(0) and noise seed (the gyros' noise drawn in C by harness/noise.h, the numbers
 `harness.noise.gaussian_stream` draws for the Python reference), or the noise given as an array.
 """
@@ -14,20 +15,17 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from codegen.generate import generate
 from codegen.lowering import c_prefix
 from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from design.errors import RbsteerError
 
-from .build import PLANT_FUNCTION, find_compiler, link_program, write_function_c, write_plant_c
+from .build import PLANT_FUNCTION, SANITIZE_FLAGS, find_compiler, link_program, write_plant_c
 from .nmpc_runs import run_lines
 
-__all__ = ["ComposedRunner", "ComposedResult", "build_composed_runner", "MAP_FUNCTION", "params_function"]
-
-#: The C name of the map from the estimator's outputs to the plant's parameters.
-MAP_FUNCTION = "rbsteer_composed_params"
+__all__ = ["ComposedRunner", "ComposedResult", "build_composed_runner"]
 
 
 @dataclass(frozen=True)
@@ -46,18 +44,6 @@ class ComposedResult:
     out_check: tuple  # its outputs after the gyro sample ``check`` of `ComposedRunner.batch` (zeros: none)
 
 
-def params_function(c) -> ca.Function:
-    """The composition's map as a CasADi Function: (the estimator's outputs, the controller's run-time vector) ->
-    that vector with the plant's parameters and the tuned gains from the estimates (`Composition.controller_vector`)."""
-    est = c.estimator
-    nx, names = est.plant.nx, est.estimated_names
-    out = ca.SX.sym("out", 2 * est.nz)
-    p = ca.SX.sym("p", len(c.controller.vector_names))
-    e = {n: out[nx + i] for i, n in enumerate(names)}
-    v = c.controller_vector(e, [out[i] for i in range(nx)], [p[i] for i in range(p.numel())])
-    return ca.Function(MAP_FUNCTION, [out, p], [ca.vertcat(*v)], ["out", "p"], ["p_next"])
-
-
 @dataclass(frozen=True)
 class ComposedRunner:
     exe: Path
@@ -72,11 +58,8 @@ class ComposedRunner:
         nx, no = c.plant.nx, 2 * c.estimator.nz
         if noise is not None and np.shape(noise) != (len(runs), n, nx):
             raise ValueError(f"noise must have the shape {(len(runs), n, nx)}, got {np.shape(noise)}")
-        names = c.estimator.estimated_names
-        watch = [nx + names.index(q) for q in c.replan_on]
         head = [f"n {n}", f"every {c.every}", f"check {int(check)}", f"dt {c.gyro_dt!r} {c.controller_sample!r}",
                 "p " + " ".join(repr(float(v)) for v in params),
-                f"replan {len(watch)} {float(c.replan_change)!r} " + " ".join(map(str, watch)),
                 f"runs {len(runs)} {tol!r} {int(delay)} {float(clip or 0.0)!r} {float(sigma)!r}"]
         rows = [" ".join(repr(float(v)) for v in (*pp, *x0)) + f" {int(seed)}" for pp, x0, seed in runs]
         return [ComposedResult(*(int(v) for v in p[2:8]), float(p[8]), float(p[9]), float(p[10]),
@@ -85,22 +68,26 @@ class ComposedRunner:
                 for p in run_lines(self.exe, "runs", head + rows, noise, c.name, len(runs))]
 
 
-def build_composed_runner(c, work: Path, cc: str | None = None, opt: str = "-O2") -> ComposedRunner:
-    """Generate the parts' C and the map's into ``work`` and compile harness/composed.c of them (double)."""
+def build_composed_runner(c, work: Path, cc: str | None = None, opt: str = "-O2", real: str = "double",
+                          sanitize: bool = False) -> ComposedRunner:
+    """Generate the composition's C (its glue and its parts') into ``work`` and compile harness/composed.c with it in
+    ``real`` (double, or float where both parts are validated in it); ``sanitize``: under AddressSanitizer and UBSan."""
+    if real not in c.precisions:
+        raise RbsteerError(f"composition {c.name} is validated in {', '.join(c.precisions)} only, not {real}: "
+                           f"{'; '.join(w for w in (q.precision_refusal(real) for q in c.parts) if w)}")
     cc = cc or find_compiler()
     work = Path(work)
-    c_dir, obj = work / "c", work / "obj-composed"
+    c_dir, obj = work / "c", work / f"obj-composed-{real}"
     obj.mkdir(parents=True, exist_ok=True)
-    generate([c.estimator, c.controller], c_dir)
+    generate([c], c_dir)
     npp = write_plant_c(c.plant, obj)
-    write_function_c(params_function(c), obj)
     src = Path(str(resources.files("harness").joinpath("composed.c")))
-    est, ctl = c_prefix(c.estimator), c_prefix(c.controller)
+    est, ctl, cmp = c_prefix(c.estimator), c_prefix(c.controller), c_prefix(c)
     strict = list(STRICT_FLAGS)
-    units = [(c_dir / f"{est}.c", strict), (c_dir / f"{est}_casadi.c", strict), (c_dir / f"{ctl}.c", strict),
-             (c_dir / f"{ctl}_casadi.c", strict), (obj / f"{PLANT_FUNCTION}.c", []), (obj / f"{MAP_FUNCTION}.c", []),
-             (src, [f"-DEST={est}", f"-DEST_UP={est.upper()}", f'-DEST_HEADER="{est}.h"', f"-DCTL={ctl}",
-                    f"-DCTL_UP={ctl.upper()}", f'-DCTL_HEADER="{ctl}.h"', f"-DRBS_NPP={npp}"])]
-    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, "-DRBSTEER_REAL=double", f"-I{c_dir}", f"-I{obj}",
-              f"-I{src.parent}"]
-    return ComposedRunner(link_program(cc, common, units, obj / "composed"), c)
+    units = [*((c_dir / f"{q}{tail}.c", strict) for q in (est, ctl, cmp) for tail in ("", "_casadi")),
+             (obj / f"{PLANT_FUNCTION}.c", []),
+             (src, [f"-DEST={est}", f"-DEST_UP={est.upper()}", f"-DCTL={ctl}", f"-DCTL_UP={ctl.upper()}",
+                    f"-DCMP={cmp}", f'-DCMP_HEADER="{cmp}.h"', f"-DRBS_NPP={npp}"])]
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{obj}",
+              f"-I{src.parent}", *(SANITIZE_FLAGS if sanitize else ())]
+    return ComposedRunner(link_program(cc, common, units, obj / "composed", sanitize=sanitize), c)

@@ -14,7 +14,7 @@ from pathlib import Path
 from codegen.generate import generate
 from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.claim import FAILS
-from design.library import ALL, builtin
+from design.library import ALL, COMPOSITIONS, builtin
 from design.paper.printed import STATEMENTS
 from design.parallel import ordered_map
 from design.verify import verify
@@ -86,9 +86,13 @@ def _build(out: Path, method: str, reals, emit, designs) -> int:
     emit(f"  verify:   {len(claims)} claims; requirements held {len(held)}/{len(reqs)}; "
          f"paper claims found false ({len(false_paper)}): {', '.join(false_paper)}{cached}")
 
+    names = {d.name for d in designs}
+    composed = [c for c in (make() for make in COMPOSITIONS.values()) if all(q.name in names for q in c.parts)]
+
     def gen():
-        files = generate(designs, out, method)
-        return True, f"{len(files)} files in {out} ({len(designs)} designs, xi by {method})", files
+        files = generate(designs + composed, out, method)
+        return True, (f"{len(files)} files in {out} ({len(designs)} designs, {len(composed)} compositions, "
+                      f"xi by {method})"), files
 
     progress.step("generate: the C")
     note, skipped, _ = _stage("generate", out, stages.key("generate", designs, method), gen)

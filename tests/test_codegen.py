@@ -16,14 +16,16 @@ from codegen.lowering import c_prefix, lower
 from codegen.render import environment
 from design import DesignError
 from design.library import ALL as ALL_NAMES
-from design.library import BUILTIN, builtin
+from design.library import BUILTIN, COMPOSITIONS, builtin
 from rbsteer.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "generated_c"
 ALL = [builtin(n) for n in BUILTIN]
-#: Every built-in of every kind validated in each precision: what `make REAL=...` builds.
-IN_PRECISION = {r: [builtin(n) for n in ALL_NAMES if r in builtin(n).precisions] for r in ("double", "float")}
+#: Every built-in of every kind validated in each precision, and the compositions validated in it (their glue):
+#: what `make REAL=...` builds.
+IN_PRECISION = {r: [d for d in [builtin(n) for n in ALL_NAMES] + [make() for make in COMPOSITIONS.values()]
+                    if r in d.precisions] for r in ("double", "float")}
 
 
 def test_committed_generated_c_matches_a_fresh_regeneration(capsys, with_builtin_verdicts):

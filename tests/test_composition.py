@@ -145,3 +145,148 @@ def test_the_nmpcs_cold_guess_of_the_time_follows_the_body():
     xs = [ca.SX.sym(f"x{i}") for i in range(3)]
     f = ca.Function("f", [*e.values(), *xs], [time_guess(e, xs, g)["t_guess"]])
     assert float(f(*est(900, 800, 600).values(), *x)) == time_guess(est(900, 800, 600), x, g)["t_guess"]
+
+
+@pytest.mark.c
+def test_the_composed_loop_in_float_follows_the_python_reference(tmp_path):
+    """ekf-fast-steering's parts are validated in float: its loop built in float (its glue, both parts) stays with the
+    Python reference, the same noise and world: measured at 2 s, 1.1e-6 rad/s on the true state and 1.8e-5 of each
+    estimate; asserted at 1e-4 rad/s and 1e-3 (and to the bit in double, above)."""
+    from harness.composed_runs import build_composed_runner
+    from rbsteer.composed_sim import simulate_composed
+    from rbsteer.kinds import part
+
+    c = COMPOSITIONS["ekf-fast-steering"]()
+    body, x0, t_final = (950.0, 780.0, 620.0), (0.5, -0.3, 0.4), 2.0
+    got = build_composed_runner(c, tmp_path, real="float").batch(
+        list(c.controller.vector_defaults), [(body, x0, 11)], int(round(t_final / c.gyro_dt)), delay=1, clip=50.0,
+        sigma=1e-3)[0]
+    ref = simulate_composed(c, part(c.controller).reference(c.controller), x0=x0, t_final=t_final, body=body,
+                            tau_max=50.0, noise=1e-3, seed=11, delay=1)
+    assert (got.non_ok_estimator, got.non_ok_controller, got.non_finite, got.refused) == (0, 0, 0, 0)
+    assert 0 < np.max(np.abs(np.array(got.x_end) - ref.x[-1])) <= 1e-4  # float, not double: it differs
+    est, want = np.array(got.out_end[:8]), ref.estimates[-1][:8]
+    assert np.max(np.abs(est - want) / np.abs(want)) <= 1e-3
+
+
+def test_a_composition_is_built_only_in_the_precisions_of_both_parts(tmp_path):
+    from design.errors import RbsteerError
+    from harness.composed_runs import build_composed_runner
+
+    c = COMPOSITIONS["ekf-nmpc-detumble"]()
+    assert c.precisions == ("double",) and COMPOSITIONS["ekf-fast-steering"]().precisions == ("double", "float")
+    with pytest.raises(RbsteerError, match="ekf-nmpc-detumble is validated in double only, not float"):
+        build_composed_runner(c, tmp_path, real="float")
+
+
+def test_the_header_states_the_call_sequence():
+    """generated_c/<composition>.h names each call in the order the loop makes it, and the rates."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "generated_c" / "rbs_ekf_nmpc_detumble.h").read_text()
+    head = text[:text.index("#ifndef")]
+    calls = ["rbs_ekf_rigid_body_init", "rbs_nmpc_detumble_params_set", "rbs_ekf_nmpc_detumble_watch_init",
+             "rbs_ekf_rigid_body_step(&es, &ep, y, tau_applied", "rbs_ekf_nmpc_detumble_replan(&watch, out, &cold)",
+             "rbs_nmpc_detumble_init(&cs)", "rbs_ekf_nmpc_detumble_controller_params(out, base, values)",
+             "rbs_nmpc_detumble_params_set(&cp, values)", "rbs_nmpc_detumble_step(&cs, &cp, out"]
+    flat = " ".join(line.lstrip(" *") for line in head.splitlines())
+    at = 0
+    for call in calls:  # each after the one before
+        at = flat.index(call, at) + len(call)
+    assert "#define RBS_EKF_NMPC_DETUMBLE_EVERY 200" in text and "(200 gyro samples" in flat
+    assert "J12 (out[5])" in text and "t_guess from them" in flat
+
+
+GLUE_CHECK = r"""
+#include "rbs_ekf_nmpc_detumble.h"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#define NO RBS_EKF_NMPC_DETUMBLE_NO
+#define NP RBS_EKF_NMPC_DETUMBLE_NP
+#define FAIL(what) do { printf("FAIL %s\n", what); return 1; } while (0)
+int main(void)
+{
+    rbs_ekf_nmpc_detumble_watch w, copy;
+    rbsteer_real out[NO], base[NP], v[NP];
+    int cold = 7, i;
+    rbs_nmpc_detumble_params p;
+    for (i = 0; i < NO; ++i) out[i] = 1e-6;
+    out[0] = 0.5; out[1] = 0.5; out[2] = 0.5; out[3] = 200.0 / 900.0; out[4] = -300.0 / 800.0; out[5] = 0.16667;
+    out[6] = 1.0 / 900.0; out[7] = 1.0 / 800.0;
+    rbs_nmpc_detumble_params_default(&p);
+    memcpy(base, &p, sizeof base);
+    if (rbs_ekf_nmpc_detumble_watch_init(NULL) != RBSTEER_ERR_NULL) FAIL("watch_init NULL");
+    rbs_ekf_nmpc_detumble_watch_init(&w);
+    if (rbs_ekf_nmpc_detumble_replan(&w, NULL, &cold) != RBSTEER_ERR_NULL || cold != 0) FAIL("replan NULL");
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_OK || cold != 0 || w.started != 1) FAIL("first");
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_OK || cold != 0) FAIL("same");
+    out[5] = 0.2; /* +20%: kept */
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_OK || cold != 0) FAIL("20%");
+    out[5] = 0.21; /* +26% of the value at the last cold start: re-plan, and the watch moves */
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_OK || cold != 1 || w.then[0] != out[5]) FAIL("26%");
+    out[5] = -0.01; /* a change of sign */
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_OK || cold != 1) FAIL("sign");
+    memcpy(&copy, &w, sizeof w);
+    out[5] = (rbsteer_real)NAN;
+    cold = 7;
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_ERR_X || cold != 0 || memcmp(&w, &copy, sizeof w))
+        FAIL("replan NaN");
+    out[5] = 0.16667;
+    w.started = 2;
+    memcpy(&copy, &w, sizeof w);
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_ERR_STATE || memcmp(&w, &copy, sizeof w))
+        FAIL("replan state");
+    w.started = 1;
+    w.then[0] = (rbsteer_real)INFINITY;
+    if (rbs_ekf_nmpc_detumble_replan(&w, out, &cold) != RBSTEER_ERR_STATE) FAIL("replan state inf");
+    if (rbs_ekf_nmpc_detumble_controller_params(out, base, v) != RBSTEER_OK) FAIL("map");
+    if (fabs(v[0] - 900.0) > 1.0 || fabs(v[1] - 800.0) > 1.0 || fabs(v[2] - 600.0) > 1.0) FAIL("map values");
+    if (rbs_nmpc_detumble_params_set(&p, v) != RBSTEER_OK) FAIL("map values refused");
+    if (rbs_ekf_nmpc_detumble_controller_params(out, base, NULL) != RBSTEER_ERR_NULL) FAIL("map NULL");
+    out[6] = (rbsteer_real)NAN;
+    if (rbs_ekf_nmpc_detumble_controller_params(out, base, v) != RBSTEER_ERR_X || v[0] != 0) FAIL("map NaN");
+    out[6] = 1.0 / 900.0;
+    base[4] = (rbsteer_real)INFINITY;
+    if (rbs_ekf_nmpc_detumble_controller_params(out, base, v) != RBSTEER_ERR_PARAM || v[0] != 0) FAIL("map base");
+    base[4] = 1.0;
+    out[6] = 0.0; /* 1/b1: not finite */
+    if (rbs_ekf_nmpc_detumble_controller_params(out, base, v) != RBSTEER_ERR_RESULT || v[0] != 0) FAIL("map result");
+    printf("OK\n");
+    return 0;
+}
+"""
+
+
+@pytest.mark.c
+def test_the_glue_keeps_the_contract(tmp_path):
+    """The composition's own functions: the re-plan rule (a change of sign, or by more than a quarter of the value
+    at the last cold start; the first call never), and the codes in their order, the watch untouched and the
+    values zero on error; under AddressSanitizer and UBSan."""
+    import subprocess
+
+    from codegen.generate import generate
+    from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+    from harness.build import SANITIZE_FLAGS, find_compiler, link_program
+
+    c = COMPOSITIONS["ekf-nmpc-detumble"]()
+    generate([c], tmp_path / "c")
+    (tmp_path / "check.c").write_text(GLUE_CHECK)
+    cc = find_compiler()
+    units = [(tmp_path / "c" / f"{q}.c", list(STRICT_FLAGS)) for q in
+             ("rbs_ekf_nmpc_detumble", "rbs_ekf_nmpc_detumble_casadi", "rbs_nmpc_detumble", "rbs_nmpc_detumble_casadi")]
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", "-O2", *SANITIZE_FLAGS, f"-I{tmp_path / 'c'}"]
+    exe = link_program(cc, common, units + [(tmp_path / "check.c", ["-Wno-error"])], tmp_path / "check", sanitize=True)
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.strip() == "OK", run.stdout + run.stderr
+
+
+@pytest.mark.c
+def test_rbsteer_harness_checks_a_composition_in_each_precision_both_parts_allow(capsys):
+    assert main(["harness", "--design", "ekf-fast-steering", "--real", "float"]) == 0
+    out = capsys.readouterr().out
+    assert "2 passed, 0 failed" in out and "FAIL" not in out
+    main(["harness", "--design", "ekf-nmpc-detumble", "--real", "float"])
+    assert "nmpc-detumble is validated in double only" in capsys.readouterr().out
+    assert main(["harness", "--design", "ekf-fast-steering", "--target", "cortex-m4f"]) != 0
+    assert "a composition runs on the host only" in " ".join(capsys.readouterr())

@@ -8,16 +8,19 @@ from pathlib import Path
 import pytest
 
 from codegen.lowering import c_prefix, lower
-from design.library import ALL, BUILTIN, NMPC, builtin
+from design.library import ALL, BUILTIN, COMPOSITIONS, builtin
 
 pytestmark = pytest.mark.c
 ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "generated_c"
 PREFIXES = [lower(builtin(n)).prefix for n in BUILTIN]
 #: Every built-in validated in each precision: what the Makefile builds for REAL=double and REAL=float.
-IN_PRECISION = {r: sorted(c_prefix(builtin(n)) for n in ALL if r in builtin(n).precisions) for r in ("double", "float")}
-#: The NMPC designs: built in double only (their C refuses float; tests/test_nmpc.py shows it).
-DOUBLE_ONLY = [c_prefix(builtin(n)) for n in NMPC if builtin(n).precisions == ("double",)]
+#: Every built-in validated in each precision, and each composition validated in it (its glue, beside its parts).
+_EVERY = [builtin(n) for n in ALL] + [make() for make in COMPOSITIONS.values()]
+IN_PRECISION = {r: sorted(c_prefix(d) for d in _EVERY if r in d.precisions) for r in ("double", "float")}
+#: The NMPC designs and the compositions of them: built in double only (their C refuses float;
+#: tests/test_nmpc.py shows it).
+DOUBLE_ONLY = [c_prefix(d) for d in _EVERY if d.precisions == ("double",)]
 #: The issue's flag set, and no other warning flag: what a firmware build turns on.
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
           "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from design.library import ALL, builtin
+from design.library import ALL, COMPOSITIONS, builtin
 from harness.build import find_compiler
 from rbsteer.pipeline import SKIPPED, _compile_folder, build
 
@@ -20,7 +20,8 @@ def test_compile_stage_counts_the_libraries_the_makefile_wrote(tmp_path):
     shutil.copytree(COMMITTED, out)
     ok, note = _compile_folder(out, find_compiler())
     assert ok, note
-    assert note.startswith(f"{len(ALL)} static libraries, 0 warnings"), note  # the double build: every design
+    # the double build: every design, and the glue of every composition
+    assert note.startswith(f"{len(ALL) + len(COMPOSITIONS)} static libraries, 0 warnings"), note
     assert not (out / "build").exists()  # the scratch build folder is removed
 
 

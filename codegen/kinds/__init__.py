@@ -5,7 +5,7 @@
 folder here with one registered class, and no branch anywhere else.
 """
 
-from . import closed_form, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
+from . import closed_form, composition, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
 from .registry import CODEGEN, KindCodegen, part
 
 __all__ = ["KindCodegen", "CODEGEN", "part"]

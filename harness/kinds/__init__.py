@@ -5,7 +5,7 @@
 (the kind's own reason), so a command over every built-in skips it by name.
 """
 
-from . import closed_form, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
+from . import closed_form, composition, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
 from .registry import HARNESS, KindHarness, fuzz_target, part, refusal, run, run_on_target
 
 __all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "fuzz_target"]

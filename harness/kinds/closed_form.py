@@ -33,3 +33,20 @@ class ClosedFormHarness:
 
     def fuzz(self, design):
         return FuzzTarget("fuzz_closed_form.c", FUZZ_DT)  # the header states no torque bound
+
+    def reference(self, design):
+        import numpy as np
+
+        from codegen.lowering import lower
+
+        step = lower(design).step
+
+        class Law:
+            def init(self):
+                return np.asarray(design.xi0, float)
+
+            def step(self, xi, x, p, dt):
+                tau, xi_next = step(x, xi, p, dt)
+                return np.asarray(tau.full()).ravel(), np.asarray(xi_next.full()).ravel()
+
+        return Law()

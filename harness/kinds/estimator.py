@@ -32,3 +32,6 @@ class EstimatorHarness:
 
     def fuzz(self, design):
         raise RbsteerError(NOT_YET)
+
+    def reference(self, design):
+        raise RbsteerError(f"{design.name} estimates; a composition's controller steers (design.composition)")

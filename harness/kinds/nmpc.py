@@ -30,3 +30,20 @@ class NmpcHarness:
 
     def fuzz(self, design):
         return FuzzTarget("fuzz_nmpc.c", design.sample, tau_bound="tau_max")  # |tau_i| <= tau_max, its header
+
+    def reference(self, design):
+        import numpy as np
+
+        from design.rti import NmpcReference, lower_nmpc
+
+        ref = NmpcReference(lower_nmpc(design))
+
+        class Planner:
+            def init(self):
+                return ref.init()
+
+            def step(self, state, x, p, dt):
+                tau, state, _ = ref.step(state, x, p, dt)
+                return np.asarray(tau, float).ravel(), state
+
+        return Planner()

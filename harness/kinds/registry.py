@@ -33,6 +33,11 @@ class KindHarness(Protocol):
     def fuzz_refusal(self, design) -> str | None:
         """None when it has a fuzz target, else why not, in one line."""
 
+    def reference(self, design):
+        """Its sample in Python, the C's operations through CasADi: an object with ``init()`` (a cold state) and
+        ``step(state, x, p, dt) -> (tau, next state)``; what a composition's loop and the campaigns compare the C
+        with. A kind that steers nothing raises `design.errors.RbsteerError`, saying why."""
+
 
 HARNESS = KindRegistry("C harness")
 

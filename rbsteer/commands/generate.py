@@ -12,12 +12,14 @@ __all__ = ["run"]
 def run(design=(), method="rk4", out=None, check=False, force=False, load_timeout=None, on_stuck=None,
         emit=say) -> Report:
     from codegen.generate import check as check_folder
-    from codegen.generate import generate
-    from design.library import ALL
+    from codegen.generate import generate, with_parts
+    from design.library import ALL, COMPOSITIONS
 
     designs = load(design, load_timeout, on_stuck)
+    if not design:  # every built-in, and the compositions of them (their glue: the call sequence, the map)
+        designs += [COMPOSITIONS[n]() for n in COMPOSITIONS]
     if out is None:
-        user = [d.name for d in designs if d.name not in ALL]
+        user = [d.name for d in designs if d.name not in ALL and d.name not in COMPOSITIONS]
         if user:
             raise RbsteerError(f"design {user[0]} is from a file: pass --out DIR ({DEFAULT_OUT}/ holds the committed "
                                "C of the built-in designs only)")
@@ -33,7 +35,10 @@ def run(design=(), method="rk4", out=None, check=False, force=False, load_timeou
     from codegen.context import design_ledger
     from design.report import verdict_line
 
-    for d in designs:
-        emit(verdict_line(d.name, design_ledger(d)))
+    for d in with_parts(designs):
+        if getattr(d, "parts", ()):
+            emit(f"{d.name}: the composition of {' and '.join(q.name for q in d.parts)} (their verdicts above)")
+        else:
+            emit(verdict_line(d.name, design_ledger(d)))
     emit(f"wrote {len(files)} files to {out}")
     return Report(0, {"files": files})

@@ -42,21 +42,9 @@ class ClosedFormRuns:
         return None
 
     def reference(self, design):
-        import numpy as np
+        from harness.kinds import part
 
-        from codegen.lowering import lower
-
-        step = lower(design).step
-
-        class Law:
-            def init(self):
-                return np.asarray(design.xi0, float)
-
-            def step(self, xi, x, p, dt):
-                tau, xi_next = step(x, xi, p, dt)
-                return np.asarray(tau.full()).ravel(), np.asarray(xi_next.full()).ravel()
-
-        return Law()
+        return part(design).reference(design)  # the harness's: the C's operations through CasADi
 
     def campaign(self, design, **options):
         from ..campaign import run_campaign

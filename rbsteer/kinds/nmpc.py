@@ -45,21 +45,9 @@ class NmpcRuns:
         return None
 
     def reference(self, design):
-        import numpy as np
+        from harness.kinds import part
 
-        from design.rti import NmpcReference, lower_nmpc
-
-        ref = NmpcReference(lower_nmpc(design))
-
-        class Planner:
-            def init(self):
-                return ref.init()
-
-            def step(self, state, x, p, dt):
-                tau, state, _ = ref.step(state, x, p, dt)
-                return np.asarray(tau, float).ravel(), state
-
-        return Planner()
+        return part(design).reference(design)  # the harness's: the C's operations through CasADi
 
     def campaign(self, design, **options):
         from ..nmpc_campaign import run_nmpc_campaign

@@ -2,8 +2,8 @@
  * inputs, the heap counter, and the contract as an oracle (the codes in their documented order,
  * outputs zero on error and finite on RBSTEER_OK, the state bit-identical on error).
  *
- * Included after preamble.h by fuzz_closed_form.c and fuzz_nmpc.c (harness/fuzz.py builds them
- * with clang -fsanitize=fuzzer,address,undefined). A broken promise prints one line,
+ * Included after preamble.h by fuzz_closed_form.c, fuzz_nmpc.c and fuzz_estimator.c (harness/fuzz.py
+ * builds them with clang -fsanitize=fuzzer,address,undefined). A broken promise prints one line,
  * "rbsteer-fuzz: contract violation: ...", and aborts: libFuzzer writes the input that did it. */
 #ifndef RBSTEER_HARNESS_FUZZ_H
 #define RBSTEER_HARNESS_FUZZ_H
@@ -256,7 +256,18 @@ static void fz_poison(rbsteer_real *v, int n)
     }
 }
 
-/* ---- what both kinds' APIs have: the parameters (their X-macro), params_default and params_set ---- */
+/* ---- what every kind's API has: the parameters (their X-macro), params_default and params_set ---- */
+
+/* The step's shape. A controller's: step(state, params, x, dt, tau_out[NU]). An estimator's (FZ_ESTIMATOR,
+ * defined by fuzz_estimator.c): step(state, params, x, tau[NU], dt, out[NO]), tau an input checked with x. */
+#ifdef FZ_ESTIMATOR
+#define FZ_NIN NU
+#define FZ_NOUT M(_NO)
+#else
+#define FZ_NIN 0
+#define FZ_NOUT NU
+#endif
+#define FZ_IN_ROOM ((FZ_NIN > 0) ? FZ_NIN : 1)
 
 typedef CAT(RBS, _state) fz_state;
 typedef CAT(RBS, _params) fz_params;
@@ -265,8 +276,9 @@ typedef CAT(RBS, _params) fz_params;
 #error "RBS_FUZZ_DT (the design's usual sample period) is defined by harness/fuzz.py"
 #endif
 
-/* The reference inputs: x of 0.1 on every axis, the usual dt, the default parameters. */
+/* The reference inputs: x of 0.1 on every axis, an estimator's tau of 0, the usual dt, the default parameters. */
 static rbsteer_real fz_x_ref[NX];
+static rbsteer_real fz_u_ref[FZ_IN_ROOM];
 static fz_params fz_p_default;
 /* The states a fuzzed state starts from: init's, and one after an OK step from it (warm). */
 static fz_state fz_cold, fz_warm;
@@ -317,8 +329,8 @@ static void fz_decode_params(fz_bytes *b, uint8_t nulls, rbsteer_real values[NP]
     in->p_bad = (rc != RBSTEER_OK);
 }
 
-static int fz_step(const char *why, fz_state *s, const fz_params *p, const rbsteer_real *x, rbsteer_real dt,
-                   uint8_t nulls, const fz_inputs *in, int *state_seen);
+static int fz_step(const char *why, fz_state *s, const fz_params *p, const rbsteer_real *x, const rbsteer_real *u,
+                   rbsteer_real dt, uint8_t nulls, const fz_inputs *in, int *state_seen);
 
 /* Once, in the first input (so that a violation here has a reproducer too): the heap hooks, the NULL
  * answers of init and params_default, the reference inputs, and the states to start from. */
@@ -354,28 +366,34 @@ static void fz_setup(void)
         fz_x_ref[i] = (rbsteer_real)0.1;
     }
     (void)memcpy(&fz_warm, &fz_cold, sizeof fz_warm);
-    if (fz_step("step from init", &fz_warm, &fz_p_default, fz_x_ref, (rbsteer_real)RBS_FUZZ_DT, 0, &good, &seen)
-        != RBSTEER_OK) {
+    if (fz_step("step from init", &fz_warm, &fz_p_default, fz_x_ref, fz_u_ref, (rbsteer_real)RBS_FUZZ_DT, 0, &good,
+                &seen) != RBSTEER_OK) {
         fz_violation("the reference inputs from init not RBSTEER_OK", "step", -1);
     }
 }
 
-/* step on *s, every promise checked; a pointer i with bit i of ``nulls`` (state, params, x, tau_out)
- * passed as NULL. Returns the code. */
-static int fz_step(const char *why, fz_state *s, const fz_params *p, const rbsteer_real *x, rbsteer_real dt,
-                   uint8_t nulls, const fz_inputs *in, int *state_seen)
+/* step on *s, every promise checked; a pointer i with bit i of ``nulls`` (state, params, x, the output, an
+ * estimator's tau) passed as NULL. Returns the code. */
+static int fz_step(const char *why, fz_state *s, const fz_params *p, const rbsteer_real *x, const rbsteer_real *u,
+                   rbsteer_real dt, uint8_t nulls, const fz_inputs *in, int *state_seen)
 {
     fz_state before;
-    rbsteer_real tau[NU];
+    rbsteer_real tau[FZ_NOUT];
     fz_inputs call = *in;
     int rc, i;
     (void)memcpy(&before, s, sizeof before); /* the bytes, padding too: memcmp compares them */
-    call.null = call.null || (nulls & 15u) != 0;
-    fz_poison(tau, NU);
+    call.null = call.null || (nulls & ((FZ_NIN > 0) ? 31u : 15u)) != 0;
+    fz_poison(tau, FZ_NOUT);
+#ifdef FZ_ESTIMATOR
+    FZ_CALL(rc, why, FN(_step)((nulls & 1u) ? NULL : s, (nulls & 2u) ? NULL : p, (nulls & 4u) ? NULL : x,
+                               (nulls & 16u) ? NULL : u, dt, (nulls & 8u) ? NULL : tau));
+#else
+    (void)u;
     FZ_CALL(rc, why, FN(_step)((nulls & 1u) ? NULL : s, (nulls & 2u) ? NULL : p, (nulls & 4u) ? NULL : x, dt,
                                (nulls & 8u) ? NULL : tau));
+#endif
     fz_check_code(why, rc, &call, 1, state_seen);
-    fz_check_output(why, rc, (nulls & 8u) ? NULL : tau, NU);
+    fz_check_output(why, rc, (nulls & 8u) ? NULL : tau, FZ_NOUT);
     fz_check_state(why, rc, s, &before, sizeof before, 1);
 #ifdef RBS_TAU_BOUND
     for (i = 0; rc == RBSTEER_OK && i < NU; ++i) {
@@ -393,7 +411,7 @@ static int fz_step(const char *why, fz_state *s, const fz_params *p, const rbste
  * parameters, which state to start from and its edits. */
 typedef struct {
     uint8_t nulls;
-    rbsteer_real x[NX], dt, values[NP];
+    rbsteer_real x[NX], u[FZ_IN_ROOM], dt, values[NP];
     fz_params p;
     fz_state s;
     int edited;
@@ -409,6 +427,10 @@ static void fz_decode(fz_bytes *b, fz_case *c)
     for (i = 0; i < NX; ++i) {
         c->x[i] = fz_value(b, fz_x_ref[i]);
     }
+    c->u[0] = (rbsteer_real)0;
+    for (i = 0; i < FZ_NIN; ++i) {
+        c->u[i] = fz_value(b, fz_u_ref[i]);
+    }
     c->dt = fz_value(b, (rbsteer_real)RBS_FUZZ_DT);
     fz_decode_params(b, (uint8_t)(c->nulls >> 5), c->values, &c->p, &c->in);
     mode = fz_byte(b);
@@ -417,7 +439,7 @@ static void fz_decode(fz_bytes *b, fz_case *c)
     if (c->edited) {
         fz_edit_state(b, &c->s, sizeof c->s);
     }
-    c->in.x_bad = !fz_finite_all(c->x, NX);
+    c->in.x_bad = !fz_finite_all(c->x, NX) || !fz_finite_all(c->u, FZ_NIN);
     c->in.dt_bad = !(isfinite(c->dt) && c->dt > (rbsteer_real)0);
 }
 
@@ -442,17 +464,26 @@ static void fz_step_case(const fz_case *c, int *state_seen)
     fz_state s, again;
     int rc, seen_next = FZ_STATE_VALID;
     (void)memcpy(&s, &c->s, sizeof s);
-    rc = fz_step("step", &s, &c->p, c->x, c->dt, c->nulls, &c->in, state_seen);
+    rc = fz_step("step", &s, &c->p, c->x, c->u, c->dt, c->nulls, &c->in, state_seen);
     if (rc == RBSTEER_OK) {
         (void)memcpy(&again, &s, sizeof again);
-        (void)fz_step("step after an OK step", &again, &fz_p_default, fz_x_ref, (rbsteer_real)RBS_FUZZ_DT, 0, &good,
-                      &seen_next);
+        (void)fz_step("step after an OK step", &again, &fz_p_default, fz_x_ref, fz_u_ref, (rbsteer_real)RBS_FUZZ_DT,
+                      0, &good, &seen_next);
     }
     if (c->edited && *state_seen != FZ_STATE_UNKNOWN) {
         (void)memcpy(&again, &c->s, sizeof again);
-        (void)fz_step("step with the reference inputs", &again, &fz_p_default, fz_x_ref,
+        (void)fz_step("step with the reference inputs", &again, &fz_p_default, fz_x_ref, fz_u_ref,
                       (rbsteer_real)RBS_FUZZ_DT, 0, &good, state_seen);
     }
+}
+
+/* One input of a kind whose API is its step alone (an NMPC design, an estimator): the case decoded and stepped. */
+static inline void fz_step_input(const uint8_t *data, size_t size)
+{
+    fz_case c;
+    int state_seen;
+    fz_begin(data, size, &c, &state_seen);
+    fz_step_case(&c, &state_seen);
 }
 
 #endif /* RBSTEER_HARNESS_FUZZ_H */

@@ -18,9 +18,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    fz_case c;
-    int state_seen;
-    fz_begin(data, size, &c, &state_seen);
-    fz_step_case(&c, &state_seen);
+    fz_step_input(data, size);
     return 0;
 }

@@ -374,10 +374,14 @@ def build_parser() -> argparse.ArgumentParser:
                   "designs, against issue 18's targets (default 1000; 0 skips)")
     _int_arg(n, "--flight-references", 0, default=100, metavar="M",
              help="the first M of those runs get their own minimum time on their true body (default 100)")
+    _int_arg(n, "--drift-steps", 0, default=10_000_000, metavar="N",
+             help="an estimator's float build against its double build over N noisy gyro samples (issue 18: its "
+                  "estimates within 1%% of the double build's after 1e7; default 10000000; 0 skips)")
     n.add_argument("--quick", action="store_true",
                    help="every section from fewer, shorter runs (at most --calls 20000 --runs 1 --latency-runs 1 "
                         "--campaign-runs 40 --campaign-repeats 1 --soak-episodes 50 --fuzz-seconds 2 "
-                        "--flight-runs 20 --flight-references 4), marked quick in the text and the JSON")
+                        "--flight-runs 20 --flight-references 4 --drift-steps 100000), marked quick in the text and "
+                        "the JSON")
     n.set_defaults(run="bench")
     return p
 

@@ -83,12 +83,22 @@ def _edit_contract(monkeypatch, old, new):
 
 
 @needs_libfuzzer
-@pytest.mark.parametrize("name", ["paper-known", "nmpc-detumble-m4f"])
+@pytest.mark.parametrize("name", ["paper-known", "nmpc-detumble-m4f", "ekf-rigid-body"])
 def test_the_oracle_catches_the_state_written_before_an_error_return(monkeypatch, work, name):
     _edit_contract(monkeypatch, ENTRY_ERROR, ENTRY_ERROR.replace(
         "{\n", "{\n        (void)memset((void *)state, 0xff, sizeof *state);\n", 1))
     res = _caught(work, name)
     assert "contract violation" in res.violation and "changed" in res.violation, res.violation
+
+
+@needs_libfuzzer
+def test_the_oracle_catches_an_estimator_that_does_not_check_its_torque_input(monkeypatch, work):
+    """The estimator's step takes the torque applied over the last sample: without its finiteness check a NaN
+    torque gets a later code than RBSTEER_ERR_X (or none)."""
+    check = "    if (finite_all(tau, NU) == 0) {\n        return RBSTEER_ERR_X;\n    }\n"
+    _with_template(monkeypatch, lambda s: s.replace(check, "    (void)tau;\n"), "estimator.c.j2")
+    res = _caught(work, "ekf-rigid-body")
+    assert "contract violation" in res.violation, res.violation
 
 
 @needs_libfuzzer

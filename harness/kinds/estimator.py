@@ -6,12 +6,13 @@ from design.errors import RbsteerError
 from design.estimator import Ekf
 
 from ..estimator import run_estimator_harness
+from ..fuzz_target import FuzzTarget
 from .registry import HARNESS
 
 __all__ = ["EstimatorHarness", "NOT_YET"]
 
-#: Why an estimator is not run on a target or fuzzed yet (issue 18 §2 ships the host harness).
-NOT_YET = "an estimator has a host harness only so far: no on-target harness and no fuzz target yet"
+#: Why an estimator is not run on a target yet (its host harness, in double and float, and its fuzz target are).
+NOT_YET = "an estimator has a host harness and a fuzz target only so far: no on-target harness yet"
 
 
 @HARNESS.register(Ekf)
@@ -28,10 +29,10 @@ class EstimatorHarness:
         return NOT_YET
 
     def fuzz_refusal(self, design):
-        return NOT_YET
+        return None
 
     def fuzz(self, design):
-        raise RbsteerError(NOT_YET)
+        return FuzzTarget("fuzz_estimator.c", design.sample)  # its outputs are estimates: no bound to check
 
     def reference(self, design):
         raise RbsteerError(f"{design.name} estimates; a composition's controller steers (design.composition)")

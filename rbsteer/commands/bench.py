@@ -9,12 +9,12 @@ __all__ = ["QUICK", "run"]
 
 #: --quick: every section's figures from fewer, shorter runs (it caps these options)
 QUICK = {"calls": 20_000, "runs": 1, "latency_runs": 1, "campaign_runs": 40, "campaign_repeats": 1,
-         "soak_episodes": 50, "fuzz_seconds": 2, "flight_runs": 20, "flight_references": 4}
+         "soak_episodes": 50, "fuzz_seconds": 2, "flight_runs": 20, "flight_references": 4, "drift_steps": 100_000}
 
 
 def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, latency_runs=3, campaign_runs=200,
-        campaign_repeats=3, soak_episodes=1000, fuzz_seconds=5, flight_runs=1000, flight_references=100, quick=False,
-        load_timeout=None, on_stuck=None, emit=say) -> Report:
+        campaign_repeats=3, soak_episodes=1000, fuzz_seconds=5, flight_runs=1000, flight_references=100,
+        drift_steps=10_000_000, quick=False, load_timeout=None, on_stuck=None, emit=say) -> Report:
     import json as _json
     import tempfile
     from pathlib import Path
@@ -24,10 +24,10 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
 
     if quick:
         (calls, runs, latency_runs, campaign_runs, campaign_repeats, soak_episodes, fuzz_seconds, flight_runs,
-         flight_references) = (min(v, QUICK[k]) for k, v in (
+         flight_references, drift_steps) = (min(v, QUICK[k]) for k, v in (
             ("calls", calls), ("runs", runs), ("latency_runs", latency_runs), ("campaign_runs", campaign_runs),
             ("campaign_repeats", campaign_repeats), ("soak_episodes", soak_episodes), ("fuzz_seconds", fuzz_seconds),
-            ("flight_runs", flight_runs), ("flight_references", flight_references)))
+            ("flight_runs", flight_runs), ("flight_references", flight_references), ("drift_steps", drift_steps)))
     designs = load(design, load_timeout, on_stuck)
     groups: dict = {}  # each kind's part -> its designs, in the order given
     for d in designs:
@@ -44,7 +44,8 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
             progress.step(f"{part.bench_key} ({len(ds)} design{'s' if len(ds) > 1 else ''})", weight=2 * len(ds))
             sections.append((part.bench_key, *part.bench(ds, {"calls": calls, "runs": runs, "quick": quick,
                                                               "callgrind": not no_callgrind,
-                                                              "soak_episodes": soak_episodes})))
+                                                              "soak_episodes": soak_episodes,
+                                                              "drift_steps": drift_steps})))
         lat = None
         if latency_runs:
             with tempfile.TemporaryDirectory() as tmp:

@@ -1,7 +1,8 @@
 """The commands' part of an estimator: verify, generate and harness serve it; the closed-loop commands refuse it.
 
 An estimator steers nothing: it runs in closed loop only composed with a controller (issue 18 §3), so
-``simulate``, ``robustness`` and ``sweep`` refuse it in one line, and ``bench`` skips it, naming why.
+``simulate``, ``robustness`` and ``sweep`` refuse it in one line. ``bench`` runs its float build against its
+double build over ``--drift-steps`` noisy samples (`harness.estimator_drift`), or skips it, naming why.
 """
 
 from __future__ import annotations
@@ -47,4 +48,16 @@ class EstimatorRuns:
         raise RbsteerError(f"{design.name} estimates; a composition's controller steers (design.composition)")
 
     def bench(self, designs, options):
-        return {"skipped": {d.name: WHY for d in designs}}, "\n".join(f"{d.name}: skipped: {WHY}" for d in designs)
+        steps = int(options.get("drift_steps", 0))
+        if not steps:
+            why = "the float-against-double drift is skipped (--drift-steps 0)"
+            return {"skipped": {d.name: why for d in designs}}, "\n".join(f"{d.name}: {why}" for d in designs)
+        from harness.estimator_drift import estimator_drift, format_estimator_drift
+
+        rows = {d.name: estimator_drift(d, steps) for d in designs if "float" in d.precisions}
+        values = {"drift": {n: {"steps": r.steps, "sigma": r.sigma, "worst": r.worst, "holds": r.holds,
+                                "double": dict(zip(r.names, map(float, r.double))),
+                                "float": dict(zip(r.names, map(float, r.float))),
+                                "positive_definite": {k: r.positive_definite(k) for k in r.covariance}}
+                            for n, r in rows.items()}}
+        return values, "\n".join(format_estimator_drift(r) for r in rows.values())

@@ -140,6 +140,11 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
         ev = (f"V positive definite and radially unbounded in the state, V-dot = {fmt(cl.vdot_claimed_e)} "
               f"negative definite: global asymptotic stability (Lyapunov). Only equilibrium: {only}.{extra}")
         return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds), ev)
+    if not off and ok_v and pos.radially_unbounded and cls.sign is not None and cls.missing and ident.holds \
+            and not target:
+        lasalle = _lasalle(d, cl, cid, eq, statement, inv, las, cls, pos, conds)
+        if lasalle is not None:
+            return lasalle
     if off:
         near = any(set(cl.s.state) - set(b) and all(sp.sympify(b.get(v, v)).xreplace(
             {w: 0 for w in cl.s.state}) == 0 for v in cl.s.x) for b in off)
@@ -150,6 +155,35 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
         return Claim(d.name, cid, eq, statement, FAILS, "", ev)
     return Claim(d.name, cid, eq, statement, UNDECIDED, "",
                  f"equilibria: {eq_text}; LaSalle set: {las}; boundedness not established.")
+
+
+def _real_branch(branch: dict, state) -> bool:
+    """Every point of the branch is real for real free variables: each solved variable a polynomial, with real
+    coefficients, of the free ones and the parameters (no root, no I)."""
+    free = [v for v in state if v not in branch]
+    return all(sp.sympify(e).is_polynomial(*free) and not sp.sympify(e).has(sp.I) for e in branch.values())
+
+
+def _lasalle(d, cl, cid, eq, statement, inv, las, cls, pos, conds) -> Claim | None:
+    """Convergence from what is proved: V positive definite and radially unbounded in the state, V-dot <= 0
+    (semidefinite: zero exactly where its variables are, by its form). Then every sublevel set of V is bounded
+    and forward invariant, so every trajectory is bounded, and by LaSalle's invariance principle it converges to
+    the largest invariant set in {V-dot = 0} (``inv``, exact for this form). x -> 0 when every branch of that set
+    has x = 0; it fails when the state is x alone and the set holds real points with x != 0 (on them V-dot = 0,
+    so V keeps its positive value and x never reaches 0); otherwise None (undecided by this argument)."""
+    where = f"{{{', '.join(fmt(v) for v in cls.present)} = 0}}"
+    argument = (f"V is positive definite and radially unbounded in the state ({pos.method}) and V-dot = "
+                f"{fmt(cl.vdot_claimed_e)} <= 0 ({cls.method}; zero exactly on {where}): every sublevel set of V "
+                "is bounded and forward invariant, so every trajectory is bounded, and by LaSalle's invariance "
+                f"principle it converges to the largest invariant set in {{V-dot = 0}}, which is {las}")
+    if all(not nonzero_x(b, cl.s.x) for b in inv.branches):
+        return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds),
+                     argument + ": x = 0 on it, so x -> 0 from every initial state.")
+    if not cl.s.xi and any(nonzero_x(b, cl.s.x) and _real_branch(b, cl.s.state) for b in inv.branches):
+        return Claim(d.name, cid, eq, statement, FAILS, " and ".join(conds),
+                     argument + ", which holds real states x != 0: V-dot = 0 along the trajectories in it, so V "
+                     "keeps its positive value and x never reaches 0 from them.")
+    return None
 
 
 def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:

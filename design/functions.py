@@ -20,6 +20,7 @@ string V or V-dot may name every function of the table.
 | --- | --- | --- |
 | ``sqrt(q)`` | q**(1/2), q > 0 | an algebraic symbol r with r**2 = q |
 | ``tanh``, ``atan``, ``exp`` | as usual | transcendental symbols; their derivatives are in the same symbols |
+| ``sin``, ``cos`` | of an angle, in rad | symbols s, c of each angle, s**2 + c**2 = 1 (multiple angles expanded) |
 | ``sat(v)`` | smooth saturation v / sqrt(1 + v**2), in (-1, 1) | algebraic (a sqrt) |
 | ``abs_(v)`` | \\|v\\| | v sign(v) |
 | ``sign(v)`` | -1, 0, 1 | a symbol s with s**2 = 1, valid where v != 0; a V whose V-dot needs d sign/dv is refused |
@@ -33,8 +34,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "exp", "sat", "sign", "sqrt", "tanh", "sympy_names", "clip",
-           "atanh", "fmax"]
+__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "cos", "exp", "sat", "sign", "sin", "sqrt", "tanh", "sympy_names",
+           "clip", "atanh", "fmax"]
 
 
 def _casadi():
@@ -64,6 +65,8 @@ FUNCTIONS = {
     "tanh": Function("tanh", sp.tanh, lambda v: _casadi().tanh(v), math.tanh, "hyperbolic tangent"),
     "atan": Function("atan", sp.atan, lambda v: _casadi().atan(v), math.atan, "arc tangent"),
     "exp": Function("exp", sp.exp, lambda v: _casadi().exp(v), math.exp, "exponential"),
+    "sin": Function("sin", sp.sin, lambda v: _casadi().sin(v), math.sin, "sine of an angle [rad]"),
+    "cos": Function("cos", sp.cos, lambda v: _casadi().cos(v), math.cos, "cosine of an angle [rad]"),
     "sat": Function("sat", lambda v: v / sp.sqrt(1 + v**2), lambda v: v / _casadi().sqrt(1 + v**2),
                     lambda v: v / math.sqrt(1.0 + v * v), "smooth saturation v / sqrt(1 + v^2)"),
     "abs_": Function("abs_", sp.Abs, lambda v: _casadi().fabs(v), abs, "absolute value"),
@@ -101,6 +104,8 @@ sqrt = _dispatch("sqrt")
 tanh = _dispatch("tanh")
 atan = _dispatch("atan")
 exp = _dispatch("exp")
+sin = _dispatch("sin")
+cos = _dispatch("cos")
 sat = _dispatch("sat")
 abs_ = _dispatch("abs_")
 sign = _dispatch("sign")

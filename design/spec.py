@@ -28,7 +28,7 @@ from .vector import RunTimeVector
 
 #: How lambdify's printed names map onto the dispatching functions of `design.functions`.
 _NUMERIC_FUNCTIONS = {"sqrt": _fn.sqrt, "tanh": _fn.tanh, "atan": _fn.atan, "exp": _fn.exp, "Abs": _fn.abs_,
-                      "abs": _fn.abs_, "sign": _fn.sign}
+                      "abs": _fn.abs_, "sign": _fn.sign, "sin": _fn.sin, "cos": _fn.cos}
 
 __all__ = ["Design", "Gain", "Params"]
 

@@ -92,6 +92,12 @@ class Scaled:
         e = np.exp(self.v)
         return self._new(e, e * self.s)
 
+    def sin(self):
+        return self._new(np.sin(self.v), np.abs(np.cos(self.v)) * self.s)
+
+    def cos(self):
+        return self._new(np.cos(self.v), np.abs(np.sin(self.v)) * self.s)
+
     def sat(self):  # as lowered: v / sqrt(1 + v^2)
         return self / (1.0 + self * self).sqrt()
 

@@ -5,7 +5,8 @@ lower and upper ends) and returns an interval containing its range on each box.
 Every operation rounds outward by 8 machine epsilons relative (more than 4
 units in the last place), so the enclosure is a proof up to the accuracy of the
 platform's libm (IEEE arithmetic is correctly rounded; numpy's tanh, atan, exp,
-sqrt are within a few ulps). `certify` proves that every point of a region
+sin, cos, sqrt are within a few ulps; a crest or a trough of sin and cos inside a box
+gives its exact 1 or -1). `certify` proves that every point of a region
 {g <= c} inside a box satisfies ``lo_k <= h_k <= hi_k``, by splitting boxes
 until each one is either outside the region or inside the constraints.
 """
@@ -55,6 +56,21 @@ def _pow(a, n):
 _MONOTONE = {sp.tanh: np.tanh, sp.atan: np.arctan, sp.exp: np.exp}
 
 
+def _sin(a, shift=0.0):
+    """sin(v + shift) over [lo, hi]: its ends, and 1 (or -1) where a crest (or a trough) lies inside; [-1, 1]
+    over a period or more, or an end that is not finite. cos is the shift pi/2."""
+    lo, hi = a[0] + shift, a[1] + shift
+    with np.errstate(invalid="ignore"):
+        f_lo, f_hi = np.sin(lo), np.sin(hi)
+        crest = np.ceil((lo - np.pi / 2) / (2 * np.pi)) * 2 * np.pi + np.pi / 2 <= hi
+        trough = np.ceil((lo + np.pi / 2) / (2 * np.pi)) * 2 * np.pi - np.pi / 2 <= hi
+    whole = ~(np.isfinite(lo) & np.isfinite(hi)) | (hi - lo >= 2 * np.pi)
+    out_lo, out_hi = _out(np.minimum(f_lo, f_hi), np.maximum(f_lo, f_hi))
+    out_lo = np.where(whole | trough, -1.0, np.maximum(out_lo, -1.0))
+    out_hi = np.where(whole | crest, 1.0, np.minimum(out_hi, 1.0))
+    return out_lo, out_hi
+
+
 def enclosure(expr, variables, lo, hi):
     """(lower, upper) of ``expr`` over the boxes ``lo[:, i] <= variables[i] <= hi[:, i]``."""
     index = {v: i for i, v in enumerate(variables)}
@@ -88,6 +104,8 @@ def enclosure(expr, variables, lo, hi):
             f = _MONOTONE[type(e)]
             a_lo, a_hi = ev(e.args[0])
             return _out(f(a_lo), f(a_hi))
+        if isinstance(e, (sp.sin, sp.cos)):
+            return _sin(ev(e.args[0]), 0.0 if isinstance(e, sp.sin) else np.pi / 2)
         if isinstance(e, sp.Abs):
             a_lo, a_hi = ev(e.args[0])
             straddle = (a_lo < 0) & (a_hi > 0)

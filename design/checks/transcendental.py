@@ -1,12 +1,14 @@
 """Exact identities beyond rational functions: transcendental and algebraic subterms as symbols.
 
 ``lhs == rhs`` is decided by replacing, innermost first, every subterm that is
-not rational (``tanh(g)``, ``atan(g)``, ``exp(g)``, ``sign(g)``, ``q**(m/n)``)
-by a fresh symbol, and reducing the numerator of ``lhs - rhs`` modulo the
+not rational (``tanh(g)``, ``atan(g)``, ``exp(g)``, ``sign(g)``, ``sin(g)``, ``cos(g)``,
+``q**(m/n)``) by a fresh symbol, and reducing the numerator of ``lhs - rhs`` modulo the
 algebraic relations among them (``r**n = q`` for a root of a positive q,
-``s**2 = 1`` for a sign away from 0). SymPy's derivatives of these functions are
-in the same symbols (tanh' = 1 - tanh^2, exp' = exp, atan' = 1/(1 + g^2)), so a
-V-dot identity becomes a polynomial identity. A zero remainder proves the
+``s**2 = 1`` for a sign away from 0, ``c**2 + s**2 = 1`` for the cosine and the sine
+of one argument, after multiple angles and sums are expanded: sin(2 g) = 2 sin g cos g).
+SymPy's derivatives of these functions are in the same symbols (tanh' = 1 - tanh^2,
+exp' = exp, atan' = 1/(1 + g^2), sin' = cos, cos' = -sin), so a V-dot identity becomes
+a polynomial identity. A zero remainder proves the
 identity for every value of the symbols, hence for the functions: ``holds``,
 exact. A nonzero remainder proves nothing by itself (tanh and exp satisfy
 relations the reduction does not know), so the difference is then evaluated at
@@ -64,8 +66,11 @@ def _exact_floats(expr):
 def _abstract(expr):
     """(expression in fresh symbols, [(symbol, original subterm, relation or None)], domain, nonzero)."""
     expr = expr.replace(sp.Abs, lambda g: g * sp.sign(g))
+    if expr.has(sp.sin, sp.cos):  # one pair of symbols per angle: sin(2 g), sin(g + h) in sin g, cos g, ...
+        expr = sp.expand_trig(expr)
     table, domain, nonzero = [], [], []
     back = {}
+    sines = {}  # the argument of each sin(g) seen -> its symbol: cos(g) gets c**2 + s**2 - 1
     while True:
         specials = {a for a in sp.preorder_traversal(expr) if _special(a)}
         inner = [a for a in specials if not any(_special(b) for arg in a.args for b in sp.preorder_traversal(arg))]
@@ -84,8 +89,14 @@ def _abstract(expr):
                 rel = t**2 - 1
                 nonzero.append(a.args[0].xreplace(back))
             table.append((t, original, rel))
+            if isinstance(a, sp.sin):
+                sines[a.args[0]] = t
             subs[a] = t
             back[t] = original
+        for a, t in subs.items():  # cos(g) of a sine's argument: c**2 + s**2 = 1
+            if isinstance(a, sp.cos) and a.args[0] in sines:
+                k = next(i for i, row in enumerate(table) if row[0] == t)
+                table[k] = (t, table[k][1], t**2 + sines[a.args[0]] ** 2 - 1)
         for base, pows in roots.items():
             n = math.lcm(*(int(sp.Rational(p.exp).q) for p in pows)) if all(p.exp.is_Rational for p in pows) else 0
             if n == 0:

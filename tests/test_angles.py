@@ -1,0 +1,82 @@
+"""Angles in laws and plants (issue 20 §1): sin and cos in design.functions, on every backend, exact in V-dot
+identities (s^2 + c^2 = 1), enclosed by the interval checks, and a user plant with an angle through every command."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy as sp
+
+from design.checks.intervals import enclosure
+from design.checks.transcendental import reduce_identity
+from design.functions import cos, sin
+from harness.scale import Scaled
+from rbsteer.cli import main
+
+PENDULUM = str(Path(__file__).resolve().parent / "plants" / "pendulum.py")
+x, y = sp.symbols("x y", real=True)
+
+
+def test_sin_and_cos_on_every_backend():
+    assert sin(x) == sp.sin(x) and cos(x) == sp.cos(x)
+    v = ca.SX.sym("v")
+    assert float(ca.Function("f", [v], [sin(v) + cos(v)])(0.3)) == pytest.approx(math.sin(0.3) + math.cos(0.3), 1e-15)
+    assert sin(0.3) == math.sin(0.3) and cos(0.3) == math.cos(0.3)
+    s = sin(Scaled(np.array([0.3, 2.0])))
+    assert np.allclose(s.v, np.sin([0.3, 2.0])) and np.all(s.s >= np.abs(s.v))
+
+
+@pytest.mark.parametrize("lhs, rhs", [
+    (sp.sin(x) ** 2 + sp.cos(x) ** 2, 1),
+    (sp.cos(x) ** 4, (1 - sp.sin(x) ** 2) ** 2),
+    (sp.sin(x) ** 3 * sp.cos(x) + sp.sin(x) * sp.cos(x) ** 3, sp.sin(x) * sp.cos(x)),
+    (sp.sin(2 * x), 2 * sp.sin(x) * sp.cos(x)),
+    (sp.cos(x + y), sp.cos(x) * sp.cos(y) - sp.sin(x) * sp.sin(y)),
+    (sp.diff(1 - sp.cos(x) ** 3, x), 3 * sp.cos(x) ** 2 * sp.sin(x)),
+])
+def test_identities_with_angles_are_proved_exactly(lhs, rhs):
+    r = reduce_identity(lhs, rhs)
+    assert r.holds and r.decided and r.method.startswith("exact"), r.method
+
+
+@pytest.mark.parametrize("lhs, rhs", [(sp.sin(x) ** 2, sp.cos(x) ** 2), (sp.sin(2 * x), sp.sin(x) * sp.cos(x))])
+def test_a_false_one_has_a_counterexample(lhs, rhs):
+    r = reduce_identity(lhs, rhs)
+    assert not r.holds and r.decided and r.counterexample is not None, r.method
+
+
+def test_the_enclosure_of_sin_and_cos_holds_their_range():
+    """Up to libm's accuracy (a few ulps of the samples, computed in floating point too)."""
+    rng = np.random.default_rng(0)
+    lo = rng.uniform(-10, 10, (500, 1))
+    hi = lo + rng.uniform(0, 8, (500, 1))
+    for f in (sp.sin(x), sp.cos(x), sp.sin(2 * x) * sp.cos(x)):
+        got_lo, got_hi = enclosure(f, [x], lo, hi)
+        fn = sp.lambdify(x, f, "numpy")
+        for i in range(len(lo)):
+            v = fn(np.linspace(lo[i, 0], hi[i, 0], 200))
+            assert got_lo[i] <= v.min() + 1e-15 and v.max() - 1e-15 <= got_hi[i]
+    crest_lo, crest_hi = enclosure(sp.sin(x), [x], np.array([[1.0]]), np.array([[2.0]]))  # pi/2 inside: exactly 1
+    assert crest_hi[0] == 1.0 and crest_lo[0] <= math.sin(1.0)
+
+
+def test_a_pendulum_is_proved_by_every_claim():
+    from design.loader import load_design
+
+    got = {c.id: c.verdict for c in load_design(PENDULUM).decide_claims()}
+    assert got == {"vdot": "holds", "v-positive": "holds", "convergence": "holds", "larc": "holds",
+                   "saturation-region": "holds", "sampled": "holds"}
+
+
+@pytest.mark.c
+def test_a_pendulum_through_generate_harness_and_simulate(tmp_path, capsys):
+    assert main(["generate", "--design", PENDULUM, "--out", str(tmp_path / "c")]) == 0
+    assert "RBSTEER_MATH(sin)(" in (tmp_path / "c" / "rbs_pendulum_to_bottom_casadi.c").read_text()  # sinf in float
+    assert main(["harness", "--design", PENDULUM, "--real", "double", "--real", "float"]) == 0
+    assert main(["simulate", "--design", PENDULUM]) == 0
+    out = capsys.readouterr().out
+    assert "0 failed" in out and "|x| < 0.001 from then to the end" in out

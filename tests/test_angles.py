@@ -80,3 +80,16 @@ def test_a_pendulum_through_generate_harness_and_simulate(tmp_path, capsys):
     assert main(["simulate", "--design", PENDULUM]) == 0
     out = capsys.readouterr().out
     assert "0 failed" in out and "|x| < 0.001 from then to the end" in out
+
+
+@pytest.mark.c
+def test_a_pendulum_on_the_cortex_m4f():
+    """Its float build on QEMU against Python and the host (newlib's sinf is not glibc's: the harness's stated
+    ulps where a library function is called)."""
+    from design.loader import load_design
+    from harness.target import missing_tools, run_target_harness
+
+    if missing_tools():
+        pytest.skip(f"on-target runs need {', '.join(missing_tools())}")
+    res = run_target_harness(load_design(PENDULUM), "cortex-m4f")
+    assert res.ok, "\n".join(m.output for m in res.modes)

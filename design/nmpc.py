@@ -27,6 +27,7 @@ w = (tau_0, ..., tau_{N-1}, Tr); the states follow from it by the shooting map
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -87,7 +88,9 @@ class Nmpc(RunTimeVector):
     name, description : identifier and one line.
     horizon : N, the shooting intervals (the first of length dt, the rest of Tr / (N - 1)).
     gains : run-time parameters after the plant's: ``tau_max`` (the input bound, a hard constraint
-        of the QP and a clip of the output), ``rho`` (terminal weight), ``mu`` (damping of the QP step),
+        of the QP and a clip of the output; its default is the plant's `Input.bound` when its inputs declare
+        one, the same for every input, and the gain's own default when they declare none: a planner needs a
+        bound), ``rho`` (terminal weight), ``mu`` (damping of the QP step),
         ``eps`` (input regularisation) and ``t_guess`` (the cold start's guess of the time needed).
     cold_iterations : Gauss-Newton QPs on the first sample (from the cold guess).
     iterations : QPs on every later sample (1: the real-time iteration).
@@ -272,6 +275,25 @@ def _validate(d: Nmpc) -> None:
     for g in d.gains:
         if not (isinstance(g, Gain) and g.positive and g.default > 0):
             raise DesignError(f"{where}: gain {g!r} must be a positive Gain with a default > 0")
+    pl = d.plant
+    taken = {**{n: "parameter" for n in pl.param_names}, **{n: "derived parameter" for n in pl.derived_names},
+             **{n: "state" for n in pl.state_names}, **{n: "input" for n in pl.input_names},
+             **{n: "input command" for n in pl.command_names}}
+    clash = [g.name for g in d.gains if g.name in taken]
+    if clash:
+        n = clash[0]
+        raise DesignError(f"{where}: the gain {n!r} has the name of the plant's {taken[n]} {n!r} (plant "
+                          f"{pl.name}); the C's run-time vector holds both: rename the plant's {taken[n]}")
+    bounds = {i.name: i.bound for i in pl.inputs if i.bound is not None}
+    if bounds:
+        if len(bounds) != pl.nu or len(set(bounds.values())) != 1:
+            raise DesignError(f"{where}: an NMPC design bounds every input by one tau_max; the plant's inputs "
+                              f"are bounded {', '.join(f'{k} <= {v:g}' for k, v in bounds.items()) or 'unevenly'}"
+                              f"{'' if len(bounds) == pl.nu else ' and the others not at all'}: give every input "
+                              "the same bound, or scale the inputs so that they share one")
+        bound = float(next(iter(bounds.values())))
+        object.__setattr__(d, "gains", tuple(dataclasses.replace(g, default=bound) if g.name == "tau_max" else g
+                                             for g in d.gains))
     if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
                for v in (d.t_cap, d.tr_step, d.sample, d.t_final, d.qp_tol)):
         raise DesignError(f"{where}: t_cap, tr_step, sample, t_final and qp_tol must be finite and > 0")

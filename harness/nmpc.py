@@ -105,37 +105,44 @@ def _record(rc, x, dt, p, state, tau, nxt) -> str:
 def _bad_inputs(d, p, warm_state) -> list:
     """(x, dt, p, state, code): one record per check of the C API, in its documented order."""
     x = np.asarray(d.x0, float)
-    out = [(np.array([math.nan, 0.0, 0.0]), 0.2, p, warm_state, CODE["ERR_X"]),
-           (np.array([0.0, math.inf, 0.0]), 0.2, p, warm_state, CODE["ERR_X"]),
-           (x, 0.0, p, warm_state, CODE["ERR_DT"]), (x, -0.2, p, warm_state, CODE["ERR_DT"]),
+    nx, dt = d.plant.nx, float(d.sample)
+
+    def x_with(i, v):
+        y = np.zeros(nx)
+        y[i % nx] = v
+        return y
+
+    out = [(x_with(0, math.nan), dt, p, warm_state, CODE["ERR_X"]),
+           (x_with(1, math.inf), dt, p, warm_state, CODE["ERR_X"]),
+           (x, 0.0, p, warm_state, CODE["ERR_DT"]), (x, -dt, p, warm_state, CODE["ERR_DT"]),
            (x, math.nan, p, warm_state, CODE["ERR_DT"]),
-           (np.array([math.nan, 0, 0]), 0.0, p, warm_state, CODE["ERR_X"])]  # x is checked before dt
-    q = np.array(p, float)
-    q[list(d.vector_names).index("j1")] = -1.0
-    out.append((x, -1.0, q, warm_state, CODE["ERR_DT"]))  # dt before the parameters
+           (x_with(0, math.nan), 0.0, p, warm_state, CODE["ERR_X"])]  # x is checked before dt
     names = list(d.vector_names)
-    for name, value in (("j1", -1.0), ("j3", 2000.0), ("tau_max", 0.0), ("rho", math.nan), ("mu", -1e-4)):
-        q = np.array(p, float)
-        q[names.index(name)] = value
-        out.append((x, 0.2, q, warm_state, CODE["ERR_PARAM"]))
+    values = dict(zip(names, (float(v) for v in p)))
+    # each of the plant's rules broken just past its edge, and gains outside theirs (the plant's own, whatever it is)
+    broken = [r.breaking(values) for r in d.plant.rules]
+    broken += [dict(values, **{n: v}) for n, v in (("tau_max", 0.0), ("rho", math.nan), ("mu", -1e-4))]
+    out.append((x, -1.0, np.array([broken[0][n] for n in names]), warm_state, CODE["ERR_DT"]))  # dt first
+    for b in broken:
+        out.append((x, dt, np.array([b[n] for n in names]), warm_state, CODE["ERR_PARAM"]))
     for r in d.gain_rules:  # each rule the gains need together, broken just past its edge
-        broken = r.breaking(dict(zip(names, (float(v) for v in p))))
-        out.append((x, 0.2, np.array([broken[n] for n in names]), warm_state, CODE["ERR_PARAM"]))
+        b = r.breaking(values)
+        out.append((x, dt, np.array([b[n] for n in names]), warm_state, CODE["ERR_PARAM"]))
     q = np.array(p, float)
-    q[names.index("t_guess")] = 150.0  # issue 22: accepted once (> 0 was its only rule), every QP then refused
-    out.append((x, 0.2, q, warm_state, CODE["ERR_PARAM"]))
+    q[names.index("t_guess")] = 1.5 * d.t_cap  # issue 22: accepted once (> 0 was its only rule), every QP refused
+    out.append((x, dt, q, warm_state, CODE["ERR_PARAM"]))
     bad = dict(warm_state, w=np.array(warm_state["w"], float))
     bad["w"][0] = math.nan
-    out.append((x, 0.2, p, bad, CODE["ERR_STATE"]))
-    out.append((x, 0.2, q, bad, CODE["ERR_PARAM"]))  # the parameters before the state
+    out.append((x, dt, p, bad, CODE["ERR_STATE"]))
+    out.append((x, dt, q, bad, CODE["ERR_PARAM"]))  # the parameters before the state
     flag = dict(warm_state, warm=2)
-    out.append((x, 0.2, p, flag, CODE["ERR_STATE"]))
+    out.append((x, dt, p, flag, CODE["ERR_STATE"]))
     if "fallback" in warm_state:  # the monitor's fields, each outside what init and step can write
         top = d.fallback.refused_samples
         for field, value in (("fallback", 2), ("fallback", -1), ("refused", -1), ("refused", top + 1)):
-            out.append((x, 0.2, p, dict(warm_state, **{field: value}), CODE["ERR_STATE"]))
+            out.append((x, dt, p, dict(warm_state, **{field: value}), CODE["ERR_STATE"]))
         for i, value in enumerate((math.nan, math.inf, -math.inf, math.nan)):
-            out.append((x, 0.2, p, _with_monitor(warm_state, i, value), CODE["ERR_STATE"]))
+            out.append((x, dt, p, _with_monitor(warm_state, i, value), CODE["ERR_STATE"]))
     return out
 
 

@@ -1,0 +1,61 @@
+"""An NMPC design on any plant (issue 20 §3): a gain that takes a plant's name is refused in one line, and the
+input bound comes from the plant's `Input.bound` when its inputs declare one."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from design.errors import DesignError
+from design.library import builtin
+from design.loader import load_design
+from design.rigid_body import rigid_body
+from rbsteer.cli import main
+
+PLANTS = Path(__file__).resolve().parent / "plants"
+
+CLASH = f'''
+import dataclasses
+from design.library import builtin
+from design.loader import load_design
+
+plant = load_design({str(PLANTS / "van_der_pol.py")!r}).plant  # its parameter "mu" is the NMPC's damping gain
+design = dataclasses.replace(builtin("nmpc-detumble"), name="nmpc-vdp", plant=plant, x0=(2.0, 0.0))
+'''
+
+
+def test_a_gain_named_as_a_plant_parameter_is_refused_in_one_line(tmp_path, capsys):
+    path = tmp_path / "nmpc_vdp.py"
+    path.write_text(CLASH)
+    assert main(["verify", "--design", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the gain 'mu' has the name of the plant's parameter 'mu'" in err, err
+
+
+@pytest.mark.parametrize("field, name", [("states", "x1"), ("inputs", "tau1")])
+def test_a_gain_named_as_a_state_or_an_input_is_refused(field, name):
+    d = builtin("nmpc-detumble")
+    gains = tuple(dataclasses.replace(g, name=name) if g.name == "eps" else g for g in d.gains)
+    with pytest.raises(DesignError, match="an NMPC design has the gains"):  # the NMPC's own names come first
+        dataclasses.replace(d, gains=gains)
+    pl = d.plant
+    renamed = dataclasses.replace(pl, **{field: tuple(dataclasses.replace(s, name="rho") if s.name == name else s
+                                                      for s in getattr(pl, field))})
+    with pytest.raises(DesignError, match=f"the gain 'rho' has the name of the plant's {field[:-1]} 'rho'"):
+        dataclasses.replace(d, plant=renamed)
+
+
+def test_the_bound_comes_from_the_plant():
+    d = dataclasses.replace(builtin("nmpc-detumble"), plant=rigid_body(torque_bound=500.0))
+    assert d.default_gains["tau_max"] == 500.0
+    assert builtin("nmpc-detumble").default_gains["tau_max"] == 50.0  # the plant declares none: the gain's own
+    pl = rigid_body(torque_bound=500.0)
+    uneven = dataclasses.replace(pl, inputs=(pl.inputs[0], dataclasses.replace(pl.inputs[1], bound=100.0)))
+    with pytest.raises(DesignError, match="bounds every input by one tau_max"):
+        dataclasses.replace(builtin("nmpc-detumble"), plant=uneven)
+
+
+def test_the_van_der_pol_plant_loads():
+    assert load_design(str(PLANTS / "van_der_pol.py")).plant.param_names == ("m", "mu")

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from . import functions as _fn
@@ -105,6 +106,10 @@ class Nmpc(RunTimeVector):
     target : the hardware the sizes are chosen for, said in the header.
     fallback : a `design.fallback.Fallback`: the verified law the step's monitor hands the actuators
         to when the plan fails its checks (None: no monitor, and no claim ``no-spin-up``).
+    time_scale : ``(x, q, tau_max) -> T``, the time the steering needs from x, estimated from the plant's
+        parameters q (name -> value) and the bound, plain arithmetic (`design.rigid_body.rigid_body_time_scale`):
+        the cold plan's remaining time is T, at most the gain ``t_guess``, so that a changed bound or body needs
+        no retuning. None: the cold plan's time is ``t_guess``.
     claims : ids from `NMPC_CLAIMS` (None: all that apply).
     """
 
@@ -126,6 +131,7 @@ class Nmpc(RunTimeVector):
     claims: tuple | None = None
     target: str = "host"
     fallback: Fallback | None = None
+    time_scale: Callable | None = None
     notes: str = ""
     source: str = field(default="", compare=False)
 
@@ -248,12 +254,16 @@ class Nmpc(RunTimeVector):
 
     def cold_guess(self, x, p, dt) -> list:
         """The first sample's starting plan: full input against the actuated states, reversing as a
-        cosine over t_guess (as `rbsteer mintime` starts)."""
-        _, g = self._split_p(p)
+        cosine over the plan (as `rbsteer mintime` starts), and its remaining time: the design's
+        ``time_scale`` of x, the plant and the bound, at least dt and at most ``t_guess`` (``t_guess`` itself
+        without a time scale)."""
+        base, g = self._split_p(p)
         lay = self.layout
         T = g["tau_max"]
         U = [-T * _fn.sign(x[i]) * math.cos(math.pi * k / lay.N) for k in range(lay.N) for i in range(lay.nu)]
-        return U + [g["t_guess"]]
+        if self.time_scale is None:
+            return U + [g["t_guess"]]
+        return U + [_fn.clip(_fn.fmax(self.time_scale(list(x), self.plant.evaluate(base), T), dt), g["t_guess"])]
 
 
 def _validate(d: Nmpc) -> None:

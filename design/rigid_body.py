@@ -28,6 +28,7 @@ __all__ = [
     "dynamics",
     "input_fields",
     "rigid_body",
+    "rigid_body_time_scale",
     "torques",
     "validate_inertia",
 ]
@@ -160,3 +161,19 @@ def _checked(inertia):
 
 #: The name user design files know: ``RigidBody((900, 800, 600))`` or ``RigidBody()``.
 RigidBody = rigid_body
+
+
+def rigid_body_time_scale(x, q, tau_max):
+    """The time a two-torque detumble needs, estimated from x, the principal moments q (name -> value) and the
+    bound (plain arithmetic: SymPy, CasADi or floats). The longer of cancelling x1 and x2 at full torque,
+    j_i |x_i| / tau_max, and of moving x3 through J12 x1 x2 with x1 and x2 ramped up and down at full torque over
+    T (triangles peaking at tau_max T / (2 j_i), whose product integrates to tau_max^2 T^3 / (12 j1 j2)):
+    T3 = (12 j1 j2 |x3| / (|J12| tau_max^2))^(1/3), J12 = (j1 - j2)/j3; at least 1 s. From (0.5, 0.5, 0.5) on
+    diag(900, 800, 600): 21.8 s at 50 N m (the minimum time 20.0 s), 4.70 s at 500 N m (4.68 s)."""
+    from . import functions as _fn
+
+    j1, j2, j3 = q["j1"], q["j2"], q["j3"]
+    t12 = _fn.fmax(j1 * _fn.abs_(x[0]) / tau_max, j2 * _fn.abs_(x[1]) / tau_max)
+    j12 = _fn.abs_((j1 - j2) / j3) + 1e-12
+    t3 = (12 * j1 * j2 * _fn.abs_(x[2]) / (j12 * tau_max * tau_max) + 1e-12) ** (1.0 / 3.0)
+    return _fn.fmax(_fn.fmax(t12, t3), 1.0)

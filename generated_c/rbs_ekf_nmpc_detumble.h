@@ -7,7 +7,7 @@
  *   composition:   ekf-nmpc-detumble (design.composition.Composition)
  *   estimator:     ekf-rigid-body (rbs_ekf_rigid_body.h: its contract, claims and verdicts)
  *   controller:    nmpc-detumble (rbs_nmpc_detumble.h: likewise)
- *   symbolic spec: sha256 b229008b275f5b4cfff490fd099014f9f450b6439162a6395f9b16170c9d2ed9 (the map)
+ *   symbolic spec: sha256 b1178b83262a19f922611bfeac79a962a59a8604af11db0d5da51c7874aea26b (the map)
  *
  * The call sequence, which this file's functions serve (harness/composed.c runs it, against the
  * Python composition, rbsteer.composed_sim):

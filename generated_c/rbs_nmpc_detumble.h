@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 07724ae1a9a64727578d8b6c0bd0240a79c1157a0ca280f06506f89f81d90efa
+ *   symbolic spec: sha256 6281f0b955820f20ef92d64e626a0f7c1905fbff27c0bb5c7ff882cc951d6487
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -110,7 +110,7 @@ typedef struct {
     rbsteer_real rho; /* weight of the terminal error |x_N|^2/2 against the time [s^3/rad^2]; default 1000000.0, finite, > 0 */
     rbsteer_real mu; /* damping added to the QP's Hessian (Levenberg-Marquardt) [1]; default 0.0001, finite, > 0 */
     rbsteer_real eps; /* weight of the input regularisation |tau/tau_max|^2/2 [s]; default 1e-06, finite, > 0 */
-    rbsteer_real t_guess; /* the cold start's guess of the time the steering needs [s]; default 20.0, finite, > 0 */
+    rbsteer_real t_guess; /* the most the cold start's guess of the time the steering needs may be (the guess: design.rigid_body.rigid_body_time_scale of x, the body and the bound) [s]; default 20.0, finite, > 0 */
 } rbs_nmpc_detumble_params;
 
 /* X-macro over the parameter fields, in order: X(j1) X(j2) ... */

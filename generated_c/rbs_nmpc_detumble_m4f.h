@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 6de2d5fbef2c65565f890e1e42168af0f1b7daefcd77cc15ffc55d365dd6c64b
+ *   symbolic spec: sha256 a746387c56ea1e09ed9bafeb80bf4a43ed74375df934cfdbea0a8a3a62b0f9eb
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -110,7 +110,7 @@ typedef struct {
     rbsteer_real rho; /* weight of the terminal error |x_N|^2/2 against the time [s^3/rad^2]; default 1000000.0, finite, > 0 */
     rbsteer_real mu; /* damping added to the QP's Hessian (Levenberg-Marquardt) [1]; default 0.0001, finite, > 0 */
     rbsteer_real eps; /* weight of the input regularisation |tau/tau_max|^2/2 [s]; default 1e-06, finite, > 0 */
-    rbsteer_real t_guess; /* the cold start's guess of the time the steering needs [s]; default 20.0, finite, > 0 */
+    rbsteer_real t_guess; /* the most the cold start's guess of the time the steering needs may be (the guess: design.rigid_body.rigid_body_time_scale of x, the body and the bound) [s]; default 20.0, finite, > 0 */
 } rbs_nmpc_detumble_m4f_params;
 
 /* X-macro over the parameter fields, in order: X(j1) X(j2) ... */

@@ -83,6 +83,33 @@ struct casadi_qrqp_data {
 
 static rbsteer_real casadi_sign(rbsteer_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
+static rbsteer_real casadi_fabs(rbsteer_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return RBSTEER_MATH(fabs)(x);
+#endif
+}
+
+static rbsteer_real casadi_fmax(rbsteer_real x, rbsteer_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return RBSTEER_MATH(fmax)(x, y);
+#endif
+}
+
+static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return RBSTEER_MATH(fmin)(x, y);
+#endif
+}
+
 static void casadi_clear(rbsteer_real* x, int n) {
   int i;
   if (x) {
@@ -188,24 +215,6 @@ static void casadi_densify(const rbsteer_real* x, const int* sp_x, rbsteer_real*
       y += nrow_x;
     }
   }
-}
-
-static rbsteer_real casadi_fmax(rbsteer_real x, rbsteer_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return RBSTEER_MATH(fmax)(x, y);
-#endif
-}
-
-static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return RBSTEER_MATH(fmin)(x, y);
-#endif
 }
 
 static void casadi_qp_setup(struct casadi_qp_prob* p) {
@@ -407,15 +416,6 @@ static void casadi_qr_colcomb(rbsteer_real* v, const rbsteer_real* nz_r, const i
 
 static int casadi_max(int x, int y) {
   return x>y ? x : y;
-}
-
-static rbsteer_real casadi_fabs(rbsteer_real x) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>0 ? x : -x;
-#else
-  return RBSTEER_MATH(fabs)(x);
-#endif
 }
 
 static void casadi_axpy(int n, rbsteer_real alpha, const rbsteer_real* x, rbsteer_real* y) {
@@ -1462,98 +1462,133 @@ static const rbsteer_real casadi_zeros[25] =
 
 /* rbs_nmpc_detumble_m4f_casadi_guess:(x[3],p[8],dt)->(w[25]) */
 static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
-  rbsteer_real a0, a1, a2, a3;
+  rbsteer_real a0, a1, a2, a3, a4, a5, a6;
   (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][3] : 0;
   a1=arg[0]? arg[0][0] : 0;
-  a1=casadi_sign(a1);
-  a1=(a0*a1);
-  a2=(-a1);
-  if (res[0]!=0) res[0][0]=a2;
-  a2=arg[0]? arg[0][1] : 0;
-  a2=casadi_sign(a2);
-  a0=(a0*a2);
-  a2=(-a0);
-  if (res[0]!=0) res[0][1]=a2;
-  a2=((rbsteer_real)9.6592582628906831e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][2]=a3;
-  a2=(a2*a0);
+  a2=casadi_sign(a1);
+  a2=(a0*a2);
+  a3=(-a2);
+  if (res[0]!=0) res[0][0]=a3;
+  a3=arg[0]? arg[0][1] : 0;
+  a4=casadi_sign(a3);
+  a4=(a0*a4);
+  a5=(-a4);
+  if (res[0]!=0) res[0][1]=a5;
+  a5=((rbsteer_real)9.6592582628906831e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][2]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][3]=a5;
+  a5=((rbsteer_real)8.6602540378443871e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][4]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][5]=a5;
+  a5=((rbsteer_real)7.0710678118654757e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][6]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][7]=a5;
+  a5=((rbsteer_real)5.0000000000000011e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][8]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][9]=a5;
+  a5=((rbsteer_real)2.5881904510252074e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][10]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][11]=a5;
+  a5=((rbsteer_real)6.1232339957367660e-17);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][12]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][13]=a5;
+  a5=-((rbsteer_real)2.5881904510252063e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][14]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][15]=a5;
+  a5=-((rbsteer_real)4.9999999999999978e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][16]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][17]=a5;
+  a5=-((rbsteer_real)7.0710678118654746e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][18]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][19]=a5;
+  a5=-((rbsteer_real)8.6602540378443871e-01);
+  a6=(a5*a2);
+  a6=(-a6);
+  if (res[0]!=0) res[0][20]=a6;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][21]=a5;
+  a5=-((rbsteer_real)9.6592582628906820e-01);
+  a2=(a5*a2);
   a2=(-a2);
-  if (res[0]!=0) res[0][3]=a2;
-  a2=((rbsteer_real)8.6602540378443871e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][4]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][5]=a2;
-  a2=((rbsteer_real)7.0710678118654757e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][6]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][7]=a2;
-  a2=((rbsteer_real)5.0000000000000011e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][8]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][9]=a2;
-  a2=((rbsteer_real)2.5881904510252074e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][10]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][11]=a2;
-  a2=((rbsteer_real)6.1232339957367660e-17);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][12]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][13]=a2;
-  a2=-((rbsteer_real)2.5881904510252063e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][14]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][15]=a2;
-  a2=-((rbsteer_real)4.9999999999999978e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][16]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][17]=a2;
-  a2=-((rbsteer_real)7.0710678118654746e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][18]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][19]=a2;
-  a2=-((rbsteer_real)8.6602540378443871e-01);
-  a3=(a2*a1);
-  a3=(-a3);
-  if (res[0]!=0) res[0][20]=a3;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][21]=a2;
-  a2=-((rbsteer_real)9.6592582628906820e-01);
-  a1=(a2*a1);
-  a1=(-a1);
-  if (res[0]!=0) res[0][22]=a1;
-  a2=(a2*a0);
-  a2=(-a2);
-  if (res[0]!=0) res[0][23]=a2;
-  a2=arg[1]? arg[1][7] : 0;
-  if (res[0]!=0) res[0][24]=a2;
+  if (res[0]!=0) res[0][22]=a2;
+  a5=(a5*a4);
+  a5=(-a5);
+  if (res[0]!=0) res[0][23]=a5;
+  a5=arg[1]? arg[1][0] : 0;
+  a1=casadi_fabs(a1);
+  a1=(a5*a1);
+  a1=(a1/a0);
+  a4=arg[1]? arg[1][1] : 0;
+  a3=casadi_fabs(a3);
+  a3=(a4*a3);
+  a3=(a3/a0);
+  a1=casadi_fmax(a1,a3);
+  a3=((rbsteer_real)12.);
+  a3=(a3*a5);
+  a3=(a3*a4);
+  a2=arg[0]? arg[0][2] : 0;
+  a2=casadi_fabs(a2);
+  a3=(a3*a2);
+  a5=(a5-a4);
+  a4=arg[1]? arg[1][2] : 0;
+  a5=(a5/a4);
+  a5=casadi_fabs(a5);
+  a4=((rbsteer_real)9.9999999999999998e-13);
+  a5=(a5+a4);
+  a5=(a5*a0);
+  a5=(a5*a0);
+  a3=(a3/a5);
+  a3=(a3+a4);
+  a4=((rbsteer_real)3.3333333333333331e-01);
+  a3=RBSTEER_MATH(pow)(a3,a4);
+  a1=casadi_fmax(a1,a3);
+  a3=((rbsteer_real)1.);
+  a1=casadi_fmax(a1,a3);
+  a3=arg[2]? arg[2][0] : 0;
+  a1=casadi_fmax(a1,a3);
+  a3=arg[1]? arg[1][7] : 0;
+  a4=(-a3);
+  a1=casadi_fmax(a1,a4);
+  a1=casadi_fmin(a1,a3);
+  if (res[0]!=0) res[0][24]=a1;
   return 0;
 }
 

@@ -12,6 +12,8 @@
   the step's stack; targets 256 KB and 64 KB), where the cross tools are installed;
 - the long QP replay (`harness.qp_replay.corpus_replay`): every QP of 40 closed loops from random
   starts through the generated qrqp under AddressSanitizer, each answer against the reference's;
+- at ten times the bound (|tau| <= 500 N m, the default gains otherwise: issue 20, a changed bound needs no
+  retuning): the minimum time and each design's closed loop (its reference, the C's operations), target 1.15;
 - the soak (`harness.nmpc_soak`, issue 22): ``soak_episodes`` episodes of 60 s in the flight world,
   the design with its monitor and without, side by side on the same episodes; targets: no episode
   ends with more energy than it started with, 0 torques not finite, 0 codes but OK, and no warm or
@@ -30,6 +32,8 @@ __all__ = ["nmpc_bench", "format_nmpc"]
 
 #: The ratio to the minimum time each configuration is held to.
 TARGET_RATIO = {"host": 1.02, "cortex-m4f": 1.10}
+#: Ten times the bound, its target ratio (issue 20 §3), and how long the closed loop runs.
+BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
 
 def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40) -> dict:
@@ -62,10 +66,28 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
             entry["m4f_image"] = image.output.splitlines()[:2]
             entry["m4f_ok"] = res.ok
         out["designs"].append(entry)
+    out["bound"] = _at_bound(designs, plant)
     out["qp_replay"] = [_replay(d, replay_starts) for d in designs]
     out["soak"] = [_soak(d, soak_episodes, monitor) for d in designs if d.fallback is not None and soak_episodes
                    for monitor in (True, False)]
     return out
+
+
+def _at_bound(designs, plant) -> dict:
+    """The closed loops at |tau| <= `BOUND` with the default gains but tau_max, against the minimum time there."""
+    from design.rti import closed_loop, lower_nmpc
+
+    t_min = min_time(plant, plant.x0, BOUND, radius=1e-3, intervals=200).t_min
+    rows = []
+    for d in designs:
+        p = np.array(d.vector_defaults, float)
+        p[list(d.vector_names).index("tau_max")] = BOUND
+        r = closed_loop(lower_nmpc(d), d.x0, BOUND_T_FINAL, params=p)
+        norms = np.linalg.norm(r.x, axis=1)
+        above = np.flatnonzero(~(norms < 1e-3))
+        settle = None if above.size and above[-1] == len(norms) - 1 else float(r.t[above[-1] + 1] if above.size else 0)
+        rows.append({"design": d.name, "settle_s": settle, "ratio": None if settle is None else settle / t_min})
+    return {"tau_max": BOUND, "t_min": t_min, "target_ratio": BOUND_RATIO, "designs": rows}
 
 
 def _soak(d, episodes: int, monitor: bool) -> dict:
@@ -109,6 +131,13 @@ def format_nmpc(rep: dict) -> str:
                      f"sample ({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
         for line in e.get("m4f_image", []):
             lines.append(f"    on target: {line.strip()}")
+    b = rep.get("bound")
+    if b:
+        lines.append(f"  at |tau| <= {b['tau_max']:g} N m, the default gains otherwise: minimum time to |x| <= 1e-3 "
+                     f"{b['t_min']:.3f} s; the closed loops (the reference, the C's operations):")
+        for e in b["designs"]:
+            got = "not settled" if e["ratio"] is None else f"{e['settle_s']:.1f} s = {e['ratio']:.3f} x t_min"
+            lines.append(f"    {e['design']}: |x| < 1e-3 from {got} (target {b['target_ratio']:.2f} x)")
     for r in rep.get("qp_replay", []):
         if "skipped" in r:
             lines.append(f"  QP replay, {r['design']}: skipped ({r['skipped']})")

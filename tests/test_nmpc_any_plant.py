@@ -59,3 +59,29 @@ def test_the_bound_comes_from_the_plant():
 
 def test_the_van_der_pol_plant_loads():
     assert load_design(str(PLANTS / "van_der_pol.py")).plant.param_names == ("m", "mu")
+
+
+def test_the_cold_guess_follows_the_bound_so_500_n_m_needs_no_retuning():
+    """nmpc-detumble with its default gains but tau_max = 500 N m: the cold plan takes the rigid body's time scale of
+    x, the body and the bound (4.70 s from (0.5, 0.5, 0.5), at most t_guess = 20 s), and the sampled loop reaches
+    |x| < 1e-3 within 1.15 times the minimum time (measured: 5.2 s against 4.68 s, 1.11x); with the constant
+    20 s guess it did not settle in 12 s. At 50 N m the guess (21.8 s) is capped at 20 s: the plan is today's."""
+    import numpy as np
+
+    from design.rigid_body import rigid_body_time_scale
+    from design.rti import closed_loop, lower_nmpc
+    from rbsteer.mintime import min_time
+
+    d = builtin("nmpc-detumble")
+    q = dict(zip(d.plant.param_names, d.plant.numeric_values))
+    assert rigid_body_time_scale(list(d.x0), q, 500.0) == pytest.approx(4.70, abs=0.01)
+    assert rigid_body_time_scale(list(d.x0), q, 50.0) == pytest.approx(21.8, abs=0.05)
+    p = np.array(d.vector_defaults, float)
+    p[list(d.vector_names).index("tau_max")] = 500.0
+    r = closed_loop(lower_nmpc(d), d.x0, 12.0, params=p)
+    norms = np.linalg.norm(r.x, axis=1)
+    above = np.flatnonzero(~(norms < 1e-3))
+    assert above[-1] < len(norms) - 1, "not settled in 12 s"
+    settle = r.t[above[-1] + 1]
+    t_min = min_time(d.plant, d.x0, 500.0, radius=1e-3).t_min
+    assert settle <= 1.15 * t_min, (settle, t_min)

@@ -12,7 +12,8 @@ division is defined.
 from __future__ import annotations
 
 from ..composition import Composition
-from ..functions import abs_, clip, fmax
+from ..functions import clip
+from ..rigid_body import rigid_body_time_scale
 from . import ekf_rigid_body, fast_steering, nmpc_detumble
 
 __all__ = ["COMPOSITIONS", "inertia", "time_guess", "REPLAN_CHANGE"]
@@ -33,16 +34,14 @@ def inertia(e) -> tuple:
 
 
 def time_guess(e, x, g, t_cap: float = 100.0):
-    """nmpc-detumble's cold guess of the time needed, from the estimated body and x: the longer of cancelling x1 and
-    x2 at full torque, j_i |x_i| / tau_max, and of moving x3 through J12 x1 x2 with x1 and x2 ramped up and down
-    at full torque over T (triangles peaking at tau_max T / (2 j_i): their product integrates to
-    tau_max^2 T^3 / (12 j1 j2)), T3 = (12 j1 j2 |x3| / (|J12| tau_max^2))^(1/3); at most t_cap (the NMPC's rule
-    t_guess <= t_cap). On the model from (0.5, 0.5, 0.5) it is 21.8 s (the minimum time: 20.0 s)."""
-    j1, j2, _ = inertia(e)
-    tau = g["tau_max"]
-    t12 = fmax(j1 * abs_(x[0]) / tau, j2 * abs_(x[1]) / tau)
-    t3 = (12 * j1 * j2 * abs_(x[2]) / ((abs_(e["J12"]) + 1e-12) * tau * tau) + 1e-12) ** (1.0 / 3.0)
-    return {"t_guess": clip(fmax(fmax(t12, t3), 1.0), t_cap)}
+    """nmpc-detumble's cap on its cold guess of the time needed (its gain t_guess), from the estimated body and x:
+    `design.rigid_body.rigid_body_time_scale` on the body `inertia` gives, at most t_cap (the NMPC's rule
+    t_guess <= t_cap). The NMPC's own guess is that time scale on the parameters the map gives it, so with this
+    cap its cold plan takes the time scale of the estimated body, not the constant 20 s its gain has alone (on a
+    slow body, a plan made too short runs late and its monitor hands over). On the model from (0.5, 0.5, 0.5) it
+    is 21.8 s (the minimum time: 20.0 s)."""
+    j1, j2, j3 = inertia(e)
+    return {"t_guess": clip(rigid_body_time_scale(x, {"j1": j1, "j2": j2, "j3": j3}, g["tau_max"]), t_cap)}
 
 
 def _ekf_nmpc(plant=None):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ..fallback import rigid_body_fallback
 from ..nmpc import Nmpc
-from ..rigid_body import rigid_body
+from ..rigid_body import rigid_body, rigid_body_time_scale
 from ..spec import Gain
 
 __all__ = ["make", "make_m4f", "GAINS"]
@@ -23,7 +23,8 @@ GAINS = (
     Gain("rho", 1e6, doc="weight of the terminal error |x_N|^2/2 against the time", unit="s^3/rad^2"),
     Gain("mu", 1e-4, doc="damping added to the QP's Hessian (Levenberg-Marquardt)", unit="1"),
     Gain("eps", 1e-6, doc="weight of the input regularisation |tau/tau_max|^2/2", unit="s"),
-    Gain("t_guess", 20.0, doc="the cold start's guess of the time the steering needs", unit="s"),
+    Gain("t_guess", 20.0, doc="the most the cold start's guess of the time the steering needs may be (the guess: "
+                              "design.rigid_body.rigid_body_time_scale of x, the body and the bound)", unit="s"),
 )
 
 _NOTES = ("Minimum-time objective with a terminal least-squares term and a free remaining time: no "
@@ -35,7 +36,8 @@ def make(plant=None) -> Nmpc:
         name="nmpc-detumble",
         description="Minimum-time NMPC by real-time iteration (qrqp), steering x to rest under |tau| <= tau_max",
         horizon=20, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
-        plant=plant if plant is not None else rigid_body(), fallback=rigid_body_fallback(), notes=_NOTES)
+        plant=plant if plant is not None else rigid_body(), fallback=rigid_body_fallback(),
+        time_scale=rigid_body_time_scale, notes=_NOTES)
 
 
 def make_m4f(plant=None) -> Nmpc:
@@ -44,4 +46,4 @@ def make_m4f(plant=None) -> Nmpc:
         description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
         horizon=12, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
         plant=plant if plant is not None else rigid_body(), target="cortex-m4f",
-        fallback=rigid_body_fallback(), notes=_NOTES)
+        fallback=rigid_body_fallback(), time_scale=rigid_body_time_scale, notes=_NOTES)

@@ -287,14 +287,23 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(run="sweep")
 
     m = sub.add_parser(
-        "mintime", help="the minimum time to steer the rigid body to rest under a torque bound",
+        "mintime", help="the minimum time to steer a plant to rest under a bound on its inputs (the rigid body by "
+                        "default)",
         description="The minimum time to reach |x| <= R from x0 under |tau_i| <= T: CasADi Opti + IPOPT, free "
                     "final time, multiple shooting with one RK4 step per interval, several initial guesses; the "
                     "optimal input re-integrated by CVODES. Prints the time, the switching times of the "
-                    "bang-bang input and the end-point error.")
-    m.add_argument("--x0", metavar="a,b,c", help="initial angular velocity [rad/s] (default 0.5,0.5,0.5)")
-    m.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2] (default 900,800,600)")
-    m.add_argument("--tau-max", type=float, default=50.0, metavar="T", help="torque bound per axis [N m] (default 50)")
+                    "bang-bang input and the end-point error. The plant: the two-torque rigid body, or with "
+                    "--design the plant of a built-in design or a design file.")
+    m.add_argument("--design", metavar="NAME_OR_FILE",
+                   help="the plant of this design (a built-in name or a design file), its parameters and x0")
+    _load_timeout_arg(m)
+    m.add_argument("--x0", metavar="a,b,c", help="initial state (default: the design's x0; the rigid body's "
+                                                 "0.5,0.5,0.5 rad/s)")
+    m.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2] (default 900,800,600; the "
+                                                         "rigid body only)")
+    m.add_argument("--tau-max", type=float, default=None, metavar="T",
+                   help="bound on every input (default: the plant's Input.bound; the rigid body without one: "
+                        "50 N m)")
     m.add_argument("--radius", type=float, default=0.0, metavar="R",
                    help="target ball radius [rad/s] (default 0: the origin)")
     _int_arg(m, "--intervals", 2, default=200, metavar="N", help="input intervals and shooting nodes (default 200)")

@@ -234,8 +234,8 @@ class MinTimeSolver:
             if best is None:
                 best = min(found, key=lambda s: s[0], default=None)
             if best is None:
-                raise RbsteerError(f"IPOPT found no feasible steering from x0 = {tuple(x0)} in {len(guesses)} "
-                                   "initial guesses (is the state reachable with these inputs?)")
+                raise RbsteerError(f"IPOPT found no feasible steering from x0 = {tuple(float(v) for v in x0)} in "
+                                   f"{len(guesses)} initial guesses (is the state reachable with these inputs?)")
             progress.step("checking the best input with CVODES")
             T, X, U = best
             t = np.linspace(0.0, T, N + 1)

@@ -85,3 +85,21 @@ def test_the_cold_guess_follows_the_bound_so_500_n_m_needs_no_retuning():
     settle = r.t[above[-1] + 1]
     t_min = min_time(d.plant, d.x0, 500.0, radius=1e-3).t_min
     assert settle <= 1.15 * t_min, (settle, t_min)
+
+
+def test_mintime_serves_any_plant_with_a_bound(capsys):
+    """rbsteer mintime --design: the plant of a design file, its x0, its units; --tau-max where the plant declares no
+    bound (refused in one line without it); the rigid body's default output unchanged."""
+    vdp = str(PLANTS / "van_der_pol.py")
+    assert main(["mintime", "--design", vdp, "--tau-max", "5", "--intervals", "60", "--json"]) == 0
+    import json
+
+    got = json.loads(capsys.readouterr().out)
+    assert 1.0 < got["t_min"] < 2.0 and got["end_error"] < 1e-3  # from (2, 0) at |F| <= 5 N: 1.36 s at N = 100
+    assert main(["mintime", "--design", vdp, "--tau-max", "5", "--intervals", "60"]) == 0
+    assert "from x0 = (2.0, 0.0) at |F| <= 5 N:" in capsys.readouterr().out
+    assert main(["mintime", "--design", vdp]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "declares no single bound on its inputs (F): pass --tau-max" in err
+    assert main(["mintime", "--design", vdp, "--inertia", "1,2,3", "--tau-max", "5"]) == 2
+    assert "--inertia sets the rigid body's moments" in capsys.readouterr().err

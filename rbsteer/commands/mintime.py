@@ -1,4 +1,5 @@
-"""`rbsteer mintime`: the minimum time to steer the rigid body to rest under a torque bound."""
+"""`rbsteer mintime`: the minimum time to steer a plant to rest under a bound on its inputs (the rigid body by
+default; any design's plant with ``--design``)."""
 
 from __future__ import annotations
 
@@ -7,16 +8,36 @@ from . import Report, say
 __all__ = ["run"]
 
 
-def run(x0=None, inertia=None, tau_max=50.0, radius=0.0, intervals=200, json=False, plot=None,
-        emit=say) -> Report:
+def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=False, plot=None, design=None,
+        load_timeout=None, on_stuck=None, emit=say) -> Report:
     import json as _json
 
+    from design.errors import RbsteerError
     from design.rigid_body import rigid_body
     from rbsteer.mintime import min_time
     from rbsteer.simulate import parse_vector
 
-    plant = rigid_body(parse_vector(inertia, 3, "--inertia"))
-    x0 = parse_vector(x0, plant.nx, "--x0") or plant.x0
+    from . import load_one
+
+    if design is not None:
+        if inertia is not None:
+            raise RbsteerError("--inertia sets the rigid body's moments; with --design the design's plant and its "
+                               "parameters are used")
+        d = load_one(design, load_timeout, on_stuck)
+        plant, start = d.plant, tuple(d.x0)
+    else:
+        plant = rigid_body(parse_vector(inertia, 3, "--inertia"))
+        start = plant.x0
+    bounds = {i.bound for i in plant.inputs if i.bound is not None}
+    if tau_max is None:
+        if len(bounds) == 1 and all(i.bound is not None for i in plant.inputs):
+            tau_max = float(next(iter(bounds)))
+        elif design is None:
+            tau_max = 50.0
+        else:
+            raise RbsteerError(f"plant {plant.name} declares no single bound on its inputs "
+                               f"({', '.join(plant.input_names)}): pass --tau-max")
+    x0 = parse_vector(x0, plant.nx, "--x0") or start
     res = min_time(plant, x0, tau_max, radius=radius, intervals=intervals)
     if plot:
         from rbsteer.plots import plot_mintime
@@ -25,10 +46,13 @@ def run(x0=None, inertia=None, tau_max=50.0, radius=0.0, intervals=200, json=Fal
     if json:
         emit(_json.dumps(res.as_dict(), indent=2))
         return Report(0, {"result": res})
-    target = f"|x| <= {radius:g} rad/s" if radius > 0 else "the origin"
-    emit(f"minimum time to {target} from x0 = {tuple(x0)} at |tau| <= {tau_max:g} N m: {res.t_min:.6f} s "
+    x_unit = ", ".join(sorted({st.unit for st in plant.states}))
+    u_unit = ", ".join(sorted({i.unit for i in plant.inputs}))
+    name = "tau" if design is None else ", ".join(plant.input_names)
+    target = f"|x| <= {radius:g} {x_unit}" if radius > 0 else "the origin"
+    emit(f"minimum time to {target} from x0 = {tuple(x0)} at |{name}| <= {tau_max:g} {u_unit}: {res.t_min:.6f} s "
          f"({intervals} intervals, {res.converged} of {res.guesses} initial guesses converged)")
     for name, times in res.switches_by_input.items():
         emit(f"  {name} switches at: {', '.join(f'{t:.4f}' for t in times) or 'never'} s")
-    emit(f"  end-point error (CVODES on the optimal input): {res.end_error:.3g} rad/s")
+    emit(f"  end-point error (CVODES on the optimal input): {res.end_error:.3g} {x_unit}")
     return Report(0, {"result": res})

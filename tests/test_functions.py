@@ -116,8 +116,9 @@ def test_reduction_knows_roots_and_refuses_what_it_cannot_reduce():
     assert reduce_identity(sp.sqrt(1 + a**2) ** 3, (1 + a**2) * sp.sqrt(1 + a**2)).holds
     r = reduce_identity(sp.sqrt(a) * (a + 1), a ** sp.Rational(3, 2) + sp.sqrt(a))
     assert r.holds and r.domain == ["a > 0"]
-    # sin^2 + cos^2 = 1 is true but not a relation the reduction knows: undecided, not "fails"
-    r = reduce_identity(sp.sin(a) ** 2 + sp.cos(a) ** 2, 1)
+    # tanh(2a) = 2 tanh(a)/(1 + tanh(a)^2) is true but not a relation the reduction knows (tanh(2a) and tanh(a) are
+    # two symbols): undecided, not "fails". (sin^2 + cos^2 = 1 it knows: tests/test_angles.py.)
+    r = reduce_identity(sp.tanh(2 * a), 2 * sp.tanh(a) / (1 + sp.tanh(a) ** 2))
     assert not r.holds and not r.decided and "vanishes" in r.method
 
 

@@ -142,7 +142,7 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
         return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds), ev)
     if not off and ok_v and pos.radially_unbounded and cls.sign is not None and cls.missing and ident.holds \
             and not target:
-        lasalle = _lasalle(d, cl, cid, eq, statement, inv, las, cls, pos, conds)
+        lasalle = _lasalle(d, cl, cid, eq, statement, inv, las, cls, pos, conds + list(ident.domain))
         if lasalle is not None:
             return lasalle
     if off:
@@ -171,6 +171,10 @@ def _lasalle(d, cl, cid, eq, statement, inv, las, cls, pos, conds) -> Claim | No
     the largest invariant set in {V-dot = 0} (``inv``, exact for this form). x -> 0 when every branch of that set
     has x = 0; it fails when the state is x alone and the set holds real points with x != 0 (on them V-dot = 0,
     so V keeps its positive value and x never reaches 0); otherwise None (undecided by this argument)."""
+    from .checks.transcendental import is_rational
+
+    if not inv.branches or not all(is_rational(f) for f in cl.field):
+        return None  # SymPy's solve is complete for rational fields only (sin(2 x) = 2 sin x: it returns 0 alone)
     where = f"{{{', '.join(fmt(v) for v in cls.present)} = 0}}"
     argument = (f"V is positive definite and radially unbounded in the state ({pos.method}) and V-dot = "
                 f"{fmt(cl.vdot_claimed_e)} <= 0 ({cls.method}; zero exactly on {where}): every sublevel set of V "

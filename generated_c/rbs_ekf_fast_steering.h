@@ -78,10 +78,11 @@ int rbs_ekf_fast_steering_watch_init(rbs_ekf_fast_steering_watch *watch);
 
 /* At each controller sample, before the controller's step: *cold = 1 when the controller must be started cold
  * (rbs_fast_steering_init) because a watched estimate changed sign, or moved by more than RBS_EKF_FAST_STEERING_CHANGE of its
- * value, since the last cold start (*cold = 0 on the first call: the controller was just initialised); the
- * watch then holds the values of this sample. Returns RBSTEER_OK, or: RBSTEER_ERR_NULL, RBSTEER_ERR_X (a
- * watched estimate not finite), RBSTEER_ERR_STATE (the watch not finite, or started not 0 or 1), checked in
- * that order; on error *watch is left as it was and *cold is 0. */
+ * value, since the last cold start (*cold = 0 on the first call: the controller was just initialised); on
+ * that first call and on a cold start the watch takes this sample's values, and keeps them otherwise.
+ * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL, RBSTEER_ERR_X (a watched estimate not finite), RBSTEER_ERR_STATE
+ * (the watch not finite, or started not 0 or 1), checked in that order; on error *watch is left as it was
+ * and *cold is 0. */
 int rbs_ekf_fast_steering_replan(rbs_ekf_fast_steering_watch *watch, const rbsteer_real out[RBS_EKF_FAST_STEERING_NO], int *cold);
 
 /* At each controller sample: values = base with the controller's plant parameters (and tuned gains) from the

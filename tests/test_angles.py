@@ -50,18 +50,30 @@ def test_a_false_one_has_a_counterexample(lhs, rhs):
 
 
 def test_the_enclosure_of_sin_and_cos_holds_their_range():
-    """Up to libm's accuracy (a few ulps of the samples, computed in floating point too)."""
+    """Against 40-digit values (mpmath), with no slack: points (cos at -pi/2 as a float, large arguments), random
+    boxes (the sampled extremes, a crest or a trough inside), [-1, 1] where crests cannot be placed in floats, NaN
+    for an undefined argument (as sqrt of a negative gives)."""
+    import mpmath
+
+    mpmath.mp.dps = 40
     rng = np.random.default_rng(0)
-    lo = rng.uniform(-10, 10, (500, 1))
-    hi = lo + rng.uniform(0, 8, (500, 1))
-    for f in (sp.sin(x), sp.cos(x), sp.sin(2 * x) * sp.cos(x)):
-        got_lo, got_hi = enclosure(f, [x], lo, hi)
-        fn = sp.lambdify(x, f, "numpy")
-        for i in range(len(lo)):
-            v = fn(np.linspace(lo[i, 0], hi[i, 0], 200))
-            assert got_lo[i] <= v.min() + 1e-15 and v.max() - 1e-15 <= got_hi[i]
+    def product(v):
+        return mpmath.sin(2 * v) * mpmath.cos(v)
+
+    for f, exact in ((sp.sin(x), mpmath.sin), (sp.cos(x), mpmath.cos), (sp.sin(2 * x) * sp.cos(x), product)):
+        pts = np.concatenate([rng.uniform(-20, 20, 300), [-np.pi / 2, np.pi / 2, np.pi, 30.0, 100.0, 1e6]])
+        lo = np.concatenate([pts, rng.uniform(-1e3, 1e3, 300)])
+        hi = lo + np.concatenate([np.zeros(pts.size), rng.uniform(0, 3, 300)])
+        got_lo, got_hi = enclosure(f, [x], lo[:, None], hi[:, None])
+        for i in range(lo.size):
+            vals = [exact(mpmath.mpf(float(v))) for v in np.linspace(lo[i], hi[i], 40)]
+            assert mpmath.mpf(float(got_lo[i])) <= min(vals) and max(vals) <= mpmath.mpf(float(got_hi[i])), (f, i)
     crest_lo, crest_hi = enclosure(sp.sin(x), [x], np.array([[1.0]]), np.array([[2.0]]))  # pi/2 inside: exactly 1
     assert crest_hi[0] == 1.0 and crest_lo[0] <= math.sin(1.0)
+    far = enclosure(sp.sin(x), [x], np.array([[49328911579.68561]]), np.array([[49328911579.685616]]))
+    assert (far[0][0], far[1][0]) == (-1.0, 1.0)  # a crest lies inside; floats cannot place it
+    undefined = enclosure(sp.sin(sp.sqrt(x)), [x], np.array([[-2.0]]), np.array([[-1.0]]))
+    assert np.isnan(undefined[0][0]) and np.isnan(undefined[1][0])
 
 
 def test_a_pendulum_is_proved_by_every_claim():

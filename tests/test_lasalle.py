@@ -5,8 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
 from design.loader import load_design
 
 PLANTS = Path(__file__).resolve().parent / "plants"
@@ -64,11 +62,33 @@ def test_it_fails_where_the_invariant_set_is_larger_than_the_origin(tmp_path):
     assert "holds real states x != 0" in c.evidence and "x3 = 0" in c.evidence
 
 
-@pytest.mark.parametrize("vdot, why", [("-c*z2**2 + z1*z2", "not sign-definite"), ("c*z2**2", "not sign-definite")])
-def test_without_a_semidefinite_v_dot_there_is_no_lasalle_argument(tmp_path, vdot, why):
-    """A claimed V-dot that is not <= 0 by its form gets no LaSalle verdict (its identity fails too)."""
-    src = (PLANTS / "van_der_pol.py").read_text().replace('vdot="-c*z2**2"', f'vdot="{vdot}"')
+def test_without_a_semidefinite_v_dot_there_is_no_lasalle_argument(tmp_path):
+    """A law with an extra x1 term: V-dot = x1 x2 - c x2^2 is an identity but not <= 0 by its form, so no LaSalle
+    verdict (the claim fails on its own grounds: every (x1, 0) is an equilibrium)."""
+    src = (PLANTS / "van_der_pol.py").read_text()
+    src = src.replace('return (-p["mu"] * (1 - x1**2) * x2 - p["c"] * x2,)',
+                      'return (-p["mu"] * (1 - x1**2) * x2 - p["c"] * x2 + x1,)')
+    src = src.replace('vdot="-c*z2**2"', 'vdot="z1*z2 - c*z2**2"')
     path = tmp_path / "vdp.py"
     path.write_text(src)
+    d = load_design(str(path))
+    assert next(c for c in d.decide_claims() if c.id == "vdot").verdict == "holds"
+    c = _convergence(d)
+    assert c.verdict == "fails" and "LaSalle's invariance principle it converges" not in c.evidence, c.evidence
+    assert "Equilibria with x != 0 exist" in c.evidence
+
+
+#: A field with sin in it whose equilibria SymPy's solve misses: h = sin(2 x1) - 2 sin(x1) vanishes at every
+#: k pi, but solve returns 0 alone. (pi, 0) is an equilibrium, so x -> 0 does not hold from every state.
+TRIG = UNDAMPED.replace('drift=lambda x, p: (x[1], -x[0], 0)',
+                        'drift=lambda x, p: (x[1] * h(x), -x[0] * h(x), 0)').replace(
+    'from design import', 'from design.functions import sin\nfrom design import').replace(
+    'plant = Plant(', 'def h(x):\n    return sin(2 * x[0]) - 2 * sin(x[0]) + 1\n\n\nplant = Plant(')
+
+
+def test_no_lasalle_verdict_where_the_field_has_sin_or_cos(tmp_path):
+    """With sin or cos in the closed-loop field the solves behind the argument are not complete: undecided."""
+    path = tmp_path / "trig.py"
+    path.write_text(TRIG)
     c = _convergence(load_design(str(path)))
     assert c.verdict != "holds" and "LaSalle's invariance principle it converges" not in c.evidence, c.evidence

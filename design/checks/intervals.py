@@ -56,19 +56,31 @@ def _pow(a, n):
 _MONOTONE = {sp.tanh: np.tanh, sp.atan: np.arctan, sp.exp: np.exp}
 
 
-def _sin(a, shift=0.0):
-    """sin(v + shift) over [lo, hi]: its ends, and 1 (or -1) where a crest (or a trough) lies inside; [-1, 1]
-    over a period or more, or an end that is not finite. cos is the shift pi/2."""
-    lo, hi = a[0] + shift, a[1] + shift
+#: Beyond this |v| the float crest positions 2 k pi + pi/2 are too coarse to place: sin and cos get [-1, 1].
+_TRIG_EXACT = 2.0**26
+
+
+def _sin(a, cos: bool = False):
+    """sin (or cos) over [lo, hi]: its values at the ends, widened outward, and 1 (or -1) where a crest (or a
+    trough) may lie inside: one is counted inside when it lies within a margin of the interval (its float
+    position is off by a few ulps of |v|). [-1, 1] over a period or more, beyond `_TRIG_EXACT`, or an end
+    infinite; NaN where an end is NaN (an undefined argument, as the other rules give)."""
+    lo, hi = a
+    f = np.cos if cos else np.sin
     with np.errstate(invalid="ignore"):
-        f_lo, f_hi = np.sin(lo), np.sin(hi)
-        crest = np.ceil((lo - np.pi / 2) / (2 * np.pi)) * 2 * np.pi + np.pi / 2 <= hi
-        trough = np.ceil((lo + np.pi / 2) / (2 * np.pi)) * 2 * np.pi - np.pi / 2 <= hi
-    whole = ~(np.isfinite(lo) & np.isfinite(hi)) | (hi - lo >= 2 * np.pi)
-    out_lo, out_hi = _out(np.minimum(f_lo, f_hi), np.maximum(f_lo, f_hi))
+        f_lo, f_hi = f(lo), f(hi)
+        scale = np.maximum(np.abs(lo), np.abs(hi))
+        margin = 16 * np.finfo(float).eps * np.maximum(scale, 1.0)
+        first = 0.0 if cos else np.pi / 2  # the crests of cos at 2 k pi, of sin at 2 k pi + pi/2
+        crest = np.ceil((lo - margin - first) / (2 * np.pi)) * 2 * np.pi + first <= hi + margin
+        trough = np.ceil((lo - margin - first - np.pi) / (2 * np.pi)) * 2 * np.pi + first + np.pi <= hi + margin
+    whole = ~(np.isfinite(lo) & np.isfinite(hi)) | (hi - lo >= 2 * np.pi) | (scale >= _TRIG_EXACT)
+    pad = 8 * np.finfo(float).eps  # the library's few ulps, absolutely (a value near a zero has no relative bound)
+    out_lo, out_hi = _out(np.minimum(f_lo, f_hi) - pad, np.maximum(f_lo, f_hi) + pad)
     out_lo = np.where(whole | trough, -1.0, np.maximum(out_lo, -1.0))
     out_hi = np.where(whole | crest, 1.0, np.minimum(out_hi, 1.0))
-    return out_lo, out_hi
+    undefined = np.isnan(lo) | np.isnan(hi)
+    return np.where(undefined, np.nan, out_lo), np.where(undefined, np.nan, out_hi)
 
 
 def enclosure(expr, variables, lo, hi):
@@ -105,7 +117,7 @@ def enclosure(expr, variables, lo, hi):
             a_lo, a_hi = ev(e.args[0])
             return _out(f(a_lo), f(a_hi))
         if isinstance(e, (sp.sin, sp.cos)):
-            return _sin(ev(e.args[0]), 0.0 if isinstance(e, sp.sin) else np.pi / 2)
+            return _sin(ev(e.args[0]), cos=isinstance(e, sp.cos))
         if isinstance(e, sp.Abs):
             a_lo, a_hi = ev(e.args[0])
             straddle = (a_lo < 0) & (a_hi > 0)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .checks.equilibria import branch_text, equilibria, invariant_subset, nonzero_x
+from .checks.equilibria import TRIG_UNSOLVED, branch_text, equilibria, invariant_subset, nonzero_x
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
 from .checks.saturation import numeric_values
@@ -115,8 +115,8 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
     eqs = equilibria(cl)
     cls = vdot_class(cl)
     pos, em = positivity(cl)
-    eq_text = "; ".join(branch_text(b, cl.s.state) for b in eqs)
-    off = [b for b in eqs if nonzero_x(b, cl.s.x)]
+    eq_text = TRIG_UNSOLVED if eqs is None else "; ".join(branch_text(b, cl.s.state) for b in eqs)
+    off = [b for b in eqs or () if nonzero_x(b, cl.s.x)]
     if cls.sign is not None:
         zero = [Ei for e, Ei in zip(cl.s.e, cl.error_map) if e in cls.present]
         inv = invariant_subset(cl, zero)
@@ -133,15 +133,15 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
               f"converges to where e = 0: {target}, not x = 0.")
         return Claim(d.name, cid, eq, statement, FAILS, "", ev)
     if ok_v and ok_dot and ident.holds:
-        at_zero = [b for b in eqs if not nonzero_x(b, cl.s.x)]
+        at_zero = [b for b in eqs or () if not nonzero_x(b, cl.s.x)]
         only = "; ".join(branch_text(b, cl.s.state) for b in at_zero) or "the origin"
         extra = (f" The solve over free symbols also returns {len(off)} branch(es) with x != 0; V-dot < 0 away "
                  "from the origin rules them out, so none is real for a valid plant." if off else "")
         ev = (f"V positive definite and radially unbounded in the state, V-dot = {fmt(cl.vdot_claimed_e)} "
               f"negative definite: global asymptotic stability (Lyapunov). Only equilibrium: {only}.{extra}")
         return Claim(d.name, cid, eq, statement, HOLDS_IF if conds else HOLDS, " and ".join(conds), ev)
-    if not off and ok_v and pos.radially_unbounded and cls.sign is not None and cls.missing and ident.holds \
-            and not target:
+    if eqs is not None and not off and ok_v and pos.radially_unbounded and cls.sign is not None and cls.missing \
+            and ident.holds and not target:
         lasalle = _lasalle(d, cl, cid, eq, statement, inv, las, cls, pos, conds + list(ident.domain))
         if lasalle is not None:
             return lasalle
@@ -153,8 +153,8 @@ def convergence_claim(d, cl, cid="convergence", eq="", statement=None) -> Claim:
         ev = (f"closed-loop equilibria: {eq_text}. Equilibria with x != 0 exist{where}. LaSalle: the largest "
               f"invariant set in {{V-dot = 0}} is {las}.")
         return Claim(d.name, cid, eq, statement, FAILS, "", ev)
-    return Claim(d.name, cid, eq, statement, UNDECIDED, "",
-                 f"equilibria: {eq_text}; LaSalle set: {las}; boundedness not established.")
+    why = "the equilibria decide it, and they are not solved" if eqs is None else "boundedness not established"
+    return Claim(d.name, cid, eq, statement, UNDECIDED, "", f"equilibria: {eq_text}; LaSalle set: {las}; {why}.")
 
 
 def _real_branch(branch: dict, state) -> bool:

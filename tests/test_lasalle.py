@@ -92,3 +92,4 @@ def test_no_lasalle_verdict_where_the_field_has_sin_or_cos(tmp_path):
     path.write_text(TRIG)
     c = _convergence(load_design(str(path)))
     assert c.verdict != "holds" and "LaSalle's invariance principle it converges" not in c.evidence, c.evidence
+    assert c.verdict == "undecided" and "not solved: the closed-loop field has sin or cos" in c.evidence, c.evidence

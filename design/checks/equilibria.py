@@ -6,8 +6,9 @@ from dataclasses import dataclass
 from functools import cache
 
 import sympy as sp
+from sympy.functions.elementary.trigonometric import TrigonometricFunction
 
-__all__ = ["branch_text", "equilibria", "invariant_subset", "nonzero_x", "solve_set"]
+__all__ = ["TRIG_UNSOLVED", "branch_text", "equilibria", "invariant_subset", "nonzero_x", "solve_set"]
 
 
 def _subsumed(a: dict, b: dict) -> bool:
@@ -42,9 +43,18 @@ def solve_set(equations, unknowns) -> list[dict]:
     return kept
 
 
+#: Why the equilibria of a field with sin or cos in it are not solved.
+TRIG_UNSOLVED = ("not solved: the closed-loop field has sin or cos of the state, where SymPy's solve is neither "
+                 "complete (sin(2 x) - 2 sin(x) = 0 holds at every k pi; it returns x = 0 alone) nor quick (minutes)")
+
+
 @cache
-def equilibria(cl) -> list[dict]:
-    """Branches of {F(x, xi) = 0}: the equilibria of the closed loop."""
+def equilibria(cl) -> list[dict] | None:
+    """Branches of {F(x, xi) = 0}: the equilibria of the closed loop; None (`TRIG_UNSOLVED`) where the field has
+    a trigonometric function of the state."""
+    state = set(cl.s.state)
+    if any(f.free_symbols & state for e in cl.field for f in sp.sympify(e).atoms(TrigonometricFunction)):
+        return None
     return solve_set(list(cl.field), cl.s.state)
 
 

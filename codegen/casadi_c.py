@@ -33,6 +33,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from design.qp_process import IW_MARGINS
+
 __all__ = ["CleanC", "WORK_MARGINS", "WorkMargin", "clean", "clean_header", "clean_source", "reachable",
            "strip_typing", "top_level_items", "work_margins"]
 
@@ -205,8 +207,8 @@ class WorkMargin:
 #: One more int is therefore exactly what the routine can write, and enough whatever precedes it
 #: (d->iw starts after qrqp's persistent integer vectors, at the end of the caller's iw).
 WORK_MARGINS = {
-    "casadi_qrqp_dual_breakpoints": WorkMargin(
-        "IW", 1, "CasADi 3.8.2's qrqp_dual_breakpoints can write iw[nz] (docs/findings.md)"),
+    # the Python reference pads the same conic by the same margin (design.qp_process.IW_MARGINS)
+    "casadi_qrqp_dual_breakpoints": WorkMargin("IW", *IW_MARGINS["Qrqp"]),
 }
 
 

@@ -57,7 +57,6 @@ def ordered_map(fns, jobs: int | None = None) -> list:
     _WORK = fns
     try:
         # not multiprocessing.Pool: its workers are daemons, which may not start processes of their own
-        # (an NMPC design's QP solver runs in one, design.qp_process)
         with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
             return list(pool.map(_call, range(len(fns))))
     finally:

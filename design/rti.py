@@ -13,8 +13,8 @@ One sample of the controller (the same in the generated C and in `NmpcReference`
    with CasADi's active-set solver ``qrqp`` (at most ``qp_max_iter`` iterations,
    warm-started with the previous bound multipliers; Gauss-Newton: the residuals'
    curvature is dropped, mu is the damping), and w + dw projected onto the bounds.
-   In Python qrqp runs in a child process (`design.qp_process`): CasADi 3.8.2's qrqp
-   can write one int past the work vector its virtual machine allocates.
+   In Python qrqp runs inside a Function with one more int of work (`design.qp_process`):
+   CasADi 3.8.2's qrqp can write one int past the work vector it sizes for itself.
    The projection matters: from a cold start qrqp can stop ("Converged") at a point
    outside its own box (on a cold start of nmpc-detumble, by up to 2,460 N m on
    its sixth QP; CasADi issue 3141 lists qrqp's failure cases). The QP's bound violation before the
@@ -70,8 +70,8 @@ class LoweredNmpc:
     #: (x, w, p, m, refused, warm, dt) -> (trip, m_next, tau_fb), or None without a fallback
     monitor: ca.Function | None = None
     method: str = "rk4"
-    #: how the reference solves ``qp``: in a child process (design.qp_process), as the C runs qrqp with
-    #: the work vector CasADi's virtual machine lacks
+    #: how the reference solves ``qp``: with the integer work qrqp can write (design.qp_process), as the C
+    #: runs it
     solver: object = field(default=None, compare=False)
 
     def __post_init__(self):

@@ -21,8 +21,8 @@ from codegen.generate import generate
 from codegen.lowering import c_prefix
 from design.errors import RbsteerError
 from design.loader import load_design
-from design.qp_process import QpSolver, SolverCrash
-from design.rti import lower_nmpc
+from design.qp_process import QpSolver
+from design.rti import QP_OPTIONS, lower_nmpc
 from harness.build import find_compiler, supports
 from harness.qp_replay import build_qp_replay, collect_qps, read_corpus, replay, same_answer, write_corpus
 
@@ -117,36 +117,63 @@ def test_a_short_corpus_from_closed_loops_replays_clean_and_bit_identical(oscill
         assert same_answer(low.solver.solve(**q), flag, x, lam)
 
 
-def test_a_solver_that_dies_is_one_error_not_an_abort():
-    """The reference's solver process dying (as glibc aborts on qrqp's corrupted heap) is a SolverCrash."""
-
-    class Aborts:
-        def __call__(self, **data):
-            os.abort()
-
-        def name(self):
-            return "aborts"
-
-    with pytest.raises(SolverCrash, match=r"aborts died \(signal 6\) on a QP, twice"):
-        QpSolver(Aborts()).solve(g=np.zeros(1))
-
-
 def test_an_error_of_the_solver_call_is_raised_in_the_caller(oscillator):
     _, low = oscillator
     with pytest.raises(RuntimeError, match=low.qp.name()):
         low.solver.solve(h=np.eye(3), g=np.zeros(3))  # the wrong size: CasADi refuses the call
 
 
-def test_a_child_killed_after_a_qp_is_replaced_and_the_qp_answered(oscillator):
-    """glibc may abort on a later QP than the one that corrupted the heap: a fresh child answers it."""
+_VALGRIND_QP = """
+import json, sys
+import casadi as ca, numpy as np
+from design.qp_process import QpSolver
+q = json.load(open(sys.argv[1])); n = len(q["g"])
+qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)},
+              {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False})
+data = dict(h=np.array(q["h"]).reshape(n, n), g=q["g"], lbx=q["lbx"], ubx=q["ubx"], lam_x0=q["lam_x0"])
+if sys.argv[2] == "direct":
+    qp(**{k: ca.DM(np.asarray(v, float)) for k, v in data.items()})
+else:
+    assert QpSolver(qp).solve(**data)[1]
+"""
+
+
+def _valgrind_qp(how: str, tmp_path) -> str:
+    """valgrind's report of the reproducer solved in this Python, ``how`` "direct" or "padded"."""
+    import shutil
+
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed (apt-get install valgrind)")
+    script = tmp_path / "qp.py"
+    script.write_text(_VALGRIND_QP, encoding="utf-8")
+    run = subprocess.run(["valgrind", "--error-exitcode=0", sys.executable, str(script), str(REPRODUCER), how],
+                         capture_output=True, text=True, check=False, cwd=tmp_path,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=600)
+    return run.stderr
+
+
+def test_the_reference_solves_the_reproducer_in_process_with_no_write_past_its_work(tmp_path):
+    """Called directly, CasADi's qrqp writes 8 bytes past its 105-int work vector (840 bytes); through
+    QpSolver's padded Function, valgrind sees no invalid write at all."""
+    direct = _valgrind_qp("direct", tmp_path)
+    assert "Invalid write of size 8" in direct and "0 bytes after a block of size 840" in direct, direct[-3000:]
+    padded = _valgrind_qp("padded", tmp_path)
+    assert "Invalid write" not in padded and "ERROR SUMMARY" in padded, padded[-3000:]
+
+
+def test_the_padded_solver_has_the_margin_and_the_conics_answers(oscillator):
+    """The wrapper's integer work is the conic's + 1; its answers and success flag are the conic's own."""
     _, low = oscillator
+    solver = low.solver
+    assert isinstance(solver, QpSolver) and solver.margin == WORK_MARGINS["casadi_qrqp_dual_breakpoints"].extra
+    assert solver.padded.sz_iw() >= low.qp.sz_iw() + 1
+    few = ca.conic("few", "qrqp", {"h": low.qp.sparsity_in("h"), "a": low.qp.sparsity_in("a")},
+                   dict(QP_OPTIONS, max_iter=1))
     q = _reproducer()
-    solver = QpSolver(low.qp)
-    first = solver.solve(**q)
-    solver._proc.kill()  # as if the corrupted heap had made glibc abort
-    solver._proc.join()
-    again = solver.solve(**q)
-    assert np.array_equal(first[0]["x"], again[0]["x"]) and first[1] == again[1]
+    sol, ok = QpSolver(few).solve(**q)
+    assert not ok  # one iteration does not finish: the conic's own failure, reported
+    sol, ok = solver.solve(**q)
+    assert ok and np.all(np.isfinite(sol["x"]))
 
 
 @pytest.mark.parametrize("command", ["verify", "harness"])

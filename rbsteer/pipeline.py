@@ -16,7 +16,7 @@ from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.claim import FAILS
 from design.library import ALL, COMPOSITIONS, builtin
 from design.paper.printed import STATEMENTS
-from design.parallel import ordered_map
+from design.parallel import jobs, ordered_map
 from design.verify import verify
 from harness import kinds
 from harness.build import find_compiler
@@ -33,13 +33,13 @@ def _cflags() -> str:
 
 
 def _compile_folder(out: Path, cc: str) -> tuple[bool, str]:
-    """Run the generated Makefile with warnings as errors, in a scratch build folder."""
+    """Run the generated Makefile with warnings as errors, in a scratch build folder, one file a core."""
     make = shutil.which("make")
     if make is None:
         return False, "make not found"
     build_dir = out / "build"
-    run = subprocess.run([make, "-s", "-C", str(out), f"CC={cc}", f"CFLAGS={_cflags()}", f"BUILD={build_dir.name}"],
-                         capture_output=True, text=True, check=False)
+    run = subprocess.run([make, "-s", f"-j{jobs()}", "-C", str(out), f"CC={cc}", f"CFLAGS={_cflags()}",
+                          f"BUILD={build_dir.name}"], capture_output=True, text=True, check=False)
     libs = sorted(p.name for p in build_dir.glob("*/*.a"))  # the Makefile writes $(BUILD)/$(REAL)/lib<prefix>.a
     shutil.rmtree(build_dir, ignore_errors=True)
     if run.returncode != 0:

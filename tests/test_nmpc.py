@@ -251,19 +251,6 @@ def test_the_harness_refuses_a_precision_the_design_is_not_validated_in(small):
         run_nmpc_harness(small, "float")
 
 
-@pytest.mark.c
-def test_on_the_cortex_m4f_it_matches_and_fits(small):
-    from harness.nmpc_target import run_nmpc_target
-    from harness.target import missing_tools
-
-    if missing_tools():
-        pytest.skip(f"needs {', '.join(missing_tools())}")
-    res = run_nmpc_target(small, "cortex-m4f")
-    assert res.ok, "\n".join(m.output for m in res.modes)
-    image = next(m for m in res.modes if m.mode == "image").output
-    assert "limit 65536 B" in image and "limit 262144 B" in image
-
-
 # -- the command line -----------------------------------------------------------------------------------
 
 

@@ -39,6 +39,9 @@ def test_every_builtin_on_every_target_matches_python_and_the_host(name, target,
         assert res.real == f"{real}, {target}"
         assert res.ok, "\n".join(m.output for m in res.modes)
         assert [m.mode for m in res.modes] == ["vectors", "closed-loop", "api", "image"]
+        if target == "cortex-m4f":  # the board's flash and RAM, the limits the image is checked against
+            image = res.modes[-1].output
+            assert "limit 65536 B" in image and "limit 262144 B" in image
         return
     res = run_target_harness(d, target, n_random=10, steps=300)
     assert res.real == f"{real}, {target}"

@@ -196,8 +196,11 @@ def larc_claim(design_name, plant, cid="larc", eq="", statement=None) -> Claim:
     fields = ", ".join(["f"] + [f"g{k + 1}" for k in range(plant.nu)])
     statement = statement or f"the brackets of {{{fields}}} span R^{plant.nx} at every x (LARC)"
     span = ", ".join(res.spanning)
-    ev = (f"convention [f, g] = (dg/dx) f - (df/dx) g; breadth-first search to depth 3 found "
+    deep = max((b.depth for b in res.brackets), default=1)
+    ev = (f"convention [f, g] = (dg/dx) f - (df/dx) g; breadth-first search to depth {max(deep, 3)} found "
           f"{len(res.brackets)} distinct nonzero brackets")
+    if not res.decided:
+        return Claim(design_name, cid, eq, statement, UNDECIDED, "", ev + f"; {res.drop_set}.")
     if res.holds is None:
         cond = " and ".join(f"{fmt(c)} != 0" + (f" ({condition_in_params(plant, c)})"
                                                 if condition_in_params(plant, c) else "")

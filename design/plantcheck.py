@@ -28,9 +28,17 @@ def generators(plant, x, p) -> dict:
 
 
 @cache
-def plant_larc(plant, depth: int = 3):
+def plant_larc(plant, depth: int = 3, deepest: int = 4):
+    """`larc` of the plant's fields at ``depth``, one bracket deeper at a time up to ``deepest`` while a minor
+    free of x (or a spanning set whose determinant is nonzero by its form) is not found (the attitude's third
+    axis needs [f, [g1, [g2, f]]], depth 4); then at ``depth`` with the minors' common zeros solved for."""
     x, p = plant_symbols(plant)
-    return larc(generators(plant, x, p), x, depth)
+    gens = generators(plant, x, p)
+    for d in range(depth, deepest + 1):  # without solving for the minors' common zeros first: slow, and depth-bound
+        res = larc(gens, x, d, solve=False)
+        if res.decided:
+            return res
+    return larc(gens, x, depth)
 
 
 @cache

@@ -18,6 +18,7 @@ from .plant import Derived, Input, Parameter, Plant, Signal
 from .rules import Rule, check_values, positive
 
 __all__ = [
+    "COUPLINGS",
     "COUPLING_NAMES",
     "DEFAULT_INERTIA",
     "INERTIA_NAMES",
@@ -26,6 +27,7 @@ __all__ = [
     "coupling",
     "drift",
     "dynamics",
+    "inertia_params",
     "input_fields",
     "rigid_body",
     "rigid_body_time_scale",
@@ -109,6 +111,17 @@ def _input_fields(x, p):
     return input_fields()
 
 
+def inertia_params(defaults) -> tuple:
+    """The principal moments j1, j2, j3 as a plant's parameters, with their defaults (kg m^2)."""
+    return tuple(Parameter(f"j{a}", d, "kg m^2", f"principal moment of inertia about axis {a}")
+                 for a, d in zip(("1", "2", "3"), defaults))
+
+
+#: The couplings of Euler's equations, derived from the principal moments.
+COUPLINGS = (Derived("J23", _J23, "(j2 - j3)/j1"), Derived("J31", _J31, "(j3 - j1)/j2"),
+             Derived("J12", _J12, "(j1 - j2)/j3"))
+
+
 def rigid_body(inertia=None, torque_bound=None) -> Plant:
     """The rigid body with torques on principal axes 1 and 2, as a `Plant`.
 
@@ -135,10 +148,8 @@ def _plant(values, bound=None) -> Plant:
         states=tuple(Signal(f"x{a}", "rad/s", f"angular velocity about principal axis {a}") for a in axes),
         inputs=tuple(Input(f"tau{a}", "N m", f"u{a}", "rad/s^2", f"j{a}", f"torque about principal axis {a}",
                            bound=bound) for a in axes[:2]),
-        params=tuple(Parameter(f"j{a}", d, "kg m^2", f"principal moment of inertia about axis {a}")
-                     for a, d in zip(axes, DEFAULT_INERTIA)),
-        derived=(Derived("J23", _J23, "(j2 - j3)/j1"), Derived("J31", _J31, "(j3 - j1)/j2"),
-                 Derived("J12", _J12, "(j1 - j2)/j3")),
+        params=inertia_params(DEFAULT_INERTIA),
+        derived=COUPLINGS,
         drift=_drift,
         input_fields=_input_fields,
         rules=INERTIA_RULES,

@@ -13,6 +13,9 @@ from rbsteer import __version__
 from rbsteer.commands import DEFAULT_DT, DEFAULT_OUT
 from rbsteer.world import WORLDS
 
+#: design.library.PLANTS' names, without importing the designs here (a test holds them equal)
+PLANT_NAMES = ("rigid-body", "rigid-body-attitude", "rigid-body-attitude-3")
+
 __all__ = ["main", "build_parser", "parse_args"]
 
 #: rbsteer.campaign.MAX_DELAY, here so that building the parser imports no CasADi (a test ties them)
@@ -292,15 +295,20 @@ def build_parser() -> argparse.ArgumentParser:
         description="The minimum time to reach |x| <= R from x0 under |tau_i| <= T: CasADi Opti + IPOPT, free "
                     "final time, multiple shooting with one RK4 step per interval, several initial guesses; the "
                     "optimal input re-integrated by CVODES. Prints the time, the switching times of the "
-                    "bang-bang input and the end-point error. The plant: the two-torque rigid body, or with "
+                    "bang-bang input and the end-point error. The plant: the two-torque rigid body, a built-in "
+                    "plant with --plant (rigid-body-attitude: a rest-to-rest slew, Betts' benchmark), or with "
                     "--design the plant of a built-in design or a design file.")
     m.add_argument("--design", metavar="NAME_OR_FILE",
                    help="the plant of this design (a built-in name or a design file), its parameters and x0")
+    m.add_argument("--plant", choices=PLANT_NAMES, default=None,
+                   help="a built-in plant (default rigid-body; rigid-body-attitude and rigid-body-attitude-3: "
+                        "the attitude from the target and the rates, two or three torques, Betts' body and "
+                        "150-degree slew unless --inertia and --x0 say otherwise)")
     _load_timeout_arg(m)
     m.add_argument("--x0", metavar="a,b,c", help="initial state (default: the design's x0; the rigid body's "
                                                  "0.5,0.5,0.5 rad/s)")
-    m.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2] (default 900,800,600; the "
-                                                         "rigid body only)")
+    m.add_argument("--inertia", metavar="j1,j2,j3", help="principal inertia [kg m^2] (default 900,800,600; "
+                                                         "the attitude 5621,4547,2364; not with --design)")
     m.add_argument("--tau-max", type=float, default=None, metavar="T",
                    help="bound on every input (default: the plant's Input.bound; the rigid body without one: "
                         "50 N m)")

@@ -8,10 +8,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import combinations
+from math import comb
 
+import numpy as np
 import sympy as sp
 
-__all__ = ["Bracket", "LarcResult", "bad_brackets", "bracket_search", "larc", "lie_bracket"]
+__all__ = ["EXHAUSTIVE_MINORS", "Bracket", "LarcResult", "bad_brackets", "bracket_search", "larc", "lie_bracket"]
+
+#: Up to this many n x n minors `larc` tries them in turn; above, it picks one spanning set (`_greedy`).
+EXHAUSTIVE_MINORS = 5000
 
 
 def lie_bracket(f: sp.Matrix, g: sp.Matrix, x) -> sp.Matrix:
@@ -74,6 +79,7 @@ class LarcResult:
     drop_set: str = ""  # where the rank drops, in words
     degenerate: dict = field(default_factory=dict)  # condition factor -> generic rank when it is 0
     brackets: list = field(default_factory=list)
+    decided: bool = True  # False: the spanning set picked has an x-dependent determinant (too many minors to try)
 
 
 def _distinct(brackets):
@@ -88,15 +94,31 @@ def _distinct(brackets):
 
 
 def _parallel_const(u, v) -> bool:
+    """u = c v for a number c: the same zero pattern, and a ratio free of every symbol (after `cancel`, the
+    canonical form of a rational function, a constant ratio is a number; no need for SymPy's slow
+    ``is_constant``, which took minutes on the attitude's depth-4 brackets)."""
+    if [c == 0 for c in u] != [c == 0 for c in v]:
+        return False
     i = next(i for i, c in enumerate(v) if c != 0)
     ratio = sp.cancel(u[i] / v[i])
-    return ratio.is_constant() and (u - ratio * v).applyfunc(sp.expand).is_zero_matrix
+    return not ratio.free_symbols and (u - ratio * v).applyfunc(sp.expand).is_zero_matrix
 
 
-def _minors(vectors, dim, xset):
-    """Nonzero dim x dim minors; stops at the first one that is free of x."""
+def _minors(vectors, dim, xset, screen=None):
+    """Nonzero dim x dim minors; stops at the first one that is free of x. With ``screen`` (a list of generic
+    points: exact rationals for every symbol, the same parameters and different states), only the minors that
+    are nonzero and take one value at all of them are computed on symbols (the others are skipped, not
+    returned): a 6 x 6 minor on symbols can take minutes, at numbers microseconds."""
     out = []
+    # each field at each screening point, in floats: a minor there is a 6 x 6 determinant in microseconds (the
+    # screen only skips; what it lets through is decided on symbols, exactly)
+    at = [np.array([[float(e.xreplace(p)) for e in v] for v in vectors]).T for p in screen or ()]
     for combo in combinations(range(len(vectors)), dim):
+        if screen is not None:
+            values = [np.linalg.det(m[:, list(combo)]) for m in at]
+            scale = max(abs(v) for v in values)
+            if scale < 1e-12 or max(values) - min(values) > 1e-9 * scale:
+                continue
         m = sp.expand(sp.Matrix.hstack(*[vectors[i] for i in combo]).det(method="berkowitz"))
         if m != 0:
             out.append((combo, m))
@@ -105,43 +127,149 @@ def _minors(vectors, dim, xset):
     return out
 
 
-def larc(generators: dict, x, depth: int = 3, _recurse: bool = True) -> LarcResult:
+def _point(exprs, xs) -> dict:
+    """Distinct exact rationals for the states and parameters in ``exprs`` (a generic point, no symmetry)."""
+    names = sorted(set().union(*(sp.sympify(e).free_symbols for e in exprs)) - set(xs), key=str)
+    values = {v: sp.Rational(3 * k + 2, 7 + 2 * k) for k, v in enumerate(xs)}
+    values.update({v: sp.Rational(11 + 3 * k, 5 + k) for k, v in enumerate(names)})  # > 1, all different
+    return values
+
+
+def _points(exprs, xs, n: int = 3) -> list:
+    """``n`` generic points (`_point`) with the same parameter values and different states."""
+    at = _point(exprs, xs)
+    return [{k: (v + sp.Rational(j, 13 + j) if k in set(xs) else v) for k, v in at.items()} for j in range(n)]
+
+
+def _greedy(brackets, xs, dim):
+    """(indices of brackets raising the rank one by one at a generic rational point, fewest state variables
+    first, then shallowest; the rank they reach there). Fields free of x first: their minor is the likeliest
+    to be free of x, which decides the rank at every x at once."""
+    order = sorted(range(len(brackets)), key=lambda i: (len(brackets[i].vector.free_symbols & set(xs)),
+                                                        brackets[i].depth, i))
+    at = _point([e for b in brackets for e in b.vector], xs)
+    picked, rank = [], 0
+    for i in order:
+        m = sp.Matrix.hstack(*[brackets[j].vector.xreplace(at) for j in picked + [i]])
+        r = m.rank()
+        if r > rank:
+            picked, rank = picked + [i], r
+            if rank == dim:
+                break
+    return picked, rank, at
+
+
+def _larc_greedy(brackets, xs, dim, depth, generators, _recurse, solve=True) -> LarcResult:
+    """`larc` from one spanning set, picked by `_greedy` (no minor free of x found, or too many to try)."""
+    picked, rank, at = _greedy(brackets, xs, dim)
+    if rank < dim:
+        zero = [xs[r] for r in range(dim) if all(b.vector[r] == 0 for b in brackets)]
+        if zero:  # then every bracket of every depth has that component 0 too: the rank drops everywhere
+            where = (f"every x (the {', '.join(map(str, zero))} component of every bracket is 0: no bracket "
+                     "has that direction)")
+            return LarcResult(False, [], [], None, drop_set=where, brackets=brackets)
+        point = ", ".join(f"{k} = {v}" for k, v in at.items() if k in set(xs))
+        return LarcResult(False, [], [], None, brackets=brackets, decided=False,
+                          drop_set=f"not decided: the brackets up to depth {depth} have rank {rank} < {dim} at the "
+                          f"generic point {point} (exactly), and deeper ones may add to it")
+    chosen = [brackets[i] for i in picked]
+    xset = set(xs)
+
+    def x_factors(det):
+        num = sp.fraction(sp.together(det))[0]
+        return [f for f, _ in sp.factor_list(num)[1] if f.free_symbols & xset]
+
+    # first at the generic parameter values (fast: the symbolic determinant can take minutes to factor)
+    params = {k: v for k, v in at.items() if k not in xset}
+    trial = sp.expand(sp.Matrix.hstack(*[b.vector.xreplace(params) for b in chosen]).det(method="berkowitz"))
+    if not all(_positive_everywhere(f, xs) for f in x_factors(trial)):
+        return LarcResult(None, [b.label for b in chosen], [b.vector for b in chosen], None, brackets=brackets,
+                          decided=False, drop_set=f"not decided: the determinant of the spanning set picked "
+                          f"depends on x and is not nonzero by its form ({trial} at generic parameters)")
+    m = sp.factor(sp.Matrix.hstack(*[b.vector for b in chosen]).det(method="berkowitz"))
+    moving = x_factors(m)
+    if not all(_positive_everywhere(f, xs) for f in moving):
+        return LarcResult(None, [b.label for b in chosen], [b.vector for b in chosen], m, brackets=brackets,
+                          decided=False, drop_set=f"not decided: the determinant of the spanning set picked "
+                          f"depends on x ({m}) and is not nonzero by its form")
+    return _constant_minor(m, chosen, brackets, generators, xs, depth, _recurse, positive=moving, solve=solve)
+
+
+def _positive_everywhere(f, xs) -> bool:
+    """f > 0 at every real x, by its form: a positive constant plus terms, each a positive number times even
+    powers of the states (so f >= its constant term)."""
+    poly = sp.Poly(sp.expand(f), *xs)
+    terms = poly.terms()
+    return (any(all(e == 0 for e in mono) and c.is_positive for mono, c in terms)
+            and all(c.is_positive and all(e % 2 == 0 for e in mono) for mono, c in terms))
+
+
+def _constant_minor(m, chosen, brackets, generators, xs, depth, _recurse, positive=(), solve=True) -> LarcResult:
+    """The verdict from a minor ``m`` free of x but for ``positive`` factors (> 0 at every real x): full rank
+    everywhere where its other factors are nonzero; each factor set to 0 and the check repeated, to show
+    whether the condition is also necessary."""
+    num = sp.fraction(sp.together(m))[0] if positive else m
+    factors = [f for f, _ in sp.factor_list(num)[1] if f not in positive]
+    always = f" ({' and '.join(f'{f} > 0' for f in positive)} at every real x)" if positive else ""
+    res = LarcResult(True if not factors else None, [b.label for b in chosen],
+                     [b.vector for b in chosen], m, condition=factors,
+                     drop_set="nowhere" + (" while " + " and ".join(f"{f} != 0" for f in factors)
+                                           if factors else "") + always,
+                     brackets=brackets)
+    if factors and _recurse:
+        for f in factors:
+            sym = sorted(f.free_symbols, key=str)[0]
+            sol = sp.solve(f, sym)
+            if not sol:
+                continue
+            sub = {sym: sol[0]}
+            gens = {k: sp.Matrix(v).xreplace(sub) for k, v in generators.items()}
+            res.degenerate[f] = larc(gens, xs, depth, _recurse=False, solve=solve)
+        # a factor of this minor whose zero set keeps the full rank (another minor spans there) is no condition
+        spare = [f for f, r in res.degenerate.items() if r.decided and r.holds is True]
+        if spare:
+            res.condition = [f for f in res.condition if f not in spare]
+            for f in spare:
+                del res.degenerate[f]
+            res.holds = True if not res.condition else None
+            res.drop_set = ("nowhere" + (" while " + " and ".join(f"{f} != 0" for f in res.condition)
+                                         if res.condition else "") + always
+                            + f" (where {' and '.join(f'{f} = 0' for f in spare)}, other brackets span)")
+    return res
+
+
+def larc(generators: dict, x, depth: int = 3, _recurse: bool = True, solve: bool = True) -> LarcResult:
     """Decide whether the brackets of ``generators`` up to ``depth`` span R^n at every x.
 
     The rank drops exactly where every n x n minor of the bracket set vanishes.
     If some minor is free of x, its factors (in the parameters) give a condition
     under which the rank is full at every x; each factor is then set to zero and
-    the check repeated, to show whether the condition is also necessary.
+    the check repeated, to show whether the condition is also necessary. Where
+    none is (or the minors are too many to try), one spanning set picked by
+    `_greedy` decides when its determinant is such a condition times factors
+    positive at every real x; else, with ``solve``, the common zeros of the minors
+    are solved for (a rank drop found so is within ``depth`` only), and without it
+    the result is undecided (``decided`` False).
     """
     xs = list(x)
     dim = len(xs)
     brackets = _distinct(bracket_search(generators, xs, depth))
     vecs = [b.vector for b in brackets]
     xset = set(xs)
-    minors = _minors(vecs, dim, xset)
-    if not minors:
+    many = comb(len(vecs), dim) > EXHAUSTIVE_MINORS
+    screen = None if solve else _points(vecs, xs)
+    minors = [] if many else _minors(vecs, dim, xset, screen)
+    if not many and solve and not minors:
         return LarcResult(False, [], [], None, drop_set="every x (the brackets never reach full rank)",
                           brackets=brackets)
     constant = [(c, m) for c, m in minors if not (m.free_symbols & xset)]
     if constant:
         combo, m = constant[0]
-        chosen = [brackets[i] for i in combo]
-        factors = [f for f, _ in sp.factor_list(m)[1]]
-        res = LarcResult(True if not factors else None, [b.label for b in chosen],
-                         [b.vector for b in chosen], m, condition=factors,
-                         drop_set="nowhere" + (" while " + " and ".join(f"{f} != 0" for f in factors)
-                                               if factors else ""),
-                         brackets=brackets)
-        if factors and _recurse:
-            for f in factors:
-                sym = sorted(f.free_symbols, key=str)[0]
-                sol = sp.solve(f, sym)
-                if not sol:
-                    continue
-                sub = {sym: sol[0]}
-                gens = {k: sp.Matrix(v).xreplace(sub) for k, v in generators.items()}
-                res.degenerate[f] = larc(gens, xs, depth, _recurse=False)
-        return res
+        return _constant_minor(m, [brackets[i] for i in combo], brackets, generators, xs, depth, _recurse,
+                               solve=solve)
+    picked = _larc_greedy(brackets, xs, dim, depth, generators, _recurse, solve)
+    if picked.decided or many or not solve:
+        return picked
     # Every minor depends on x: find the common zeros.
     combo, m = minors[0]
     chosen = [brackets[i] for i in combo]

@@ -16,7 +16,7 @@ from . import (
 #: harness serve their parts, which are).
 from .compositions import COMPOSITIONS
 
-__all__ = ["ALL", "BUILTIN", "COMPOSITIONS", "ESTIMATORS", "NMPC", "ROBUSTNESS_DEFAULT", "builtin"]
+__all__ = ["ALL", "BUILTIN", "COMPOSITIONS", "ESTIMATORS", "NMPC", "PLANTS", "ROBUSTNESS_DEFAULT", "builtin"]
 
 #: The closed-form laws (`design.spec.Design`), name -> factory ``make(plant=None)``
 BUILTIN = {
@@ -42,6 +42,27 @@ ESTIMATORS = {
 ALL = {**BUILTIN, **NMPC, **ESTIMATORS}
 #: The designs `rbsteer robustness` compares when none is named: the fastest of each kind, and the smooth law.
 ROBUSTNESS_DEFAULT = ("nmpc-detumble", "fast-steering", "smooth-steering")
+
+
+def _attitude(axes):
+    from ..attitude import BETTS_INERTIA, rigid_body_attitude
+
+    return lambda inertia=None: rigid_body_attitude(BETTS_INERTIA if inertia is None else inertia, axes)
+
+
+def _rate(inertia=None):
+    from ..rigid_body import rigid_body
+
+    return rigid_body(inertia)
+
+
+#: The built-in plants by name (`rbsteer mintime --plant`), each a factory of the principal inertia (None: its
+#: default body): the two-torque rigid body's rates, and its attitude with two torques or three (Betts' body).
+PLANTS = {
+    "rigid-body": _rate,
+    "rigid-body-attitude": _attitude((1, 2)),
+    "rigid-body-attitude-3": _attitude((1, 2, 3)),
+}
 
 
 def builtin(name: str, plant=None):

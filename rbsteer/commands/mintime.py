@@ -9,30 +9,31 @@ __all__ = ["run"]
 
 
 def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=False, plot=None, design=None,
-        load_timeout=None, on_stuck=None, emit=say) -> Report:
+        plant=None, load_timeout=None, on_stuck=None, emit=say) -> Report:
     import json as _json
 
     from design.errors import RbsteerError
-    from design.rigid_body import rigid_body
+    from design.library import PLANTS
     from rbsteer.mintime import min_time
     from rbsteer.simulate import parse_vector
 
     from . import load_one
 
+    name = plant
     if design is not None:
-        if inertia is not None:
-            raise RbsteerError("--inertia sets the rigid body's moments; with --design the design's plant and its "
-                               "parameters are used")
+        if inertia is not None or plant is not None:
+            raise RbsteerError(f"{'--inertia sets a built-in plant' if inertia is not None else '--plant names'} "
+                               "a built-in plant; with --design the design's plant and its parameters are used")
         d = load_one(design, load_timeout, on_stuck)
         plant, start = d.plant, tuple(d.x0)
     else:
-        plant = rigid_body(parse_vector(inertia, 3, "--inertia"))
+        plant = PLANTS[name or "rigid-body"](parse_vector(inertia, 3, "--inertia"))
         start = plant.x0
     bounds = {i.bound for i in plant.inputs if i.bound is not None}
     if tau_max is None:
         if len(bounds) == 1 and all(i.bound is not None for i in plant.inputs):
             tau_max = float(next(iter(bounds)))
-        elif design is None:
+        elif design is None and name in (None, "rigid-body"):
             tau_max = 50.0
         else:
             raise RbsteerError(f"plant {plant.name} declares no single bound on its inputs "
@@ -48,7 +49,7 @@ def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=Fal
         return Report(0, {"result": res})
     x_unit = ", ".join(sorted({st.unit for st in plant.states}))
     u_unit = ", ".join(sorted({i.unit for i in plant.inputs}))
-    name = "tau" if design is None else ", ".join(plant.input_names)
+    name = "tau" if design is None and name in (None, "rigid-body") else ", ".join(plant.input_names)
     target = f"|x| <= {radius:g} {x_unit}" if radius > 0 else "the origin"
     emit(f"minimum time to {target} from x0 = {tuple(x0)} at |{name}| <= {tau_max:g} {u_unit}: {res.t_min:.6f} s "
          f"({intervals} intervals, {res.converged} of {res.guesses} initial guesses converged)")

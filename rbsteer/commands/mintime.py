@@ -21,9 +21,12 @@ def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=Fal
 
     name = plant
     if design is not None:
-        if inertia is not None or plant is not None:
-            raise RbsteerError(f"{'--inertia sets a built-in plant' if inertia is not None else '--plant names'} "
-                               "a built-in plant; with --design the design's plant and its parameters are used")
+        if plant is not None:
+            raise RbsteerError("--plant names a built-in plant; with --design the design's plant and its "
+                               "parameters are used")
+        if inertia is not None:
+            raise RbsteerError("--inertia sets the rigid body's moments; with --design the design's plant and its "
+                               "parameters are used")
         d = load_one(design, load_timeout, on_stuck)
         plant, start = d.plant, tuple(d.x0)
     else:

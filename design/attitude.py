@@ -32,16 +32,82 @@ from __future__ import annotations
 import math
 from functools import cache
 
+from . import functions as _fn
 from .errors import DesignError
+from .fallback import Fallback
 from .plant import Input, Plant, Signal
 from .rigid_body import COUPLINGS, INERTIA_RULES, _checked, inertia_params
 
-__all__ = ["BETTS_INERTIA", "BETTS_SLEW_DEG", "mrp_rates", "rigid_body_attitude"]
+__all__ = ["ATTITUDE_SETTLE", "ATTITUDE_SOAK", "BETTS_INERTIA", "BETTS_SLEW_DEG", "POINTING_DEG", "attitude_error_deg",
+           "attitude_fallback", "attitude_time_scale", "mrp_rates", "rigid_body_attitude"]
 
 #: Betts' asymmetric rigid body, kg m^2, and the benchmark slew about its first axis, degrees.
 BETTS_INERTIA = (5621.0, 4547.0, 2364.0)
 BETTS_SLEW_DEG = 150.0
 _AXES = ("1", "2", "3")
+
+#: The pointing error under which a slew counts as done, degrees, with the rates below 1e-3 rad/s.
+POINTING_DEG = 0.1
+
+
+def _settle():
+    from .nmpc import Settle
+
+    # theta = 4 atan|s|, increasing in |s|: theta < 0.1 deg exactly where |s| < tan(0.1 deg / 4)
+    return (Settle(3, math.tan(math.radians(POINTING_DEG) / 4), f"attitude error < {POINTING_DEG:g} deg",
+                   signal=("attitude error", "deg", attitude_error_deg)),
+            Settle(3, 1e-3, "|x| < 1e-3 rad/s", quantity="angular velocity"))
+
+
+def attitude_error_deg(norm_s):
+    """The rotation angle from the target, degrees, of MRPs of norm |s|: 4 atan|s| (numpy or floats)."""
+    import numpy as np
+
+    return np.degrees(4 * np.arctan(norm_s))
+
+
+#: When the attitude plant has arrived: the attitude error below `POINTING_DEG` (|s| < tan(0.1 deg / 4) =
+#: 4.363e-4, the rotation angle being 4 atan|s|) and the rates below 1e-3 rad/s (`design.nmpc.Settle`).
+ATTITUDE_SETTLE = _settle()
+
+
+def attitude_time_scale(x, q, tau_max):
+    """The time a rest-to-rest slew needs, estimated from x, the principal moments q (name -> value) and the
+    bound (plain arithmetic: SymPy, CasADi or floats): a bang-bang rotation about one axis through theta at
+    full torque on the largest moment j, 2 sqrt(theta j / tau_max), theta = 4 atan|s|, plus the time to cancel
+    the rates, j |x| / tau_max; at least 1 s. On Betts' body from the 150-degree slew: 34.31 s at 50 N m (the
+    two-torque minimum time 34.30 s: the slew is about the largest, actuated, axis)."""
+    j = _fn.fmax(_fn.fmax(q["j1"], q["j2"]), q["j3"])
+    s2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
+    w2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5]
+    slew = 2 * _fn.sqrt(4 * _fn.atan(_fn.sqrt(s2 + 1e-24)) * j / tau_max)
+    return _fn.fmax(slew + j * _fn.sqrt(w2 + 1e-24) / tau_max, 1.0)
+
+
+#: The runs claim ``no-spin-up`` checks the attitude monitor's switching on: Betts' slew on the model body, on a
+#: body 10% off per axis, and on one with j1 < j2 (J12 the other sign from the model's); the measurement noise
+#: 1e-4 (rad/s on the rates, MRP units on the attitude: 0.02 degree).
+ATTITUDE_SOAK = (((math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 1e-4, 1),
+                 ((math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0), (0.9, 1.1, 0.95), 1e-4, 2),
+                 ((math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0), (0.75, 1.25, 1.0), 1e-4, 3))
+
+
+def attitude_fallback(axes=(1, 2), **kw) -> Fallback:
+    """The attitude plant's: E the kinetic energy (the attitude does no work), y the actuated rates.
+
+    A slew must raise E from rest, and a re-planned slew can raise it above its cold plan's: from rest with
+    0.1 rad/s about the unactuated axis (a start of claim ``closed-loop-time``) the run's peak E is 1.46 times
+    the cold plan's envelope, and it settles in 53.8 s; the monitor's ``energy_ratio`` is 2 here (1.25 for
+    the detumble). The shorter deadline while E is above its cold value is the long one here: from rest E
+    starts at 0, so every slew is above it (with 1.5, gyro noise of 1e-4 handed Betts' slew on a body 10% off
+    to the damping at 37 s, 19 degrees from the target, where without the noise it settles in 33.6 s)."""
+    kw = {"energy_ratio": 2.0, "harm_deadline_ratio": 3.0, "cases": ATTITUDE_SOAK, **kw}
+    names = [f"x{a}" for a in axes]
+    return Fallback(storage=lambda x, q: (q["j1"] * x[3] ** 2 + q["j2"] * x[4] ** 2 + q["j3"] * x[5] ** 2) / 2,
+                    outputs=lambda x, q: tuple(x[2 + a] for a in axes),
+                    inertia=lambda q: tuple(q[f"j{a}"] for a in axes),
+                    storage_text="(j1 x1^2 + j2 x2^2 + j3 x3^2)/2", outputs_text=f"({', '.join(names)})",
+                    inertia_text=f"({', '.join(f'j{a}' for a in axes)})", **kw)
 
 
 def mrp_rates(s, x) -> tuple:

@@ -75,6 +75,9 @@ class Fallback:
     harm_deadline_ratio : the same, a shorter deadline, that hands over only while E(x) is above its value
         at the cold start.
     rest_time : a plan needing at most this long, s, is at rest for the deadline rules.
+    cases : the runs claim ``no-spin-up`` checks the switching on, each (x0, the true body's factors on the
+        model's parameters, the measurement noise's standard deviation, seed); None: the rigid body's
+        (`design.nmpc_claims.SOAK`).
     storage_text, outputs_text, inertia_text : the three in words, for the header and the claim.
     """
 
@@ -90,6 +93,7 @@ class Fallback:
     deadline_ratio: float = 3.0
     harm_deadline_ratio: float = 1.5
     rest_time: float = 10.0
+    cases: tuple | None = None
 
     def __post_init__(self):
         if not callable(self.inertia):

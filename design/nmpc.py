@@ -42,7 +42,7 @@ from .rules import Rule
 from .spec import Gain
 from .vector import RunTimeVector
 
-__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU"]
+__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU", "Settle", "SETTLE_TOL", "settled_mask"]
 
 #: The claims an NMPC design makes (design.nmpc_claims decides them); ``no-spin-up`` needs a fallback.
 NMPC_CLAIMS = ("torque-bound", "closed-loop-time", "no-spin-up")
@@ -55,6 +55,41 @@ NMPC_CLAIMS = ("torque-bound", "closed-loop-time", "no-spin-up")
 #: rho = 1e12: 0.69), whatever rho itself (rho = 1e12, mu = 1e2 settles in 23.2 s). A numerical bound,
 #: conservative where eps / tau_max^2 also damps the inputs (mu = 1e-14 at rho = 1e6 settles too).
 RHO_OVER_MU = 1e12
+
+#: |x| below which the plant counts as at rest, by default (its state units), as `rbsteer simulate --tol`'s.
+SETTLE_TOL = 1e-3
+
+
+@dataclass(frozen=True)
+class Settle:
+    """One group of consecutive states and the Euclidean norm under which the group counts as at its target.
+
+    A design's ``settle`` is a tuple of groups covering the state in order; the plant has arrived when every
+    group is below its tolerance. The default is one group, the whole state, at `SETTLE_TOL`; the attitude
+    plant's are its modified Rodrigues parameters (|s| < tan(0.1 deg / 4), an attitude error below 0.1 degree,
+    exactly) and its rates (|x| < 1e-3 rad/s): `design.attitude.ATTITUDE_SETTLE`.
+    """
+
+    size: int
+    tol: float
+    text: str  # what the bound means, in the plant's words: "|x| < 1e-3"
+    #: what a plot shows for the group instead of its states: (name, unit, the group's norm -> the value), e.g.
+    #: the attitude error in degrees from |s|; None: the states themselves
+    signal: tuple | None = None
+    quantity: str = ""  # the group's states in words, for a plot's axis ("" : the plant's state quantity)
+
+
+def settled_mask(groups, xs):
+    """A boolean per row of ``xs`` (states): whether every group of ``groups`` is below its tolerance."""
+    import numpy as np
+
+    xs = np.atleast_2d(np.asarray(xs, float))
+    ok = np.ones(len(xs), bool)
+    at = 0
+    for g in groups:
+        ok &= np.linalg.norm(xs[:, at:at + g.size], axis=1) < g.tol
+        at += g.size
+    return ok
 
 
 @dataclass(frozen=True)
@@ -110,6 +145,8 @@ class Nmpc(RunTimeVector):
         parameters q (name -> value) and the bound, plain arithmetic (`design.rigid_body.rigid_body_time_scale`):
         the cold plan's remaining time is T, at most the gain ``t_guess``, so that a changed bound or body needs
         no retuning. None: the cold plan's time is ``t_guess``.
+    settle : `Settle` groups covering the state in order: when the plant counts as arrived (claim
+        ``closed-loop-time``, the benchmarks). None: the whole state, |x| < `SETTLE_TOL`.
     claims : ids from `NMPC_CLAIMS` (None: all that apply).
     """
 
@@ -132,6 +169,7 @@ class Nmpc(RunTimeVector):
     target: str = "host"
     fallback: Fallback | None = None
     time_scale: Callable | None = None
+    settle: tuple | None = None
     notes: str = ""
     source: str = field(default="", compare=False)
 
@@ -326,3 +364,11 @@ def _validate(d: Nmpc) -> None:
         raise DesignError(f"{where}: precisions must name 'double' and/or 'float', got {d.precisions!r}")
     if len(d.x0) != d.plant.nx:
         raise DesignError(f"{where}: x0 must have {d.plant.nx} components, got {len(d.x0)}")
+    if d.settle is None:
+        object.__setattr__(d, "settle", (Settle(d.plant.nx, SETTLE_TOL, f"|x| < {SETTLE_TOL:g}"),))
+    if (not isinstance(d.settle, tuple) or not all(isinstance(g, Settle) for g in d.settle)
+            or sum(g.size for g in d.settle) != d.plant.nx
+            or not all(isinstance(g.size, int) and g.size > 0 and math.isfinite(g.tol) and g.tol > 0
+                       for g in d.settle)):
+        raise DesignError(f"{where}: settle must be a tuple of design.nmpc.Settle groups of sizes >= 1 that add up "
+                          f"to the plant's {d.plant.nx} states, each with a finite tolerance > 0")

@@ -14,12 +14,10 @@ import numpy as np
 import sympy as sp
 
 from .claim import EXACT, FAILS, HOLDS, NUMERICAL, UNDECIDED, Claim
+from .nmpc import SETTLE_TOL
 
 __all__ = ["NMPC_REGISTRY", "nmpc_claims", "torque_bound_claim", "closed_loop_time_claim", "no_spin_up_claim",
            "fallback_proof", "soak_runs", "SETTLE_TOL", "starts"]
-
-#: |x| below which the body counts as at rest (rad/s), as `rbsteer simulate --tol`'s default.
-SETTLE_TOL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -99,23 +97,26 @@ def starts(d) -> list:
 
 
 def closed_loop_time_claim(d) -> Claim:
-    """The measured time to |x| < SETTLE_TOL from each of `starts`, at the sample period and torque bound."""
+    """The measured time from which the plant stays settled (the design's `design.nmpc.Settle` groups: |x| <
+    `SETTLE_TOL` by default) from each of `starts`, at the sample period and torque bound."""
     from .rti import closed_loop, lower_nmpc
 
     g = d.default_gains
     xs = starts(d)
-    statement = (f"from x0 = {xs[0]} and {len(xs) - 1} states near it, with |tau| <= {g['tau_max']:g} N m and a "
-                 f"sample of {d.sample:g} s, |x| < {SETTLE_TOL:g} from t_s on, before t_final = {d.t_final:g} s")
+    unit = "/".join(dict.fromkeys(i.unit for i in d.plant.inputs))
+    statement = (f"from x0 = {xs[0]} and {len(xs) - 1} states near it, with |tau| <= {g['tau_max']:g} {unit} and a "
+                 f"sample of {d.sample:g} s, {' and '.join(g.text for g in d.settle)} from t_s on, before t_final = "
+                 f"{d.t_final:g} s")
     low = lower_nmpc(d)
     times, notes, failed = [], [], []
     for x0 in xs:
         run = closed_loop(low, x0, d.t_final)
-        ts = run.settle_time(SETTLE_TOL)
+        ts = run.settle_time(d.settle)
         projected = sum(1 for v in run.viol[1:] if v > 1e-9)
         end = float(np.linalg.norm(run.x[-1]))
         notes.append(f"{x0}: " + (f"not settled, |x| = {end:.3g} at t_final" if ts is None else f"t_s = {ts:.4g} s")
                      + f" ({sum(run.taken)} QPs in {len(run.taken)} samples, peak |tau| = "
-                       f"{float(abs(run.tau).max()):.6g} N m, {projected} QP answers after the first sample "
+                       f"{float(abs(run.tau).max()):.6g} {unit}, {projected} QP answers after the first sample "
                        f"projected back onto their bounds, the worst by {max(run.viol[1:], default=0.0):.3g})")
         (failed if ts is None else times).append(ts)
     how = ("numerical: the real-time iteration (CasADi's virtual machine, bit-identical to the C) on the plant at "
@@ -183,10 +184,13 @@ SOAK = (((0.5, 0.5, 0.5), (1.0, 1.0, 1.0), 1e-3, 1),
 SOAK_T = 60.0
 
 
-def soak_runs(d, cases=SOAK, t_final: float = SOAK_T) -> list:
-    """The real-time iteration with its monitor in closed loop on each case of ``cases``: (case, ClosedLoop)."""
+def soak_runs(d, cases=None, t_final: float = SOAK_T) -> list:
+    """The real-time iteration with its monitor in closed loop on each case of ``cases`` (default: the fallback's
+    own, else `SOAK`): (case, ClosedLoop)."""
     from .rti import closed_loop, lower_nmpc
 
+    if cases is None:
+        cases = d.fallback.cases if d.fallback is not None and d.fallback.cases is not None else SOAK
     low = lower_nmpc(d)
     p = np.asarray(d.vector_defaults, float)
     npl = len(d.plant.params)
@@ -270,7 +274,7 @@ NMPC_REGISTRY = {
         "The output is the QP's first input clipped to the bound: decided exactly on the output map, "
         "whatever the QP solver returns (its requirement).", requirement=True),
     "closed-loop-time": NmpcClaimCheck(
-        closed_loop_time_claim, "|x| < 1e-3 from t_s on, measured in closed loop",
+        closed_loop_time_claim, "settled (|x| < 1e-3, or the design's groups) from t_s on, in closed loop",
         "The real-time iteration run on the plant from the design's x0 and three states near it: the settling "
         "times, numerical evidence."),
     "no-spin-up": NmpcClaimCheck(

@@ -324,14 +324,18 @@ class ClosedLoop:
     t_remaining: list = field(default_factory=list)  # Tr of the plan after each sample's QPs
     cold_plan: np.ndarray | None = None  # the first sample's plan after its QPs
 
-    def settle_time(self, tol: float) -> float | None:
-        """The first sample time from which |x| < tol to the end; None if |x| >= tol at the end."""
-        norms = np.linalg.norm(self.x, axis=1)
-        above = np.nonzero(norms >= tol)[0]
+    def settle_time(self, tol) -> float | None:
+        """The first sample time from which the state is settled to the end; None if it is not at the end.
+
+        ``tol``: a number (|x| < tol) or a design's `design.nmpc.Settle` groups (each group below its own)."""
+        from .nmpc import Settle, settled_mask
+
+        groups = tol if isinstance(tol, tuple) else (Settle(self.x.shape[1], float(tol), ""),)
+        above = np.nonzero(~settled_mask(groups, self.x))[0]
         if len(above) == 0:
             return 0.0
         last = above[-1]
-        return None if last == len(norms) - 1 else float(self.t[last + 1])
+        return None if last == len(self.x) - 1 else float(self.t[last + 1])
 
 
 def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, params=None, true_params=None,

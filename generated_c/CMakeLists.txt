@@ -163,6 +163,26 @@ install(TARGETS rbs_nmpc_detumble_m4f EXPORT rbsteerTargets
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 endif()
 
+# rbs_nmpc_reorient is validated in double only (see its header): left out of a float build.
+if(RBSTEER_REAL STREQUAL "double")
+add_library(rbs_nmpc_reorient STATIC rbs_nmpc_reorient.c rbs_nmpc_reorient_casadi.c)
+add_library(rbsteer::rbs_nmpc_reorient ALIAS rbs_nmpc_reorient)
+set_target_properties(rbs_nmpc_reorient PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_nmpc_reorient.h;rbs_nmpc_reorient_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_nmpc_reorient PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_nmpc_reorient PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_nmpc_reorient PUBLIC ${RBSTEER_LIBM})
+endif()
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_nmpc_reorient PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_nmpc_reorient EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+endif()
+
 add_library(rbs_ekf_rigid_body STATIC rbs_ekf_rigid_body.c rbs_ekf_rigid_body_casadi.c)
 add_library(rbsteer::rbs_ekf_rigid_body ALIAS rbs_ekf_rigid_body)
 set_target_properties(rbs_ekf_rigid_body PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF

@@ -22,7 +22,7 @@ ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_
 OUT = $(BUILD)/$(REAL)
 
 # A design validated in double only (an NMPC design: see its header) is left out of the float build.
-LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble.a $(OUT)/librbs_ekf_fast_steering.a
+LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_nmpc_reorient.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble.a $(OUT)/librbs_ekf_fast_steering.a
 LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_fast_steering.a
 LIBS = $(LIBS_$(REAL))
 
@@ -102,6 +102,15 @@ $(OUT)/rbs_nmpc_detumble_m4f.o: rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f.h 
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/rbs_nmpc_detumble_m4f_casadi.o: rbs_nmpc_detumble_m4f_casadi.c rbs_nmpc_detumble_m4f_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_nmpc_reorient.a: $(OUT)/rbs_nmpc_reorient.o $(OUT)/rbs_nmpc_reorient_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_nmpc_reorient.o: rbs_nmpc_reorient.c rbs_nmpc_reorient.h rbs_nmpc_reorient_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_nmpc_reorient_casadi.o: rbs_nmpc_reorient_casadi.c rbs_nmpc_reorient_casadi.h rbsteer_common.h | $(OUT)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/librbs_ekf_rigid_body.a: $(OUT)/rbs_ekf_rigid_body.o $(OUT)/rbs_ekf_rigid_body_casadi.o

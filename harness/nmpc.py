@@ -146,6 +146,13 @@ def _bad_inputs(d, p, warm_state) -> list:
     return out
 
 
+def _overflowing(nx: int) -> np.ndarray:
+    """A measurement so large (1e10 in the first state) that the plan's rollout overflows: every QP refused."""
+    x = np.zeros(nx)
+    x[0] = 1e10
+    return x
+
+
 def _monitor_vectors(low, ref, p, warm_state) -> list:
     """Records through each of the monitor's rules, and the fallback law once handed over."""
     d, fb = low.design, low.design.fallback
@@ -153,7 +160,7 @@ def _monitor_vectors(low, ref, p, warm_state) -> list:
         return []
     x = np.asarray(d.x0, float)
     dt = d.sample
-    big = np.array([1e10, 0.0, 0.0])  # every QP refused (the rollout overflows)
+    big = _overflowing(d.plant.nx)  # every QP refused (the rollout overflows)
     low_energy = _with_monitor(warm_state, 0, 1e-3)  # the energy rule: E(x) far above the envelope
     late = _with_monitor(warm_state, 3, 1e3)  # the deadline rule: a thousand seconds since the cold start
     # late by the shorter deadline (20 s + Tr past 1.5 times the cold plan's Tr), E above its cold value
@@ -191,7 +198,7 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
         state, warm_state = nxt, warm_state or nxt
     # a measurement so large that the rollout overflows: every QP is refused, cold and warm
     for st in (ref.init(), warm_state):
-        x = np.array([1e10, 0.0, 0.0])
+        x = _overflowing(d.plant.nx)
         tau, nxt, info = ref.step(st, x, p, d.sample)
         lines.append(_record(0, x, d.sample, p, st, tau, nxt))
     for _ in range(others):  # other initial states, and the next sample warm from there
@@ -210,13 +217,24 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
     return lines
 
 
+def _loop_header(d, real: str, samples: int) -> list:
+    tol = TOLERANCES[real]["closed-loop"]
+    return [f"tol {tol[0]!r} {tol[1]!r}", f"n {samples}", f"substeps {SUBSTEPS}", f"dt {d.sample!r}",
+            _fmt(d.x0), _fmt(d.vector_defaults), _fmt(d.plant.numeric_values)]
+
+
 def _closed_loop_file(low, path: Path, real: str, samples: int) -> None:
     d = low.design
     run = closed_loop(low, d.x0, samples * d.sample, substeps=SUBSTEPS)
-    tol = TOLERANCES[real]["closed-loop"]
-    head = [f"tol {tol[0]!r} {tol[1]!r}", f"n {samples}", f"substeps {SUBSTEPS}", f"dt {d.sample!r}",
-            _fmt(d.x0), _fmt(d.vector_defaults), _fmt(d.plant.numeric_values)]
+    head = _loop_header(d, real, samples)
     path.write_text("\n".join(head + [_fmt(row) for row in run.x[1:]]) + "\n", encoding="utf-8")
+
+
+def _bench_file(d, path: Path, real: str, samples: int) -> None:
+    """The closed-loop header, then "settle G n1 tol1 ... nG tolG": the design's `design.nmpc.Settle` groups."""
+    groups = " ".join(f"{g.size} {g.tol!r}" for g in d.settle)
+    path.write_text("\n".join(_loop_header(d, real, samples) + [f"settle {len(d.settle)} {groups}"]) + "\n",
+                    encoding="utf-8")
 
 
 def run_nmpc_harness(design, real: str = "double", sanitize: bool = False, work: str | Path | None = None,
@@ -255,7 +273,7 @@ def bench_nmpc(design, runs: int = 5, real: str = "double", cc: str | None = Non
         generate([design], c_dir)
         exe = build_nmpc_harness(low, c_dir, base / f"obj-bench-{real}" / "nmpc_harness", real, cc, opt=opt)
         loop = base / "bench.txt"
-        _closed_loop_file(low, loop, real, int(round(design.t_final / design.sample)))
+        _bench_file(design, loop, real, int(round(design.t_final / design.sample)))
         run = subprocess.run([str(exe), "bench", str(loop), str(runs)], capture_output=True, text=True, check=False)
         if run.returncode != 0:
             raise RuntimeError(f"nmpc bench failed: {run.stderr.strip()}")

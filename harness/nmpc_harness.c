@@ -13,7 +13,9 @@
  *   nmpc_harness bench FILE RUNS    closed-loop runs timed per step (clock_gettime): one line per
  *                                   step, "T first|rest WALL_NS CPU_NS" (monotonic and this thread's
  *                                   CPU time, which a shared machine's preemption does not inflate),
- *                                   and each run's settle time
+ *                                   and each run's settle time: the closed-loop header, then
+ *                                   "settle G n1 tol1 ... nG tolG" (groups of consecutive states,
+ *                                   settled when each group's norm is below its tolerance)
  *                                   (not built with -DNMPC_HARNESS_NO_CLOCK, as on a bare-metal target)
  *   nmpc_harness soak FILE          episodes in the flight world (the true body, gyro noise, each
  *                                   step timed): the closed-loop header, then "episodes M SIGMA" and
@@ -290,7 +292,13 @@ static int closed_loop(const char *path)
         }
     }
     fclose(f);
-    printf("final |x| %.3e\n", sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]));
+    {
+        double norm = 0.0;
+        for (i = 0; i < NX; ++i) {
+            norm += x[i] * x[i];
+        }
+        printf("final |x| %.3e\n", sqrt(norm));
+    }
     return summary();
 }
 
@@ -298,9 +306,12 @@ static int api(void)
 {
     state_t a, b, before;
     params_t prm, bad;
-    rbsteer_real x[NX] = {(rbsteer_real)0.5, (rbsteer_real)0.5, (rbsteer_real)0.5}, tau[NU], tau_b[NU];
+    rbsteer_real x[NX], tau[NU], tau_b[NU];
     rbsteer_real values[NP];
     int i, k;
+    for (i = 0; i < NX; ++i) {
+        x[i] = (rbsteer_real)0.5; /* a state away from rest, whatever the plant */
+    }
     check(FN(_init)(NULL) == RBSTEER_ERR_NULL, "init(NULL)", 0);
     check(FN(_params_default)(NULL) == RBSTEER_ERR_NULL, "params_default(NULL)", 0);
     check(FN(_init)(&a) == RBSTEER_OK && a.warm == 0, "init", 0);
@@ -343,13 +354,54 @@ static double now_ns(clockid_t clock)
     return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
 }
 
-/* Same header as closed-loop (no rows needed); RUNS closed loops, each step timed. */
+/* The design's settle groups: consecutive states, each group's Euclidean norm below its tolerance. */
+typedef struct {
+    int count;
+    int size[NX];
+    double tol[NX];
+} settle_t;
+
+static int read_settle(FILE *f, settle_t *st)
+{
+    char tag[16];
+    int g, total = 0;
+    if (fscanf(f, "%15s %d", tag, &st->count) != 2 || strcmp(tag, "settle") != 0 || st->count < 1 ||
+        st->count > NX) {
+        return 0;
+    }
+    for (g = 0; g < st->count; ++g) {
+        if (fscanf(f, "%d", &st->size[g]) != 1 || st->size[g] < 1 || !read_doubles(f, &st->tol[g], 1)) {
+            return 0;
+        }
+        total += st->size[g];
+    }
+    return total == NX;
+}
+
+static int is_settled(const double *x, const settle_t *st)
+{
+    int g, i, at = 0;
+    for (g = 0; g < st->count; ++g) {
+        double norm = 0.0;
+        for (i = 0; i < st->size[g]; ++i) {
+            norm += x[at + i] * x[at + i];
+        }
+        at += st->size[g];
+        if (!(sqrt(norm) < st->tol[g])) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The closed-loop header and the settle groups (read_settle); RUNS closed loops, each step timed. */
 static int bench(const char *path, int runs)
 {
     FILE *f = fopen(path, "r");
     loop_t loop;
+    settle_t settle_by;
     int r, k, i;
-    if (!read_loop(f, &loop)) {
+    if (!read_loop(f, &loop) || !read_settle(f, &settle_by)) {
         fprintf(stderr, "cannot read %s\n", path);
         if (f != NULL) {
             fclose(f);
@@ -366,7 +418,7 @@ static int bench(const char *path, int runs)
         memcpy(x, loop.x0, sizeof x);
         for (k = 0; k < loop.n; ++k) {
             rbsteer_real xr[NX], tau[NU];
-            double t0, t1, c0, c1, norm;
+            double t0, t1, c0, c1;
             for (i = 0; i < NX; ++i) {
                 xr[i] = (rbsteer_real)x[i];
             }
@@ -380,8 +432,7 @@ static int bench(const char *path, int runs)
             t1 = now_ns(CLOCK_MONOTONIC);
             printf("T %s %.0f %.0f\n", k == 0 ? "first" : "rest", t1 - t0, c1 - c0);
             advance(x, tau, &loop);
-            norm = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-            if (norm >= 1e-3) {
+            if (!is_settled(x, &settle_by)) {
                 settle = -1.0;
             } else if (settle < 0) {
                 settle = (k + 1) * loop.dt;

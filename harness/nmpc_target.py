@@ -39,7 +39,10 @@ def _flags(c_dir: Path, obj_dir: Path, target) -> list:
     return [a if a != "-DRBSTEER_REAL=float" else "-DRBSTEER_REAL=double" for a in flags]
 
 
-def _image(elf: Path, objects, state_bytes: int, stack: int, target) -> ModeResult:
+def _image(elf: Path, objects, state_bytes: int, stack: int, target, sized: bool = True) -> ModeResult:
+    """The image mode's figures; the budget is asserted where the design is sized for the target (its
+    ``target``), reported otherwise (nmpc-reorient is a host design: it runs on the board, it is not sized
+    for its flash and RAM)."""
     def sizes(paths):
         out = subprocess.run([target.tool("size"), *map(str, paths)], capture_output=True, text=True, check=True)
         rows = [line.split() for line in out.stdout.splitlines()[1:]]
@@ -49,13 +52,15 @@ def _image(elf: Path, objects, state_bytes: int, stack: int, target) -> ModeResu
     etext, edata, ebss = sizes([elf])
     ram = state_bytes + data + bss + stack
     code = text + data
-    ok = code <= CODE_LIMIT and ram <= RAM_LIMIT
+    fits = code <= CODE_LIMIT and ram <= RAM_LIMIT
+    ok = fits or not sized
     lines = [f"mode image: design objects .text {text} B, .data {data} B, .bss {bss} B; linked harness image "
              f".text {etext} B (with the C library and soft double)",
              f"  RAM: state {state_bytes} B + data/bss {data + bss} B + step's stack {stack} B = {ram} B "
              f"(limit {RAM_LIMIT} B); code {code} B (limit {CODE_LIMIT} B)"]
-    if not ok:
-        lines.append("FAIL over the Cortex-M4F budget")
+    if not fits:
+        lines.append("FAIL over the Cortex-M4F budget" if sized else
+                     "over the Cortex-M4F budget: not asserted, the design is not sized for this target")
     lines.append(f"{int(ok)} passed, {int(not ok)} failed")
     return ModeResult("image", int(ok), int(not ok), "\n".join(lines), 0)
 
@@ -115,5 +120,6 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
                                base / "stack", [step_name])
         state_bytes = 8 * 2 * low.nw + 8  # two plans of doubles and the warm flag (padded)
         modes = [_qemu(tgt, elf, "vectors", str(vec)), _qemu(tgt, elf, "closed-loop", str(loop)),
-                 _qemu(tgt, elf, "api"), _image(elf, objects[:2], state_bytes, usage.bytes, tgt)]
+                 _qemu(tgt, elf, "api"), _image(elf, objects[:2], state_bytes, usage.bytes, tgt,
+                                                     sized=design.target == target)]
         return HarnessResult(design.name, f"double, {target}", modes)

@@ -1,9 +1,13 @@
 """`rbsteer bench`'s NMPC section: the torque-limit targets, measured side by side in one run.
 
-- the minimum time from x0 = (0.5, 0.5, 0.5) at |tau| <= 50 N m (`rbsteer.mintime`, computed here);
+- the minimum time from each design's x0 on its plant at its bound (`rbsteer.mintime`, computed here, once
+  a plant and start): x0 = (0.5, 0.5, 0.5) at |tau| <= 50 N m for the detumble, Betts' 150-degree slew
+  for nmpc-reorient;
 - each NMPC design's closed loop in its generated C (host, double, sample 0.2 s, the plant by
-  RK4 with 20 sub-steps): the time from which |x| < 1e-3, and its ratio to the minimum time
-  (targets: 1.02 for nmpc-detumble, 1.10 for the Cortex-M4F configuration);
+  RK4 with 20 sub-steps): the time from which it is settled (its `design.nmpc.Settle` groups: |x| <
+  1e-3 for the detumble, attitude error < 0.1 degree and |x| < 1e-3 rad/s for the slew), and its
+  ratio to the minimum time (targets: 1.02 for nmpc-detumble, 1.10 for the Cortex-M4F configuration
+  and for nmpc-reorient, issue 20 §4);
 - the C step's time on this machine after the first sample: median and 99th percentile over
   every step of ``runs`` closed loops (targets 0.5 ms and 1 ms), the worst seen, the first
   sample apart, and the caps that bound the worst case; as wall time and as the thread's
@@ -13,8 +17,10 @@
 - the long QP replay (`harness.qp_replay.corpus_replay`): every QP of 40 closed loops from random
   starts through the generated qrqp under AddressSanitizer, each answer against the reference's;
 - at ten times the bound (|tau| <= 500 N m, the default gains otherwise: issue 20, a changed bound needs no
-  retuning): the minimum time and each design's closed loop (its reference, the C's operations), target 1.15;
-- the soak (`harness.nmpc_soak`, issue 22): ``soak_episodes`` episodes of 60 s in the flight world,
+  retuning): the minimum time and each detumble design's closed loop (its reference, the C's operations),
+  target 1.15;
+- the soak (`harness.nmpc_soak`, issue 22; the detumble designs, whose flight world it is): ``soak_episodes``
+  episodes of 60 s in the flight world,
   the design with its monitor and without, side by side on the same episodes; targets: no episode
   ends with more energy than it started with, 0 torques not finite, 0 codes but OK, and no warm or
   fallback step slower than the slowest cold one (the header's worst case).
@@ -30,8 +36,10 @@ from .mintime import min_time
 
 __all__ = ["nmpc_bench", "format_nmpc"]
 
-#: The ratio to the minimum time each configuration is held to.
-TARGET_RATIO = {"host": 1.02, "cortex-m4f": 1.10}
+#: The ratio to the minimum time each configuration is held to: by design, else by target.
+TARGET_RATIO = {"nmpc-reorient": 1.10, "host": 1.02, "cortex-m4f": 1.10}
+#: The plant of the detumble world (the rates alone): the bound sweep and the soak serve its designs.
+RATE_PLANT = "rigid-body"
 #: Ten times the bound, its target ratio (issue 20 §3), and how long the closed loop runs.
 BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
@@ -44,14 +52,23 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
     plant = rigid_body()
     mt = min_time(plant, plant.x0, 50.0, intervals=200)
     out = {"t_min": mt.t_min, "designs": []}
+    t_mins = {(plant.name, tuple(plant.x0), 50.0): mt.t_min}
     for d in designs:
+        bound = float(d.default_gains["tau_max"])
+        key = (d.plant.name, tuple(d.x0), bound)
+        if key not in t_mins:
+            t_mins[key] = min_time(d.plant, d.x0, bound, intervals=200).t_min
+        t_min = t_mins[key]
         r = bench_nmpc(d, runs=runs)
         rest = np.asarray(r["rest_ns"]) / 1e6  # ms
         cpu = np.asarray(r["rest_cpu_ns"]) / 1e6
         settle = float(np.median(r["settle"])) if all(s > 0 for s in r["settle"]) else None
         entry = {
-            "design": d.name, "target": d.target, "horizon": d.horizon, "settle_s": settle,
-            "ratio": None if settle is None else settle / mt.t_min, "target_ratio": TARGET_RATIO.get(d.target),
+            "design": d.name, "target": d.target, "horizon": d.horizon, "settle_s": settle, "t_min": t_min,
+            "plant": d.plant.name, "x0": list(d.x0), "tau_max": bound,
+            "settled": " and ".join(g.text for g in d.settle),
+            "ratio": None if settle is None else settle / t_min,
+            "target_ratio": TARGET_RATIO.get(d.name, TARGET_RATIO.get(d.target)),
             "step_median_ms": float(np.median(rest)), "step_p99_ms": float(np.percentile(rest, 99)),
             "step_max_ms": float(rest.max()), "first_ms": float(np.median(r["first_ns"]) / 1e6),
             "cpu_median_ms": float(np.median(cpu)), "cpu_p99_ms": float(np.percentile(cpu, 99)),
@@ -66,9 +83,10 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
             entry["m4f_image"] = image.output.splitlines()[:2]
             entry["m4f_ok"] = res.ok
         out["designs"].append(entry)
-    out["bound"] = _at_bound(designs, plant)
+    rate = [d for d in designs if d.plant.name == RATE_PLANT]
+    out["bound"] = _at_bound(rate, plant) if rate else None
     out["qp_replay"] = [_replay(d, replay_starts) for d in designs]
-    out["soak"] = [_soak(d, soak_episodes, monitor) for d in designs if d.fallback is not None and soak_episodes
+    out["soak"] = [_soak(d, soak_episodes, monitor) for d in rate if d.fallback is not None and soak_episodes
                    for monitor in (True, False)]
     return out
 
@@ -120,8 +138,12 @@ def format_nmpc(rep: dict) -> str:
              f"{rep['t_min']:.4f} s (rbsteer mintime, 200 intervals, this run)"]
     for e in rep["designs"]:
         ratio = "not settled" if e["ratio"] is None else f"{e['settle_s']:.1f} s = {e['ratio']:.4f} x t_min"
-        lines.append(f"  {e['design']} (N = {e['horizon']}, {e['target']}): |x| < 1e-3 from {ratio} "
-                     f"(target {e['target_ratio']:.2f} x)")
+        if e.get("plant", RATE_PLANT) != RATE_PLANT:
+            lines.append(f"  {e['design']} on {e['plant']} from x0 = ({', '.join(f'{v:.6g}' for v in e['x0'])}), "
+                         f"|tau| <= {e['tau_max']:g} N m: minimum time {e['t_min']:.4f} s (rbsteer mintime, 200 "
+                         "intervals, this run)")
+        lines.append(f"  {e['design']} (N = {e['horizon']}, {e['target']}): "
+                     f"{e.get('settled', '|x| < 1e-3')} from {ratio} (target {e['target_ratio']:.2f} x)")
         c = e["caps"]
         lines.append(f"    C step, double, host, after the first sample ({e['runs']} runs): wall median "
                      f"{e['step_median_ms']:.3f} ms, p99 {e['step_p99_ms']:.3f} ms, max {e['step_max_ms']:.3f} ms; "

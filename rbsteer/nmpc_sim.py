@@ -18,6 +18,7 @@ import numpy as np
 from design.errors import RbsteerError
 from design.rti import ClosedLoop, closed_loop, lower_nmpc
 
+from .plots import _units
 from .robustness import CASES, Row
 from .simulate import MAX_SAMPLES, Trajectory, parse_gains
 
@@ -27,9 +28,10 @@ __all__ = ["NmpcRun", "check_run", "simulate_nmpc", "run_nmpc", "summary_nmpc", 
 @dataclass
 class NmpcRun:
     run: ClosedLoop
-    settled_at: float | None
+    settled_at: float | None  # |x| < tol from then to the end
     tol: float
     dt: float
+    arrived_at: float | None = None  # the design's own `design.nmpc.Settle` groups hold from then to the end
 
 
 def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=None, body=None, tau_max=None,
@@ -48,7 +50,7 @@ def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=No
     with np.errstate(all="ignore"):  # a state that overflows is a result (it does not settle), not a warning
         run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max,
                           noise=noise, seed=seed, lag=lag)
-    return NmpcRun(run, run.settle_time(tol), tol, dt)
+    return NmpcRun(run, run.settle_time(tol), tol, dt, run.settle_time(d.settle))
 
 
 def check_run(d, t_final, dt, tol, tau_max, noise, lag) -> tuple:
@@ -94,18 +96,37 @@ def trajectory_nmpc(r: NmpcRun, d) -> Trajectory:
     n = len(r.run.t)
     tau = np.vstack([np.reshape(r.run.tau, (-1, pl.nu)), np.full((1, pl.nu), np.nan)])
     units = {**{s.name: s.unit for s in pl.states}, **{i.name: i.unit for i in pl.inputs}}
-    return Trajectory(d.name, f"sampled every {r.dt:g} s", np.asarray(r.run.t), np.asarray(r.run.x), np.zeros((n, 0)),
+    x = np.asarray(r.run.x)
+    panels, derived, at = [], [], 0
+    for g in d.settle if len(d.settle) > 1 else ():  # a panel a group: the group's signal, else its states
+        names = pl.state_names[at:at + g.size]
+        if g.signal is not None:
+            name, unit, of_norm = g.signal
+            values = np.asarray(of_norm(np.linalg.norm(x[:, at:at + g.size], axis=1)), float)
+            derived.append((name, unit, values))
+            panels.append((name, unit, ((name, values),)))
+        else:
+            panels.append((g.quantity or pl.state_quantity, _units(units, names),
+                           tuple((nm, x[:, at + i]) for i, nm in enumerate(names))))
+        at += g.size
+    return Trajectory(d.name, f"sampled every {r.dt:g} s", np.asarray(r.run.t), x, np.zeros((n, 0)),
                       np.zeros((n, 0)), None, tau, (), (), units, pl.state_names, pl.input_names, pl.state_quantity,
-                      pl.input_quantity, r.tol, r.settled_at)
+                      pl.input_quantity, r.tol, r.settled_at, tuple(panels), tuple(derived))
+
 
 
 def summary_nmpc(r: NmpcRun, d) -> list[str]:
     """`rbsteer simulate`'s two lines for an NMPC run: the end state, the peak torque, the QPs; when it settled."""
     names = ", ".join(f"{s.name} = {v:.6g} {s.unit}" for s, v in zip(d.plant.states, r.run.x[-1]))
-    settled = "never (not by the end)" if r.settled_at is None else f"at t = {r.settled_at:g} s"
-    return [f"{d.name}, sampled every {r.dt:g} s, t = {r.run.t[-1]:g} s: {names}; peak |tau| = "
-            f"{float(abs(r.run.tau).max()):.6g}, {sum(r.run.taken)} QPs",
-            f"  |x| < {r.tol:g} from then to the end: {settled}"]
+    def when(t):
+        return "never (not by the end)" if t is None else f"at t = {t:g} s"
+
+    lines = [f"{d.name}, sampled every {r.dt:g} s, t = {r.run.t[-1]:g} s: {names}; peak |tau| = "
+             f"{float(abs(r.run.tau).max()):.6g}, {sum(r.run.taken)} QPs",
+             f"  |x| < {r.tol:g} from then to the end: {when(r.settled_at)}"]
+    if len(d.settle) > 1:  # the design's own arrival, in the plant's words
+        lines.append(f"  {' and '.join(g.text for g in d.settle)} from then to the end: {when(r.arrived_at)}")
+    return lines
 
 
 def robustness_nmpc(d, tau_max: float, t_final: float = 100.0, tol: float = 1e-3, cases=None) -> list[Row]:

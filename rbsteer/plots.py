@@ -48,12 +48,18 @@ def plot_trajectory(traj, path) -> None:
         raise RbsteerError(f"plot file {path} must end in {', '.join(FORMATS)}")
     plt = pyplot()
     u = traj.units
-    panels = ["x"] + (["e"] if traj.error_names else []) + (["V"] if traj.V is not None else []) + ["tau"]
+    xs = [f"x{k}" for k in range(len(traj.state_panels))] or ["x"]
+    panels = xs + (["e"] if traj.error_names else []) + (["V"] if traj.V is not None else []) + ["tau"]
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.5 * len(panels)), sharex=True)
     ax = dict(zip(panels, axes))
-    for i, n in enumerate(traj.state_names):
-        ax["x"].plot(traj.t, traj.x[:, i], label=n)
-    ax["x"].set_ylabel(f"{traj.state_quantity} [{_units(u, traj.state_names)}]")
+    for k, (quantity, unit, series) in enumerate(traj.state_panels):
+        for label, values in series:
+            ax[f"x{k}"].plot(traj.t, values, label=label)
+        ax[f"x{k}"].set_ylabel(f"{quantity} [{unit}]")
+    if not traj.state_panels:
+        for i, n in enumerate(traj.state_names):
+            ax["x"].plot(traj.t, traj.x[:, i], label=n)
+        ax["x"].set_ylabel(f"{traj.state_quantity} [{_units(u, traj.state_names)}]")
     for i, n in enumerate(traj.error_names):
         ax["e"].plot(traj.t, traj.e[:, i], label=n)
     if "e" in ax:

@@ -102,12 +102,17 @@ class Trajectory:
     input_quantity: str = "input"
     tol: float = 1e-3
     settled_at: float | None = None  # the time from which |x| < tol to the end; None: never settled
+    #: the plot's state panels, each (quantity, unit, ((label, values), ...)); empty: one panel of every state
+    state_panels: tuple = ()
+    #: signals computed from the states, each (name, unit, values): written to the CSV after the states
+    derived: tuple = ()
 
     def columns(self) -> list[tuple[str, np.ndarray]]:
         """Every signal with a header naming its unit."""
         u = self.units
         cols = [("t [s]", self.t)]
         cols += [(f"{n} [{u[n]}]", self.x[:, i]) for i, n in enumerate(self.state_names)]
+        cols += [(f"{n} [{unit}]", v) for n, unit, v in self.derived]
         cols += [(f"{n} [{u[n]}]", self.xi[:, i]) for i, n in enumerate(self.xi_names)]
         cols += [(f"e:{n} [{u['e:' + n]}]", self.e[:, i]) for i, n in enumerate(self.error_names)]
         cols += [(f"V [{u['V']}]", self.V)] if self.V is not None else []

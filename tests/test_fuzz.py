@@ -39,9 +39,10 @@ def _fresh(work, name):
     return work
 
 
-#: Every built-in but nmpc-detumble, whose C is nmpc-detumble-m4f's at N = 20 (the same target, a 275 KB
-#: CasADi file that takes 90 s to build under the sanitizers); `rbsteer fuzz` runs it.
-SHORT_RUN = [n for n in ALL if n != "nmpc-detumble" and refusal(builtin(n), fuzz=True) is None]
+#: Every built-in but nmpc-detumble and nmpc-reorient, whose C is nmpc-detumble-m4f's at N = 20 (the same
+#: target and contract, on three states or six; each a CasADi file of 275 KB or more that takes 90 s to build
+#: under the sanitizers); `rbsteer fuzz` runs them.
+SHORT_RUN = [n for n in ALL if n not in ("nmpc-detumble", "nmpc-reorient") and refusal(builtin(n), fuzz=True) is None]
 
 
 @needs_libfuzzer

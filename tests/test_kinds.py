@@ -12,7 +12,7 @@ import harness.kinds
 import rbsteer.kinds
 from design.errors import DesignError
 from design.kind import ControllerKind, KindRegistry
-from design.library import ALL, builtin
+from design.library import ALL, NMPC, builtin
 from design.loader import load_design
 from harness.run import HarnessResult, ModeResult
 from rbsteer.cli import main
@@ -126,7 +126,7 @@ def test_harness_on_a_target_over_every_builtin_skips_by_name_what_does_not_fit(
     lines = []
     report = harness_command.run(target="cortex-m0", emit=lines.append)
     assert report.code == 0
-    assert set(report.values["skipped"]) == {"nmpc-detumble", "nmpc-detumble-m4f", "ekf-rigid-body"}
+    assert set(report.values["skipped"]) == {*NMPC, "ekf-rigid-body"}
     assert all("runs on --target cortex-m4f only" in why for n, why in report.values["skipped"].items()
                if n.startswith("nmpc"))
     assert "no on-target harness" in report.values["skipped"]["ekf-rigid-body"]

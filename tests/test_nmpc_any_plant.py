@@ -103,3 +103,44 @@ def test_mintime_serves_any_plant_with_a_bound(capsys):
     assert err.count("\n") == 1 and "declares no single bound on its inputs (F): pass --tau-max" in err
     assert main(["mintime", "--design", vdp, "--inertia", "1,2,3", "--tau-max", "5"]) == 2
     assert "--inertia sets the rigid body's moments" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def oscillator():
+    return load_design(str(PLANTS / "oscillator.py"))
+
+
+def test_an_nmpc_on_a_user_plant_settles_within_1_10_of_its_minimum_time(oscillator):
+    """tests/plants/oscillator.py: the bound from the plant's Input.bound, the claim in the plant's units, and the
+    closed loop from (2, 0) within 1.10 times the minimum time to |x| <= 1e-3 (3.3 s against 3.1056 s)."""
+    from design.nmpc_claims import closed_loop_time_claim
+    from rbsteer.mintime import min_time
+
+    d = oscillator
+    assert d.default_gains["tau_max"] == 1.0
+    claim = closed_loop_time_claim(d)
+    assert claim.verdict == "holds", claim.evidence
+    assert "|tau| <= 1 N and" in claim.statement and "peak |tau| = 1 N," in claim.evidence
+    t_s = float(claim.figure.split("t_s = ")[1].split(" s")[0])
+    t_min = min_time(d.plant, d.x0, 1.0, radius=1e-3, intervals=100).t_min
+    assert t_min == pytest.approx(3.1097, abs=1e-3)  # 3.1056 s at 200 intervals
+    assert t_s <= 1.10 * t_min, (t_s, t_min)
+
+
+def test_one_qp_a_sample_leaves_the_oscillator_short_of_rest(oscillator):
+    """The same design with the real-time iteration's single QP a sample: the plan stalls near the end with
+    Tr = 0, holding x1 where the spring and the force balance (|x| = 0.016 at 20 s); the claim fails."""
+    from design.nmpc_claims import closed_loop_time_claim
+
+    claim = closed_loop_time_claim(dataclasses.replace(oscillator, iterations=1))
+    assert claim.verdict == "fails", claim.evidence
+
+
+@pytest.mark.c
+def test_the_user_nmpc_c_matches_the_reference_bit_for_bit(oscillator):
+    from harness.nmpc import run_nmpc_harness
+
+    res = run_nmpc_harness(oscillator, "double")
+    assert res.ok, "\n".join(m.output for m in res.modes)
+    for m in res.modes[:2]:
+        assert "worst |tau error| 0 N m, |plan error| 0, |multiplier error| 0, |x error| 0" in m.output

@@ -5,6 +5,7 @@ from . import (
     ekf_rigid_body,
     fast_steering,
     nmpc_detumble,
+    nmpc_reorient,
     paper_adaptive,
     paper_adaptive_robust,
     paper_known,
@@ -33,6 +34,7 @@ BUILTIN = {
 NMPC = {
     "nmpc-detumble": nmpc_detumble.make,
     "nmpc-detumble-m4f": nmpc_detumble.make_m4f,
+    "nmpc-reorient": nmpc_reorient.make,
 }
 #: The estimators (`design.estimator.Ekf`): the plant's state and parameters from its measurements.
 ESTIMATORS = {

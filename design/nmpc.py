@@ -146,7 +146,11 @@ class Nmpc(RunTimeVector):
         the cold plan's remaining time is T, at most the gain ``t_guess``, so that a changed bound or body needs
         no retuning. None: the cold plan's time is ``t_guess``.
     settle : `Settle` groups covering the state in order: when the plant counts as arrived (claim
-        ``closed-loop-time``, the benchmarks). None: the whole state, |x| < `SETTLE_TOL`.
+        ``closed-loop-time``, the benchmarks), measured from the set point. None: the whole state, |x| <
+        `SETTLE_TOL`.
+    setpoint : the state the plan steers to and holds (None: rest at the origin). It must be one the plant can
+        hold: an equilibrium of x' = f(x) + G(x) u for some input within the bound, at the plant's parameters
+        (refused at construction otherwise); the terminal term is then (rho/2) |x_N - setpoint|^2.
     claims : ids from `NMPC_CLAIMS` (None: all that apply).
     """
 
@@ -170,6 +174,7 @@ class Nmpc(RunTimeVector):
     fallback: Fallback | None = None
     time_scale: Callable | None = None
     settle: tuple | None = None
+    setpoint: tuple | None = None
     notes: str = ""
     source: str = field(default="", compare=False)
 
@@ -201,6 +206,11 @@ class Nmpc(RunTimeVector):
         fb = self.fallback
         return [fb.storage(x, q), list(fb.outputs(x, q)),
                 fb.law(x, q, sp.Symbol("tau_max", positive=True), sp.Symbol("dt", positive=True))]
+
+    @property
+    def target_state(self) -> tuple:
+        """The state the plan steers to: the set point, or the origin (rest)."""
+        return tuple(self.setpoint) if self.setpoint is not None else (0.0,) * self.plant.nx
 
     @property
     def layout(self) -> Layout:
@@ -266,10 +276,12 @@ class Nmpc(RunTimeVector):
         return X
 
     def residuals(self, w, x, p, dt, step=None) -> list:
-        """r(w) with objective Tr + |r|^2 / 2: sqrt(rho) x_N, then sqrt(eps) tau_k / tau_max."""
+        """r(w) with objective Tr + |r|^2 / 2: sqrt(rho) (x_N - the set point), then sqrt(eps) tau_k / tau_max."""
         _, g = self._split_p(p)
         U, _ = self.layout.split(w)
         x_end = self.rollout(w, x, p, dt, step)[-1]
+        if self.setpoint is not None:
+            x_end = [v - r for v, r in zip(x_end, self.setpoint)]
         return ([_fn.sqrt(g["rho"]) * v for v in x_end]
                 + [_fn.sqrt(g["eps"]) * v / g["tau_max"] for u in U for v in u])
 
@@ -291,14 +303,16 @@ class Nmpc(RunTimeVector):
         return [_fn.clip(v, T) for v in tau0]
 
     def cold_guess(self, x, p, dt) -> list:
-        """The first sample's starting plan: full input against the actuated states, reversing as a
+        """The first sample's starting plan: full input against the first nu states' offsets from the set point
+        (the actuated rates of the rigid body, the attitude on the actuated axes of the attitude plant), reversing as a
         cosine over the plan (as `rbsteer mintime` starts), and its remaining time: the design's
         ``time_scale`` of x, the plant and the bound, at least dt and at most ``t_guess`` (``t_guess`` itself
         without a time scale)."""
         base, g = self._split_p(p)
         lay = self.layout
         T = g["tau_max"]
-        U = [-T * _fn.sign(x[i]) * math.cos(math.pi * k / lay.N) for k in range(lay.N) for i in range(lay.nu)]
+        ref = self.target_state
+        U = [-T * _fn.sign(x[i] - ref[i]) * math.cos(math.pi * k / lay.N) for k in range(lay.N) for i in range(lay.nu)]
         if self.time_scale is None:
             return U + [g["t_guess"]]
         return U + [_fn.clip(_fn.fmax(self.time_scale(list(x), self.plant.evaluate(base), T), dt), g["t_guess"])]
@@ -364,6 +378,8 @@ def _validate(d: Nmpc) -> None:
         raise DesignError(f"{where}: precisions must name 'double' and/or 'float', got {d.precisions!r}")
     if len(d.x0) != d.plant.nx:
         raise DesignError(f"{where}: x0 must have {d.plant.nx} components, got {len(d.x0)}")
+    if d.setpoint is not None:
+        _check_setpoint(d, where)
     if d.settle is None:
         object.__setattr__(d, "settle", (Settle(d.plant.nx, SETTLE_TOL, f"|x| < {SETTLE_TOL:g}"),))
     if (not isinstance(d.settle, tuple) or not all(isinstance(g, Settle) for g in d.settle)
@@ -372,3 +388,32 @@ def _validate(d: Nmpc) -> None:
                        for g in d.settle)):
         raise DesignError(f"{where}: settle must be a tuple of design.nmpc.Settle groups of sizes >= 1 that add up "
                           f"to the plant's {d.plant.nx} states, each with a finite tolerance > 0")
+
+
+def _check_setpoint(d: Nmpc, where: str) -> None:
+    """Refuse a set point the plant cannot hold: x' = f(x) + G(x) tau = 0 has no solution tau within the bound, at
+    the plant's parameters (least squares on the affine map tau -> x', its residual and the bound checked)."""
+    import numpy as np
+
+    pl = d.plant
+    ref = d.setpoint
+    if (not isinstance(ref, tuple) or len(ref) != pl.nx
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in ref)):
+        raise DesignError(f"{where}: setpoint must be a tuple of {pl.nx} finite numbers "
+                          f"({', '.join(pl.state_names)}), got {ref!r}")
+    p = list(d.vector_defaults)
+    f0 = np.array([float(v) for v in d.ode(list(ref), [0.0] * pl.nu, p)])
+    G = np.column_stack([np.array([float(v) for v in d.ode(list(ref), list(e), p)]) - f0 for e in np.eye(pl.nu)])
+    tau, *_ = np.linalg.lstsq(G, -f0, rcond=None)
+    miss = f0 + G @ tau
+    scale = 1.0 + float(np.abs(f0).max()) + float(np.abs(G).max()) * float(np.abs(tau).max(initial=0.0))
+    state = ", ".join(f"{n} = {v:g}" for n, v in zip(pl.state_names, ref))
+    if float(np.abs(miss).max()) > 1e-9 * scale:
+        moving = ", ".join(f"{n}' = {v:.6g}" for n, v in zip(pl.state_names, miss) if abs(v) > 1e-9 * scale)
+        raise DesignError(f"{where}: the plant cannot hold the set point ({state}): whatever the inputs, "
+                          f"{moving} there")
+    bound = d.default_gains["tau_max"]
+    if float(np.abs(tau).max(initial=0.0)) > bound:
+        need = ", ".join(f"{n} = {v:.6g}" for n, v in zip(pl.input_names, tau))
+        raise DesignError(f"{where}: holding the set point ({state}) takes {need}, beyond the bound tau_max = "
+                          f"{bound:g}")

@@ -105,16 +105,18 @@ def closed_loop_time_claim(d) -> Claim:
     xs = starts(d)
     unit = "/".join(dict.fromkeys(i.unit for i in d.plant.inputs))
     statement = (f"from x0 = {xs[0]} and {len(xs) - 1} states near it, with |tau| <= {g['tau_max']:g} {unit} and a "
-                 f"sample of {d.sample:g} s, {' and '.join(g.text for g in d.settle)} from t_s on, before t_final = "
+                 f"sample of {d.sample:g} s, {' and '.join(g.text for g in d.settle)}"
+                 f"{'' if d.setpoint is None else f' from the set point {d.setpoint}'} from t_s on, before t_final = "
                  f"{d.t_final:g} s")
     low = lower_nmpc(d)
     times, notes, failed = [], [], []
     for x0 in xs:
         run = closed_loop(low, x0, d.t_final)
-        ts = run.settle_time(d.settle)
+        ts = run.settle_time(d.settle, d.target_state)
         projected = sum(1 for v in run.viol[1:] if v > 1e-9)
-        end = float(np.linalg.norm(run.x[-1]))
-        notes.append(f"{x0}: " + (f"not settled, |x| = {end:.3g} at t_final" if ts is None else f"t_s = {ts:.4g} s")
+        end = float(np.linalg.norm(run.x[-1] - np.asarray(d.target_state)))
+        off = "|x|" if d.setpoint is None else "|x - set point|"
+        notes.append(f"{x0}: " + (f"not settled, {off} = {end:.3g} at t_final" if ts is None else f"t_s = {ts:.4g} s")
                      + f" ({sum(run.taken)} QPs in {len(run.taken)} samples, peak |tau| = "
                        f"{float(abs(run.tau).max()):.6g} {unit}, {projected} QP answers after the first sample "
                        f"projected back onto their bounds, the worst by {max(run.viol[1:], default=0.0):.3g})")

@@ -324,14 +324,16 @@ class ClosedLoop:
     t_remaining: list = field(default_factory=list)  # Tr of the plan after each sample's QPs
     cold_plan: np.ndarray | None = None  # the first sample's plan after its QPs
 
-    def settle_time(self, tol) -> float | None:
+    def settle_time(self, tol, target=None) -> float | None:
         """The first sample time from which the state is settled to the end; None if it is not at the end.
 
-        ``tol``: a number (|x| < tol) or a design's `design.nmpc.Settle` groups (each group below its own)."""
+        ``tol``: a number (|x - target| < tol) or a design's `design.nmpc.Settle` groups (each group below its
+        own); ``target``: the set point the state is measured from (None: the origin)."""
         from .nmpc import Settle, settled_mask
 
         groups = tol if isinstance(tol, tuple) else (Settle(self.x.shape[1], float(tol), ""),)
-        above = np.nonzero(~settled_mask(groups, self.x))[0]
+        x = self.x if target is None else self.x - np.asarray(target, float)
+        above = np.nonzero(~settled_mask(groups, x))[0]
         if len(above) == 0:
             return 0.0
         last = above[-1]

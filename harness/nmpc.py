@@ -231,9 +231,11 @@ def _closed_loop_file(low, path: Path, real: str, samples: int) -> None:
 
 
 def _bench_file(d, path: Path, real: str, samples: int) -> None:
-    """The closed-loop header, then "settle G n1 tol1 ... nG tolG": the design's `design.nmpc.Settle` groups."""
+    """The closed-loop header, then "settle G n1 tol1 ... nG tolG" (the design's `design.nmpc.Settle` groups) and
+    "target x[NX]" (the set point they are measured from)."""
     groups = " ".join(f"{g.size} {g.tol!r}" for g in d.settle)
-    path.write_text("\n".join(_loop_header(d, real, samples) + [f"settle {len(d.settle)} {groups}"]) + "\n",
+    path.write_text("\n".join(_loop_header(d, real, samples) + [f"settle {len(d.settle)} {groups}",
+                                                               f"target {_fmt(d.target_state)}"]) + "\n",
                     encoding="utf-8")
 
 

@@ -15,7 +15,8 @@
  *                                   CPU time, which a shared machine's preemption does not inflate),
  *                                   and each run's settle time: the closed-loop header, then
  *                                   "settle G n1 tol1 ... nG tolG" (groups of consecutive states,
- *                                   settled when each group's norm is below its tolerance)
+ *                                   settled when each group's norm is below its tolerance) and
+ *                                   "target x[NX]" (the set point the groups are measured from)
  *                                   (not built with -DNMPC_HARNESS_NO_CLOCK, as on a bare-metal target)
  *   nmpc_harness soak FILE          episodes in the flight world (the true body, gyro noise, each
  *                                   step timed): the closed-loop header, then "episodes M SIGMA" and
@@ -359,6 +360,7 @@ typedef struct {
     int count;
     int size[NX];
     double tol[NX];
+    double target[NX];
 } settle_t;
 
 static int read_settle(FILE *f, settle_t *st)
@@ -375,7 +377,7 @@ static int read_settle(FILE *f, settle_t *st)
         }
         total += st->size[g];
     }
-    return total == NX;
+    return total == NX && fscanf(f, "%15s", tag) == 1 && strcmp(tag, "target") == 0 && read_doubles(f, st->target, NX);
 }
 
 static int is_settled(const double *x, const settle_t *st)
@@ -384,7 +386,8 @@ static int is_settled(const double *x, const settle_t *st)
     for (g = 0; g < st->count; ++g) {
         double norm = 0.0;
         for (i = 0; i < st->size[g]; ++i) {
-            norm += x[at + i] * x[at + i];
+            double off = x[at + i] - st->target[at + i];
+            norm += off * off;
         }
         at += st->size[g];
         if (!(sqrt(norm) < st->tol[g])) {

@@ -50,7 +50,7 @@ def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=No
     with np.errstate(all="ignore"):  # a state that overflows is a result (it does not settle), not a warning
         run = closed_loop(lower_nmpc(d), x0, t_final, dt=dt, params=p, true_params=body, tau_max=tau_max,
                           noise=noise, seed=seed, lag=lag)
-    return NmpcRun(run, run.settle_time(tol), tol, dt, run.settle_time(d.settle))
+    return NmpcRun(run, run.settle_time(tol, d.target_state), tol, dt, run.settle_time(d.settle, d.target_state))
 
 
 def check_run(d, t_final, dt, tol, tau_max, noise, lag) -> tuple:
@@ -123,7 +123,8 @@ def summary_nmpc(r: NmpcRun, d) -> list[str]:
 
     lines = [f"{d.name}, sampled every {r.dt:g} s, t = {r.run.t[-1]:g} s: {names}; peak |tau| = "
              f"{float(abs(r.run.tau).max()):.6g}, {sum(r.run.taken)} QPs",
-             f"  |x| < {r.tol:g} from then to the end: {when(r.settled_at)}"]
+             f"  |x{'' if d.setpoint is None else ' - set point'}| < {r.tol:g} from then to the end: "
+             f"{when(r.settled_at)}"]
     if len(d.settle) > 1:  # the design's own arrival, in the plant's words
         lines.append(f"  {' and '.join(g.text for g in d.settle)} from then to the end: {when(r.arrived_at)}")
     return lines

@@ -4,6 +4,8 @@ input bound comes from the plant's `Input.bound` when its inputs declare one."""
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 from pathlib import Path
 
 import pytest
@@ -144,3 +146,47 @@ def test_the_user_nmpc_c_matches_the_reference_bit_for_bit(oscillator):
     assert res.ok, "\n".join(m.output for m in res.modes)
     for m in res.modes[:2]:
         assert "worst |tau error| 0 N m, |plan error| 0, |multiplier error| 0, |x error| 0" in m.output
+
+
+@pytest.mark.parametrize("setpoint, message", [
+    ((1.5, 0.0), "holding the set point (x1 = 1.5, x2 = 0) takes F = 1.5, beyond the bound tau_max = 1"),
+    ((0.0, 1.0), "cannot hold the set point (x1 = 0, x2 = 1): whatever the inputs, x1' = 1 there"),
+    ((0.0, math.nan), "setpoint must be a tuple of 2 finite numbers"),
+    ((0.0,), "setpoint must be a tuple of 2 finite numbers"),
+])
+def test_a_set_point_the_plant_cannot_hold_is_refused(oscillator, setpoint, message):
+    with pytest.raises(DesignError, match=re.escape(message)):
+        dataclasses.replace(oscillator, setpoint=setpoint)
+
+
+def test_the_rigid_body_holds_only_a_set_point_with_j12_x1_x2_zero():
+    """The paper's setpoint-wlog finding, as the NMPC meets it: (0.1, 0.1, 0) is refused (x3' = J12 x1 x2 there, which
+    no torque cancels); a pure spin about the unactuated axis, (0, 0, 0.2), is held with no torque, and steered to."""
+    from design.nmpc_claims import closed_loop_time_claim
+
+    d = builtin("nmpc-detumble")
+    with pytest.raises(DesignError, match=re.escape("whatever the inputs, x3' = 0.00166667 there")):
+        dataclasses.replace(d, setpoint=(0.1, 0.1, 0.0))
+    spin = dataclasses.replace(d, setpoint=(0.0, 0.0, 0.2))
+    claim = closed_loop_time_claim(spin)
+    assert claim.verdict == "holds", claim.evidence
+    assert "from the set point (0.0, 0.0, 0.2)" in claim.statement
+
+
+@pytest.mark.c
+def test_a_set_point_is_steered_to_and_held_in_the_c(oscillator, capsys):
+    """The oscillator to x1 = 0.5 m (held by F = 0.5 N): the reference settles there, the C bench (its settle groups
+    measured from the set point) finds the same time, and simulate reports it from the set point."""
+    from design.nmpc_claims import closed_loop_time_claim
+    from harness.nmpc import bench_nmpc
+
+    d = dataclasses.replace(oscillator, setpoint=(0.5, 0.0))
+    claim = closed_loop_time_claim(d)
+    assert claim.verdict == "holds", claim.evidence
+    t_s = float(claim.figure.split("t_s = ")[1].split(" s")[0])
+    assert bench_nmpc(d, runs=1)["settle"] == [pytest.approx(t_s)]
+    from rbsteer.nmpc_sim import simulate_nmpc, summary_nmpc
+
+    r = simulate_nmpc(d)
+    assert r.settled_at == pytest.approx(t_s) and abs(r.run.x[-1][0] - 0.5) < 1e-3
+    assert f"|x - set point| < 0.001 from then to the end: at t = {t_s:g} s" in summary_nmpc(r, d)[1]

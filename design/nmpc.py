@@ -42,7 +42,7 @@ from .rules import Rule
 from .spec import Gain
 from .vector import RunTimeVector
 
-__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU", "Settle", "SETTLE_TOL", "settled_mask"]
+__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU", "Settle", "SETTLE_TOL", "input_time_scale", "settled_mask"]
 
 #: The claims an NMPC design makes (design.nmpc_claims decides them); ``no-spin-up`` needs a fallback.
 NMPC_CLAIMS = ("torque-bound", "closed-loop-time", "no-spin-up")
@@ -144,7 +144,8 @@ class Nmpc(RunTimeVector):
     time_scale : ``(x, q, tau_max) -> T``, the time the steering needs from x, estimated from the plant's
         parameters q (name -> value) and the bound, plain arithmetic (`design.rigid_body.rigid_body_time_scale`):
         the cold plan's remaining time is T, at most the gain ``t_guess``, so that a changed bound or body needs
-        no retuning. None: the cold plan's time is ``t_guess``.
+        no retuning. None: `rbsteer mintime`'s own first estimate, twice the time to cancel the first nu states'
+        offsets from the set point at full input (`input_time_scale`).
     settle : `Settle` groups covering the state in order: when the plant counts as arrived (claim
         ``closed-loop-time``, the benchmarks), measured from the set point. None: the whole state, |x| <
         `SETTLE_TOL`.
@@ -306,16 +307,29 @@ class Nmpc(RunTimeVector):
         """The first sample's starting plan: full input against the first nu states' offsets from the set point
         (the actuated rates of the rigid body, the attitude on the actuated axes of the attitude plant), reversing as a
         cosine over the plan (as `rbsteer mintime` starts), and its remaining time: the design's
-        ``time_scale`` of x, the plant and the bound, at least dt and at most ``t_guess`` (``t_guess`` itself
-        without a time scale)."""
+        ``time_scale`` of x, the plant and the bound (`input_time_scale` without one), at least dt and at most
+        ``t_guess``."""
         base, g = self._split_p(p)
         lay = self.layout
         T = g["tau_max"]
         ref = self.target_state
         U = [-T * _fn.sign(x[i] - ref[i]) * math.cos(math.pi * k / lay.N) for k in range(lay.N) for i in range(lay.nu)]
         if self.time_scale is None:
-            return U + [g["t_guess"]]
-        return U + [_fn.clip(_fn.fmax(self.time_scale(list(x), self.plant.evaluate(base), T), dt), g["t_guess"])]
+            scale = input_time_scale(self.plant, [a - b for a, b in zip(x, ref)], base, T)
+        else:
+            scale = self.time_scale(list(x), self.plant.evaluate(base), T)
+        return U + [_fn.clip(_fn.fmax(scale, dt), g["t_guess"])]
+
+
+def input_time_scale(plant, offset, base, tau_max):
+    """Twice the time to cancel the first nu states' offsets at full input, max_i 2 |offset_i| / |u_i(tau_max)|
+    (`rbsteer mintime`'s first estimate; plain arithmetic): on the rigid body the actuated rates, elsewhere a
+    heuristic. ``base``: the plant's parameter values by name."""
+    rates = plant.normalised([tau_max] * plant.nu, base)
+    out = 0.0
+    for i, u in enumerate(rates):
+        out = _fn.fmax(out, 2 * _fn.abs_(offset[i]) / _fn.abs_(u))
+    return out
 
 
 def _validate(d: Nmpc) -> None:

@@ -32,4 +32,5 @@ design = Nmpc(
     gains=tuple(dataclasses.replace(g, default=5.0, unit="N") if g.name == "tau_max" else g for g in GAINS),
     plant=_duffing(),
     x0=(2.296786459909467, -2.0850444560563828),
+    time_scale=lambda x, q, tau_max: 20.0,  # the cold plan's 20 s (t_guess) of the run that meets the write
 )

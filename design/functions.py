@@ -21,6 +21,7 @@ string V or V-dot may name every function of the table.
 | ``sqrt(q)`` | q**(1/2), q > 0 | an algebraic symbol r with r**2 = q |
 | ``tanh``, ``atan``, ``exp`` | as usual | transcendental symbols; their derivatives are in the same symbols |
 | ``sin``, ``cos`` | of an angle, in rad | symbols s, c of each angle, s**2 + c**2 = 1 (multiple angles expanded) |
+| ``atan2(y, x)`` | the angle of (x, y), in (-pi, pi] | a symbol; its derivative (x y' - y x')/(x**2 + y**2) |
 | ``sat(v)`` | smooth saturation v / sqrt(1 + v**2), in (-1, 1) | algebraic (a sqrt) |
 | ``abs_(v)`` | \\|v\\| | v sign(v) |
 | ``sign(v)`` | -1, 0, 1 | a symbol s with s**2 = 1, valid where v != 0; a V whose V-dot needs d sign/dv is refused |
@@ -34,8 +35,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "cos", "exp", "sat", "sign", "sin", "sqrt", "tanh", "sympy_names",
-           "clip", "atanh", "fmax"]
+__all__ = ["FUNCTIONS", "Function", "abs_", "atan", "atan2", "cos", "exp", "sat", "sign", "sin", "sqrt", "tanh",
+           "sympy_names", "clip", "atanh", "fmax"]
 
 
 def _casadi():
@@ -136,6 +137,21 @@ def fmax(a, b):
     return max(float(a), float(b))
 
 
+def atan2(y, x):
+    """The angle of the point (x, y) in (-pi, pi], on SymPy, CasADi or floats (a number type with an ``atan2``
+    method, as `harness.scale.Scaled`, answers for itself). Two arguments, so not in `FUNCTIONS`; a string V
+    or V-dot may name it. The identity check treats it as a symbol whose derivative is rational."""
+    kinds = {_backend(y), _backend(x)}
+    if "sympy" in kinds:
+        return sp.atan2(y, x)
+    if "casadi" in kinds:
+        return _casadi().atan2(y, x)
+    for cls in (type(y), type(x)):
+        if getattr(cls, "atan2", None) is not None:  # y.atan2(x), y lifted to that type
+            return (y if isinstance(y, cls) else cls(y)).atan2(x)
+    return math.atan2(float(y), float(x))
+
+
 def atanh(v):
     """The inverse hyperbolic tangent of v in (-1, 1), on SymPy, CasADi or floats.
 
@@ -154,4 +170,5 @@ def sympy_names() -> dict:
     """The names a V or V-dot string may use, as SymPy callables (``abs`` too, for ``abs_``)."""
     names = {n: f.sympy for n, f in FUNCTIONS.items()}
     names["abs"] = sp.Abs
+    names["atan2"] = sp.atan2
     return names

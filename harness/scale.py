@@ -92,6 +92,12 @@ class Scaled:
         e = np.exp(self.v)
         return self._new(e, e * self.s)
 
+    def atan2(self, x):  # self is y: d atan2 = (x dy - y dx) / (x^2 + y^2)
+        x = self._lift(x)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self._new(np.arctan2(self.v, x.v),
+                             (np.abs(x.v) * self.s + np.abs(self.v) * x.s) / (x.v * x.v + self.v * self.v))
+
     def sin(self):
         return self._new(np.sin(self.v), np.abs(np.cos(self.v)) * self.s)
 

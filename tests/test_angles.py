@@ -13,7 +13,7 @@ import sympy as sp
 
 from design.checks.intervals import enclosure
 from design.checks.transcendental import reduce_identity
-from design.functions import cos, sin
+from design.functions import atan2, cos, sin
 from harness.scale import Scaled
 from rbsteer.cli import main
 
@@ -105,3 +105,75 @@ def test_a_pendulum_on_the_cortex_m4f():
         pytest.skip(f"on-target runs need {', '.join(missing_tools())}")
     res = run_target_harness(load_design(PENDULUM), "cortex-m4f")
     assert res.ok, "\n".join(m.output for m in res.modes)
+
+
+def test_atan2_on_every_backend_and_in_a_string():
+    from design.functions import sympy_names
+
+    assert atan2(y, x) == sp.atan2(y, x) and sympy_names()["atan2"] is sp.atan2
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    assert float(ca.Function("f", [a, b], [atan2(a, b)])(1.0, -2.0)) == math.atan2(1.0, -2.0)
+    assert atan2(1.0, -2.0) == math.atan2(1.0, -2.0)
+    s = atan2(Scaled(np.array([1.0, -1e-3])), np.array([-2.0, 1.0]))
+    assert np.allclose(s.v, np.arctan2([1.0, -1e-3], [-2.0, 1.0])) and np.all(s.s >= np.abs(s.v))
+    assert atan2(0.5, Scaled(2.0)).v == math.atan2(0.5, 2.0)
+
+
+@pytest.mark.parametrize("lhs, rhs, holds", [
+    # the angle of a point turning at unit rate (x' = -y, y' = x) grows at unit rate, away from the origin
+    (sp.diff(sp.atan2(y, x), x) * (-y) + sp.diff(sp.atan2(y, x), y) * x, 1, True),
+    (sp.diff(sp.atan2(y, x), x) * (-y) + sp.diff(sp.atan2(y, x), y) * x, 2, False),
+    # the wrapped angle atan2(sin x, cos x) moves as x does
+    (sp.diff(sp.atan2(sp.sin(x), sp.cos(x)), x), 1, True),
+])
+def test_identities_with_atan2_are_decided(lhs, rhs, holds):
+    r = reduce_identity(lhs, rhs)
+    assert r.decided and r.holds is holds, r.method
+    if holds:
+        assert r.method.startswith("exact"), r.method
+
+
+def test_the_enclosure_of_atan2_holds_its_range_and_knows_the_cut():
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        c = rng.uniform(-3, 3, 2)
+        w = rng.uniform(0, 1, 2)
+        lo, hi = c - w, c + w
+        got = enclosure(sp.atan2(y, x), [y, x], lo[None, :], hi[None, :])
+        ys, xs = np.meshgrid(np.linspace(lo[0], hi[0], 30), np.linspace(lo[1], hi[1], 30))
+        vals = np.arctan2(ys, xs)
+        assert got[0][0] <= vals.min() and vals.max() <= got[1][0]
+    across = enclosure(sp.atan2(y, x), [y, x], np.array([[-0.1, -2.0]]), np.array([[0.1, -1.0]]))
+    assert across[0][0] < -3.14 and across[1][0] > 3.14  # the box meets the cut at y = 0, x < 0
+
+
+WRAPPED = """
+import dataclasses
+from design.functions import atan2, cos, sin
+from design.loader import load_design
+
+base = load_design({path!r})
+
+
+def control(x, xi, p):
+    x1, x2 = x  # the angle wrapped into (-pi, pi]: to the bottom the short way
+    return (p["w"] * sin(x1) + p["f"] * x2 - p["k1"] * atan2(sin(x1), cos(x1)) - p["k2"] * x2,)
+
+
+design = dataclasses.replace(base, name="pendulum-wrapped", control=control,
+                             errors=lambda x, xi, p: (atan2(sin(x[0]), cos(x[0])), x[1]), claims=("vdot",))
+"""
+
+
+@pytest.mark.c
+def test_a_law_with_atan2_is_proved_generated_and_harness_checked(tmp_path, capsys):
+    path = tmp_path / "wrapped.py"
+    path.write_text(WRAPPED.format(path=PENDULUM))
+    from design.loader import load_design
+
+    claims = {c.id: c for c in load_design(str(path)).decide_claims()}
+    assert claims["vdot"].verdict == "holds" and claims["vdot"].kind == "exact", claims["vdot"].evidence
+    assert main(["generate", "--design", str(path), "--out", str(tmp_path / "c")]) == 0
+    assert "RBSTEER_MATH(atan2)(" in (tmp_path / "c" / "rbs_pendulum_wrapped_casadi.c").read_text()
+    assert main(["harness", "--design", str(path), "--real", "double", "--real", "float"]) == 0
+    assert "0 failed" in capsys.readouterr().out

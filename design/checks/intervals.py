@@ -83,6 +83,18 @@ def _sin(a, cos: bool = False):
     return np.where(undefined, np.nan, out_lo), np.where(undefined, np.nan, out_hi)
 
 
+def _atan2(y, x):
+    """atan2(y, x) over the box y x x: [-pi, pi] where the box meets the cut {x <= 0, y = 0} (the origin
+    included); elsewhere atan2 is continuous on the box, and the angles of a convex set away from the origin
+    and the cut are an interval whose ends are at its corners."""
+    (yl, yh), (xl, xh) = y, x
+    with np.errstate(invalid="ignore"):
+        corners = np.stack([np.arctan2(a, b) for a in (yl, yh) for b in (xl, xh)])
+    lo, hi = _out(corners.min(axis=0), corners.max(axis=0))
+    cut = (xl <= 0) & (yl <= 0) & (yh >= 0)
+    return np.where(cut, -np.pi - 1e-15, lo), np.where(cut, np.pi + 1e-15, hi)
+
+
 def enclosure(expr, variables, lo, hi):
     """(lower, upper) of ``expr`` over the boxes ``lo[:, i] <= variables[i] <= hi[:, i]``."""
     index = {v: i for i, v in enumerate(variables)}
@@ -118,6 +130,8 @@ def enclosure(expr, variables, lo, hi):
             return _out(f(a_lo), f(a_hi))
         if isinstance(e, (sp.sin, sp.cos)):
             return _sin(ev(e.args[0]), cos=isinstance(e, sp.cos))
+        if isinstance(e, sp.atan2):
+            return _atan2(ev(e.args[0]), ev(e.args[1]))
         if isinstance(e, sp.Abs):
             a_lo, a_hi = ev(e.args[0])
             straddle = (a_lo < 0) & (a_hi > 0)

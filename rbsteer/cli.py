@@ -382,7 +382,8 @@ def build_parser() -> argparse.ArgumentParser:
              help="campaign repeats, median reported (default 3)")
     _int_arg(n, "--soak-episodes", 0, default=1000, metavar="N",
              help="NMPC soak: N episodes of 60 s in the flight world (gyro noise, a body within 10%%), with the "
-                  "monitor and without, for each NMPC design (default 1000; 0 skips)")
+                  "monitor and without, for each NMPC design on the rigid body's rates, the world's plant "
+                  "(default 1000; 0 skips)")
     _int_arg(n, "--fuzz-seconds", 0, default=5, metavar="N",
              help="executions per second of each design's fuzz target (rbsteer fuzz), N seconds each (default 5; "
                   "0 skips)")

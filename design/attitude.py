@@ -51,7 +51,7 @@ POINTING_DEG = 0.1
 
 
 def _settle():
-    from .nmpc import Settle
+    from .settle import Settle
 
     # theta = 4 atan|s|, increasing in |s|: theta < 0.1 deg exactly where |s| < tan(0.1 deg / 4)
     return (Settle(3, math.tan(math.radians(POINTING_DEG) / 4), f"attitude error < {POINTING_DEG:g} deg",

@@ -14,7 +14,7 @@ import numpy as np
 import sympy as sp
 
 from .claim import EXACT, FAILS, HOLDS, NUMERICAL, UNDECIDED, Claim
-from .nmpc import SETTLE_TOL
+from .settle import SETTLE_TOL
 
 __all__ = ["NMPC_REGISTRY", "nmpc_claims", "torque_bound_claim", "closed_loop_time_claim", "no_spin_up_claim",
            "fallback_proof", "soak_runs", "SETTLE_TOL", "starts"]

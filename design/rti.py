@@ -329,7 +329,7 @@ class ClosedLoop:
 
         ``tol``: a number (|x - target| < tol) or a design's `design.nmpc.Settle` groups (each group below its
         own); ``target``: the set point the state is measured from (None: the origin)."""
-        from .nmpc import Settle, settled_mask
+        from .settle import Settle, settled_mask
 
         groups = tol if isinstance(tol, tuple) else (Settle(self.x.shape[1], float(tol), ""),)
         x = self.x if target is None else self.x - np.asarray(target, float)

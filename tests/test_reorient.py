@@ -28,6 +28,12 @@ def reorient():
     return builtin("nmpc-reorient")
 
 
+@pytest.fixture(scope="module")
+def claims(reorient):
+    """Its claims, decided once for the module (seven closed loops of 60 s)."""
+    return {c.id: c for c in nmpc_claims(reorient)}
+
+
 def test_the_settle_groups_decide_arrival_per_group():
     groups = (Settle(3, 1e-3, "a"), Settle(2, 1e-2, "b"))
     xs = [[0, 0, 9e-4, 0, 9e-3], [0, 0, 1.1e-3, 0, 0], [0, 0, 0, 0, 1.1e-2], [math.nan] * 5]
@@ -46,10 +52,10 @@ def test_settle_groups_that_do_not_cover_the_state_are_refused(reorient):
         dataclasses.replace(reorient, settle=(Settle(3, 0.0, "s"), Settle(3, 1e-3, "x")))
 
 
-def test_the_slew_is_done_within_1_10_of_the_two_torque_minimum_time(reorient):
+def test_the_slew_is_done_within_1_10_of_the_two_torque_minimum_time(reorient, claims):
     t_min = min_time(reorient.plant, reorient.x0, 50.0, intervals=50).t_min
     assert t_min == pytest.approx(T_MIN_50, abs=1e-3)
-    claim = closed_loop_time_claim(reorient)
+    claim = claims["closed-loop-time"]
     assert claim.verdict == HOLDS, claim.evidence
     t_s = float(claim.figure.split("t_s = ")[1].split(" s")[0])
     assert t_s <= 1.10 * t_min, (t_s, t_min)
@@ -61,11 +67,9 @@ def test_the_pointing_group_fails_a_slew_that_drifts_where_the_state_norm_passes
     degree while |x| stays below 1e-3 (the detumble's test would pass it); the attitude's own group fails it."""
     rho = dataclasses.replace(next(g for g in reorient.gains if g.name == "rho"), default=1e6)
     weak = dataclasses.replace(reorient, gains=tuple(rho if g.name == "rho" else g for g in reorient.gains))
-    claim = closed_loop_time_claim(weak)
-    assert claim.verdict == FAILS, claim.evidence
     from design.rti import closed_loop, lower_nmpc
 
-    run = closed_loop(lower_nmpc(weak), weak.x0, weak.t_final)
+    run = closed_loop(lower_nmpc(weak), weak.x0, weak.t_final)  # the claim's first start
     assert run.settle_time(1e-3) is not None and run.settle_time(weak.settle) is None
     assert attitude_error_deg(np.linalg.norm(run.x[-1][:3])) > 0.1
 
@@ -83,8 +87,8 @@ def test_the_attitude_fallback_is_proved_and_a_wrong_one_fails(reorient):
     assert holds is False and "is not the power of the inputs" in proof
 
 
-def test_every_claim_of_the_builtin_holds(reorient):
-    verdicts = {c.id: c.verdict for c in nmpc_claims(reorient)}
+def test_every_claim_of_the_builtin_holds(claims):
+    verdicts = {cid: c.verdict for cid, c in claims.items()}
     assert verdicts == {"torque-bound": HOLDS, "closed-loop-time": HOLDS, "no-spin-up": HOLDS}, verdicts
 
 

@@ -299,7 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "plant with --plant (rigid-body-attitude: a rest-to-rest slew, Betts' benchmark), or with "
                     "--design the plant of a built-in design or a design file.")
     m.add_argument("--design", metavar="NAME_OR_FILE",
-                   help="the plant of this design (a built-in name or a design file), its parameters and x0")
+                   help="the plant of this design (a built-in name or a design file), its parameters, x0 and "
+                        "set point (an NMPC design's target state, else the origin)")
     m.add_argument("--plant", choices=PLANT_NAMES, default=None,
                    help="a built-in plant (default rigid-body; rigid-body-attitude and rigid-body-attitude-3: "
                         "the attitude from the target and the rates, two or three torques, Betts' body and "

@@ -135,19 +135,20 @@ class _Nlp:
 def _nlp(plant, N: int, ball: bool, substeps: int, warm: bool) -> _Nlp:
     """The NLP for a plant structure (its values None), N intervals, a ball (else the origin) target.
 
-    Parameters p = (x0, plant values); g = (shooting defects, x(0) - x0, terminal); the input
-    bound and the ball's radius enter as bounds, so nothing here depends on a solve's numbers.
+    Parameters p = (x0, target, plant values); g = (shooting defects, x(0) - x0, terminal: x(T) - target or
+    its square norm); the input bound and the ball's radius enter as bounds, so nothing here depends on a
+    solve's numbers.
     """
     nx, nu, npar = plant.nx, plant.nu, len(plant.param_names)
     ode = _ode(plant)
     T, X, U = ca.SX.sym("T"), ca.SX.sym("X", nx, N + 1), ca.SX.sym("U", nu, N)
-    x0, pv = ca.SX.sym("x0", nx), ca.SX.sym("values", npar)
+    x0, ref, pv = ca.SX.sym("x0", nx), ca.SX.sym("target", nx), ca.SX.sym("values", npar)
     xk, uk, hk = ca.SX.sym("xk", nx), ca.SX.sym("uk", nu), ca.SX.sym("h")
     step = ca.Function("step", [xk, uk, hk, pv], [_rk4(ode, xk, uk, pv, hk, substeps)])
     X_next = step.map(N)(X[:, :N], U, T / N / substeps, pv)
-    g = [ca.vec(X[:, 1:] - X_next), X[:, 0] - x0, ca.sumsqr(X[:, N]) if ball else X[:, N]]
+    g = [ca.vec(X[:, 1:] - X_next), X[:, 0] - x0, ca.sumsqr(X[:, N] - ref) if ball else X[:, N] - ref]
     w = ca.vertcat(T, ca.vec(X), ca.vec(U))
-    nlp = {"x": w, "p": ca.vertcat(x0, pv), "f": T, "g": ca.vertcat(*g)}
+    nlp = {"x": w, "p": ca.vertcat(x0, ref, pv), "f": T, "g": ca.vertcat(*g)}
     solver = ca.nlpsol("mintime", "ipopt", nlp,
                        {"print_time": False, "ipopt": WARM_IPOPT_OPTIONS if warm else IPOPT_OPTIONS})
     return _Nlp(solver, ca.Function("pack", [T, X, U], [w]), ca.Function("unpack", [w], [T, X, U]),
@@ -206,30 +207,34 @@ class MinTimeSolver:
         self._structure = dataclasses.replace(plant, values=None)  # the NLP's cache key: values are parameters
         self._ode = _ode(self._structure)
 
-    def solve(self, x0, tau_max, values=None, max_guesses: int | None = None) -> MinTime:
-        """The minimum time from ``x0`` with every |tau_k| <= ``tau_max`` on the body ``values``
-        (default: the plant's own, else its defaults); `min_time`'s result."""
+    def solve(self, x0, tau_max, values=None, max_guesses: int | None = None, target=None) -> MinTime:
+        """The minimum time from ``x0`` to ``target`` (None: the origin; within the solver's radius of it) with
+        every |tau_k| <= ``tau_max`` on the body ``values`` (default: the plant's own, else its defaults);
+        `min_time`'s result."""
         plant, radius, N = self.plant, self.radius, self.intervals
         values = tuple(plant.check(values if values is not None else plant.numeric_values))
         x0 = np.asarray(x0, float)
         if x0.shape != (plant.nx,) or not np.all(np.isfinite(x0)):
             raise RbsteerError(f"--x0 needs {plant.nx} finite values ({', '.join(plant.state_names)})")
+        ref = np.zeros(plant.nx) if target is None else np.asarray(target, float)
+        if ref.shape != (plant.nx,) or not np.all(np.isfinite(ref)):
+            raise RbsteerError(f"the target needs {plant.nx} finite values ({', '.join(plant.state_names)})")
         if not (math.isfinite(tau_max) and tau_max > 0):
             raise RbsteerError(f"--tau-max must be > 0, got {tau_max}")
-        if np.linalg.norm(x0) <= radius:
-            raise RbsteerError(f"x0 is already within |x| <= {radius}: the minimum time is 0")
-        p = np.concatenate([x0, values])
-        guesses = _guesses(plant, x0, tau_max, _estimate(plant, x0, tau_max, values))[:max_guesses]
+        if np.linalg.norm(x0 - ref) <= radius:
+            raise RbsteerError(f"x0 is already within {radius} of the target: the minimum time is 0")
+        p = np.concatenate([x0, ref, values])
+        guesses = _guesses(plant, x0 - ref, tau_max, _estimate(plant, x0 - ref, tau_max, values))[:max_guesses]
         coarse = N >= 2 * COARSE_INTERVALS
         with progress.steps(len(guesses) + 2, "mintime"):
-            found = self._from_guesses(COARSE_INTERVALS if coarse else N, guesses, x0, p, tau_max)
+            found = self._from_guesses(COARSE_INTERVALS if coarse else N, guesses, x0, ref, p, tau_max)
             converged, best = len(found), None
             progress.step(f"IPOPT on {N} intervals from the best coarse minima")
             if coarse and found:
                 refined = [self._run(N, True, p, tau_max, _interpolated(s, N)) for s in _candidates(found)]
                 best = min((s for s in refined if s is not None), key=lambda s: s[0], default=None)
                 if best is None:  # no refined start converged: every guess at N, as without the coarse step
-                    found = self._from_guesses(N, guesses, x0, p, tau_max)
+                    found = self._from_guesses(N, guesses, x0, ref, p, tau_max)
                     converged = len(found)
             if best is None:
                 best = min(found, key=lambda s: s[0], default=None)
@@ -242,17 +247,17 @@ class MinTimeSolver:
             x_end = _cvodes_check(self._ode, x0, U, T / N, values)
         by_input = switching_times(t, U, plant.input_names, tau_max)
         switches = tuple(sorted(v for vs in by_input.values() for v in vs))
-        end_error = max(0.0, float(np.linalg.norm(x_end)) - radius)
+        end_error = max(0.0, float(np.linalg.norm(np.asarray(x_end) - ref)) - radius)
         return MinTime(float(T), t, X, U, switches, end_error, tuple(float(v) for v in x_end), len(guesses),
                        converged, plant.input_names, plant.state_names, by_input)
 
-    def _from_guesses(self, n, guesses, x0, p, bound) -> list:
-        """The converged solutions on n intervals from each cold guess (T0, tau0(s))."""
+    def _from_guesses(self, n, guesses, x0, ref, p, bound) -> list:
+        """The converged solutions on n intervals from each cold guess (T0, tau0(s)), x on the line to ref."""
         out = []
         for i, (T0, tau0) in enumerate(guesses):
             progress.step(f"IPOPT from initial guess {i + 1} of {len(guesses)} on {n} intervals (T = {T0:.3g} s)")
             U0 = np.array([tau0(k / n) for k in range(n)], float).reshape(n, -1)
-            X0 = np.outer(np.linspace(1.0, 0.0, n + 1), x0)
+            X0 = ref + np.outer(np.linspace(1.0, 0.0, n + 1), x0 - ref)
             sol = self._run(n, False, p, bound, (T0, X0, U0))
             if sol is not None:
                 out.append(sol)
@@ -266,7 +271,7 @@ class MinTimeSolver:
         lbx = nlp.pack(1e-6, np.full((nx, n + 1), -np.inf), np.full((nu, n), -bound))
         ubx = nlp.pack(1e6, np.full((nx, n + 1), np.inf), np.full((nu, n), bound))
         lbg, ubg = np.zeros(nlp.n_g), np.zeros(nlp.n_g)
-        if self.radius > 0:  # the last constraint is |x(T)|^2 <= radius^2
+        if self.radius > 0:  # the last constraint is |x(T) - target|^2 <= radius^2
             lbg[-1], ubg[-1] = -np.inf, self.radius ** 2
         with nlp.lock:
             sol = nlp.solver(x0=nlp.pack(T0, X0.T, U0.T), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -299,8 +304,8 @@ def _interpolated(sol, n):
 
 
 def min_time(plant, x0, tau_max, radius: float = 0.0, intervals: int = 200, values=None,
-             rk4_substeps: int = 1, max_guesses: int | None = None) -> MinTime:
-    """The minimum time to reach |x| <= ``radius`` from ``x0`` with every |tau_k| <= ``tau_max``.
+             rk4_substeps: int = 1, max_guesses: int | None = None, target=None) -> MinTime:
+    """The minimum time to reach |x - target| <= ``radius`` from ``x0`` with every |tau_k| <= ``tau_max``.
 
     One `MinTimeSolver(plant, intervals, radius, rk4_substeps).solve(x0, tau_max, values)`; the
     NLP is built on the first call for a plant structure and N, and reused after.
@@ -314,6 +319,7 @@ def min_time(plant, x0, tau_max, radius: float = 0.0, intervals: int = 200, valu
     intervals : N, the number of piecewise-constant input intervals (and shooting nodes).
     values : the plant's parameter values (default: its own, else its defaults).
     max_guesses : try only the first this many initial guesses (default: all nine).
+    target : the state to reach (default: the origin, rest), e.g. an NMPC design's set point.
 
     Examples
     --------
@@ -324,7 +330,7 @@ def min_time(plant, x0, tau_max, radius: float = 0.0, intervals: int = 200, valu
     >>> round(r.t_min, 6)
     1.8
     """
-    return MinTimeSolver(plant, intervals, radius, rk4_substeps).solve(x0, tau_max, values, max_guesses)
+    return MinTimeSolver(plant, intervals, radius, rk4_substeps).solve(x0, tau_max, values, max_guesses, target)
 
 
 def _cvodes_check(ode, x0, U, h, values):

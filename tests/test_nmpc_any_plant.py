@@ -8,6 +8,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from design.errors import DesignError
@@ -190,3 +191,25 @@ def test_a_set_point_is_steered_to_and_held_in_the_c(oscillator, capsys):
     r = simulate_nmpc(d)
     assert r.settled_at == pytest.approx(t_s) and abs(r.run.x[-1][0] - 0.5) < 1e-3
     assert f"|x - set point| < 0.001 from then to the end: at t = {t_s:g} s" in summary_nmpc(r, d)[1]
+
+
+def test_mintime_goes_to_a_design_s_set_point(tmp_path, capsys):
+    import json
+
+    path = tmp_path / "held.py"
+    plant_file = str(PLANTS / "oscillator.py")
+    path.write_text("import dataclasses\nfrom design.loader import load_design\n"
+                    f"design = dataclasses.replace(load_design({plant_file!r}), setpoint=(0.5, 0.0))\n")
+    assert main(["mintime", "--design", str(path), "--intervals", "60"]) == 0
+    out = capsys.readouterr().out
+    assert "minimum time to the set point (0.5, 0.0) from x0 = (2.0, 0.0) at |F| <= 1 N:" in out, out
+    assert main(["mintime", "--design", str(path), "--intervals", "60", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    from rbsteer.mintime import min_time
+
+    d = load_design(plant_file)
+    to_rest = min_time(d.plant, d.x0, 1.0, intervals=60).t_min
+    to_half = min_time(d.plant, d.x0, 1.0, intervals=60, target=(0.5, 0.0))
+    assert got["t_min"] == pytest.approx(to_half.t_min, rel=1e-9) and got["end_error"] < 1e-6
+    assert abs(to_half.t_min - to_rest) > 0.1  # another problem, not the one to rest
+    assert np.linalg.norm(np.asarray(to_half.x_end) - (0.5, 0.0)) < 1e-6

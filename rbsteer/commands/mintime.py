@@ -29,9 +29,10 @@ def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=Fal
                                "parameters are used")
         d = load_one(design, load_timeout, on_stuck)
         plant, start = d.plant, tuple(d.x0)
+        setpoint = getattr(d, "setpoint", None)  # an NMPC design's set point: its target state
     else:
         plant = PLANTS[name or "rigid-body"](parse_vector(inertia, 3, "--inertia"))
-        start = plant.x0
+        start, setpoint = plant.x0, None
     bounds = {i.bound for i in plant.inputs if i.bound is not None}
     if tau_max is None:
         if len(bounds) == 1 and all(i.bound is not None for i in plant.inputs):
@@ -42,7 +43,7 @@ def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=Fal
             raise RbsteerError(f"plant {plant.name} declares no single bound on its inputs "
                                f"({', '.join(plant.input_names)}): pass --tau-max")
     x0 = parse_vector(x0, plant.nx, "--x0") or start
-    res = min_time(plant, x0, tau_max, radius=radius, intervals=intervals)
+    res = min_time(plant, x0, tau_max, radius=radius, intervals=intervals, target=setpoint)
     if plot:
         from rbsteer.plots import plot_mintime
 
@@ -53,7 +54,10 @@ def run(x0=None, inertia=None, tau_max=None, radius=0.0, intervals=200, json=Fal
     x_unit = ", ".join(sorted({st.unit for st in plant.states}))
     u_unit = ", ".join(sorted({i.unit for i in plant.inputs}))
     name = "tau" if design is None and name in (None, "rigid-body") else ", ".join(plant.input_names)
-    target = f"|x| <= {radius:g} {x_unit}" if radius > 0 else "the origin"
+    if setpoint is None:
+        target = f"|x| <= {radius:g} {x_unit}" if radius > 0 else "the origin"
+    else:
+        target = (f"|x - set point| <= {radius:g} {x_unit}" if radius > 0 else "the set point") + f" {tuple(setpoint)}"
     emit(f"minimum time to {target} from x0 = {tuple(x0)} at |{name}| <= {tau_max:g} {u_unit}: {res.t_min:.6f} s "
          f"({intervals} intervals, {res.converged} of {res.guesses} initial guesses converged)")
     for name, times in res.switches_by_input.items():

@@ -123,9 +123,10 @@ def replay(exe: Path, qps, iw_extra: int = 0) -> Replay:
     return Replay(run.returncode, report, answers)
 
 
-def corpus_replay(design, starts: int = 40, t_final: float | None = None, seed: int = 0, spread: float = 1.5) -> dict:
+def corpus_replay(design, starts: int = 40, t_final: float | None = None, seed: int = 0, spread=1.5) -> dict:
     """The long replay (`rbsteer bench`): the QPs of ``starts`` closed loops from states uniform in
-    [-spread, spread]^nx (the design's x0 first), replayed under AddressSanitizer and compared bit for bit.
+    [-spread, spread]^nx (``spread`` a number or one per state; the design's x0 first), replayed under
+    AddressSanitizer and compared bit for bit.
 
     Returns the figures: starts, QPs, the sanitizer's report ("" when clean), the answers that differ
     from the reference's, and the seconds spent collecting and replaying."""
@@ -135,6 +136,7 @@ def corpus_replay(design, starts: int = 40, t_final: float | None = None, seed: 
 
     low = lower_nmpc(design, c_prefix(design))
     rng = np.random.default_rng(seed)
+    spread = np.asarray(spread, float)
     xs = [tuple(design.x0)] + [tuple(rng.uniform(-spread, spread, design.plant.nx)) for _ in range(starts - 1)]
     t0 = time.perf_counter()
     qps = collect_qps(low, xs, design.t_final if t_final is None else t_final)

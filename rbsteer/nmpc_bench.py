@@ -38,8 +38,13 @@ __all__ = ["nmpc_bench", "format_nmpc"]
 
 #: The ratio to the minimum time each configuration is held to: by design, else by target.
 TARGET_RATIO = {"nmpc-reorient": 1.10, "host": 1.02, "cortex-m4f": 1.10}
-#: The plant of the detumble world (the rates alone): the bound sweep and the soak serve its designs.
-RATE_PLANT = "rigid-body"
+#: The plant of the detumble world (the rates alone, `design.rigid_body.rigid_body`'s name): the bound sweep
+#: and the soak serve its designs.
+RATE_PLANT = rigid_body().name
+#: The QP replay's random starts, uniform in [-spread, spread] per state, by plant (default 1.5, the rates'
+#: flight world): the attitude plant's any attitude up to 180 degrees (|s_i| <= 1) and small rates, so that
+#: its slews stay within t_cap (at 1.5 rad/s Betts' body needs minutes to stop, and the monitor hands over).
+REPLAY_SPREAD = {"rigid-body-attitude": (1.0, 1.0, 1.0, 0.02, 0.02, 0.02)}
 #: Ten times the bound, its target ratio (issue 20 §3), and how long the closed loop runs.
 BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
@@ -85,7 +90,7 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
         out["designs"].append(entry)
     rate = [d for d in designs if d.plant.name == RATE_PLANT]
     out["bound"] = _at_bound(rate, plant) if rate else None
-    out["qp_replay"] = [_replay(d, replay_starts) for d in designs]
+    out["qp_replay"] = [_replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs]
     out["soak"] = [_soak(d, soak_episodes, monitor) for d in rate if d.fallback is not None and soak_episodes
                    for monitor in (True, False)]
     return out
@@ -121,14 +126,14 @@ def _soak(d, episodes: int, monitor: bool) -> dict:
             "text": format_soak(r)}
 
 
-def _replay(d, starts: int) -> dict:
+def _replay(d, starts: int, spread) -> dict:
     from harness.build import HarnessBuildError, find_compiler, supports
     from harness.qp_replay import corpus_replay
 
     try:
         if not supports(find_compiler(), "-fsanitize=address"):
             return {"design": d.name, "skipped": "the C compiler has no AddressSanitizer"}
-        return corpus_replay(d, starts=starts)
+        return corpus_replay(d, starts=starts, spread=spread)
     except HarnessBuildError as exc:
         return {"design": d.name, "skipped": str(exc)}
 
@@ -138,7 +143,7 @@ def format_nmpc(rep: dict) -> str:
              f"{rep['t_min']:.4f} s (rbsteer mintime, 200 intervals, this run)"]
     for e in rep["designs"]:
         ratio = "not settled" if e["ratio"] is None else f"{e['settle_s']:.1f} s = {e['ratio']:.4f} x t_min"
-        if e.get("plant", RATE_PLANT) != RATE_PLANT:
+        if e.get("plant", RATE_PLANT) != RATE_PLANT:  # its own problem: say which
             lines.append(f"  {e['design']} on {e['plant']} from x0 = ({', '.join(f'{v:.6g}' for v in e['x0'])}), "
                          f"|tau| <= {e['tau_max']:g} N m: minimum time {e['t_min']:.4f} s (rbsteer mintime, 200 "
                          "intervals, this run)")

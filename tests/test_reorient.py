@@ -112,3 +112,14 @@ def test_simulate_plots_the_attitude_error_rates_and_torques(tmp_path, capsys):
     err = data[:, head.index("attitude error [deg]")]
     assert err[0] == pytest.approx(150.0) and err[-1] < 0.1
     assert png.stat().st_size > 10_000
+
+
+def test_the_bench_sets_the_detumble_world_apart_from_the_slew():
+    """The 500 N m row and the soak are the rates' flight world: they serve the designs on the rate plant, which
+    the bench finds by that plant's own name, and not the slew (whose replay draws starts of its own)."""
+    from rbsteer.nmpc_bench import RATE_PLANT, REPLAY_SPREAD, TARGET_RATIO
+
+    assert [n for n in ("nmpc-detumble", "nmpc-detumble-m4f", "nmpc-reorient")
+            if builtin(n).plant.name == RATE_PLANT] == ["nmpc-detumble", "nmpc-detumble-m4f"]
+    assert len(REPLAY_SPREAD[builtin("nmpc-reorient").plant.name]) == 6
+    assert TARGET_RATIO["nmpc-reorient"] == 1.10

@@ -363,12 +363,36 @@ def _validate(d: Nmpc) -> None:
         _check_setpoint(d, where)
     if d.settle is None:
         object.__setattr__(d, "settle", (Settle(d.plant.nx, SETTLE_TOL, f"|x| < {SETTLE_TOL:g}"),))
-    if (not isinstance(d.settle, tuple) or not all(isinstance(g, Settle) for g in d.settle)
-            or sum(g.size for g in d.settle) != d.plant.nx
-            or not all(isinstance(g.size, int) and g.size > 0 and math.isfinite(g.tol) and g.tol > 0
-                       for g in d.settle)):
+    if (not isinstance(d.settle, tuple) or not all(_group_ok(g) for g in d.settle)
+            or sum(g.size for g in d.settle) != d.plant.nx):
         raise DesignError(f"{where}: settle must be a tuple of design.nmpc.Settle groups of sizes >= 1 that add up "
                           f"to the plant's {d.plant.nx} states, each with a finite tolerance > 0")
+
+
+def _group_ok(g) -> bool:
+    """A `Settle` group of a positive integer size and a finite tolerance > 0 (a Python number: the C reads it)."""
+    return (isinstance(g, Settle) and isinstance(g.size, int) and not isinstance(g.size, bool) and g.size > 0
+            and isinstance(g.tol, (int, float)) and not isinstance(g.tol, bool) and math.isfinite(g.tol)
+            and g.tol > 0)
+
+
+def _least_peak(G, b, tau0):
+    """The holding input of least peak, min max_i |tau_i| subject to G tau = b, by IPOPT over tau0 + (null space)
+    (the bound is per input, and the least-norm solution of a redundant map is not the least peak); tau0 when
+    IPOPT does not converge."""
+    import casadi as ca
+    import numpy as np
+
+    _, sv, vt = np.linalg.svd(G)
+    null = vt[int(np.sum(sv > 1e-12 * sv.max(initial=1.0))):].T
+    z, t = ca.SX.sym("z", null.shape[1]), ca.SX.sym("t")
+    tau = ca.DM(tau0) + ca.DM(null) @ z
+    solver = ca.nlpsol("least_peak", "ipopt", {"x": ca.vertcat(z, t), "f": t, "g": ca.vertcat(t - tau, t + tau)},
+                       {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-12}})
+    sol = solver(x0=np.zeros(null.shape[1] + 1), lbg=0.0)
+    if not solver.stats()["success"]:
+        return tau0
+    return np.asarray(ca.Function("tau", [z], [tau])(sol["x"][:null.shape[1]])).ravel()
 
 
 def _check_setpoint(d: Nmpc, where: str) -> None:
@@ -385,7 +409,9 @@ def _check_setpoint(d: Nmpc, where: str) -> None:
     p = list(d.vector_defaults)
     f0 = np.array([float(v) for v in d.ode(list(ref), [0.0] * pl.nu, p)])
     G = np.column_stack([np.array([float(v) for v in d.ode(list(ref), list(e), p)]) - f0 for e in np.eye(pl.nu)])
-    tau, *_ = np.linalg.lstsq(G, -f0, rcond=None)
+    tau, *_ = np.linalg.lstsq(G, -f0, rcond=None)  # the least-norm holding input
+    if G.shape[1] > np.linalg.matrix_rank(G) and float(np.abs(tau).max(initial=0.0)) > d.default_gains["tau_max"]:
+        tau = _least_peak(G, -f0, tau)  # redundant inputs: another holding input may lie within the box
     miss = f0 + G @ tau
     scale = 1.0 + float(np.abs(f0).max()) + float(np.abs(G).max()) * float(np.abs(tau).max(initial=0.0))
     state = ", ".join(f"{n} = {v:g}" for n, v in zip(pl.state_names, ref))

@@ -147,7 +147,8 @@ def _bad_inputs(d, p, warm_state) -> list:
 
 
 def _overflowing(nx: int) -> np.ndarray:
-    """A measurement so large (1e10 in the first state) that the plan's rollout overflows: every QP refused."""
+    """A measurement so large (1e10 in the first state) that the plan's rollout overflows on the rigid body and
+    the attitude plant (every QP refused there); a linear plant's QPs may take it: the record is what they do."""
     x = np.zeros(nx)
     x[0] = 1e10
     return x
@@ -233,7 +234,7 @@ def _closed_loop_file(low, path: Path, real: str, samples: int) -> None:
 def _bench_file(d, path: Path, real: str, samples: int) -> None:
     """The closed-loop header, then "settle G n1 tol1 ... nG tolG" (the design's `design.nmpc.Settle` groups) and
     "target x[NX]" (the set point they are measured from)."""
-    groups = " ".join(f"{g.size} {g.tol!r}" for g in d.settle)
+    groups = " ".join(f"{g.size} {float(g.tol)!r}" for g in d.settle)
     path.write_text("\n".join(_loop_header(d, real, samples) + [f"settle {len(d.settle)} {groups}",
                                                                f"target {_fmt(d.target_state)}"]) + "\n",
                     encoding="utf-8")

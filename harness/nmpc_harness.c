@@ -372,7 +372,8 @@ static int read_settle(FILE *f, settle_t *st)
         return 0;
     }
     for (g = 0; g < st->count; ++g) {
-        if (fscanf(f, "%d", &st->size[g]) != 1 || st->size[g] < 1 || !read_doubles(f, &st->tol[g], 1)) {
+        if (fscanf(f, "%d", &st->size[g]) != 1 || st->size[g] < 1 || !read_doubles(f, &st->tol[g], 1) ||
+            !(st->tol[g] > 0.0)) {
             return 0;
         }
         total += st->size[g];
@@ -419,6 +420,7 @@ static int bench(const char *path, int runs)
         FN(_init)(&s);
         fill_params(&prm, loop.p);
         memcpy(x, loop.x0, sizeof x);
+        settle = is_settled(x, &settle_by) ? 0.0 : -1.0; /* settled from the start: t = 0, as Python says */
         for (k = 0; k < loop.n; ++k) {
             rbsteer_real xr[NX], tau[NU];
             double t0, t1, c0, c1;

@@ -94,9 +94,12 @@ class Scaled:
 
     def atan2(self, x):  # self is y: d atan2 = (x dy - y dx) / (x^2 + y^2)
         x = self._lift(x)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return self._new(np.arctan2(self.v, x.v),
-                             (np.abs(x.v) * self.s + np.abs(self.v) * x.s) / (x.v * x.v + self.v * self.v))
+        h = np.hypot(x.v, self.v)  # |(x, y)| without the underflow of x^2 + y^2 for tiny x and y
+        safe = np.where(h > 0, h, 1.0)
+        num = np.abs(x.v) / safe * self.s + np.abs(self.v) / safe * x.s  # the cosines at most 1
+        # at the origin atan2 jumps: an exact input (scale 0) is exact, any other has no bound
+        spread = np.where(h > 0, num / safe, np.where((self.s == 0) & (x.s == 0), 0.0, np.inf))
+        return self._new(np.arctan2(self.v, x.v), spread)
 
     def sin(self):
         return self._new(np.sin(self.v), np.abs(np.cos(self.v)) * self.s)

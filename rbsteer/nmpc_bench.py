@@ -42,8 +42,9 @@ TARGET_RATIO = {"nmpc-reorient": 1.10, "host": 1.02, "cortex-m4f": 1.10}
 #: and the soak serve its designs.
 RATE_PLANT = rigid_body().name
 #: The QP replay's random starts, uniform in [-spread, spread] per state, by plant (default 1.5, the rates'
-#: flight world): the attitude plant's any attitude up to 180 degrees (|s_i| <= 1) and small rates, so that
-#: its slews stay within t_cap (at 1.5 rad/s Betts' body needs minutes to stop, and the monitor hands over).
+#: flight world): the attitude plant's any attitude (|s_i| <= 1: up to 240 degrees the long way round, 4 atan
+#: sqrt(3)) and small rates, so that its slews stay within t_cap (at 1.5 rad/s Betts' body needs minutes to
+#: stop, and the monitor hands over).
 REPLAY_SPREAD = {"rigid-body-attitude": (1.0, 1.0, 1.0, 0.02, 0.02, 0.02)}
 #: Ten times the bound, its target ratio (issue 20 §3), and how long the closed loop runs.
 BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
@@ -57,12 +58,12 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
     plant = rigid_body()
     mt = min_time(plant, plant.x0, 50.0, intervals=200)
     out = {"t_min": mt.t_min, "designs": []}
-    t_mins = {(plant.name, tuple(plant.x0), 50.0): mt.t_min}
+    t_mins = {(plant.name, plant.numeric_values, tuple(plant.x0), 50.0, None): mt.t_min}
     for d in designs:
         bound = float(d.default_gains["tau_max"])
-        key = (d.plant.name, tuple(d.x0), bound)
+        key = (d.plant.name, d.plant.numeric_values, tuple(d.x0), bound, d.setpoint)  # the problem, body and all
         if key not in t_mins:
-            t_mins[key] = min_time(d.plant, d.x0, bound, intervals=200).t_min
+            t_mins[key] = min_time(d.plant, d.x0, bound, intervals=200, target=d.setpoint).t_min
         t_min = t_mins[key]
         r = bench_nmpc(d, runs=runs)
         rest = np.asarray(r["rest_ns"]) / 1e6  # ms

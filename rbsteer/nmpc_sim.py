@@ -97,12 +97,13 @@ def trajectory_nmpc(r: NmpcRun, d) -> Trajectory:
     tau = np.vstack([np.reshape(r.run.tau, (-1, pl.nu)), np.full((1, pl.nu), np.nan)])
     units = {**{s.name: s.unit for s in pl.states}, **{i.name: i.unit for i in pl.inputs}}
     x = np.asarray(r.run.x)
+    off = x - np.asarray(d.target_state)  # the groups are measured from the set point
     panels, derived, at = [], [], 0
     for g in d.settle if len(d.settle) > 1 else ():  # a panel a group: the group's signal, else its states
         names = pl.state_names[at:at + g.size]
         if g.signal is not None:
             name, unit, of_norm = g.signal
-            values = np.asarray(of_norm(np.linalg.norm(x[:, at:at + g.size], axis=1)), float)
+            values = np.asarray(of_norm(np.linalg.norm(off[:, at:at + g.size], axis=1)), float)
             derived.append((name, unit, values))
             panels.append((name, unit, ((name, values),)))
         else:

@@ -117,6 +117,12 @@ def test_atan2_on_every_backend_and_in_a_string():
     s = atan2(Scaled(np.array([1.0, -1e-3])), np.array([-2.0, 1.0]))
     assert np.allclose(s.v, np.arctan2([1.0, -1e-3], [-2.0, 1.0])) and np.all(s.s >= np.abs(s.v))
     assert atan2(0.5, Scaled(2.0)).v == math.atan2(0.5, 2.0)
+    # the propagated part: |y| s_x / (x^2 + y^2) for an exact y, plus the result's own rounding
+    r = atan2(Scaled(1.0, 0.0), Scaled(2.0, 1.0))
+    assert r.s == pytest.approx(1.0 / 5.0 + math.atan2(1.0, 2.0), rel=1e-15)
+    tiny = atan2(Scaled(np.array([1e-200, 0.0, 0.0])), np.array([1e-200, 0.0, 1.0]))  # no underflow, no NaN
+    assert np.allclose(tiny.s, [1.0 + math.pi / 4, 0.0, 0.0])
+    assert atan2(Scaled(0.0, 1e-3), 0.0).s == np.inf  # the jump at the origin: no bound
 
 
 @pytest.mark.parametrize("lhs, rhs, holds", [

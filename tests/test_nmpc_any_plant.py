@@ -213,3 +213,34 @@ def test_mintime_goes_to_a_design_s_set_point(tmp_path, capsys):
     assert got["t_min"] == pytest.approx(to_half.t_min, rel=1e-9) and got["end_error"] < 1e-6
     assert abs(to_half.t_min - to_rest) > 0.1  # another problem, not the one to rest
     assert np.linalg.norm(np.asarray(to_half.x_end) - (0.5, 0.0)) < 1e-6
+
+
+def test_a_set_point_held_by_redundant_inputs_within_the_bound_is_accepted():
+    """Two forces on one mass, F1 and F2 / 5 (bounds 1 N): x1 = 1.1 m is held by F1 = 1, F2 = 0.5, though the
+    least-norm holding input (1.058, 0.212) breaks the bound; 1.3 m needs 1.083 on both and is refused."""
+    from design import Gain, Input, Parameter, Plant, Signal
+    from design.nmpc import Nmpc
+
+    plant = Plant(name="two-forces", description="a mass on a spring, two forces",
+                  states=(Signal("x1", "m", "position"), Signal("x2", "m/s", "velocity")),
+                  inputs=(Input("F1", "N", "u1", "m/s^2", "m", "first force", bound=1.0),
+                          Input("F2", "N", "u2", "m/s^2", "m", "second force", bound=1.0)),
+                  params=(Parameter("m", 1.0, "kg", "mass"), Parameter("k", 1.0, "N/m", "stiffness")),
+                  drift=lambda x, p: (x[1], -p["k"] / p["m"] * x[0]),
+                  input_fields=lambda x, p: ((0, 1), (0, 0.2)), x0=(2.0, 0.0))
+    gains = (Gain("tau_max", 1.0), Gain("rho", 1e5), Gain("mu", 1e-4), Gain("eps", 1e-6), Gain("t_guess", 20.0))
+    d = Nmpc(name="two-forces-nmpc", description="held by two forces", plant=plant, gains=gains, setpoint=(1.1, 0.0))
+    assert d.setpoint == (1.1, 0.0)
+    with pytest.raises(DesignError, match=re.escape("takes F1 = 1.08333, F2 = 1.08333, beyond the bound")):
+        dataclasses.replace(d, setpoint=(1.3, 0.0))
+
+
+@pytest.mark.parametrize("argv", [["sweep", "--samples", "2"], ["robustness", "--tau-max", "1"]])
+def test_a_set_point_design_is_refused_where_rest_is_the_measure(tmp_path, capsys, argv):
+    path = tmp_path / "held.py"
+    path.write_text("import dataclasses\nfrom design.loader import load_design\n"
+                    f"design = dataclasses.replace(load_design({str(PLANTS / 'oscillator.py')!r}), "
+                    "setpoint=(0.5, 0.0))\n")
+    assert main([argv[0], "--design", str(path), *argv[1:]]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "steers to the set point (0.5, 0.0)" in err, err

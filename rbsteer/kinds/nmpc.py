@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from design.errors import RbsteerError
 from design.nmpc import Nmpc
 
 from .registry import RUNS
@@ -39,9 +40,16 @@ class NmpcRuns:
     def robustness(self, design, tau_max, t_final, dt, tol):
         from ..nmpc_sim import robustness_nmpc
 
+        if design.setpoint is not None:
+            raise RbsteerError(f"design {design.name} steers to the set point {design.setpoint}; robustness measures "
+                               "|x| from rest, so it serves designs that steer to rest only")
+
         return robustness_nmpc(design, tau_max, t_final=t_final, tol=tol)  # at its own sample period
 
     def campaign_refusal(self, design):
+        if design.setpoint is not None:  # a campaign's starts, settling and |x(T)| are measured from rest
+            return (f"design {design.name} steers to the set point {design.setpoint}; a campaign draws its starts "
+                    "around rest and measures |x| from it, so it sweeps designs that steer to rest only")
         return None
 
     def reference(self, design):

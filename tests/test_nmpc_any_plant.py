@@ -176,12 +176,15 @@ def test_the_rigid_body_holds_only_a_set_point_with_j12_x1_x2_zero():
 
 @pytest.mark.c
 def test_a_set_point_is_steered_to_and_held_in_the_c(oscillator, capsys):
-    """The oscillator to x1 = 0.5 m (held by F = 0.5 N): the reference settles there, the C bench (its settle groups
-    measured from the set point) finds the same time, and simulate reports it from the set point."""
+    """The oscillator to x1 = 0.5 m (held by F = 0.5 N), arrived when |x1 - 0.5| < 1e-3 m and |x2| < 2e-3 m/s (two
+    settle groups): the reference settles there, the C bench (reading the groups, measured from the set point)
+    finds the same time, and simulate reports it from the set point."""
     from design.nmpc_claims import closed_loop_time_claim
+    from design.settle import Settle
     from harness.nmpc import bench_nmpc
 
-    d = dataclasses.replace(oscillator, setpoint=(0.5, 0.0))
+    groups = (Settle(1, 1e-3, "|x1 - 0.5| < 1e-3 m"), Settle(1, 2e-3, "|x2| < 2e-3 m/s"))
+    d = dataclasses.replace(oscillator, setpoint=(0.5, 0.0), settle=groups)
     claim = closed_loop_time_claim(d)
     assert claim.verdict == "holds", claim.evidence
     t_s = float(claim.figure.split("t_s = ")[1].split(" s")[0])

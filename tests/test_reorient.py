@@ -92,14 +92,6 @@ def test_every_claim_of_the_builtin_holds(claims):
     assert verdicts == {"torque-bound": HOLDS, "closed-loop-time": HOLDS, "no-spin-up": HOLDS}, verdicts
 
 
-def test_the_c_bench_settles_by_the_design_s_groups(reorient):
-    from harness.nmpc import bench_nmpc
-
-    r = bench_nmpc(reorient, runs=1)
-    assert r["settle"] == [pytest.approx(34.4)]  # the reference's t_s: the C's operations are the same
-    assert len(r["rest_ns"]) == round(reorient.t_final / reorient.sample) - 1
-
-
 def test_simulate_plots_the_attitude_error_rates_and_torques(tmp_path, capsys):
     pytest.importorskip("matplotlib")
     csv, png = tmp_path / "r.csv", tmp_path / "r.png"

@@ -19,11 +19,15 @@ pytestmark = [pytest.mark.c, pytest.mark.skipif(
 
 
 def _on_target_runs():
-    """(design, target, precision): every built-in on every target, in each precision its on-target harness
-    builds (a closed-form law: the float build; an NMPC design: its `precisions`)."""
+    """(design, target, precision): every built-in on every target it claims, in each precision its on-target
+    harness builds: a closed-form law on every target, in float; an NMPC design on the target it is sized for
+    (`Nmpc.target`: nmpc-detumble-m4f on the Cortex-M4F; the host designs run there by `rbsteer harness --target`,
+    their image reported, not held to the board's budget), in its `precisions`."""
     for name in ALL:
         reals = NMPC[name]().precisions if name in NMPC else ("float",)
         for target in TARGETS:
+            if name in NMPC and NMPC[name]().target != target:
+                continue
             for real in reals:
                 yield name, target, real
 

@@ -359,6 +359,8 @@ def _validate(d: Nmpc) -> None:
         raise DesignError(f"{where}: precisions must name 'double' and/or 'float', got {d.precisions!r}")
     if len(d.x0) != d.plant.nx:
         raise DesignError(f"{where}: x0 must have {d.plant.nx} components, got {len(d.x0)}")
+    if isinstance(d.setpoint, list):
+        object.__setattr__(d, "setpoint", tuple(d.setpoint))
     if d.setpoint is not None:
         _check_setpoint(d, where)
     if d.settle is None:

@@ -67,7 +67,7 @@ def attitude_error_deg(norm_s):
 
 
 #: When the attitude plant has arrived: the attitude error below `POINTING_DEG` (|s| < tan(0.1 deg / 4) =
-#: 4.363e-4, the rotation angle being 4 atan|s|) and the rates below 1e-3 rad/s (`design.nmpc.Settle`).
+#: 4.363e-4, the rotation angle being 4 atan|s|) and the rates below 1e-3 rad/s (`design.settle.Settle`).
 ATTITUDE_SETTLE = _settle()
 
 

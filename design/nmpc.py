@@ -367,7 +367,7 @@ def _validate(d: Nmpc) -> None:
         object.__setattr__(d, "settle", (Settle(d.plant.nx, SETTLE_TOL, f"|x| < {SETTLE_TOL:g}"),))
     if (not isinstance(d.settle, tuple) or not all(_group_ok(g) for g in d.settle)
             or sum(g.size for g in d.settle) != d.plant.nx):
-        raise DesignError(f"{where}: settle must be a tuple of design.nmpc.Settle groups of sizes >= 1 that add up "
+        raise DesignError(f"{where}: settle must be a tuple of design.settle.Settle groups of sizes >= 1 that add up "
                           f"to the plant's {d.plant.nx} states, each with a finite tolerance > 0")
 
 

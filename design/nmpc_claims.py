@@ -97,7 +97,7 @@ def starts(d) -> list:
 
 
 def closed_loop_time_claim(d) -> Claim:
-    """The measured time from which the plant stays settled (the design's `design.nmpc.Settle` groups: |x| <
+    """The measured time from which the plant stays settled (the design's `design.settle.Settle` groups: |x| <
     `SETTLE_TOL` by default) from each of `starts`, at the sample period and torque bound."""
     from .rti import closed_loop, lower_nmpc
 

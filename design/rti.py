@@ -327,7 +327,7 @@ class ClosedLoop:
     def settle_time(self, tol, target=None) -> float | None:
         """The first sample time from which the state is settled to the end; None if it is not at the end.
 
-        ``tol``: a number (|x - target| < tol) or a design's `design.nmpc.Settle` groups (each group below its
+        ``tol``: a number (|x - target| < tol) or a design's `design.settle.Settle` groups (each group below its
         own); ``target``: the set point the state is measured from (None: the origin)."""
         from .settle import Settle, settled_mask
 

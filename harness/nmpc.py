@@ -232,7 +232,7 @@ def _closed_loop_file(low, path: Path, real: str, samples: int) -> None:
 
 
 def _bench_file(d, path: Path, real: str, samples: int) -> None:
-    """The closed-loop header, then "settle G n1 tol1 ... nG tolG" (the design's `design.nmpc.Settle` groups) and
+    """The closed-loop header, then "settle G n1 tol1 ... nG tolG" (the design's `design.settle.Settle` groups) and
     "target x[NX]" (the set point they are measured from)."""
     groups = " ".join(f"{g.size} {float(g.tol)!r}" for g in d.settle)
     path.write_text("\n".join(_loop_header(d, real, samples) + [f"settle {len(d.settle)} {groups}",

@@ -4,7 +4,7 @@
   a plant and start): x0 = (0.5, 0.5, 0.5) at |tau| <= 50 N m for the detumble, Betts' 150-degree slew
   for nmpc-reorient;
 - each NMPC design's closed loop in its generated C (host, double, sample 0.2 s, the plant by
-  RK4 with 20 sub-steps): the time from which it is settled (its `design.nmpc.Settle` groups: |x| <
+  RK4 with 20 sub-steps): the time from which it is settled (its `design.settle.Settle` groups: |x| <
   1e-3 for the detumble, attitude error < 0.1 degree and |x| < 1e-3 rad/s for the slew), and its
   ratio to the minimum time (targets: 1.02 for nmpc-detumble, 1.10 for the Cortex-M4F configuration
   and for nmpc-reorient, issue 20 §4);

@@ -31,7 +31,7 @@ class NmpcRun:
     settled_at: float | None  # |x| < tol from then to the end
     tol: float
     dt: float
-    arrived_at: float | None = None  # the design's own `design.nmpc.Settle` groups hold from then to the end
+    arrived_at: float | None = None  # the design's own `design.settle.Settle` groups hold from then to the end
 
 
 def simulate_nmpc(d, x0=None, plant_params=None, gains=None, t_final=None, dt=None, body=None, tau_max=None,

@@ -125,8 +125,10 @@ def test_an_nmpc_on_a_user_plant_settles_within_1_10_of_its_minimum_time(oscilla
     assert claim.verdict == "holds", claim.evidence
     assert "|tau| <= 1 N and" in claim.statement and "peak |tau| = 1 N," in claim.evidence
     t_s = float(claim.figure.split("t_s = ")[1].split(" s")[0])
-    t_min = min_time(d.plant, d.x0, 1.0, radius=1e-3, intervals=100).t_min
-    assert t_min == pytest.approx(3.1097, abs=1e-3)  # 3.1056 s at 200 intervals
+    # to rest exactly: F = +1 N for half a turn about x1 = 1 m, pi seconds (a constant input: no grid error)
+    assert min_time(d.plant, d.x0, 1.0, intervals=100).t_min == pytest.approx(math.pi, abs=1e-5)
+    t_min = min_time(d.plant, d.x0, 1.0, radius=1e-3, intervals=100).t_min  # the 1e-3 ball comes sooner
+    assert 3.0 < t_min < math.pi
     assert t_s <= 1.10 * t_min, (t_s, t_min)
 
 

@@ -18,9 +18,9 @@ from design.nmpc_claims import closed_loop_time_claim, fallback_proof, nmpc_clai
 from rbsteer.cli import main
 from rbsteer.mintime import min_time
 
-#: The two-torque minimum time of the slew to exact rest, 50 intervals (`rbsteer mintime --plant
-#: rigid-body-attitude`: 34.3004 s; 34.3003 s at 200).
-T_MIN_50 = 34.3004
+#: The two-torque minimum time of the slew to exact rest: 34.30 s by an independent multiple-shooting computation
+#: (issue 20 §4); `rbsteer mintime --plant rigid-body-attitude` gives 34.3004 s at 50 intervals, 34.3003 s at 200.
+T_MIN_INDEPENDENT = 34.30
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +54,7 @@ def test_settle_groups_that_do_not_cover_the_state_are_refused(reorient):
 
 def test_the_slew_is_done_within_1_10_of_the_two_torque_minimum_time(reorient, claims):
     t_min = min_time(reorient.plant, reorient.x0, 50.0, intervals=50).t_min
-    assert t_min == pytest.approx(T_MIN_50, abs=1e-3)
+    assert t_min == pytest.approx(T_MIN_INDEPENDENT, abs=0.01)
     claim = claims["closed-loop-time"]
     assert claim.verdict == HOLDS, claim.evidence
     t_s = float(claim.figure.split("t_s = ")[1].split(" s")[0])

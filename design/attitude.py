@@ -87,9 +87,9 @@ def attitude_time_scale(x, q, tau_max):
 #: The runs claim ``no-spin-up`` checks the attitude monitor's switching on: Betts' slew on the model body, on a
 #: body 10% off per axis, and on one with j1 < j2 (J12 the other sign from the model's); the measurement noise
 #: 1e-4 (rad/s on the rates, MRP units on the attitude: 0.02 degree).
-ATTITUDE_SOAK = (((math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 1e-4, 1),
-                 ((math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0), (0.9, 1.1, 0.95), 1e-4, 2),
-                 ((math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0), (0.75, 1.25, 1.0), 1e-4, 3))
+_BETTS_X0 = (math.tan(math.radians(BETTS_SLEW_DEG) / 4), 0.0, 0.0, 0.0, 0.0, 0.0)
+ATTITUDE_SOAK = tuple((_BETTS_X0, factors, 1e-4, seed)
+                      for seed, factors in enumerate(((1.0, 1.0, 1.0), (0.9, 1.1, 0.95), (0.75, 1.25, 1.0)), start=1))
 
 
 def attitude_fallback(axes=(1, 2), **kw) -> Fallback:

@@ -30,6 +30,24 @@ def _verdict_cache(tmp_path_factory):
             os.environ[k] = v
 
 
+@pytest.fixture(autouse=True)
+def _sigint_is_pythons():
+    """SIGINT is Python's KeyboardInterrupt in every test, whatever the run inherited: a shell starts a background
+    job (``pytest &``) with SIGINT ignored, which Python then keeps, and the tests that send this process SIGINT
+    (a Ctrl-C mid-write, mid-CVODES) would see nothing arrive. Put back as it was after each test."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) != signal.SIG_IGN:
+        yield
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @pytest.fixture(scope="session")
 def builtin_designs():
     return [builtin(n) for n in BUILTIN_NAMES]
@@ -103,3 +121,59 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "c" in item.keywords:
             item.add_marker(skip)
+
+
+@dataclasses.dataclass(frozen=True)
+class MakeRun:
+    """One ``make`` of generated_c/: its exit code, what it wrote on stderr, and the folder of its objects."""
+
+    returncode: int
+    stderr: str
+    folder: object  # pathlib.Path: BUILD/REAL, the objects and libraries
+
+
+#: The Makefile's CFLAGS with -Werror: with its own STRICT_CFLAGS, the firmware tests' strict set
+STRICT_MAKE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -Wpedantic -Werror"
+
+
+@pytest.fixture(scope="session")
+def strict_make(tmp_path_factory):
+    """``strict_make(cc, real, arch=())``: `MakeRun` of generated_c/'s Makefile with ``CC=cc``, ``REAL=real``,
+    `STRICT_MAKE_CFLAGS` and ``ARCH_FLAGS=arch``, built once for the whole run: by the first test process
+    (pytest-xdist worker) that asks, under a lock, the others reading its result. The same compiler (by its
+    resolved path), precision and flags give the same objects, so the tests that compile the whole folder
+    (clean under the strict flags, no heap, the float build single precision, a C++ caller) share one build."""
+    import hashlib
+    import json
+    import os
+    import subprocess
+    from pathlib import Path
+
+    from filelock import FileLock
+
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    committed = Path(__file__).resolve().parents[1] / "generated_c"
+
+    def build(cc: str, real: str, arch=()) -> MakeRun:
+        exe = shutil.which(cc)
+        if exe is None:
+            pytest.skip(f"{cc} is not installed")
+        flags = " ".join(arch)
+        tag = hashlib.sha256(f"{os.path.realpath(exe)}|{real}|{flags}".encode()).hexdigest()[:16]
+        folder = shared / f"make-{tag}"
+        with FileLock(str(folder) + ".lock"):
+            result = folder / "result.json"
+            if not result.is_file():
+                folder.mkdir(parents=True, exist_ok=True)
+                cross = "arm-none-eabi" in f"{cc} {flags}" and shutil.which("arm-none-eabi-ar")
+                run = subprocess.run(["make", "-s", "-C", str(committed), f"CC={cc}", f"REAL={real}",
+                                      f"CFLAGS={STRICT_MAKE_CFLAGS}", f"ARCH_FLAGS={flags}", f"BUILD={folder}",
+                                      *(["AR=arm-none-eabi-ar"] if cross else [])],
+                                     capture_output=True, text=True, check=False)
+                result.write_text(json.dumps({"returncode": run.returncode, "stderr": run.stderr}))
+            done = json.loads(result.read_text())
+        return MakeRun(done["returncode"], done["stderr"], folder / real)
+
+    build.cflags = STRICT_MAKE_CFLAGS
+    return build

@@ -90,9 +90,13 @@ class QpSolver:
     def solve(self, **data) -> tuple[dict, bool]:
         """({"x": ..., "lam_x": ...}, success) of one QP, ``data`` the conic's inputs as arrays; success
         is the conic's own (``stats()["success"]``, which the wrapper reports as its node's)."""
-        args = {k: ca.DM(np.asarray(v, float)) for k, v in data.items()}
-        if self.margin > 0:
-            args["never"] = 0
-        sol = self.padded(**args)
-        ok = bool(self.padded.stats()["success"])
+        sol, ok = self.solve_dm({k: ca.DM(np.asarray(v, float)) for k, v in data.items()})
         return {"x": np.asarray(sol["x"].full()).ravel(), "lam_x": np.asarray(sol["lam_x"].full()).ravel()}, ok
+
+    def solve_dm(self, args: dict) -> tuple[dict, bool]:
+        """`solve` on the conic's inputs as CasADi values (DM, or what CasADi takes for one), its answers as
+        DM: the same call without the conversions (the real-time iteration's reference calls it every QP)."""
+        if self.margin > 0:
+            args = dict(args, never=0)
+        sol = self.padded.call(args)
+        return sol, bool(self.padded.stats()["success"])

@@ -87,20 +87,20 @@ class LoweredNmpc:
         """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when the QP is refused, as the C refuses it:
         QP data that are not finite (the rollout overflowed), qrqp not finishing (its return code), or a step,
         multipliers or violation that are not finite."""
-        data = self.qp_data(w, x, p, dt)
-        if not all(np.all(np.isfinite(v.full())) for v in data):
+        h, g, lbx, ubx = self.qp_data.call([w, x, p, dt])
+        if not (h.is_regular() and g.is_regular() and lbx.is_regular() and ubx.is_regular()):  # all finite
             return None
-        h, g, lbx, ubx = (v.full() for v in data)
-        sol, ok = self.solver.solve(h=h, g=g, lbx=lbx, ubx=ubx, lam_x0=lam_x)
+        sol, ok = self.solver.solve_dm({"h": h, "g": g, "lbx": lbx, "ubx": ubx, "lam_x0": lam_x})
         if not ok:
             return None
         dw, lam = sol["x"], sol["lam_x"]
-        if not (np.all(np.isfinite(dw)) and np.all(np.isfinite(lam))):
+        if not (dw.is_regular() and lam.is_regular()):
             return None
-        w_next, viol = self.update(w, dw, lbx, ubx)
-        if not np.isfinite(float(viol)):
+        w_next, viol = self.update.call([w, dw, lbx, ubx])
+        viol = float(viol)
+        if not np.isfinite(viol):
             return None
-        return np.asarray(w_next.full()).ravel(), lam, float(viol)
+        return w_next.full().ravel(), lam.full().ravel(), viol
 
     @property
     def nw(self) -> int:
@@ -279,14 +279,14 @@ class NmpcReference:
         low, d = self.low, self.low.design
         x, p = np.asarray(x, float), np.asarray(p, float)
         if low.monitor is not None and state["fallback"]:  # handed over: the fallback law, no QP
-            tau = low.monitor(x, state["w"], p, state["monitor"], state["refused"], 1, dt)[2]
+            tau = low.monitor.call([x, state["w"], p, state["monitor"], state["refused"], 1, dt])[2]
             return tau.full().ravel(), dict(state, warm=True), {
                 "taken": 0, "iterations": 0, "t_remaining": float(state["w"][d.layout.tr]), "viol": 0.0,
                 "fallback": 1}
         if state["warm"]:
             w, lx, iters = state["w"], state["lam_x"], d.iterations
         else:
-            w, lx, iters = low.guess(x, p, dt).full().ravel(), np.zeros(low.nw), d.cold_iterations
+            w, lx, iters = low.guess.call([x, p, dt])[0].full().ravel(), np.zeros(low.nw), d.cold_iterations
         taken, viol = 0, 0.0
         for _ in range(iters):
             out = low.iterate(w, lx, x, p, dt)
@@ -295,13 +295,13 @@ class NmpcReference:
             w, lx = out[0], out[1]
             viol = max(viol, out[2])
             taken += 1
-        tau = low.output(w, p).full().ravel()
-        ws, lxs = (v.full().ravel() for v in low.shift(w, lx, dt))
+        tau = low.output.call([w, p])[0].full().ravel()
+        ws, lxs = (v.full().ravel() for v in low.shift.call([w, lx, dt]))
         nxt = {"w": ws, "lam_x": lxs, "warm": True}
         info = {"taken": taken, "iterations": iters, "t_remaining": float(w[d.layout.tr]), "viol": viol, "plan": w}
         if low.monitor is not None:
             refused = 0 if taken else min(state["refused"] + 1, d.fallback.refused_samples)
-            trip, m_next, tau_fb = low.monitor(x, w, p, state["monitor"], refused, 1 if state["warm"] else 0, dt)
+            trip, m_next, tau_fb = low.monitor.call([x, w, p, state["monitor"], refused, 1 if state["warm"] else 0, dt])
             fallback = int(float(trip) != 0)
             if fallback:
                 tau = tau_fb.full().ravel()

@@ -24,6 +24,7 @@ import time
 from importlib import resources
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
@@ -48,6 +49,12 @@ class RecordingSolver:
     def solve(self, **data):
         self.qps.append({k: np.array(data[k], float) for k in QP_KEYS})
         return self.solver.solve(**data)
+
+    def solve_dm(self, args: dict):
+        """`design.qp_process.QpSolver.solve_dm`, kept as `solve` keeps it (the same arrays)."""
+        self.qps.append({k: np.array(args[k].full() if isinstance(args[k], ca.DM) else args[k], float)
+                         for k in QP_KEYS})
+        return self.solver.solve_dm(args)
 
 
 def collect_qps(low, starts, t_final: float, dt: float | None = None) -> list[dict]:

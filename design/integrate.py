@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 
 __all__ = ["plant_rk4"]
@@ -10,8 +12,23 @@ __all__ = ["plant_rk4"]
 def plant_rk4(plant, substeps: int, name: str = "plant_rk4") -> ca.Function:
     """(x, tau, pp, dt) -> x after dt: RK4 with ``substeps`` steps, tau held, u from the plant's input map.
 
-    ``pp`` is the plant's parameter vector (for the rigid body the true inertia).
+    ``pp`` is the plant's parameter vector (for the rigid body the true inertia). A plant is a value:
+    the Function of an equal plant is built once a process (a CasADi Function is immutable, and its
+    calls from Python take memory of their own), so the closed loops of a claim, a campaign or a
+    benchmark do not rebuild it; a plant that cannot be hashed gets a new one each call.
     """
+    try:
+        return _cached(plant, substeps, name)
+    except TypeError:  # a field that is not hashable (a user's list)
+        return _build(plant, substeps, name)
+
+
+@lru_cache(maxsize=64)
+def _cached(plant, substeps: int, name: str) -> ca.Function:
+    return _build(plant, substeps, name)
+
+
+def _build(plant, substeps: int, name: str) -> ca.Function:
     x, tau = ca.SX.sym("x", plant.nx), ca.SX.sym("tau", plant.nu)
     pp, dt = ca.SX.sym("pp", len(plant.params)), ca.SX.sym("dt")
     base = dict(zip(plant.param_names, [pp[i] for i in range(len(plant.params))]))

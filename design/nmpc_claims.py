@@ -86,6 +86,19 @@ def torque_bound_claim(d) -> Claim:
                  "|tau_i| <= tau_max for every real v and every tau_max > 0.", requirement=True, kind=EXACT)
 
 
+#: (design, its lowered Functions) of the design whose claims were decided last: its claims share one lowering
+_LOWERED: list = [None, None]
+
+
+def _lowered(d):
+    """`design.rti.lower_nmpc` of ``d``, built once for all its claims (the same design object: a value)."""
+    from .rti import lower_nmpc
+
+    if _LOWERED[0] is not d:
+        _LOWERED[:] = [d, lower_nmpc(d)]
+    return _LOWERED[1]
+
+
 def starts(d) -> list:
     """The initial states the closed-loop claim is measured from: x0, x0 with x3 0.1 larger, x0 x 1.2, and
     x0 with x1's sign flipped: a neighbourhood of the design's start, not one point."""
@@ -99,7 +112,7 @@ def starts(d) -> list:
 def closed_loop_time_claim(d) -> Claim:
     """The measured time from which the plant stays settled (the design's `design.settle.Settle` groups: |x| <
     `SETTLE_TOL` by default) from each of `starts`, at the sample period and torque bound."""
-    from .rti import closed_loop, lower_nmpc
+    from .rti import closed_loop
 
     g = d.default_gains
     xs = starts(d)
@@ -108,7 +121,7 @@ def closed_loop_time_claim(d) -> Claim:
                  f"sample of {d.sample:g} s, {' and '.join(g.text for g in d.settle)}"
                  f"{'' if d.setpoint is None else f' from the set point {d.setpoint}'} from t_s on, before t_final = "
                  f"{d.t_final:g} s")
-    low = lower_nmpc(d)
+    low = _lowered(d)
     times, notes, failed = [], [], []
     for x0 in xs:
         run = closed_loop(low, x0, d.t_final)
@@ -189,11 +202,11 @@ SOAK_T = 60.0
 def soak_runs(d, cases=None, t_final: float = SOAK_T) -> list:
     """The real-time iteration with its monitor in closed loop on each case of ``cases`` (default: the fallback's
     own, else `SOAK`): (case, ClosedLoop)."""
-    from .rti import closed_loop, lower_nmpc
+    from .rti import closed_loop
 
     if cases is None:
         cases = d.fallback.cases if d.fallback is not None and d.fallback.cases is not None else SOAK
-    low = lower_nmpc(d)
+    low = _lowered(d)
     p = np.asarray(d.vector_defaults, float)
     npl = len(d.plant.params)
     out = []

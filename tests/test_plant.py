@@ -103,3 +103,17 @@ def test_comment_text_cannot_close_a_c_comment():
     from codegen.context import comment_safe
 
     assert "*/" not in comment_safe("a label */ + 1) { return 1; } if (0 /*")
+
+
+def test_the_plants_rk4_is_built_once_for_equal_plants():
+    """A plant is a value: equal plants share one RK4 Function (the closed loops of a claim do not rebuild it),
+    and its answers are those of a fresh build."""
+    import numpy as np
+
+    from design.integrate import _build, plant_rk4
+    from design.rigid_body import rigid_body
+
+    a, b = rigid_body(), rigid_body()
+    assert a == b and plant_rk4(a, 20) is plant_rk4(b, 20) and plant_rk4(a, 20) is not plant_rk4(a, 10)
+    args = ([0.5, -0.2, 0.3], [10.0, -5.0], list(a.numeric_values), 0.2)
+    assert np.array_equal(plant_rk4(a, 20)(*args).full(), _build(a, 20, "plant_rk4")(*args).full())

@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from functools import cache
+from functools import cache, partial
 
 import sympy as sp
 
@@ -143,23 +143,31 @@ def _key_or_none(design, what: str) -> str | None:
         return None
 
 
+def _lookup_or_decide(use: bool, design, what: str, decide) -> tuple[list[Claim], bool]:
+    """(claims, whether they came from the cache): ``what`` of ``design`` from the cache, else decided and kept."""
+    k = None if _off(use) else _key_or_none(design, what)
+    claims = None if k is None else load(k)
+    if claims is not None:
+        return claims, True
+    claims = decide()
+    if k is not None:
+        store(k, claims)
+    return claims, False
+
+
 def cached_all(tasks, use: bool = True, run=None, counts: dict | None = None) -> list[list[Claim]]:
     """The claims of each ``(design, what, decide)`` of ``tasks``, in order: from the cache when ``use`` and it
-    holds them; the others decided by ``run`` (a map of a list of callables to their results, in order;
-    default: one by one here, e.g. `design.parallel.ordered_map` to spread them over the cores) and kept.
+    holds them, else decided and kept. Each task's key, lookup and decision run together in ``run`` (a map of a
+    list of callables to their results, in order; default: one by one here, e.g. `design.parallel.ordered_map`
+    to spread them over the cores: a key needs the design evaluated on symbols, which is work too).
     ``counts``, if given, gets how many were ``cached`` and how many ``decided``."""
     tasks = list(tasks)
     run = run or (lambda fns: [f() for f in fns])
-    keys = [None if _off(use) else _key_or_none(d, what) for d, what, _ in tasks]
-    out = [None if k is None else load(k) for k in keys]
-    missing = [i for i, claims in enumerate(out) if claims is None]
+    results = run([partial(_lookup_or_decide, use, *task) for task in tasks])
     if counts is not None:
-        counts.update(cached=len(tasks) - len(missing), decided=len(missing))
-    for i, claims in zip(missing, run([tasks[i][2] for i in missing])):
-        out[i] = claims
-        if keys[i] is not None:
-            store(keys[i], claims)
-    return out
+        hits = sum(1 for _, hit in results if hit)
+        counts.update(cached=hits, decided=len(tasks) - hits)
+    return [claims for claims, _ in results]
 
 
 def cached(design, what: str, decide, use: bool = True) -> list[Claim]:

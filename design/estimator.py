@@ -139,6 +139,10 @@ class Ekf(RunTimeVector):
     def __post_init__(self):
         _validate(self)
 
+    #: its claims' work against a closed-form design's (about 1), to start the longest first: its campaigns of
+    #: filter runs (ekf-rigid-body: 3.6 s measured, against 1.0 for smooth-steering)
+    decide_cost = 3.5
+
     def decide_claims(self) -> list:
         from .estimator_claims import estimator_claims
 

@@ -31,7 +31,9 @@ class ControllerKind(Protocol):
     """A controller design of any kind, as the loader, the ledger and every layer see it.
 
     Besides these, a kind carries the run-time vector of `design.vector.RunTimeVector`
-    (``plant``, ``gains``, ``vector_names``, ``rules``, ...).
+    (``plant``, ``gains``, ``vector_names``, ``rules``, ...), and may say ``decide_cost``: how long
+    deciding its claims takes against a closed-form design's (about 1 s; 1 when it does not say), so
+    that designs verified in parallel start the longest first (`design.parallel.ordered_map`).
     """
 
     name: str

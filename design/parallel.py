@@ -11,6 +11,8 @@ Examples
 --------
 >>> ordered_map([lambda: 1, lambda: 2, lambda: 3], jobs=2)
 [1, 2, 3]
+>>> ordered_map([lambda: 1, lambda: 2, lambda: 3], jobs=2, costs=[1, 5, 2])   # started 2, 3, 1
+[1, 2, 3]
 """
 
 from __future__ import annotations
@@ -43,21 +45,28 @@ def _call(i: int):
     return _WORK[i]()
 
 
-def ordered_map(fns, jobs: int | None = None) -> list:
+def ordered_map(fns, jobs: int | None = None, costs=None) -> list:
     """``[f() for f in fns]``, on up to ``jobs`` forked workers (default `jobs()`); serial for one.
 
-    An exception in a callable is raised here, as a serial run would raise it. Without ``fork``
-    (not POSIX) the map runs serially.
+    ``costs`` (one number a callable, optional): how long each is expected to take, relative to the
+    others; the longest are started first (so that a long one started last does not leave the other
+    cores idle at the end), the results still in the order of ``fns``. An exception in a callable is
+    raised here, as a serial run would raise it. Without ``fork`` (not POSIX) the map runs serially.
     """
     global _WORK
     fns = list(fns)
     n = min(len(fns), jobs or globals()["jobs"]())
     if n <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [f() for f in fns]
+    order = list(range(len(fns)))
+    if costs is not None:
+        costs = list(costs)
+        order.sort(key=lambda i: -costs[i])
     _WORK = fns
     try:
         # not multiprocessing.Pool: its workers are daemons, which may not start processes of their own
         with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as pool:
-            return list(pool.map(_call, range(len(fns))))
+            done = dict(zip(order, pool.map(_call, order)))
+        return [done[i] for i in range(len(fns))]
     finally:
         _WORK = []

@@ -141,6 +141,9 @@ class Design(RunTimeVector):
     def __post_init__(self):
         _validate(self)
 
+    #: its claims' work, the unit of `design.kind.ControllerKind.decide_cost` (about 1 s on one core)
+    decide_cost = 1.0
+
     def decide_claims(self) -> list:
         """Each of ``claims`` decided by its entry of `design.ledger.CLAIMS`, on one closed loop."""
         from .ledger import decide

@@ -20,11 +20,15 @@ def verify(designs, use_cache: bool = True, jobs: int | None = None, counts: dic
     a core, ``RBSTEER_JOBS`` caps it); the claims come in the same order either way. ``counts``, if given,
     gets how many sets of claims were ``cached`` and ``decided``."""
     tasks = [(None, "plant-claims", plant_claims)] if any(d.paper for d in designs) else []
+    costs = [0.1] * len(tasks)
     for d in designs:
         if d.paper:
             tasks.append((d, "paper-claims", lambda d=d: paper_claims(d)))
+            costs.append(1.0)
         tasks.append((d, "claims", lambda d=d: design_claims(d)))
-    return [c for claims in cached_all(tasks, use_cache, partial(ordered_map, jobs=jobs), counts) for c in claims]
+        costs.append(float(getattr(d, "decide_cost", 1.0)))
+    run = partial(ordered_map, jobs=jobs, costs=costs)
+    return [c for claims in cached_all(tasks, use_cache, run, counts) for c in claims]
 
 
 def explanations() -> dict:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import filecmp
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -102,9 +104,26 @@ def _out_folder(out) -> Path:
     try:
         if out.exists() and not out.is_dir():
             raise RbsteerError(f"output folder {out} is not a folder")
+        _creatable(out)
     except OSError as exc:
         raise RbsteerError(f"output folder {out}: {exc.strerror}") from None
     return out
+
+
+def _creatable(out: Path) -> None:
+    """Refuse, before any design is lowered, a folder that cannot be created or written (a file where a parent
+    folder should be, a parent without write permission): the error `generate` would give once the C is made,
+    given at once. Nothing is created here; `generate` still reports what its own mkdir meets."""
+    existing = out.absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    code = None
+    if not existing.is_dir():
+        code = errno.ENOTDIR
+    elif not os.access(existing, os.W_OK | os.X_OK):
+        code = errno.EACCES
+    if code is not None:
+        raise RbsteerError(f"cannot create output folder {out}: {os.strerror(code)}")
 
 
 def _refuse(out: Path, names, force: bool) -> None:

@@ -102,40 +102,41 @@ def test_templates_are_strict():
         env.get_template("design.h.j2").render()
 
 
-def test_bad_output_folder_is_one_line(tmp_path, capsys):
+def test_bad_output_folder_is_one_line(tmp_path, capsys, monkeypatch):
+    """Refused before any design is lowered: the error comes at once, not after the C is made."""
+    import codegen.generate as generate_module
+
+    def lowered(*a):
+        raise AssertionError("a design was lowered for a folder that cannot be made")
+
+    monkeypatch.setattr(generate_module, "lower_any", lowered)
     blocker = tmp_path / "file"
     blocker.write_text("x")
     assert main(["generate", "--out", str(blocker / "sub")]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("rbsteer: error: cannot create output folder") and err.count("\n") == 1
-
-
-def _make(tmp_path, cc, real, extra=""):
-    build = tmp_path / f"build-{cc}-{real}"
-    flags = f"-std=c99 -O2 -Wall -Wextra -Wpedantic -Werror {extra}"
-    run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"CC={cc}", f"REAL={real}", f"CFLAGS={flags}",
-                          f"BUILD={build}"], capture_output=True, text=True, check=False)
-    return run, build / real
+    assert err == f"rbsteer: error: cannot create output folder {blocker / 'sub'}: Not a directory\n"
 
 
 @pytest.mark.c
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_generated_folder_builds_with_zero_warnings(tmp_path, cc):
-    if shutil.which(cc) is None:
-        pytest.skip(f"{cc} is not installed")
-    run, build = _make(tmp_path, cc, "double")
+def test_generated_folder_builds_with_zero_warnings(strict_make, cc):
+    """The Makefile builds every design's library at -O2 -Wall -Wextra -Wpedantic -Werror and its own strict
+    flags (-Wconversion, -Wdouble-promotion, ...) with nothing on stderr."""
+    run = strict_make(cc, "double")
     assert run.returncode == 0 and not run.stderr, run.stderr
     every = [f"lib{c_prefix(d)}.a" for d in IN_PRECISION["double"]]
-    assert sorted(p.name for p in build.glob("*.a")) == sorted(every)
+    assert sorted(p.name for p in run.folder.glob("*.a")) == sorted(every)
 
 
 @pytest.mark.c
-@pytest.mark.parametrize("cc, warn", [("gcc", "-Wdouble-promotion"), ("clang", "-Wdouble-promotion")])
-def test_float_build_is_single_precision(tmp_path, cc, warn):
-    """Clean under -Wdouble-promotion, and no double-precision arithmetic in the objects at -O2."""
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_float_build_is_single_precision(strict_make, cc):
+    """Clean under -Wdouble-promotion (in the Makefile's strict flags), and no double-precision arithmetic in
+    the objects at -O2."""
     if shutil.which(cc) is None or shutil.which("objdump") is None:
         pytest.skip(f"needs {cc} and objdump")
-    run, build = _make(tmp_path, cc, "float", warn)
+    run = strict_make(cc, "float")
+    build = run.folder
     assert run.returncode == 0 and not run.stderr, run.stderr
     double_ops = re.compile(r"\b(cvtss2sd|cvtsd2ss|addsd|subsd|mulsd|divsd|sqrtsd)\b")
     objects = list(build.glob("*.o"))
@@ -146,10 +147,11 @@ def test_float_build_is_single_precision(tmp_path, cc, warn):
 
 
 @pytest.mark.c
-def test_no_heap_no_mutable_globals_and_designs_link_together(tmp_path):
+def test_no_heap_no_mutable_globals_and_designs_link_together(tmp_path, strict_make):
     if shutil.which("nm") is None:
         pytest.skip("needs nm")
-    run, build = _make(tmp_path, "cc", "double")
+    run = strict_make("cc", "double")
+    build = run.folder
     assert run.returncode == 0, run.stderr
     for obj in build.glob("*.o"):
         syms = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout.split("\n")

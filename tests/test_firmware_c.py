@@ -51,60 +51,79 @@ def _flags(cc, target):
 
 @pytest.mark.parametrize("real", ["double", "float"])
 @pytest.mark.parametrize("cc, target", [(cc, t) for t in TARGETS for cc in _compilers(t)])
-def test_every_file_compiles_clean_under_strict_flags_and_no_other(tmp_path, cc, target, real):
+def test_every_file_compiles_clean_under_strict_flags_and_no_other(tmp_path, strict_make, cc, target, real):
+    """Every C file, under the strict flags and the target's, with nothing on stderr: the Makefile's build of
+    the folder (it compiles each file with exactly these flags: `test_the_makefile_compiles_every_file_alike`),
+    shared with the other tests that build it, and the files its precision's build leaves out."""
     if shutil.which(cc) is None:
         pytest.skip(f"{cc} is not installed (Debian: {'gcc-arm-none-eabi' if 'arm' in cc else cc})")
     arch = _flags(cc, target)
     if arch is None:
         pytest.skip(f"clang for {target} needs newlib's headers from {ARM_GCC}, which is not installed")
+    made = strict_make(cc, real, arch)
+    assert made.returncode == 0 and not made.stderr, f"{cc} {target} {real}:\n{made.stderr}"
+    built = {p.stem for p in made.folder.glob("*.o")}
     for src in sorted(COMMITTED.glob("*.c")):
-        if real == "float" and src.stem in DOUBLE_ONLY:
+        if (real == "float" and src.stem in DOUBLE_ONLY) or src.stem in built:
             continue
         run = subprocess.run([cc, *STRICT, *arch, f"-DRBSTEER_REAL={real}", f"-I{COMMITTED}", "-c", str(src),
                               "-o", str(tmp_path / (src.stem + ".o"))], capture_output=True, text=True)
         assert run.returncode == 0 and not run.stderr, f"{cc} {target} {real} {src.name}:\n{run.stderr}"
 
 
-@pytest.mark.parametrize("real", ["double", "float"])
-def test_the_makefile_builds_a_folder_per_precision_with_arch_flags(tmp_path, real):
+def test_the_makefile_compiles_every_file_alike(strict_make):
+    """Every compile rule of the Makefile is ``$(CC) $(ALL_CFLAGS) -c $< -o $@``, and ALL_CFLAGS is the strict
+    set (CFLAGS and STRICT_CFLAGS), the target's flags and the precision: so its build under the strict CFLAGS
+    is every file compiled with exactly the strict flags, which the test above relies on."""
+    text = (COMMITTED / "Makefile").read_text()
+    recipes = [line.strip() for line in text.splitlines() if line.startswith("\t") and "$(CC)" in line]
+    assert recipes and set(recipes) == {"$(CC) $(ALL_CFLAGS) -c $< -o $@"}
+    assert "ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_REAL=$(REAL)" in text
+    strict = next(line for line in text.splitlines() if line.startswith("STRICT_CFLAGS ?="))
+    assert sorted(strict_make.cflags.split() + strict.split("?=")[1].split()) == sorted(STRICT)
+
+
+def test_the_makefile_builds_a_folder_per_precision_with_arch_flags(tmp_path):
+    """EXTRA_CFLAGS are added to the flags; each precision builds into its own folder, switching REAL builds the
+    other precision rather than reusing objects, and switching back finds its folder up to date."""
     build = tmp_path / "b"
-    run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={real}",
-                          "EXTRA_CFLAGS=-Werror -DRBSTEER_TEST_EXTRA=1"], capture_output=True, text=True)
-    assert run.returncode == 0 and not run.stderr, run.stderr
-    assert sorted(p.name for p in (build / real).glob("*.a")) == [f"lib{p}.a" for p in IN_PRECISION[real]]
-    other = "float" if real == "double" else "double"
-    again = subprocess.run(["make", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={other}"],
-                           capture_output=True, text=True)
-    assert again.returncode == 0 and "Nothing to be done" not in again.stdout
-    assert (build / other).is_dir()
+
+    def make(real, *extra):
+        return subprocess.run(["make", "-C", str(COMMITTED), f"BUILD={build}", f"REAL={real}", *extra],
+                              capture_output=True, text=True)
+
+    for real in ("double", "float"):
+        run = make(real, "EXTRA_CFLAGS=-Werror -DRBSTEER_TEST_EXTRA=1")
+        assert run.returncode == 0 and not run.stderr, run.stderr
+        assert "Nothing to be done" not in run.stdout and "-DRBSTEER_TEST_EXTRA=1" in run.stdout
+        assert sorted(p.name for p in (build / real).glob("*.a")) == [f"lib{p}.a" for p in IN_PRECISION[real]]
+    again = make("double", "EXTRA_CFLAGS=-Werror -DRBSTEER_TEST_EXTRA=1")
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout
 
 
 @pytest.mark.skipif(shutil.which(ARM_GCC) is None, reason=f"{ARM_GCC} is not installed (Debian: gcc-arm-none-eabi)")
-def test_m4f_float_build_has_no_double_arithmetic(tmp_path):
-    build = tmp_path / "m4f"
-    run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"BUILD={build}", "REAL=float", f"CC={ARM_GCC}",
-                          "AR=arm-none-eabi-ar", "ARCH_FLAGS=" + " ".join(TARGETS["cortex-m4f"])],
-                         capture_output=True, text=True)
+def test_m4f_float_build_has_no_double_arithmetic(strict_make):
+    run = strict_make(ARM_GCC, "float", TARGETS["cortex-m4f"])
     assert run.returncode == 0 and not run.stderr, run.stderr
     nm = shutil.which("arm-none-eabi-nm") or "nm"
-    for lib in (build / "float").glob("*.a"):
+    libs = list(run.folder.glob("*.a"))
+    assert sorted(p.name for p in libs) == [f"lib{p}.a" for p in IN_PRECISION["float"]]
+    for lib in libs:
         syms = subprocess.run([nm, str(lib)], capture_output=True, text=True, check=True).stdout.split()
         bad = [s for s in syms if s.startswith("__aeabi_d") or s in ("__aeabi_f2d", "sqrt", "pow", "fabs")]
         assert not bad, f"double arithmetic in {lib.name}: {bad}"
 
 
-def test_a_float_caller_does_not_link_against_the_double_library(tmp_path):
+def test_a_float_caller_does_not_link_against_the_double_library(tmp_path, strict_make):
     """The precision guard: mixing fails at link time, naming the precision."""
     cc = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-    build = tmp_path / "b"
-    run = subprocess.run(["make", "-s", "-C", str(COMMITTED), f"BUILD={build}", "REAL=double"],
-                         capture_output=True, text=True)
+    run = strict_make(cc, "double")
     assert run.returncode == 0, run.stderr
     prefix = PREFIXES[-1]
     main_c = tmp_path / "main.c"
     main_c.write_text(f'#include "{prefix}.h"\nint main(void)\n{{\n    {prefix}_params p;\n'
                       f"    return {prefix}_params_default(&p);\n}}\n")
-    lib = str(build / "double" / f"lib{prefix}.a")
+    lib = str(run.folder / f"lib{prefix}.a")
 
     def link(real):
         return subprocess.run([cc, "-std=c99", f"-DRBSTEER_REAL={real}", f"-I{COMMITTED}", str(main_c), lib, "-lm",
@@ -133,19 +152,19 @@ def test_each_header_compiles_alone_in_c_and_cpp17(tmp_path, header):
     assert run.returncode == 0 and not run.stderr, run.stderr
 
 
-def test_a_cpp17_program_links_the_c_library(tmp_path):
+def test_a_cpp17_program_links_the_c_library(tmp_path, strict_make):
     cxx = shutil.which("g++") or shutil.which("clang++")
     if cxx is None:
         pytest.skip("no C++ compiler (g++ or clang++)")
-    build = tmp_path / "b"
-    assert subprocess.run(["make", "-s", "-C", str(COMMITTED), f"BUILD={build}"], capture_output=True).returncode == 0
+    made = strict_make(shutil.which("cc") or shutil.which("gcc") or shutil.which("clang"), "double")
+    assert made.returncode == 0, made.stderr
     prefix = PREFIXES[-1]
     cpp = tmp_path / "main.cpp"
     cpp.write_text(f'#include "{prefix}.h"\nint main()\n{{\n    {prefix}_params p;\n    {prefix}_state s;\n'
                    f"    return {prefix}_params_default(&p) | {prefix}_init(&s);\n}}\n")
     exe = tmp_path / "main"
     run = subprocess.run([cxx, "-std=c++17", "-Wall", "-Wextra", "-Werror", f"-I{COMMITTED}", str(cpp),
-                          str(build / "double" / f"lib{prefix}.a"), "-o", str(exe)], capture_output=True, text=True)
+                          str(made.folder / f"lib{prefix}.a"), "-o", str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     assert subprocess.run([str(exe)]).returncode == 0
 

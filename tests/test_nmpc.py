@@ -4,7 +4,6 @@ iteration, the generated C against CasADi's virtual machine, and the command lin
 from __future__ import annotations
 
 import dataclasses
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -227,18 +226,15 @@ def test_the_harness_catches_a_wrong_step(small, tmp_path, old, new, caught):
 
 @pytest.mark.c
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_committed_nmpc_c_is_clean_under_strict_flags_and_refuses_float(cc):
-    if shutil.which(cc) is None:
-        pytest.skip(f"{cc} is not installed")
+def test_committed_nmpc_c_is_clean_under_strict_flags_and_refuses_float(cc, strict_make):
     committed = ROOT / "generated_c"
     strict = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
               "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]
+    made = strict_make(cc, "double")  # the Makefile's build under these flags (tests/test_firmware_c.py)
+    assert made.returncode == 0 and not made.stderr, made.stderr
     for name in NMPC:
         prefix = c_prefix(builtin(name))
-        for src in (f"{prefix}.c", f"{prefix}_casadi.c"):
-            run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=double", "-c", str(committed / src), "-o", "/dev/null"],
-                                 capture_output=True, text=True)
-            assert run.returncode == 0, run.stderr
+        assert {f"{prefix}.o", f"{prefix}_casadi.o"} <= {p.name for p in made.folder.glob("*.o")}
         run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=float", "-c", str(committed / f"{prefix}.c"), "-o",
                               "/dev/null"], capture_output=True, text=True)
         assert run.returncode != 0 and f"{prefix}_needs_double_precision" in run.stderr

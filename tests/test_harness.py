@@ -170,7 +170,7 @@ def test_bench_command_prints_every_row(capsys):
 
 def test_bench_quick_is_marked_in_the_text_and_the_json(capsys):
     args = ["bench", "--quick", "--design", "smooth-steering", "--calls", "500", "--no-callgrind", "--latency-runs",
-            "0", "--campaign-runs", "0", "--flight-runs", "0"]
+            "0", "--campaign-runs", "0", "--flight-runs", "0", "--fuzz-seconds", "0", "--drift-steps", "0"]
     assert main(args) == 0
     assert capsys.readouterr().out.startswith("quick bench (--quick: calls 20000, runs 1,")
     assert main([*args, "--json"]) == 0

@@ -143,16 +143,18 @@ def _key_or_none(design, what: str) -> str | None:
         return None
 
 
-def _lookup_or_decide(use: bool, design, what: str, decide) -> tuple[list[Claim], bool]:
-    """(claims, whether they came from the cache): ``what`` of ``design`` from the cache, else decided and kept."""
+def _lookup_or_decide(use: bool, design, what: str, decide) -> tuple[list[Claim], bool, str | None]:
+    """(claims, whether they came from the cache, the design's `content` if it was computed): ``what`` of
+    ``design`` from the cache, else decided and kept."""
     k = None if _off(use) else _key_or_none(design, what)
+    text = None if k is None or design is None else _CONTENT[id(design)][1]
     claims = None if k is None else load(k)
     if claims is not None:
-        return claims, True
+        return claims, True, text
     claims = decide()
     if k is not None:
         store(k, claims)
-    return claims, False
+    return claims, False, text
 
 
 def cached_all(tasks, use: bool = True, run=None, counts: dict | None = None) -> list[list[Claim]]:
@@ -164,10 +166,13 @@ def cached_all(tasks, use: bool = True, run=None, counts: dict | None = None) ->
     tasks = list(tasks)
     run = run or (lambda fns: [f() for f in fns])
     results = run([partial(_lookup_or_decide, use, *task) for task in tasks])
+    for (design, _, _), (_, _, text) in zip(tasks, results):
+        if text is not None:  # computed in a worker: kept here too, for the keys asked next (generate's, build's)
+            _CONTENT[id(design)] = (design, text)
     if counts is not None:
-        hits = sum(1 for _, hit in results if hit)
+        hits = sum(1 for _, hit, _ in results if hit)
         counts.update(cached=hits, decided=len(tasks) - hits)
-    return [claims for claims, _ in results]
+    return [claims for claims, _, _ in results]
 
 
 def cached(design, what: str, decide, use: bool = True) -> list[Claim]:

@@ -157,10 +157,10 @@ class Nmpc(RunTimeVector):
     def decide_cost(self) -> float:
         """Its claims' work against a closed-form design's (about 1), to start the longest first: the samples
         its closed loops run (`closed-loop-time`'s four starts to t_final, `no-spin-up`'s three 60 s soaks)
-        times the horizon, over 7,000 (nmpc-detumble: 4 against 4.1 s measured)."""
+        times the horizon, over 9,000 (nmpc-reorient: 4.7, and 4.7 s measured; nmpc-detumble 3.3 and 2.6 s)."""
         from .nmpc_claims import SOAK_T
 
-        return (4 * self.t_final + 3 * SOAK_T) / self.sample * self.horizon / 7000
+        return (4 * self.t_final + 3 * SOAK_T) / self.sample * self.horizon / 9000
 
     def decide_claims(self) -> list:
         """Its claims, decided by `design.nmpc_claims` on the real-time iteration's closed loop."""

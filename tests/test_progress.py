@@ -57,8 +57,8 @@ def test_nothing_is_written_where_stderr_is_not_a_terminal():
 
 def _bench(stderr):
     args = [sys.executable, "-m", "rbsteer.cli", "bench", "--design", "smooth-steering", "--calls", "200", "--runs",
-            "1", "--no-callgrind", "--latency-runs", "0", "--campaign-runs", "0", "--flight-runs", "0", "--fuzz-seconds",
-            "0", "--drift-steps", "0", "--json"]
+            "1", "--no-callgrind", "--latency-runs", "0", "--campaign-runs", "0", "--flight-runs", "0",
+            "--fuzz-seconds", "0", "--drift-steps", "0", "--json"]
     return subprocess.run(args, stdout=subprocess.PIPE, stderr=stderr, text=True, check=True)
 
 

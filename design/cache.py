@@ -59,6 +59,9 @@ def _values(obj) -> str:
         return "(" + ", ".join(_values(v) for v in obj) + ")"
     if isinstance(obj, dict):
         return "{" + ", ".join(f"{k!r}: {_values(v)}" for k, v in sorted(obj.items())) + "}"
+    if callable(obj) and not isinstance(obj, type):  # code inside a value (a Settle's signal): named, since a
+        # function's repr holds its address, which differs from process to process
+        return f"<code {getattr(obj, '__module__', '')}.{getattr(obj, '__qualname__', type(obj).__qualname__)}>"
     return repr(obj)
 
 

@@ -128,3 +128,17 @@ def test_verify_of_built_ins_prints_its_kept_output_without_deciding(folder, dec
 def test_a_design_files_output_is_not_kept(tmp_path, folder, capsys):
     assert main(["verify", "--design", _file(tmp_path, DAMPER)]) == 0
     assert not (folder / "outputs").exists()
+
+
+def test_every_builtins_key_is_the_same_in_another_process():
+    """A key is of content only: nmpc-reorient's held the address of a function inside a value (its settle
+    groups' signal), so no other process found its verdicts."""
+    import subprocess
+    import sys
+
+    from design.library import ALL
+
+    code = ("from design.library import ALL; from design import cache; "
+            "print(' '.join(cache.key(ALL[n](), 'claims') for n in ALL))")
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert other.stdout.split() == [cache.key(ALL[n](), "claims") for n in ALL]

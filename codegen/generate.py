@@ -45,6 +45,19 @@ def with_parts(designs) -> list:
     return out
 
 
+def _decide_in_parallel(designs) -> None:
+    """The verdicts the headers need, decided on every core into the verdict cache (`design.verify`) when
+    there are several designs and the cache is on: the contexts then read them, where one by one they would
+    decide each in this process (a cold `rbsteer generate` of every built-in). Nothing to do with the cache
+    off: the contexts decide them as before."""
+    from design.cache import enabled
+    from design.verify import verify
+
+    own = [d for d in with_parts(designs) if not getattr(d, "parts", ())]
+    if len(own) > 1 and enabled():
+        verify(own)
+
+
 def lower_any(design, method: str = "rk4"):
     """``design`` lowered to CasADi Functions by its kind (`codegen.kinds`)."""
     return part(design).lower(design, method)
@@ -157,6 +170,7 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
     a file without rbsteer's marker (`MARKER`) unless ``force``.
     """
     out = _out_folder(out)
+    _decide_in_parallel(designs)
     lowered = [lower_any(d, method) for d in with_parts(designs)]
     contexts = [context_any(low) for low in lowered]  # decides the requirements first
     prefixes = [low.prefix for low in lowered]

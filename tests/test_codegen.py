@@ -177,3 +177,20 @@ def test_fast_math_builds_are_refused():
     run = subprocess.run(["cc", "-std=c99", "-ffast-math", "-c", str(COMMITTED / "rbs_paper_known.c"),
                           "-o", "/dev/null"], capture_output=True, text=True, check=False)
     assert run.returncode != 0 and "must not be built with -ffast-math" in run.stderr
+
+
+def test_generate_decides_the_missing_verdicts_on_every_core_first(tmp_path, monkeypatch):
+    """With the verdict cache on, the designs' claims go to design.verify's parallel map in one call (the headers
+    then read them), not one by one in this process; the C is the same."""
+    import design.verify as verify_module
+
+    monkeypatch.delenv("RBSTEER_CACHE", raising=False)
+    monkeypatch.setenv("RBSTEER_CACHE_DIR", str(tmp_path / "verdicts"))
+    maps = []
+    real = verify_module.ordered_map
+    monkeypatch.setattr(verify_module, "ordered_map", lambda fns, **kw: maps.append(len(fns)) or real(fns, **kw))
+    designs = [builtin("smooth-steering"), builtin("adaptive-steering")]
+    files = generate(designs, tmp_path / "out")
+    assert maps == [2]
+    own = [f for f in files if f.name.startswith(tuple(c_prefix(d) for d in designs))]
+    assert len(own) >= 4 and all(f.read_bytes() == (COMMITTED / f.name).read_bytes() for f in own)

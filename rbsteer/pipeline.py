@@ -115,7 +115,10 @@ def _build(out: Path, method: str, reals, emit, designs) -> int:
     records = [None if why else stages.recall(name, out, k) for why, name, k in zip(whys, names, keys)]
     todo = [i for i, (why, rec) in enumerate(zip(whys, records)) if not why and rec is None]
     progress.step(f"harness: {len(todo)} runs", weight=max(len(runs), 1))
-    done = dict(zip(todo, ordered_map([lambda d=runs[i][0], r=runs[i][1]: _harness(d, r, method) for i in todo])))
+    done = dict(zip(todo, ordered_map([lambda d=runs[i][0], r=runs[i][1]: _harness(d, r, method) for i in todo],
+                                      # the costliest first: a design's claims' cost is a fair guess of its harness's
+                                      # (the NMPC designs' big C and Python closed loops, the estimator's runs)
+                                      costs=[getattr(runs[i][0], "decide_cost", 1.0) for i in todo])))
     for i, ((d, real), why) in enumerate(zip(runs, whys)):
         if why:
             emit(f"  harness:  {d.name} ({real}): not built: {why}")

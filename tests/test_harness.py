@@ -8,6 +8,7 @@ import pytest
 
 from codegen.api import CODE
 from codegen.lowering import lower
+from design.errors import RbsteerError
 from design.library import ALL, BUILTIN, builtin
 from harness.build import HarnessBuildError, find_compiler
 from harness.run import run_harness
@@ -196,3 +197,29 @@ def test_latency_rows_time_verify_and_build_cold_and_cached_side_by_side(tmp_pat
     assert cold >= 4 and len({c for _, c, _ in caches}) == 2 * cold and not any(off for _, _, off in caches)
     text = bench.format_report([], lat)
     assert "rbsteer verify cold" in text and "rbsteer build cached" in text and "target 4 s: met" in text
+
+
+def test_the_host_harness_runs_designs_on_every_core_and_reports_in_order(monkeypatch):
+    """Two designs on two workers: printed in the order named; the second's error raised after the first's output,
+    as a run one by one raises it."""
+    from harness import kinds
+    from harness.run import HarnessResult, ModeResult
+    from rbsteer.commands import harness as harness_command
+
+    def run(d, real, method, sanitize):
+        if d.name == "adaptive-steering":
+            raise RbsteerError("adaptive-steering: no compiler today")
+        return HarnessResult(d.name, real, [ModeResult("vectors", 3, 0, f"{d.name} vectors 3 passed", 0)])
+
+    monkeypatch.setattr(kinds, "run", run)
+    monkeypatch.setenv("RBSTEER_JOBS", "2")
+    lines = []
+    ok = harness_command._on_host([(builtin("smooth-steering"), "double"), (builtin("paper-known"), "double")],
+                                  "rk4", False, lines.append)
+    assert ok.code == 0 and lines == ["== smooth-steering (double) ==", "smooth-steering vectors 3 passed",
+                                      "== paper-known (double) ==", "paper-known vectors 3 passed"]
+    lines.clear()
+    with pytest.raises(RbsteerError, match="no compiler today"):
+        harness_command._on_host([(builtin("smooth-steering"), "double"), (builtin("adaptive-steering"), "double")],
+                                 "rk4", False, lines.append)
+    assert lines == ["== smooth-steering (double) ==", "smooth-steering vectors 3 passed"]

@@ -20,19 +20,39 @@ def run(design=(), method="rk4", real=None, sanitize=False, target=None, load_ti
         return _on_host(runs, method, sanitize, emit)
 
 
+def _attempt(d, r, method: str, sanitize: bool):
+    """(the harness result, None) or (None, the exception it raised): what a worker sends back."""
+    from harness import kinds
+
+    try:
+        return kinds.run(d, r, method, sanitize), None
+    except Exception as exc:  # raised in the order of the designs, where a run one by one would raise it
+        return None, exc
+
+
 def _on_host(runs, method: str, sanitize: bool, emit) -> Report:
+    """Each run built and checked, on every core (`design.parallel`: the costliest designs first, by their kind's
+    ``decide_cost``); printed, and an error raised, in the order of ``runs``, as one by one."""
+    from design.parallel import ordered_map
     from harness import kinds
     from rbsteer import progress
 
+    whys = [kinds.refusal(d, r) for d, r in runs]
+    todo = [i for i, why in enumerate(whys) if not why]
+    if todo:
+        progress.step(f"{len(todo)} run{'s' if len(todo) > 1 else ''}: compiling and checking",
+                      weight=len(todo))
+    done = dict(zip(todo, ordered_map([lambda d=runs[i][0], r=runs[i][1]: _attempt(d, r, method, sanitize)
+                                       for i in todo], costs=[getattr(runs[i][0], "decide_cost", 1.0) for i in todo])))
     failed = False
     results = []
-    for d, r in runs:
-        why = kinds.refusal(d, r)
+    for i, ((d, r), why) in enumerate(zip(runs, whys)):
         if why:
             emit(f"== {d.name} ({r}) ==\nnot built: {why}")
             continue
-        progress.step(f"{d.name} ({r}): compiling and checking")
-        res = kinds.run(d, r, method, sanitize)
+        res, exc = done[i]
+        if exc is not None:
+            raise exc
         emit(f"== {d.name} ({r}) ==")
         for m in res.modes:
             emit(m.output)

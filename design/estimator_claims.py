@@ -136,13 +136,15 @@ def nees_runs(d, trial=None, gains=None):
     times, nees = [], []
     zh = Ph = None
     tau = np.zeros((d.plant.nu, M))
+    P_ = ca.DM(P_)  # the filters' state stays in CasADi between samples: numpy only where NEES is computed
     for k in range(steps + 1):
         y = Z[:nx] + t.gyro_sigma * rng.standard_normal((nx, M))
         if k == 0:
-            zh, Ph = (np.asarray(v) for v in init(y, P_))
+            zh, Ph = init.call([y, P_])
         else:
-            zh, Ph = (np.asarray(v) for v in step(zh, Ph, y, tau, P_, dt))
+            zh, Ph = step.call([zh, Ph, y, tau, P_, dt])
         if k % t.every == 0:
+            zh, Ph = zh.full(), Ph.full()
             e = Z - zh
             vals = []
             for m in range(M):
@@ -153,7 +155,7 @@ def nees_runs(d, trial=None, gains=None):
             times.append(k * dt)
             nees.append(float(np.mean(vals)))
         tau = np.array([[t.amplitude * math.sin(2 * math.pi * k * dt / t.periods[i])] * M for i in range(d.plant.nu)])
-        Z = np.asarray(truth(Z, tau, P_, dt))
+        Z = truth.call([Z, tau, P_, dt])[0].full()
     return np.array(times), np.array(nees), bases[0].shape[1]
 
 

@@ -140,8 +140,8 @@ class Ekf(RunTimeVector):
         _validate(self)
 
     #: its claims' work against a closed-form design's (about 1), to start the longest first: its campaigns of
-    #: filter runs (ekf-rigid-body: 4.0 to 4.5 s measured, against 1.0 s for smooth-steering)
-    decide_cost = 4.0
+    #: filter runs (ekf-rigid-body: 2.9 s measured, against 1.0 s for smooth-steering)
+    decide_cost = 3.0
 
     def decide_claims(self) -> list:
         from .estimator_claims import estimator_claims

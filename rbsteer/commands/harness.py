@@ -22,11 +22,16 @@ def run(design=(), method="rk4", real=None, sanitize=False, target=None, load_ti
 
 def _attempt(d, r, method: str, sanitize: bool):
     """(the harness result, None) or (None, the exception it raised): what a worker sends back."""
+    import traceback
+
+    from design.errors import RbsteerError
     from harness import kinds
 
     try:
         return kinds.run(d, r, method, sanitize), None
     except Exception as exc:  # raised in the order of the designs, where a run one by one would raise it
+        if not isinstance(exc, RbsteerError):  # a defect: where it happened, should it cross from a worker
+            exc.add_note("raised in the harness run of " + d.name + ":\n" + traceback.format_exc())
         return None, exc
 
 

@@ -160,7 +160,9 @@ def strict_make(tmp_path_factory):
         if exe is None:
             pytest.skip(f"{cc} is not installed")
         flags = " ".join(arch)
-        tag = hashlib.sha256(f"{os.path.realpath(exe)}|{real}|{flags}".encode()).hexdigest()[:16]
+        # the compiler by what it is (cc and gcc are one), also behind a wrapper such as ccache: its path and banner
+        banner = subprocess.run([exe, "--version"], capture_output=True, text=True, check=False).stdout
+        tag = hashlib.sha256(f"{os.path.realpath(exe)}|{banner}|{real}|{flags}".encode()).hexdigest()[:16]
         folder = shared / f"make-{tag}"
         with FileLock(str(folder) + ".lock"):
             result = folder / "result.json"

@@ -141,8 +141,9 @@ def strict_make(tmp_path_factory):
     """``strict_make(cc, real, arch=())``: `MakeRun` of generated_c/'s Makefile with ``CC=cc``, ``REAL=real``,
     `STRICT_MAKE_CFLAGS` and ``ARCH_FLAGS=arch``, built once for the whole run: by the first test process
     (pytest-xdist worker) that asks, under a lock, the others reading its result. The same compiler (by its
-    resolved path), precision and flags give the same objects, so the tests that compile the whole folder
-    (clean under the strict flags, no heap, the float build single precision, a C++ caller) share one build."""
+    resolved path and its version banner), precision and flags give the same objects, so the tests that
+    compile the whole folder (clean under the strict flags, no heap, the float build single precision, a C++
+    caller) share one build."""
     import hashlib
     import json
     import os

@@ -13,6 +13,7 @@ the input that did it (the reproducer: run the target on that file to see it aga
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 import shutil
 import subprocess
@@ -31,8 +32,8 @@ from design.errors import RbsteerError
 from .build import HarnessBuildError
 from .fuzz_target import FuzzTarget
 
-__all__ = ["FuzzTarget", "FuzzResult", "FUZZ_FLAGS", "TIMEOUT", "fuzz_refusal", "build_fuzzer", "run_fuzzer",
-           "fuzz_design", "bench_fuzz", "FuzzBench", "bench_section"]
+__all__ = ["FuzzTarget", "FuzzResult", "FUZZ_FLAGS", "TIMEOUT", "fuzz_refusal", "objects_folder", "fuzz_folder",
+           "build_fuzzer", "build_fuzzers", "run_fuzzer", "fuzz_design", "bench_fuzz", "FuzzBench", "bench_section"]
 
 #: Compile and link flags of every fuzz target: libFuzzer's coverage and main, and the sanitizers, no recovery.
 FUZZ_FLAGS = ("-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g")
@@ -97,12 +98,30 @@ def fuzz_refusal() -> str | None:
     return None
 
 
+@cache
+def _clang_banner() -> str:
+    """clang's ``--version`` (a cached object is keyed by the compiler that built it)."""
+    run = subprocess.run([_clang(), "--version"], capture_output=True, text=True, check=False)
+    return run.stdout
+
+
+def objects_folder(work: Path) -> Path:
+    """Where fuzz objects are kept: ``fuzz-objects`` in rbsteer's cache folder (`design.cache_folder`), so
+    that a later run on the same C reuses them, or ``work``/objects with ``RBSTEER_CACHE=off``."""
+    from design.cache_folder import cache_dir, enabled
+
+    return cache_dir() / "fuzz-objects" if enabled() else Path(work) / "objects"
+
+
 def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Path | None = None) -> Path:
     """Generate ``design``'s C into ``work``/c and build its kind's fuzz target there; returns the executable.
 
-    Each object is kept in ``objects`` (default ``work``/obj) under the hash of what it is compiled from
-    (its source, every header it may include, the flags), so a later build of the same C reuses it: an
-    NMPC's CasADi file takes a minute under the sanitizers.
+    Each object is kept in ``objects`` (default `objects_folder`) under the hash of what it is compiled
+    from (its source, every header it may include, the flags with the folders named by placeholders, and
+    clang's version), so a later build of the same C reuses it: an NMPC's CasADi file takes a minute
+    under the sanitizers. No object holds the folder it was built in (its debug information names
+    ``generated/`` and ``harness/``, ``-ffile-prefix-map``; each file is compiled by name in its folder), so
+    an object is the same wherever it was built.
     """
     why = fuzz_refusal()
     if why:
@@ -113,31 +132,53 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
     prefix = c_prefix(design)
     here = Path(str(resources.files("harness")))
     common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", "-O1", f"-DRBSTEER_REAL={real}", f"-I{c_dir}", f"-I{here}",
-              *FUZZ_FLAGS]
+              f"-ffile-prefix-map={c_dir}=generated", f"-ffile-prefix-map={here}=harness", *FUZZ_FLAGS]
     api = [*STRICT_FLAGS, *API_COVERAGE]
     units = [(c_dir / f"{prefix}.c", api), (c_dir / f"{prefix}_casadi.c", api),
              (here / target.program, [f"-DRBS={prefix}", f"-DRBS_UP={prefix.upper()}", f'-DRBS_HEADER="{prefix}.h"',
                                       *target.defines()])]
     headers = b"".join(p.read_bytes() for p in sorted([*c_dir.glob("*.h"), *here.glob("*.h")]))
-    objects = Path(objects) if objects else work / "obj"
+    objects = Path(objects) if objects else objects_folder(work)
     objects.mkdir(parents=True, exist_ok=True)
     cc = _clang()
     built = []
     for src, flags in units:
-        cmd = [cc, *common, *flags, "-c", str(src)]
-        key = hashlib.sha256("\0".join(cmd).encode() + src.read_bytes() + headers).hexdigest()[:16]
-        obj = objects / f"{src.stem}-{key}.o"
+        # compiled from its own folder by name: UBSan's reports keep the file name as given (no prefix map in
+        # clang 14), so an object holds no folder of the build
+        cmd = [cc, *common, *flags, "-c", src.name]
+        keyed = "\0".join(cmd).replace(str(c_dir), "<generated>").replace(str(here), "<harness>")
+        key = hashlib.sha256((keyed + _clang_banner()).encode() + src.read_bytes() + headers).hexdigest()[:16]
+        obj = (objects / f"{src.stem}-{key}.o").absolute()
         if not obj.exists():
-            _build([*cmd, "-o", str(obj) + ".tmp"], src)
-            (Path(str(obj) + ".tmp")).replace(obj)
+            tmp = Path(f"{obj}.{os.getpid()}.tmp")  # whole or not at all, and two builders never share one
+            _build([*cmd, "-o", str(tmp)], src, cwd=src.parent)
+            tmp.replace(obj)
         built.append(str(obj))
     exe = work / "fuzzer"
     _build([cc, *FUZZ_FLAGS, *built, "-o", str(exe), "-lm"], exe)
     return exe
 
 
-def _build(cmd, what: Path) -> None:
-    run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+def build_fuzzers(jobs, objects: Path | None = None) -> list[Path]:
+    """`build_fuzzer` for each ``(design, real, work)`` of ``jobs``, on the machine's cores (`design.parallel`,
+    the largest C first); the executables in the order given."""
+    from design.parallel import ordered_map
+
+    from .kinds import fuzz_target
+
+    jobs = list(jobs)
+    return ordered_map([lambda d=d, r=r, w=w: build_fuzzer(d, fuzz_target(d), r, w, objects) for d, r, w in jobs],
+                       costs=[_cost(d) for d, _, _ in jobs])
+
+
+def _cost(design) -> float:
+    """A fuzz build's rough cost: its CasADi file's size in operations (an NMPC's is ten to a hundred times a
+    closed-form law's)."""
+    return float(getattr(design, "horizon", 0) or 0) * 10 + 1
+
+
+def _build(cmd, what: Path, cwd: Path | None = None) -> None:
+    run = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=cwd)
     if run.returncode != 0:
         msg = (run.stderr or run.stdout).strip().splitlines()
         raise HarnessBuildError(f"compiling {what.name} for the fuzz target failed: " + " | ".join(msg[:6]))
@@ -175,27 +216,36 @@ def run_fuzzer(exe: Path, corpus: Path, crashes: Path, seconds: float | None = N
 
 
 def fuzz_design(design, work: str | Path, real: str = "double", seconds: float | None = 60, runs: int | None = None,
-                timeout: int = TIMEOUT) -> FuzzResult:
-    """Build ``design``'s fuzz target in ``work``/<design>-<real> and run it there (its corpus and crashes kept;
-    the objects in ``work``/objects, for any later build of the same C)."""
+                timeout: int = TIMEOUT, exe: Path | None = None) -> FuzzResult:
+    """Build ``design``'s fuzz target in ``work``/<design>-<real> (unless ``exe``, built there by
+    `build_fuzzers`, is given) and run it there, its corpus and crashes kept; the objects in
+    `objects_folder`, for any later build of the same C."""
     from .kinds import fuzz_target
 
-    base = Path(work) / f"{design.name}-{real}"
-    exe = build_fuzzer(design, fuzz_target(design), real, base, Path(work) / "objects")
+    base = fuzz_folder(work, design, real)
+    exe = exe or build_fuzzer(design, fuzz_target(design), real, base, objects_folder(work))
     return run_fuzzer(exe, base / "corpus", base / "crashes", seconds, runs, timeout, design.name, real)
 
 
+def fuzz_folder(work: str | Path, design, real: str) -> Path:
+    """A design's folder in a fuzz run's ``work``: its C, target, corpus and crashes."""
+    return Path(work) / f"{design.name}-{real}"
+
+
 def bench_fuzz(designs, seconds: float, real: str = "double") -> list[dict]:
-    """Executions per second of each design's fuzz target over ``seconds`` (a fresh corpus, a temporary folder)."""
+    """Executions per second of each design's fuzz target over ``seconds`` (a fresh corpus, a temporary folder).
+    The targets are built first, on every core; then each runs alone, so that its figure is its own."""
     from .kinds import fuzz_target
 
+    designs = list(designs)
     rows = []
-    for d in designs:
-        with tempfile.TemporaryDirectory() as tmp:
-            r = fuzz_design(d, tmp, real, seconds=seconds)
-        rows.append({"design": d.name, "real": real, "program": fuzz_target(d).program, "executions": r.executions,
-                     "exec_per_s": r.exec_per_s, "seconds": round(r.seconds, 2), "corpus": r.corpus,
-                     "violation": r.violation})
+    with tempfile.TemporaryDirectory() as tmp:
+        exes = build_fuzzers([(d, real, fuzz_folder(tmp, d, real)) for d in designs], objects_folder(tmp))
+        for d, exe in zip(designs, exes):
+            r = fuzz_design(d, tmp, real, seconds=seconds, exe=exe)
+            rows.append({"design": d.name, "real": real, "program": fuzz_target(d).program,
+                         "executions": r.executions, "exec_per_s": r.exec_per_s, "seconds": round(r.seconds, 2),
+                         "corpus": r.corpus, "violation": r.violation})
     return rows
 
 

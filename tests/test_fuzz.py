@@ -185,3 +185,34 @@ def test_bench_reports_each_targets_executions_per_second():
     (row,) = sec.rows
     assert row["design"] == "paper-known" and row["program"] == "fuzz_closed_form.c" and row["exec_per_s"] > 0
     assert row["violation"] is None and "| paper-known | fuzz_closed_form.c |" in sec.text
+
+
+@needs_libfuzzer
+def test_an_object_built_for_the_same_c_elsewhere_is_reused_and_a_change_rebuilds_it(monkeypatch, tmp_path):
+    """The objects are keyed by what they are compiled from, not by the folder: a second build in another folder
+    compiles nothing (it links), and a changed template compiles the API's file again."""
+    calls = []
+    build = harness.fuzz._build
+    monkeypatch.setattr(harness.fuzz, "_build", lambda cmd, what, cwd=None: (calls.append(what.name),
+                                                                            build(cmd, what, cwd)))
+    d, objects = builtin("paper-known"), tmp_path / "objects"
+    first = harness.fuzz.build_fuzzer(d, fuzz_target(d), "double", tmp_path / "a", objects)
+    assert sorted(calls) == sorted(["rbs_paper_known.c", "rbs_paper_known_casadi.c", "fuzz_closed_form.c", "fuzzer"])
+    calls.clear()
+    again = harness.fuzz.build_fuzzer(d, fuzz_target(d), "double", tmp_path / "b", objects)
+    assert calls == ["fuzzer"] and again != first and again.exists()
+    for obj in objects.glob("rbs_paper_known*.o"):  # no folder of the build in an object
+        assert str(tmp_path).encode() not in obj.read_bytes(), obj
+    calls.clear()
+    _edit_contract(monkeypatch, "        zero({{ o.out }}, {{ o.n }});\n",
+                   "        zero({{ o.out }}, {{ o.n }});\n        {{ o.out }}[0] = (rbsteer_real)1;\n")
+    harness.fuzz.build_fuzzer(d, fuzz_target(d), "double", tmp_path / "c", objects)
+    assert calls == ["rbs_paper_known.c", "fuzzer"]
+
+
+def test_the_objects_are_kept_in_the_cache_folder_unless_the_cache_is_off(monkeypatch, tmp_path):
+    monkeypatch.setenv("RBSTEER_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("RBSTEER_CACHE", raising=False)
+    assert harness.fuzz.objects_folder(tmp_path / "work") == tmp_path / "cache" / "fuzz-objects"
+    monkeypatch.setenv("RBSTEER_CACHE", "off")
+    assert harness.fuzz.objects_folder(tmp_path / "work") == tmp_path / "work" / "objects"

@@ -15,7 +15,9 @@ def run(design=(), seconds=DEFAULT_SECONDS, real=None, work=None, timeout=None, 
     """Fuzz every design (each built-in by default) in each of ``real`` (default double) for ``seconds``.
 
     The corpus and crashes of each go to ``work``/<design>-<real>: a temporary folder when ``work`` is
-    None, removed after a clean run and kept, its path printed, when a target found a violation.
+    None, removed after a clean run and kept, its path printed, when a target found a violation. Every
+    target is built before any runs, on the machine's cores (its objects kept in rbsteer's cache folder
+    for the next run: `harness.fuzz.objects_folder`); then each runs alone for ``seconds``.
     """
     import shutil
     import tempfile
@@ -23,26 +25,32 @@ def run(design=(), seconds=DEFAULT_SECONDS, real=None, work=None, timeout=None, 
 
     from design.errors import RbsteerError
     from harness import kinds
-    from harness.fuzz import TIMEOUT, fuzz_design, fuzz_refusal
+    from harness.fuzz import TIMEOUT, build_fuzzers, fuzz_design, fuzz_folder, fuzz_refusal, objects_folder
 
     why = fuzz_refusal()
     if why:
         raise RbsteerError(why)
     designs = load(design, load_timeout, on_stuck)
     base = Path(work) if work else Path(tempfile.mkdtemp(prefix="rbsteer-fuzz-"))
-    results, skipped = [], {}
+    plan, skipped = [], {}  # (design, real, why it is skipped or None), in the order printed
     for d in designs:
         for r in real or ("double",):
             refused = kinds.refusal(d, r, fuzz=True)
             if refused and design:
                 raise RbsteerError(refused)
-            if refused:
-                emit(f"{d.name} ({r}): skipped: {refused}")
-                skipped[f"{d.name} ({r})"] = refused
-                continue
-            res = fuzz_design(d, base, r, seconds=seconds, timeout=timeout or TIMEOUT)
-            emit(res.line())
-            results.append(res)
+            plan.append((d, r, refused))
+    # every target built first, on the machine's cores; then each runs alone
+    exes = iter(build_fuzzers([(d, r, fuzz_folder(base, d, r)) for d, r, why in plan if not why],
+                              objects_folder(base)))
+    results = []
+    for d, r, refused in plan:
+        if refused:
+            emit(f"{d.name} ({r}): skipped: {refused}")
+            skipped[f"{d.name} ({r})"] = refused
+            continue
+        res = fuzz_design(d, base, r, seconds=seconds, timeout=timeout or TIMEOUT, exe=next(exes))
+        emit(res.line())
+        results.append(res)
     bad = [res for res in results if not res.ok]
     if bad:
         emit(f"{len(bad)} of {len(results)} targets broke the contract; corpus and reproducers in {base}")

@@ -16,6 +16,7 @@ translation units and called through one function pointer. Figures:
 
 from __future__ import annotations
 
+import math
 import re
 import shutil
 import statistics
@@ -38,8 +39,8 @@ from codegen.toolchain import STD_FLAGS
 from .build import HarnessBuildError, find_compiler, supports
 from .stack import stack_usage
 
-__all__ = ["IMPLS", "LATENCY", "LATENCY_TARGETS", "BenchRow", "sympy_c", "op_count", "bench_design", "latency",
-           "format_report"]
+__all__ = ["IMPLS", "LATENCY", "LATENCY_TARGETS", "BenchRow", "BuiltBench", "sympy_c", "op_count", "bench_design",
+           "build_bench", "time_bench", "latency", "format_report"]
 
 IMPLS = {
     "a": "generated API step",
@@ -109,11 +110,11 @@ def _cc(cc, args, what):
     return run
 
 
-def _text_bytes(cc, objs, entry, work: Path) -> int | None:
-    """.text reachable from ``entry`` (a program that keeps only it), minus an empty program;
-    None without binutils' `size`."""
+def _text_bytes(cc, objs, entries, work: Path) -> dict:
+    """.text reachable from each function of ``entries`` (a program that keeps only it), minus an empty program
+    (linked once); {} without binutils' `size`."""
     if shutil.which("size") is None:
-        return None
+        return {}
 
     def size_of(main_src, name):
         src = work / f"{name}.c"
@@ -124,10 +125,11 @@ def _text_bytes(cc, objs, entry, work: Path) -> int | None:
         out = subprocess.run(["size", "-A", str(exe)], capture_output=True, text=True, check=True).stdout
         return int(re.search(r"^\.text\s+(\d+)", out, re.M).group(1))
 
-    keep = f"extern void {entry}(void);\nint main(void) {{ void (*volatile f)(void) = {entry}; return f == 0; }}\n"
     base = "int main(void) { void (*volatile f)(void) = 0; return f != 0; }\n"
     # The baseline links the objects too, so their unused sections are what --gc-sections drops.
-    return size_of(keep, f"keep_{entry}") - size_of(base, "keep_nothing")
+    empty = size_of(base, "keep_nothing")
+    keep = "extern void {0}(void);\nint main(void) {{ void (*volatile f)(void) = {0}; return f == 0; }}\n"
+    return {entry: size_of(keep.format(entry), f"keep_{entry}") - empty for entry in entries}
 
 
 def _has_reference(ref: str, hdir: Path) -> bool:
@@ -164,6 +166,23 @@ def _instructions(exe: Path, impl: str, calls: int) -> float | None:
 
 def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: int = 5,
                  callgrind: bool = True, callgrind_calls: int = 2000, cc: str | None = None) -> BenchResult:
+    """`build_bench`, then `time_bench`: one design and method, all four rows."""
+    return time_bench(build_bench(design, method, work, callgrind, callgrind_calls, cc), calls, runs)
+
+
+@dataclass
+class BuiltBench:
+    """A bench program built, checked and measured in all but time (`build_bench`); `time_bench` times it."""
+
+    result: BenchResult  # its rows without their times
+    exe: Path
+
+
+def build_bench(design, method: str, work: Path, callgrind: bool = True, callgrind_calls: int = 2000,
+                cc: str | None = None) -> BuiltBench:
+    """Build ``design``'s bench program in ``work``, check that its implementations agree, and measure what does
+    not depend on the machine's load: instructions (callgrind), code bytes and stack. Independent of any
+    other design's, so the designs' builds may run side by side; their times may not (`time_bench`)."""
     cc = cc or find_compiler()
     low = lower(design, method)
     prefix = low.prefix
@@ -189,11 +208,6 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
     chk = subprocess.run([str(exe), "check"], capture_output=True, text=True, check=False)
     if chk.returncode != 0:
         raise HarnessBuildError(f"bench: the implementations of {design.name} ({method}) disagree:\n{chk.stdout}")
-    timing = subprocess.run([str(exe), "time", str(calls), str(runs)], capture_output=True, text=True, check=True)
-    times = {}
-    for line in timing.stdout.splitlines():
-        parts = line.split()
-        times[parts[1]] = ([float(v) for v in parts[2:-2]], float(parts[-1]))
     # the generated functions' link names carry the precision (bench builds double)
     entries = {"a": f"{prefix}_step_double", "b": f"{prefix}_casadi_step_double", "c": sym, "d": ref}
     check_line = chk.stdout.splitlines()[0]
@@ -202,14 +216,27 @@ def bench_design(design, method: str, work: Path, calls: int = 1_000_000, runs: 
     if not has_ref:
         result.absent["d"] = f"harness/reference.c has no hand-written law for {design.name}"
         result.check = re.sub(r", \(d\) worst \S+", "", check_line)  # (d) ran (c) again
-    for impl, name in IMPLS.items():
-        if impl in result.absent:
-            continue
+    kept = [impl for impl in IMPLS if impl not in result.absent]
+    sizes = _text_bytes(cc, objs, [entries[impl] for impl in kept], work)
+    for impl in kept:
         result.rows.append(BenchRow(
-            design.name, method, impl, name, times[impl][1], times[impl][0],
-            _instructions(exe, impl, callgrind_calls) if callgrind else None,
-            _text_bytes(cc, objs, entries[impl], work)))
-    return result
+            design.name, method, impl, IMPLS[impl], math.nan, [],
+            _instructions(exe, impl, callgrind_calls) if callgrind else None, sizes.get(entries[impl])))
+    return BuiltBench(result, exe)
+
+
+def time_bench(built: BuiltBench, calls: int = 1_000_000, runs: int = 5) -> BenchResult:
+    """Time each row of ``built`` (median of ``runs`` runs of ``calls`` calls), alone on the machine: run one
+    design's timing after another, never side by side."""
+    timing = subprocess.run([str(built.exe), "time", str(calls), str(runs)], capture_output=True, text=True,
+                            check=True)
+    times = {}
+    for line in timing.stdout.splitlines():
+        parts = line.split()
+        times[parts[1]] = ([float(v) for v in parts[2:-2]], float(parts[-1]))
+    for row in built.result.rows:
+        row.ns_runs, row.ns_median = times[row.impl]
+    return built.result
 
 
 def _host_stack(cc: str, base, work: Path, prefix: str) -> dict:

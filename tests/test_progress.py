@@ -81,8 +81,8 @@ def test_bench_on_a_terminal_shows_progress_and_prints_the_same_json():
         os.close(leader)
         if follower is not None:
             os.close(follower)
-    assert b"bench [0% done] results (1 design): smooth-steering, rk4;" in seen, seen
-    assert b"smooth-steering, euler" in seen and b"so far" in seen
+    assert b"bench [0% done] results (1 design): building, checking and counting 2 programs;" in seen, seen
+    assert b"results (1 design): timing smooth-steering, euler;" in seen and b"so far" in seen
     piped = _bench(subprocess.PIPE)
     assert piped.stderr == ""  # not a terminal: nothing
     plain = json.loads(piped.stdout)

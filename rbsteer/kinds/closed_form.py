@@ -55,15 +55,19 @@ class ClosedFormRuns:
         import tempfile
         from pathlib import Path
 
-        from harness.bench import as_json, bench_design, format_report
+        from design.parallel import ordered_map
+        from harness.bench import as_json, build_bench, format_report, time_bench
 
         from .. import progress
 
-        with tempfile.TemporaryDirectory() as tmp, progress.steps(2 * len(designs), "step"):
+        todo = [(d, method) for d in designs for method in ("rk4", "euler")]
+        with tempfile.TemporaryDirectory() as tmp, progress.steps(2 * len(todo), "step"):
+            # built, checked and counted on every core; timed one after another, alone
+            progress.step(f"building, checking and counting {len(todo)} programs", weight=len(todo))
+            built = ordered_map([lambda d=d, m=m: build_bench(d, m, Path(tmp) / f"{d.name}-{m}",
+                                                              callgrind=options["callgrind"]) for d, m in todo])
             results = []
-            for d in designs:
-                for method in ("rk4", "euler"):
-                    progress.step(f"{d.name}, {method}")
-                    results.append(bench_design(d, method, Path(tmp) / f"{d.name}-{method}", calls=options["calls"],
-                                                runs=options["runs"], callgrind=options["callgrind"]))
+            for (d, method), b in zip(todo, built):
+                progress.step(f"timing {d.name}, {method}")
+                results.append(time_bench(b, calls=options["calls"], runs=options["runs"]))
         return as_json(results, None)["results"], format_report(results, None)

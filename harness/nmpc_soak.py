@@ -30,7 +30,7 @@ from design.rti import lower_nmpc
 
 from .nmpc import SUBSTEPS, _fmt, build_nmpc_harness
 
-__all__ = ["SoakReport", "draw_episodes", "soak_nmpc", "format_soak"]
+__all__ = ["SoakReport", "draw_episodes", "soak_design", "build_soak", "soak_nmpc", "format_soak"]
 
 
 @dataclass
@@ -99,29 +99,42 @@ def draw_episodes(d, episodes: int, spread: float, radius: float, seed: int) -> 
     return out
 
 
+def soak_design(design, monitor: bool = True):
+    """The design a soak runs: ``design`` itself, or without its monitor (``monitor=False``)."""
+    if design.fallback is None:
+        raise RbsteerError(f"design {design.name} has no fallback: the soak's energy target needs its storage")
+    return design if monitor else dataclasses.replace(design, fallback=None, claims=None)
+
+
+def build_soak(design, work: str | Path, monitor: bool = True, cc: str | None = None) -> Path:
+    """Generate the C of ``design`` (`soak_design`) into ``work``/c and build its soak program there; returns it.
+    A build does not depend on the machine's load, so builds may run side by side; a soak runs alone."""
+    design = soak_design(design, monitor)
+    base = Path(work)
+    low = lower_nmpc(design, c_prefix(design))
+    c_dir = base / "c"
+    generate([design], c_dir)
+    return build_nmpc_harness(low, c_dir, base / "obj-soak" / "nmpc_harness", "double", cc)
+
+
 def soak_nmpc(design, episodes: int = 1000, seconds: float = 60.0, sigma: float = 1e-3, spread: float = 0.1,
               radius: float = 1.5, seed: int = 0, work: str | Path | None = None, cc: str | None = None,
-              monitor: bool = True) -> SoakReport:
+              monitor: bool = True, exe: Path | None = None) -> SoakReport:
     """Run the soak of ``design`` (an `design.nmpc.Nmpc` with a fallback) and return its figures.
 
     ``monitor=False`` runs the same episodes on the design built without its monitor (its energies
-    still measured by the fallback's storage): the comparison the monitor is for.
+    still measured by the fallback's storage): the comparison the monitor is for. ``exe``: the soak
+    program `build_soak` built for the same design and ``monitor`` (else it is built here).
     """
-    fb = design.fallback
-    if fb is None:
-        raise RbsteerError(f"design {design.name} has no fallback: the soak's energy target needs its storage")
-    if not monitor:
-        design = dataclasses.replace(design, fallback=None, claims=None)
+    fb, model = design.fallback, design
+    design = soak_design(design, monitor)
     if episodes < 1 or not seconds > 0:
         raise RbsteerError("the soak needs at least one episode of a positive length")
     draws = draw_episodes(design, episodes, spread, radius, seed)
     n = int(round(seconds / design.sample))
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
-        low = lower_nmpc(design, c_prefix(design))
-        c_dir = base / "c"
-        generate([design], c_dir)
-        exe = build_nmpc_harness(low, c_dir, base / "obj-soak" / "nmpc_harness", "double", cc)
+        exe = exe or build_soak(model, base, monitor, cc)
         path = base / "soak.txt"
         head = ["tol 0 0", f"n {n}", f"substeps {SUBSTEPS}", f"dt {design.sample!r}", _fmt(design.x0),
                 _fmt(design.vector_defaults), _fmt(design.plant.numeric_values), f"episodes {episodes} {sigma!r}"]

@@ -24,6 +24,10 @@
   the design with its monitor and without, side by side on the same episodes; targets: no episode
   ends with more energy than it started with, 0 torques not finite, 0 codes but OK, and no warm or
   fallback step slower than the slowest cold one (the header's worst case).
+
+What a clock measures runs alone, one design after another: the closed loops' step times, and each soak
+(its step times). What none does runs side by side on the machine's cores first (`design.parallel`): the
+images on the target, the runs at ten times the bound, the QP replays and the soaks' builds.
 """
 
 from __future__ import annotations
@@ -51,8 +55,12 @@ BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
 
 def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40) -> dict:
+    import tempfile
+    from pathlib import Path
+
+    from design.parallel import ordered_map
     from harness.nmpc import bench_nmpc
-    from harness.nmpc_target import run_nmpc_target
+    from harness.nmpc_soak import build_soak
     from harness.target import missing_tools
 
     plant = rigid_body()
@@ -83,18 +91,38 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
                      "qp_max_iter": d.qp_max_iter},
             "runs": runs,
         }
-        if d.target == "cortex-m4f" and not missing_tools():
-            res = run_nmpc_target(d, "cortex-m4f")
-            image = next(m for m in res.modes if m.mode == "image")
-            entry["m4f_image"] = image.output.splitlines()[:2]
-            entry["m4f_ok"] = res.ok
         out["designs"].append(entry)
+    # What no clock measures runs side by side, on every core: the images on the target, the runs at ten
+    # times the bound, the QP replays and the soaks' builds; then each soak runs alone (its step times).
+    on_target = [d for d in designs if d.target == "cortex-m4f"] if not missing_tools() else []
     rate = [d for d in designs if d.plant.name == RATE_PLANT]
-    out["bound"] = _at_bound(rate, plant) if rate else None
-    out["qp_replay"] = [_replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs]
-    out["soak"] = [_soak(d, soak_episodes, monitor) for d in rate if d.fallback is not None and soak_episodes
-                   for monitor in (True, False)]
+    soaks = [(d, monitor) for d in rate if d.fallback is not None and soak_episodes for monitor in (True, False)]
+    with tempfile.TemporaryDirectory() as tmp:
+        work = [Path(tmp) / f"soak-{i}" for i in range(len(soaks))]
+        tasks = ([lambda d=d: _on_target(d) for d in on_target] + [lambda: _at_bound(rate, plant) if rate else None]
+                 + [lambda d=d: _replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs]
+                 + [lambda d=d, m=m, w=w: build_soak(d, w, m) for (d, m), w in zip(soaks, work)])
+        # seconds, roughly, as measured: an image on QEMU 17, a replay's start 2 to 4, a soak's build 8
+        costs = ([17.0] * len(on_target) + [2.0]
+                 + [replay_starts * (2.0 + d.horizon * d.plant.nx / 20) for d in designs] + [8.0] * len(soaks))
+        done = iter(ordered_map(tasks, costs=costs))
+        images = {d.name: next(done) for d in on_target}
+        out["bound"] = next(done)
+        out["qp_replay"] = [next(done) for _ in designs]
+        exes = [next(done) for _ in soaks]
+        out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, exes)]
+    for entry in out["designs"]:
+        entry.update(images.get(entry["design"], {}))
     return out
+
+
+def _on_target(d) -> dict:
+    """The Cortex-M4F configuration's image on the target (`harness.nmpc_target`): its first two lines."""
+    from harness.nmpc_target import run_nmpc_target
+
+    res = run_nmpc_target(d, "cortex-m4f")
+    image = next(m for m in res.modes if m.mode == "image")
+    return {"m4f_image": image.output.splitlines()[:2], "m4f_ok": res.ok}
 
 
 def _at_bound(designs, plant) -> dict:
@@ -114,10 +142,10 @@ def _at_bound(designs, plant) -> dict:
     return {"tau_max": BOUND, "t_min": t_min, "target_ratio": BOUND_RATIO, "designs": rows}
 
 
-def _soak(d, episodes: int, monitor: bool) -> dict:
+def _soak(d, episodes: int, monitor: bool, exe=None) -> dict:
     from harness.nmpc_soak import format_soak, soak_nmpc
 
-    r = soak_nmpc(d, episodes=episodes, monitor=monitor)
+    r = soak_nmpc(d, episodes=episodes, monitor=monitor, exe=exe)
     return {"design": d.name, "monitor": monitor, "episodes": r.episodes, "seconds": r.seconds,
             "spun_up": r.spun_up, "worst_energy_ratio": r.worst_ratio, "quiet": r.quiet, "non_finite": r.non_finite,
             "non_ok": r.non_ok, "handed_over": r.handed if monitor else None, "settled": r.settled,

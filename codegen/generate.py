@@ -21,8 +21,8 @@ from .kinds import part
 from .lowering import Lowered
 from .render import MANIFEST, render
 
-__all__ = ["casadi_outputs", "generate", "with_parts", "check", "CheckResult", "MARKER", "written_by_rbsteer",
-           "lower_any", "context_any"]
+__all__ = ["casadi_outputs", "generate", "decide_in_parallel", "with_parts", "check", "CheckResult", "MARKER",
+           "written_by_rbsteer", "lower_any", "context_any"]
 
 #: CasADi code generator options: our scalar type, plain int indices, no DLL export noise.
 CASADI_OPTIONS = {"with_header": True, "casadi_real": "rbsteer_real", "casadi_int": "int", "with_export": False}
@@ -45,7 +45,7 @@ def with_parts(designs) -> list:
     return out
 
 
-def _decide_in_parallel(designs) -> None:
+def decide_in_parallel(designs) -> None:
     """The verdicts the headers need, decided on every core into the verdict cache (`design.verify`) when
     there are several designs and the cache is on: the contexts then read them, where one by one they would
     decide each in this process (a cold `rbsteer generate` of every built-in). Nothing to do with the cache
@@ -170,7 +170,7 @@ def generate(designs, out: str | Path, method: str = "rk4", force: bool = False)
     a file without rbsteer's marker (`MARKER`) unless ``force``.
     """
     out = _out_folder(out)
-    _decide_in_parallel(designs)
+    decide_in_parallel(designs)
     lowered = [lower_any(d, method) for d in with_parts(designs)]
     contexts = [context_any(low) for low in lowered]  # decides the requirements first
     prefixes = [low.prefix for low in lowered]

@@ -29,6 +29,9 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
             ("campaign_repeats", campaign_repeats), ("soak_episodes", soak_episodes), ("fuzz_seconds", fuzz_seconds),
             ("flight_runs", flight_runs), ("flight_references", flight_references), ("drift_steps", drift_steps)))
     designs = load(design, load_timeout, on_stuck)
+    from codegen.generate import decide_in_parallel
+
+    decide_in_parallel(designs)  # every section generates C: its headers' verdicts, decided once, on every core
     groups: dict = {}  # each kind's part -> its designs, in the order given
     for d in designs:
         groups.setdefault(kinds.part(d), []).append(d)

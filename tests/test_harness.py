@@ -9,7 +9,7 @@ import pytest
 from codegen.api import CODE
 from codegen.lowering import lower
 from design.errors import RbsteerError
-from design.library import ALL, BUILTIN, builtin
+from design.library import ALL, BUILTIN, COMPOSITIONS, builtin
 from harness.build import HarnessBuildError, find_compiler
 from harness.run import run_harness
 from harness.vectors import N_RANDOM, build_vectors
@@ -142,6 +142,10 @@ def test_build_is_the_main_job(tmp_path, capsys, with_builtin_verdicts):
     assert f"requirements held {len(ALL)}/{len(ALL)}" in out and "result:   ok" in out
     assert "paper claims found false (7): eq1-g2, bracket-g5, setpoint-wlog" in out
     assert out.count("harness:  ") == len(ALL)
+    # the compile stage counts the libraries where the Makefile writes them (it once said 0): the double
+    # build of every design and the glue of every composition; its scratch folder removed
+    assert f"gen/Makefile: {len(ALL) + len(COMPOSITIONS)} static libraries, 0 warnings" in out, out
+    assert not (tmp_path / "gen" / "build").exists()
 
 
 @pytest.mark.parametrize("method", ["rk4", "euler"])

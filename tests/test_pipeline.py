@@ -2,27 +2,13 @@
 
 import dataclasses
 import shutil
-from pathlib import Path
 
 import pytest
 
-from design.library import ALL, COMPOSITIONS, builtin
-from harness.build import find_compiler
-from rbsteer.pipeline import SKIPPED, _compile_folder, build
+from design.library import builtin
+from rbsteer.pipeline import SKIPPED, build
 
 pytestmark = pytest.mark.c
-COMMITTED = Path(__file__).resolve().parents[1] / "generated_c"
-
-
-@pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
-def test_compile_stage_counts_the_libraries_the_makefile_wrote(tmp_path):
-    out = tmp_path / "generated_c"
-    shutil.copytree(COMMITTED, out)
-    ok, note = _compile_folder(out, find_compiler())
-    assert ok, note
-    # the double build: every design, and the glue of every composition
-    assert note.startswith(f"{len(ALL) + len(COMPOSITIONS)} static libraries, 0 warnings"), note
-    assert not (out / "build").exists()  # the scratch build folder is removed
 
 
 @pytest.fixture

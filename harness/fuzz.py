@@ -12,6 +12,7 @@ the input that did it (the reproducer: run the target on that file to see it aga
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import re
@@ -149,14 +150,31 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
         keyed = "\0".join(cmd).replace(str(c_dir), "<generated>").replace(str(here), "<harness>")
         key = hashlib.sha256((keyed + _clang_banner()).encode() + src.read_bytes() + headers).hexdigest()[:16]
         obj = (objects / f"{src.stem}-{key}.o").absolute()
-        if not obj.exists():
-            tmp = Path(f"{obj}.{os.getpid()}.tmp")  # whole or not at all, and two builders never share one
-            _build([*cmd, "-o", str(tmp)], src, cwd=src.parent)
-            tmp.replace(obj)
+        with _lock(obj):  # another process building the same object: wait for it, then use it
+            if not obj.exists():
+                tmp = Path(f"{obj}.{os.getpid()}.tmp")  # whole or not at all
+                _build([*cmd, "-o", str(tmp)], src, cwd=src.parent)
+                tmp.replace(obj)
         built.append(str(obj))
     exe = work / "fuzzer"
     _build([cc, *FUZZ_FLAGS, *built, "-o", str(exe), "-lm"], exe)
     return exe
+
+
+@contextlib.contextmanager
+def _lock(obj: Path):
+    """An exclusive lock on ``obj``'s build among processes (POSIX ``flock`` on a file beside it; none elsewhere)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: two builders may both compile it, each renaming a whole object into place
+        yield
+        return
+    with open(f"{obj}.lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def build_fuzzers(jobs, objects: Path | None = None) -> list[Path]:

@@ -29,9 +29,18 @@ def _short(name):
 
 @pytest.fixture(scope="module")
 def work(tmp_path_factory):
-    """One work folder for the module: its objects/ serve every build of the same C (an NMPC's CasADi file
-    takes half a minute or more under the sanitizers); each run starts from an empty corpus (`_fresh`)."""
-    return tmp_path_factory.mktemp("fuzz")
+    """One work folder for the module, each run from an empty corpus (`_fresh`). Its objects/ is one folder
+    for every test process (pytest-xdist's workers) of the run: an object is built once, by the first that
+    needs it, the others waiting on its lock (an NMPC's CasADi file takes half a minute or more under the
+    sanitizers)."""
+    import os
+
+    base = tmp_path_factory.getbasetemp()
+    shared = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "fuzz-objects"
+    shared.mkdir(exist_ok=True)
+    work = tmp_path_factory.mktemp("fuzz")
+    (work / "objects").symlink_to(shared, target_is_directory=True)
+    return work
 
 
 def _fresh(work, name):
@@ -216,3 +225,25 @@ def test_the_objects_are_kept_in_the_cache_folder_unless_the_cache_is_off(monkey
     assert harness.fuzz.objects_folder(tmp_path / "work") == tmp_path / "cache" / "fuzz-objects"
     monkeypatch.setenv("RBSTEER_CACHE", "off")
     assert harness.fuzz.objects_folder(tmp_path / "work") == tmp_path / "work" / "objects"
+
+
+@needs_libfuzzer
+def test_two_builders_of_the_same_target_compile_each_object_once(monkeypatch, tmp_path):
+    """Two builds at once into one objects folder (two test processes, two runs sharing the cache folder): the
+    second waits on the first's lock and links what it compiled."""
+    import threading
+
+    calls = []
+    build = harness.fuzz._build
+    monkeypatch.setattr(harness.fuzz, "_build", lambda cmd, what, cwd=None: (calls.append(what.name),
+                                                                            build(cmd, what, cwd)))
+    d, objects = builtin("smooth-steering"), tmp_path / "objects"
+    threads = [threading.Thread(target=harness.fuzz.build_fuzzer, args=(d, fuzz_target(d), "double",
+                                                                        tmp_path / w, objects)) for w in "ab"]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(calls) == sorted(["rbs_smooth_steering.c", "rbs_smooth_steering_casadi.c", "fuzz_closed_form.c",
+                                    "fuzzer", "fuzzer"])
+    assert (tmp_path / "a" / "fuzzer").exists() and (tmp_path / "b" / "fuzzer").exists()

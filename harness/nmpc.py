@@ -266,15 +266,24 @@ def run_nmpc_harness(design, real: str = "double", sanitize: bool = False, work:
         return HarnessResult(design.name, real, modes)
 
 
+def build_bench_nmpc(design, work: str | Path, real: str = "double", cc: str | None = None,
+                     opt: str = "-O2") -> Path:
+    """Generate ``design``'s C into ``work``/c and build its harness program for `bench_nmpc` there; returns it.
+    A build does not depend on the machine's load, so builds may run side by side; a timing runs alone."""
+    base = Path(work)
+    low = lower_nmpc(design, c_prefix(design))
+    c_dir = base / "c"
+    generate([design], c_dir)
+    return build_nmpc_harness(low, c_dir, base / f"obj-bench-{real}" / "nmpc_harness", real, cc, opt=opt)
+
+
 def bench_nmpc(design, runs: int = 5, real: str = "double", cc: str | None = None, opt: str = "-O2",
-               work: str | Path | None = None) -> dict:
-    """Time the C step in closed loop: per-step wall and thread-CPU ns (first sample apart), each run's settle time."""
+               work: str | Path | None = None, exe: Path | None = None) -> dict:
+    """Time the C step in closed loop: per-step wall and thread-CPU ns (first sample apart), each run's settle time.
+    ``exe``: the program `build_bench_nmpc` built for the same design and ``real`` (else it is built here)."""
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
-        low = lower_nmpc(design, c_prefix(design))
-        c_dir = base / "c"
-        generate([design], c_dir)
-        exe = build_nmpc_harness(low, c_dir, base / f"obj-bench-{real}" / "nmpc_harness", real, cc, opt=opt)
+        exe = exe or build_bench_nmpc(design, base, real, cc, opt)
         loop = base / "bench.txt"
         _bench_file(design, loop, real, int(round(design.t_final / design.sample)))
         run = subprocess.run([str(exe), "bench", str(loop), str(runs)], capture_output=True, text=True, check=False)

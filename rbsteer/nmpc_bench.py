@@ -27,7 +27,8 @@
 
 What a clock measures runs alone, one design after another: the closed loops' step times, and each soak
 (its step times). What none does runs side by side on the machine's cores first (`design.parallel`): the
-images on the target, the runs at ten times the bound, the QP replays and the soaks' builds.
+minimum times, the programs' builds, the images on the target, the runs at ten times the bound and the QP
+replays.
 """
 
 from __future__ import annotations
@@ -59,61 +60,76 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
     from pathlib import Path
 
     from design.parallel import ordered_map
-    from harness.nmpc import bench_nmpc
+    from harness.nmpc import bench_nmpc, build_bench_nmpc
     from harness.nmpc_soak import build_soak
     from harness.target import missing_tools
 
+    from . import progress
+
     plant = rigid_body()
-    mt = min_time(plant, plant.x0, 50.0, intervals=200)
-    out = {"t_min": mt.t_min, "designs": []}
-    t_mins = {(plant.name, plant.numeric_values, tuple(plant.x0), 50.0, None): mt.t_min}
-    for d in designs:
+    problems = {(plant.name, plant.numeric_values, tuple(plant.x0), 50.0, None): (plant, plant.x0, 50.0, None)}
+    for d in designs:  # each design's problem, body and all
         bound = float(d.default_gains["tau_max"])
-        key = (d.plant.name, d.plant.numeric_values, tuple(d.x0), bound, d.setpoint)  # the problem, body and all
-        if key not in t_mins:
-            t_mins[key] = min_time(d.plant, d.x0, bound, intervals=200, target=d.setpoint).t_min
-        t_min = t_mins[key]
-        r = bench_nmpc(d, runs=runs)
-        rest = np.asarray(r["rest_ns"]) / 1e6  # ms
-        cpu = np.asarray(r["rest_cpu_ns"]) / 1e6
-        settle = float(np.median(r["settle"])) if all(s > 0 for s in r["settle"]) else None
-        entry = {
-            "design": d.name, "target": d.target, "horizon": d.horizon, "settle_s": settle, "t_min": t_min,
-            "plant": d.plant.name, "x0": list(d.x0), "tau_max": bound,
-            "settled": " and ".join(g.text for g in d.settle),
-            "ratio": None if settle is None else settle / t_min,
-            "target_ratio": TARGET_RATIO.get(d.name, TARGET_RATIO.get(d.target)),
-            "step_median_ms": float(np.median(rest)), "step_p99_ms": float(np.percentile(rest, 99)),
-            "step_max_ms": float(rest.max()), "first_ms": float(np.median(r["first_ns"]) / 1e6),
-            "cpu_median_ms": float(np.median(cpu)), "cpu_p99_ms": float(np.percentile(cpu, 99)),
-            "cpu_max_ms": float(cpu.max()),
-            "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations,
-                     "qp_max_iter": d.qp_max_iter},
-            "runs": runs,
-        }
-        out["designs"].append(entry)
-    # What no clock measures runs side by side, on every core: the images on the target, the runs at ten
-    # times the bound, the QP replays and the soaks' builds; then each soak runs alone (its step times).
+        problems.setdefault(_problem(d), (d.plant, d.x0, bound, d.setpoint))
     on_target = [d for d in designs if d.target == "cortex-m4f"] if not missing_tools() else []
     rate = [d for d in designs if d.plant.name == RATE_PLANT]
     soaks = [(d, monitor) for d in rate if d.fallback is not None and soak_episodes for monitor in (True, False)]
-    with tempfile.TemporaryDirectory() as tmp:
-        work = [Path(tmp) / f"soak-{i}" for i in range(len(soaks))]
-        tasks = ([lambda d=d: _on_target(d) for d in on_target] + [lambda: _at_bound(rate, plant) if rate else None]
-                 + [lambda d=d: _replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs]
-                 + [lambda d=d, m=m, w=w: build_soak(d, w, m) for (d, m), w in zip(soaks, work)])
-        # seconds, roughly, as measured: an image on QEMU 17, a replay's start 2 to 4, a soak's build 8
-        costs = ([17.0] * len(on_target) + [2.0]
-                 + [replay_starts * (2.0 + d.horizon * d.plant.nx / 20) for d in designs] + [8.0] * len(soaks))
+    with tempfile.TemporaryDirectory() as tmp, progress.steps(3, "nmpc"):
+        # What no clock measures runs side by side first, on every core, the longest first: the minimum
+        # times, the step programs' and the soaks' builds, the images on the target, the runs at ten times
+        # the bound and the QP replays. Then what a clock measures, alone: each step's timing, each soak.
+        tasks = ([lambda pr=pr: min_time(pr[0], pr[1], pr[2], intervals=200, target=pr[3]).t_min
+                  for pr in problems.values()]
+                 + [lambda d=d, i=i: build_bench_nmpc(d, Path(tmp) / f"bench-{i}") for i, d in enumerate(designs)]
+                 + [lambda d=d, m=m, i=i: build_soak(d, Path(tmp) / f"soak-{i}", m) for i, (d, m) in enumerate(soaks)]
+                 + [lambda d=d: _on_target(d) for d in on_target] + [lambda: _at_bound(rate, plant) if rate else None]
+                 + [lambda d=d: _replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs])
+        # seconds, roughly, as measured: a minimum time 1 to 5, a build 3 to 8, an image on QEMU 17, a replay's
+        # start 2 to 4
+        costs = ([1.0 + 3.0 * (len(pr[1]) > 3) for pr in problems.values()]
+                 + [3.0 + d.horizon * d.plant.nx / 20 for d in designs] + [8.0] * len(soaks) + [17.0] * len(on_target)
+                 + [4.0] + [replay_starts * (2.0 + d.horizon * d.plant.nx / 20) for d in designs])
+        progress.step(f"{len(tasks)} minimum times, builds, images and replays, side by side", weight=2)
         done = iter(ordered_map(tasks, costs=costs))
+        progress.step("the step times and the soaks, one after another")
+        t_mins = {k: next(done) for k in problems}
+        benches = [next(done) for _ in designs]
+        soak_exes = [next(done) for _ in soaks]
         images = {d.name: next(done) for d in on_target}
+        out = {"t_min": next(iter(t_mins.values())), "designs": []}
+        for d, exe in zip(designs, benches):
+            out["designs"].append(_entry(d, bench_nmpc(d, runs=runs, exe=exe), t_mins[_problem(d)], runs))
+            out["designs"][-1].update(images.get(d.name, {}))
         out["bound"] = next(done)
         out["qp_replay"] = [next(done) for _ in designs]
-        exes = [next(done) for _ in soaks]
-        out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, exes)]
-    for entry in out["designs"]:
-        entry.update(images.get(entry["design"], {}))
+        out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, soak_exes)]
     return out
+
+
+def _problem(d) -> tuple:
+    """The minimum-time problem of ``d``: its plant (body and all), start, bound and set point."""
+    return (d.plant.name, d.plant.numeric_values, tuple(d.x0), float(d.default_gains["tau_max"]), d.setpoint)
+
+
+def _entry(d, r: dict, t_min: float, runs: int) -> dict:
+    """A design's row: its closed loop's settle time against ``t_min`` and its C step's times (`bench_nmpc`'s
+    ``r``)."""
+    rest = np.asarray(r["rest_ns"]) / 1e6  # ms
+    cpu = np.asarray(r["rest_cpu_ns"]) / 1e6
+    settle = float(np.median(r["settle"])) if all(s > 0 for s in r["settle"]) else None
+    return {
+        "design": d.name, "target": d.target, "horizon": d.horizon, "settle_s": settle, "t_min": t_min,
+        "plant": d.plant.name, "x0": list(d.x0), "tau_max": float(d.default_gains["tau_max"]),
+        "settled": " and ".join(g.text for g in d.settle),
+        "ratio": None if settle is None else settle / t_min,
+        "target_ratio": TARGET_RATIO.get(d.name, TARGET_RATIO.get(d.target)),
+        "step_median_ms": float(np.median(rest)), "step_p99_ms": float(np.percentile(rest, 99)),
+        "step_max_ms": float(rest.max()), "first_ms": float(np.median(r["first_ns"]) / 1e6),
+        "cpu_median_ms": float(np.median(cpu)), "cpu_p99_ms": float(np.percentile(cpu, 99)),
+        "cpu_max_ms": float(cpu.max()),
+        "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter},
+        "runs": runs,
+    }
 
 
 def _on_target(d) -> dict:

@@ -8,7 +8,8 @@ estimate is the time per step so far times the steps left (a step may weigh more
 Steps opened inside a step (``mintime``'s initial guesses inside ``bench``'s NMPC section)
 are that step's parts: its share of the line advances with them.
 Nothing is written when stderr is not a terminal (a pipe, a file, a test's capture), so
-``--json`` and every captured output stay as they were.
+``--json`` and every captured output stay as they were, nor by a process forked from the command's (a
+worker of `design.parallel`: the line is its parent's).
 """
 
 from __future__ import annotations
@@ -23,6 +24,19 @@ __all__ = ["Progress", "steps", "step", "note", "part", "clear", "left_text"]
 
 #: The progress lines open, outermost first (steps are said from deep inside a command).
 _OPEN: list = []
+#: True in a process forked from the command's (a worker of `design.parallel`): the line is the parent's, and a
+#: worker draws nothing, not its parent's line nor one of its own (two processes would redraw one row).
+_WORKER = False
+
+
+def _forked() -> None:
+    global _WORKER
+    _WORKER = True
+    _OPEN.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forked)
 
 
 def left_text(seconds: float) -> str:
@@ -61,7 +75,7 @@ class Progress:
             self._draw(fraction * self._weight, label)
 
     def _draw(self, extra: float, label: str) -> None:
-        if not self.tty:
+        if not self.tty or _WORKER:
             return
         done, elapsed = self.done + extra, self.clock() - self.t0
         left = elapsed / done * max(self.total - done, 0.0) if done > 0 else math.nan

@@ -104,3 +104,28 @@ def test_the_line_fits_the_terminal_so_it_can_be_redrawn_in_place():
         lines = os.read(leader, 4096).decode().replace("\r\n", "\r").split("\r")
     os.close(leader)
     assert p.tty and max(len(line) for line in lines) < 40
+
+
+def test_a_forked_worker_draws_nothing_on_the_terminal():
+    """Work run on the cores (`design.parallel`) says its steps in forked processes that share the terminal:
+    only the command's process draws the line."""
+    from design.parallel import ordered_map
+
+    def worker():
+        progress.step("said in a worker")
+        with progress.steps(2, "a line of its own"):
+            progress.step("its step")
+        return os.getpid()
+
+    read, write = os.pipe()
+    stream = os.fdopen(write, "w")
+    try:
+        with progress.steps(2, "bench", stream, tty=True):
+            progress.step("in the command")
+            pids = ordered_map([worker, worker], jobs=2)
+    finally:
+        stream.close()
+    with os.fdopen(read, "rb") as fh:
+        seen = fh.read()
+    assert os.getpid() not in pids and b"bench [0% done] in the command" in seen
+    assert b"said in a worker" not in seen and b"a line of its own" not in seen and b"its step" not in seen

@@ -122,7 +122,7 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
     clang's version), so a later build of the same C reuses it: an NMPC's CasADi file takes a minute
     under the sanitizers. No object holds the folder it was built in (its debug information names
     ``generated/`` and ``harness/``, ``-ffile-prefix-map``; each file is compiled by name in its folder), so
-    an object is the same wherever it was built.
+    an object is the same wherever it was built. A kept object the linker refuses is compiled again.
     """
     why = fuzz_refusal()
     if why:
@@ -142,23 +142,33 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
     objects = Path(objects) if objects else objects_folder(work)
     objects.mkdir(parents=True, exist_ok=True)
     cc = _clang()
-    built = []
-    for src, flags in units:
-        # compiled from its own folder by name: UBSan's reports keep the file name as given (no prefix map in
-        # clang 14), so an object holds no folder of the build
-        cmd = [cc, *common, *flags, "-c", src.name]
-        keyed = "\0".join(cmd).replace(str(c_dir), "<generated>").replace(str(here), "<harness>")
-        key = hashlib.sha256((keyed + _clang_banner()).encode() + src.read_bytes() + headers).hexdigest()[:16]
-        obj = (objects / f"{src.stem}-{key}.o").absolute()
-        with _lock(obj):  # another process building the same object: wait for it, then use it
-            if not obj.exists():
-                tmp = Path(f"{obj}.{os.getpid()}.tmp")  # whole or not at all
-                _build([*cmd, "-o", str(tmp)], src, cwd=src.parent)
-                tmp.replace(obj)
-        built.append(str(obj))
     exe = work / "fuzzer"
-    _build([cc, *FUZZ_FLAGS, *built, "-o", str(exe), "-lm"], exe)
-    return exe
+    for attempt in (1, 2):
+        built, reused = [], []
+        for src, flags in units:
+            # compiled from its own folder by name: UBSan's reports keep the file name as given (no prefix map
+            # in clang 14), so an object holds no folder of the build
+            cmd = [cc, *common, *flags, "-c", src.name]
+            keyed = "\0".join(cmd).replace(str(c_dir), "<generated>").replace(str(here), "<harness>")
+            key = hashlib.sha256((keyed + _clang_banner()).encode() + src.read_bytes() + headers).hexdigest()[:16]
+            obj = (objects / f"{src.stem}-{key}.o").absolute()
+            with _lock(obj):  # another process building the same object: wait for it, then use it
+                if obj.exists():
+                    reused.append(obj)
+                else:
+                    tmp = Path(f"{obj}.{os.getpid()}.tmp")  # whole or not at all
+                    _build([*cmd, "-o", str(tmp)], src, cwd=src.parent)
+                    tmp.replace(obj)
+            built.append(str(obj))
+        try:
+            _build([cc, *FUZZ_FLAGS, *built, "-o", str(exe), "-lm"], exe)
+            return exe
+        except HarnessBuildError:
+            if attempt == 2 or not reused:
+                raise
+            for obj in reused:  # a kept object the linker refuses (damaged in the cache): never trusted, rebuilt
+                obj.unlink(missing_ok=True)
+    raise AssertionError("unreachable")
 
 
 @contextlib.contextmanager
@@ -190,8 +200,8 @@ def build_fuzzers(jobs, objects: Path | None = None) -> list[Path]:
 
 
 def _cost(design) -> float:
-    """A fuzz build's rough cost: its CasADi file's size in operations (an NMPC's is ten to a hundred times a
-    closed-form law's)."""
+    """A fuzz build's rough cost: an NMPC design's CasADi file grows with its horizon, and builds ten to a
+    hundred times as long as a closed-form law's."""
     return float(getattr(design, "horizon", 0) or 0) * 10 + 1
 
 

@@ -247,3 +247,14 @@ def test_two_builders_of_the_same_target_compile_each_object_once(monkeypatch, t
     assert sorted(calls) == sorted(["rbs_smooth_steering.c", "rbs_smooth_steering_casadi.c", "fuzz_closed_form.c",
                                     "fuzzer", "fuzzer"])
     assert (tmp_path / "a" / "fuzzer").exists() and (tmp_path / "b" / "fuzzer").exists()
+
+
+@needs_libfuzzer
+def test_a_damaged_object_in_the_cache_is_built_again_not_trusted(tmp_path):
+    d, objects = builtin("paper-known"), tmp_path / "objects"
+    harness.fuzz.build_fuzzer(d, fuzz_target(d), "double", tmp_path / "a", objects)
+    (api,) = objects.glob("rbs_paper_known-*.o")
+    api.write_bytes(b"not an object")
+    exe = harness.fuzz.build_fuzzer(d, fuzz_target(d), "double", tmp_path / "b", objects)
+    assert api.read_bytes()[:4] == b"\x7fELF"
+    assert harness.fuzz.run_fuzzer(exe, tmp_path / "corpus", tmp_path / "crashes", runs=1000).ok

@@ -52,10 +52,10 @@ def rule_c(rule, index) -> str:
     precision. A rule ``a + b op c`` (the triangle inequality) goes to the C helper
     ``sum_ge`` or ``sum_gt``: the plain sum in double, as Python sums; in float the
     exact sum (TwoSum), which is what Python's double sum of two floats decides (for
-    a, b >= 0; see docs/c-api.md). Other shapes are summed in the working
+    a, b >= 0; see docs/c-api.md). Other shapes (a scaled right-hand side, another operator) are summed in the working
     precision, left to right as Python does: exact agreement in the double build.
     """
-    if len(rule.lhs) == 2 and len(rule.rhs) == 1:
+    if len(rule.lhs) == 2 and len(rule.rhs) == 1 and rule.op in _SUM_HELPERS and rule.scale == 1 and rule.const == 0:
         a, b = (f"v[{index[n]}]" for n in rule.lhs)
         return f"{_SUM_HELPERS[rule.op]}({a}, {b}, v[{index[rule.rhs[0]]}]) != 0"
     if rule.is_sign:  # the zero typed for the working precision (MISRA C:2012 rule 10.4)

@@ -43,19 +43,37 @@ from .settle import SETTLE_TOL, Settle, settled_mask
 from .spec import Gain
 from .vector import RunTimeVector
 
-__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "RHO_OVER_MU", "Settle", "SETTLE_TOL", "input_time_scale", "settled_mask"]
+__all__ = ["Nmpc", "NMPC_CLAIMS", "Layout", "QP_FORMS", "COND_MAX", "RHO_OVER_MU", "Settle", "SETTLE_TOL",
+           "input_time_scale", "settled_mask"]
 
 #: The claims an NMPC design makes (design.nmpc_claims decides them); ``no-spin-up`` needs a fallback.
 NMPC_CLAIMS = ("torque-bound", "closed-loop-time", "no-spin-up")
 
-#: The largest terminal weight per unit of damping, rho / mu, the gains may take. The QP's Hessian is
-#: J_r'J_r + mu I, J_r carrying sqrt(rho) times the plan's sensitivities, so its condition number grows
+#: The largest terminal weight per unit of damping, rho / mu, the gains of a plain QP may take. Its Hessian
+#: is J_r'J_r + mu I, J_r carrying sqrt(rho) times the plan's sensitivities, so its condition number grows
 #: as rho / mu (measured 4.6e7 to 8.8e7 along nmpc-detumble's run at rho / mu = 1e10). On
-#: nmpc-detumble-m4f from x0 (30 s): rho / mu = 1e12 settles (rho = 1e8, mu = 1e-4: 20.6 s; rho = 1e10,
-#: mu = 1e-2: 27.8 s), 1e13 and above does not (rho = 1e9: |x| = 1.28 at 30 s; rho = 1e10: 1.54;
-#: rho = 1e12: 0.69), whatever rho itself (rho = 1e12, mu = 1e2 settles in 23.2 s). A numerical bound,
-#: conservative where eps / tau_max^2 also damps the inputs (mu = 1e-14 at rho = 1e6 settles too).
+#: nmpc-detumble-m4f in the plain form (its QP before it was whitened) from x0 (30 s): rho / mu = 1e12
+#: settles (rho = 1e8, mu = 1e-4: 20.6 s; rho = 1e10, mu = 1e-2: 27.8 s), 1e13 and above does not (rho = 1e9:
+#: |x| = 1.28 at 30 s; rho = 1e10: 1.54; rho = 1e12: 0.69), whatever rho itself (rho = 1e12, mu = 1e2 settles
+#: in 23.2 s). A numerical bound, conservative where eps / tau_max^2 also damps the inputs (mu = 1e-14 at
+#: rho = 1e6 settles too).
 RHO_OVER_MU = 1e12
+
+#: How the Gauss-Newton QP is posed (`Nmpc.qp_form`):
+#:
+#: - ``plain``: in the plan's own units (N m, s), the terminal residual sqrt(rho) (x_N - set point). Its
+#:   Hessian's condition number grows as rho / mu (1e8 on nmpc-detumble at rho = 1e6, mu = 1e-4);
+#: - ``whitened``: the step in scaled variables (each input over tau_max, Tr over ``time_unit``) and the
+#:   terminal error measured in the metric of its own sensitivity: with A = d(x_N)/d(step) and
+#:   L L' = A A' + ``terminal_floor`` I (Cholesky), the residual sqrt(rho) L^-1 (x_N - set point), whose
+#:   Jacobian sqrt(rho) L^-1 A has orthonormal rows up to the floor. The Hessian is then rho P + eps E + mu I
+#:   with P a projection (eigenvalues in [0, 1]) and E the inputs' identity, so cond(H) <= 1 + (rho + eps) / mu
+#:   exactly, whatever the state, the plan or the body: the bound a single-precision solve needs (issue 19).
+QP_FORMS = ("plain", "whitened")
+
+#: The largest condition number of the whitened QP's Hessian the gains may give (the rule rho + eps <=
+#: (COND_MAX - 1) mu): float's 6e-8 relative precision then leaves about three correct digits in the solve.
+COND_MAX = 1e4
 
 
 
@@ -98,6 +116,13 @@ class Nmpc(RunTimeVector):
     cold_iterations : Gauss-Newton QPs on the first sample (from the cold guess).
     iterations : QPs on every later sample (1: the real-time iteration).
     qp_max_iter : the cap on qrqp's active-set iterations per QP.
+    qp_form : how the QP is posed, one of `QP_FORMS` ("plain": the plan's units and |x_N|; "whitened":
+        scaled steps and the terminal error in the metric of its own sensitivity, cond(H) <= 1 + (rho + eps)
+        / mu by construction; the gains rho and mu mean each form's own weights).
+    time_unit : the whitened QP's unit of Tr's step, s.
+    terminal_floor : the whitened metric's floor, added to A A' before its Cholesky factor: where the plan
+        cannot move the end state in some direction (x1 = x2 = 0 leaves x3 fixed to first order) the metric
+        weighs that direction by 1 / sqrt(terminal_floor) instead of without bound. Units of x_N squared.
     qp_tol : qrqp's primal and dual tolerances (``constr_viol_tol``, ``dual_inf_tol``): its default 1e-8
         for a double-precision target, about 1e-5 for single precision (float cannot meet 1e-8).
     precisions : the C builds the design is validated for; the generated C refuses to compile in
@@ -130,6 +155,9 @@ class Nmpc(RunTimeVector):
     iterations: int = 1
     qp_max_iter: int = 100
     qp_tol: float = 1e-8
+    qp_form: str = "plain"
+    time_unit: float = 1.0
+    terminal_floor: float = 1e-6
     precisions: tuple = ("double",)
     t_cap: float = 100.0
     tr_step: float = 1.0
@@ -204,14 +232,29 @@ class Nmpc(RunTimeVector):
         - ``t_guess <= t_cap`` (exact): the cold plan's remaining time must lie within its own bounds
           [0, t_cap]; above, the first QP's bounds on the step of Tr cross (lbx = -tr_step > ubx =
           t_cap - t_guess), every QP is refused and every step applies the cold guess's torque, OK;
-        - ``rho <= RHO_OVER_MU * mu`` (numerical, `RHO_OVER_MU`): the damping keeps the QP's Hessian
-          conditioned enough for the double-precision solve to steer.
+        - the QP's conditioning. Plain form: ``rho <= RHO_OVER_MU * mu`` (numerical, `RHO_OVER_MU`): the
+          damping keeps the Hessian conditioned enough for the double-precision solve to steer. Whitened
+          form: ``rho + eps <= (COND_MAX - 1) mu`` (exact): cond(H) <= 1 + (rho + eps) / mu <= `COND_MAX`.
         """
-        return (Rule(("t_guess",), "<=", (), "the cap on the remaining time",
-                     "the cold plan starts above t_cap, so every QP is infeasible and refused",
-                     const=float(self.t_cap)),
-                Rule(("rho",), "<=", ("mu",), "the QP's conditioning",
-                     "the QP's Hessian J'J + mu I is too ill-conditioned for its solve to steer", scale=RHO_OVER_MU))
+        t_guess = Rule(("t_guess",), "<=", (), "the cap on the remaining time",
+                       "the cold plan starts above t_cap, so every QP is infeasible and refused",
+                       const=float(self.t_cap))
+        if self.qp_form == "whitened":
+            return (t_guess, Rule(("rho", "eps"), "<=", ("mu",), "the QP's conditioning",
+                                  f"the QP's Hessian may have a condition number above {COND_MAX:g}, too many for "
+                                  "a single-precision solve", scale=COND_MAX - 1))
+        return (t_guess, Rule(("rho",), "<=", ("mu",), "the QP's conditioning",
+                              "the QP's Hessian J'J + mu I is too ill-conditioned for its solve to steer",
+                              scale=RHO_OVER_MU))
+
+    def qp_scale(self, p) -> list:
+        """The unit of each variable of the QP's step: 1 in the plain form; tau_max for each input and
+        ``time_unit`` for Tr in the whitened form (the step the QP solves for is dw / scale)."""
+        lay = self.layout
+        if self.qp_form != "whitened":
+            return [1.0] * lay.nw
+        _, g = self._split_p(p)
+        return [g["tau_max"]] * (lay.nu * lay.N) + [self.time_unit]
 
     # -- the optimal control problem, as plain arithmetic on w, x, p, dt ----------------------------
 
@@ -252,15 +295,25 @@ class Nmpc(RunTimeVector):
             X.append(step(X[k], U[k], h, p))
         return X
 
-    def residuals(self, w, x, p, dt, step=None) -> list:
-        """r(w) with objective Tr + |r|^2 / 2: sqrt(rho) (x_N - the set point), then sqrt(eps) tau_k / tau_max."""
-        _, g = self._split_p(p)
-        U, _ = self.layout.split(w)
+    def terminal_error(self, w, x, p, dt, step=None) -> list:
+        """x_N - the set point (x_N itself when the plan steers to rest)."""
         x_end = self.rollout(w, x, p, dt, step)[-1]
         if self.setpoint is not None:
             x_end = [v - r for v, r in zip(x_end, self.setpoint)]
-        return ([_fn.sqrt(g["rho"]) * v for v in x_end]
-                + [_fn.sqrt(g["eps"]) * v / g["tau_max"] for u in U for v in u])
+        return x_end
+
+    def regularisation(self, w, p) -> list:
+        """sqrt(eps) tau_k / tau_max, the input regularisation's residuals."""
+        _, g = self._split_p(p)
+        U, _ = self.layout.split(w)
+        return [_fn.sqrt(g["eps"]) * v / g["tau_max"] for u in U for v in u]
+
+    def residuals(self, w, x, p, dt, step=None) -> list:
+        """r(w) with objective Tr + |r|^2 / 2: sqrt(rho) (x_N - the set point), then sqrt(eps) tau_k / tau_max
+        (the plain form's; the whitened form measures the first block in its own metric, `design.rti`)."""
+        _, g = self._split_p(p)
+        return ([_fn.sqrt(g["rho"]) * v for v in self.terminal_error(w, x, p, dt, step)]
+                + self.regularisation(w, p))
 
     def objective(self, w, x, p, dt, step=None):
         """Tr + (rho/2)|x_N|^2 + (eps/2) sum |tau_k/tau_max|^2."""
@@ -347,8 +400,11 @@ def _validate(d: Nmpc) -> None:
         object.__setattr__(d, "gains", tuple(dataclasses.replace(g, default=bound) if g.name == "tau_max" else g
                                              for g in d.gains))
     if not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0
-               for v in (d.t_cap, d.tr_step, d.sample, d.t_final, d.qp_tol)):
-        raise DesignError(f"{where}: t_cap, tr_step, sample, t_final and qp_tol must be finite and > 0")
+               for v in (d.t_cap, d.tr_step, d.sample, d.t_final, d.qp_tol, d.time_unit, d.terminal_floor)):
+        raise DesignError(f"{where}: t_cap, tr_step, sample, t_final, qp_tol, time_unit and terminal_floor must be "
+                          "finite and > 0")
+    if d.qp_form not in QP_FORMS:
+        raise DesignError(f"{where}: qp_form must be one of {', '.join(QP_FORMS)}, got {d.qp_form!r}")
     defaults = dict(zip(d.gain_names, (g.default for g in d.gains)))
     for r in d.gain_rules:
         if not r.holds(defaults):

@@ -45,7 +45,8 @@ import numpy as np
 
 from .qp_process import QpSolver
 
-__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop"]
+__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop",
+           "qp_conditioning"]
 
 #: qrqp quiet, returning its last iterate instead of raising (its return code decides).
 QP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
@@ -64,7 +65,7 @@ class LoweredNmpc:
     guess: ca.Function  # (x, p, dt) -> w
     qp_data: ca.Function  # (w, x, p, dt) -> (h, g, lbx, ubx)
     qp: ca.Function  # qrqp: (h, g, a, lba, uba, lbx, ubx, x0, lam_x0, lam_a0) -> (x, cost, lam_a, lam_x)
-    update: ca.Function  # (w, dw, lbx, ubx) -> (w_next, viol)
+    update: ca.Function  # (w, dw, lbx, ubx, p) -> (w_next, viol)
     shift: ca.Function  # (w, lam_x, dt) -> (w, lam_x) on the next sample's grid
     output: ca.Function  # (w, p) -> tau
     #: (x, w, p, m, refused, warm, dt) -> (trip, m_next, tau_fb), or None without a fallback
@@ -83,20 +84,29 @@ class LoweredNmpc:
         own = (self.guess, self.qp_data, self.qp, self.update, self.shift, self.output)
         return own + ((self.monitor,) if self.monitor is not None else ())
 
-    def iterate(self, w, lam_x, x, p, dt):
+    def iterate(self, w, lam_x, x, p, dt, on_qp=None):
         """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when the QP is refused, as the C refuses it:
         QP data that are not finite (the rollout overflowed), qrqp not finishing (its return code), or a step,
-        multipliers or violation that are not finite."""
+        multipliers or violation that are not finite. ``on_qp(h, viol)``, if given, sees each QP: its Hessian
+        (None: data not finite) and its answer's bound violation before the projection (None: refused)."""
         h, g, lbx, ubx = self.qp_data.call([w, x, p, dt])
         if not (h.is_regular() and g.is_regular() and lbx.is_regular() and ubx.is_regular()):  # all finite
+            if on_qp is not None:
+                on_qp(None, None)
             return None
+        out = self._solve(w, lam_x, p, h, g, lbx, ubx)
+        if on_qp is not None:
+            on_qp(h, None if out is None else out[2])
+        return out
+
+    def _solve(self, w, lam_x, p, h, g, lbx, ubx):
         sol, ok = self.solver.solve_dm({"h": h, "g": g, "lbx": lbx, "ubx": ubx, "lam_x0": lam_x})
         if not ok:
             return None
         dw, lam = sol["x"], sol["lam_x"]
         if not (dw.is_regular() and lam.is_regular()):
             return None
-        w_next, viol = self.update.call([w, dw, lbx, ubx])
+        w_next, viol = self.update.call([w, dw, lbx, ubx, p])
         viol = float(viol)
         if not np.isfinite(viol):
             return None
@@ -119,15 +129,55 @@ def _shooting(d, prefix) -> ca.Function:
     return ca.Function(f"{prefix}_casadi_shooting", [x, tau, h, p], [_vec(out)], {"cse": True})
 
 
+def _cholesky(M, n: int, floor: float) -> list:
+    """The lower factor L of L L' = M + floor I (n x n, M symmetric positive semi-definite, floor > 0), entry by
+    entry: CasADi's MX has no Cholesky, and n is the plant's state size (3 for the rigid body). The floor is
+    added to each diagonal entry as a scalar (a constant matrix would be a table of doubles in the C)."""
+    L = [[0] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(i + 1):
+            acc = (M[i, j] + floor if i == j else M[i, j]) - sum(L[i][k] * L[j][k] for k in range(j))
+            L[i][j] = ca.sqrt(acc) if i == j else acc / L[j][j]
+    return L
+
+
+def _lower_solve(L, B, n: int):
+    """L^-1 B by forward substitution, L lower triangular (a list of rows), B with n rows."""
+    rows = []
+    for i in range(n):
+        acc = B[i, :] - sum((L[i][k] * rows[k] for k in range(i)), ca.MX.zeros(1, B.shape[1]))
+        rows.append(acc / L[i][i])
+    return ca.vertcat(*rows)
+
+
+def _residuals(d, ws, xs, ps, W, step, DT):
+    """(r, J): the QP's residuals and their Jacobian in the step's variables (`design.nmpc.Nmpc.qp_form`)."""
+    if d.qp_form != "whitened":
+        r = _vec(d.residuals(ws, xs, ps, DT, step))
+        return r, ca.jacobian(r, W)
+    nx = d.plant.nx
+    scale = ca.diag(_vec(d.qp_scale(ps)))
+    rho = ps[len(d.plant.params) + d.gain_names.index("rho")]
+    e = _vec(d.terminal_error(ws, xs, ps, DT, step))
+    A = ca.mtimes(ca.jacobian(e, W), scale)
+    L = _cholesky(ca.mtimes(A, A.T), nx, d.terminal_floor)
+    white = _lower_solve(L, ca.horzcat(e, A), nx)  # L^-1 [e, A]
+    reg = _vec(d.regularisation(ws, ps))
+    r = ca.vertcat(ca.sqrt(rho) * white[:, 0], reg)
+    J = ca.vertcat(ca.sqrt(rho) * white[:, 1:], ca.mtimes(ca.jacobian(reg, W), scale))
+    return r, J
+
+
 def _qp_parts(d, prefix):
     """(qp_data, qp, update): the Gauss-Newton QP's data, qrqp, and the projected step.
 
-    qp_data: (w, x, p, dt) -> (H, g, lbx, ubx) with H = J_r' J_r + mu I (dense), g = J_r' r + e_Tr,
-    and the bounds on the step dw; qp: CasADi's conic qrqp (h, g, ..., lbx, ubx, ..., lam_x0) ->
-    (x, cost, lam_a, lam_x); update: (w, dw, lbx, ubx) -> (w + dw projected onto the bounds, viol),
-    viol the largest bound violation of dw before the projection. Three Functions, called in
-    sequence by the C and by `NmpcReference`, so that qrqp's return code (its stats in Python)
-    decides the same in both.
+    qp_data: (w, x, p, dt) -> (H, g, lbx, ubx) with H = J' J + mu I (dense), g = J' r + e_Tr (times Tr's
+    unit), and the bounds on the step, J the residuals' Jacobian in the step's variables (the plan's units,
+    or scaled by `design.nmpc.Nmpc.qp_scale` in the whitened form); qp: CasADi's conic qrqp (h, g, ...,
+    lbx, ubx, ..., lam_x0) -> (x, cost, lam_a, lam_x); update: (w, dw, lbx, ubx, p) -> (w + the step
+    projected onto its bounds, in the plan's units, viol), viol the largest bound violation of the step
+    before the projection, in the plan's units. Three Functions, called in sequence by the C and by
+    `NmpcReference`, so that qrqp's return code (its stats in Python) decides the same in both.
     """
     lay = d.layout
     nx, npar, nw = d.plant.nx, len(d.vector_names), lay.nw
@@ -139,26 +189,36 @@ def _qp_parts(d, prefix):
 
     W, X, P, DT = ca.MX.sym("w", nw), ca.MX.sym("x", nx), ca.MX.sym("p", npar), ca.MX.sym("dt")
     ws, xs, ps = ca.vertsplit(W), ca.vertsplit(X), ca.vertsplit(P)
-    r = _vec(d.residuals(ws, xs, ps, DT, step))
-    Jr = ca.jacobian(r, W)
+    r, Jr = _residuals(d, ws, xs, ps, W, step, DT)
     mu = ps[len(d.plant.params) + d.gain_names.index("mu")]
     H = ca.densify(ca.mtimes(Jr.T, Jr) + mu * ca.MX.eye(nw))
-    grad = ca.mtimes(Jr.T, r) + ca.DM([0] * lay.tr + [1])  # + the objective's linear term Tr
+    scaled = d.qp_form == "whitened"
+    unit = _vec(d.qp_scale(ps)) if scaled else None
+    e_tr = ca.vertcat(ca.MX.zeros(lay.tr), unit[lay.tr]) if scaled else ca.DM([0] * lay.tr + [1])
+    grad = ca.mtimes(Jr.T, r) + e_tr  # + the objective's linear term Tr
     lower, upper = d.bounds(ps)
     lbx, ubx = _vec(lower) - W, _vec(upper) - W
     # a trust region on Tr: one QP moves the remaining time by at most tr_step, so that a linearisation far
     # from the plan cannot stretch the intervals until the rollout overflows
     lbx[lay.tr] = ca.fmax(lbx[lay.tr], -d.tr_step)
     ubx[lay.tr] = ca.fmin(ubx[lay.tr], d.tr_step)
+    if scaled:
+        lbx, ubx = lbx / unit, ubx / unit
     data = ca.Function(f"{prefix}_casadi_qp_data", [W, X, P, DT], [H, grad, lbx, ubx],
                        ["w", "x", "p", "dt"], ["h", "g", "lbx", "ubx"])
     qp = ca.conic(f"{prefix}_casadi_qp", "qrqp", {"h": ca.Sparsity.dense(nw, nw), "a": ca.Sparsity(0, nw)},
                   dict(QP_OPTIONS, max_iter=d.qp_max_iter, constr_viol_tol=d.qp_tol, dual_inf_tol=d.qp_tol))
     w, dw, lbx, ubx = (ca.SX.sym(n, nw) for n in ("w", "dw", "lbx", "ubx"))
-    viol = ca.mmax(ca.vertcat(lbx - dw, dw - ubx))
-    update = ca.Function(f"{prefix}_casadi_update", [w, dw, lbx, ubx],
-                         [ca.fmin(ca.fmax(w + dw, w + lbx), w + ubx), viol],
-                         ["w", "dw", "lbx", "ubx"], ["w_next", "viol"])
+    p = ca.SX.sym("p", npar)
+    if scaled:
+        s = _vec(d.qp_scale([p[i] for i in range(npar)]))
+        w_next = w + s * ca.fmin(ca.fmax(dw, lbx), ubx)
+        viol = ca.mmax(ca.vertcat(s * (lbx - dw), s * (dw - ubx)))
+    else:
+        w_next = ca.fmin(ca.fmax(w + dw, w + lbx), w + ubx)
+        viol = ca.mmax(ca.vertcat(lbx - dw, dw - ubx))
+    update = ca.Function(f"{prefix}_casadi_update", [w, dw, lbx, ubx, p], [w_next, viol],
+                         ["w", "dw", "lbx", "ubx", "p"], ["w_next", "viol"])
     return data, qp, update
 
 
@@ -264,8 +324,9 @@ class NmpcReference:
     (the values of `MONITOR_VALUES`), as the C's state struct; `init` gives the cold one.
     """
 
-    def __init__(self, low: LoweredNmpc):
+    def __init__(self, low: LoweredNmpc, on_qp=None):
         self.low = low
+        self.on_qp = on_qp  # called with each QP's Hessian (`qp_conditioning`)
 
     def init(self) -> dict:
         nw = self.low.nw
@@ -289,7 +350,7 @@ class NmpcReference:
             w, lx, iters = low.guess.call([x, p, dt])[0].full().ravel(), np.zeros(low.nw), d.cold_iterations
         taken, viol = 0, 0.0
         for _ in range(iters):
-            out = low.iterate(w, lx, x, p, dt)
+            out = low.iterate(w, lx, x, p, dt, self.on_qp)
             if out is None:  # refused, as the C refuses it: the plan stays, and the iteration stops
                 break
             w, lx = out[0], out[1]
@@ -342,14 +403,15 @@ class ClosedLoop:
 
 def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, params=None, true_params=None,
                 tau_max: float | None = None, substeps: int = 20, noise: float = 0.0, seed: int = 0,
-                lag: float = 0.0) -> ClosedLoop:
+                lag: float = 0.0, on_qp=None) -> ClosedLoop:
     """Run the controller every dt on the plant integrated by RK4 (``substeps`` per sample), the torque held.
 
     ``params``: the controller's run-time vector (default: the design's); ``true_params``: the
     plant's (default: the controller's); ``tau_max``: the actuator's clip (default: none beyond the
     controller's own); ``noise``: the standard deviation of Gaussian noise on the measured x;
     ``lag``: the new torque reaches the plant ``lag`` s into the sample, the previous one (zero
-    before the first) held until then by one RK4 step, the rest of the sample by ``substeps``.
+    before the first) held until then by one RK4 step, the rest of the sample by ``substeps``; ``on_qp``:
+    called with each QP's Hessian (`NmpcReference`).
     """
     from .integrate import plant_rk4
 
@@ -360,7 +422,7 @@ def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, p
     F = plant_rk4(d.plant, substeps)
     F1 = plant_rk4(d.plant, 1) if lag > 0 else None
     held = np.zeros(d.plant.nu)
-    ref = NmpcReference(low)
+    ref = NmpcReference(low, on_qp)
     rng = np.random.default_rng(seed)
     n = int(round(t_final / dt))
     x = np.asarray(x0, float)
@@ -385,3 +447,28 @@ def closed_loop(low: LoweredNmpc, x0, t_final: float, dt: float | None = None, p
         cold = info["plan"] if cold is None else cold
     return ClosedLoop(dt * np.arange(n + 1), np.array(xs), np.array(taus), taken, viol, fallback, measured, trs,
                       cold)
+
+
+def qp_conditioning(low: LoweredNmpc, x0=None, t_final: float | None = None) -> dict:
+    """The condition number of every QP's Hessian along the closed loop from ``x0`` (default: the design's) to
+    ``t_final`` (default: the design's), at the default gains, and the QP answers projected back onto their
+    bounds (qrqp's "success" outside its box, issue 19 section 2): max and median of cond(H) (2-norm, numpy)
+    over the QPs, the bound the design's form promises (``1 + (rho + eps) / mu`` for the whitened QP, None for
+    the plain one), and the answers projected among the first sample's (cold) QPs and the later ones."""
+    d = low.design
+    qps = []
+    run = closed_loop(low, d.x0 if x0 is None else x0, d.t_final if t_final is None else t_final,
+                      on_qp=lambda h, viol: qps.append((None if h is None else float(np.linalg.cond(h.full())),
+                                                        viol)))
+    conds = [c for c, _ in qps if c is not None]
+    cold = min(run.taken[0] + 1, d.cold_iterations)  # the first sample's QPs: they stop at the first refused
+    g = d.default_gains
+    bound = 1 + (g["rho"] + g["eps"]) / g["mu"] if d.qp_form == "whitened" else None
+
+    def projected(rows):
+        return sum(1 for _, v in rows if v is not None and v > 1e-9)
+
+    return {"design": d.name, "qp_form": d.qp_form, "qps": len(qps), "cond_max": max(conds),
+            "cond_median": float(np.median(conds)), "bound": bound, "cold_qps": cold,
+            "projected_cold": projected(qps[:cold]), "projected_later": projected(qps[cold:]),
+            "refused": sum(1 for _, v in qps if v is None)}

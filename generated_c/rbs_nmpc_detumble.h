@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 6281f0b955820f20ef92d64e626a0f7c1905fbff27c0bb5c7ff882cc951d6487
+ *   symbolic spec: sha256 4fca4a7cd377f3aed2dcca6344d88a4639903f53c90ec6820c05e49aff227f82
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

@@ -5754,7 +5754,7 @@ int rbs_nmpc_detumble_casadi_qp(const rbsteer_real** arg, rbsteer_real** res, in
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-/* rbs_nmpc_detumble_casadi_update:(w[41],dw[41],lbx[41],ubx[41])->(w_next[41],viol) */
+/* rbs_nmpc_detumble_casadi_update:(w[41],dw[41],lbx[41],ubx[41],p[8])->(w_next[41],viol) */
 static int casadi_f5(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   rbsteer_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;

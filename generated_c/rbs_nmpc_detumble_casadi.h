@@ -35,7 +35,7 @@ int rbs_nmpc_detumble_casadi_qp(const rbsteer_real** arg, rbsteer_real** res, in
 #define rbs_nmpc_detumble_casadi_qp_SZ_W 3895
 #define rbs_nmpc_detumble_casadi_update RBSTEER_SYMBOL(rbs_nmpc_detumble_casadi_update)
 int rbs_nmpc_detumble_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
-#define rbs_nmpc_detumble_casadi_update_SZ_ARG 4
+#define rbs_nmpc_detumble_casadi_update_SZ_ARG 5
 #define rbs_nmpc_detumble_casadi_update_SZ_RES 2
 #define rbs_nmpc_detumble_casadi_update_SZ_IW 0
 #define rbs_nmpc_detumble_casadi_update_SZ_W 0

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 a746387c56ea1e09ed9bafeb80bf4a43ed74375df934cfdbea0a8a3a62b0f9eb
+ *   symbolic spec: sha256 e244b0d2502e38f590f718ee45671f063ec6fa8c50a0ea6904b573b349c9f874
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -34,12 +34,16 @@
  * one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
  * controller's model of the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time:
- * no terminal equality constraint, so the QP stays regular near the origin.
+ * no terminal equality constraint, so the QP stays regular near the origin. The QP is
+ * whitened: scaled steps, the terminal error in the metric of its own sensitivity,
+ * cond(H) <= 1 + (rho + eps) / mu = 9001, the conditioning a single-precision solve
+ * needs.
  * Validity rules of the parameters (params_set and every call refuse values that break
  * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
  * (the triangle inequality); tau_max > 0; rho > 0; mu > 0; eps > 0; t_guess > 0; t_guess
- * <= 100 (the cap on the remaining time); rho <= 1e+12 * mu (the QP's conditioning).
+ * <= 100 (the cap on the remaining time); rho + eps <= 9999 * mu (the QP's
+ * conditioning).
  *
  * Use: fill a rbs_nmpc_detumble_m4f_params (or rbs_nmpc_detumble_m4f_params_default), call
  * rbs_nmpc_detumble_m4f_init once, then rbs_nmpc_detumble_m4f_step at every sample with the measured x.
@@ -59,7 +63,7 @@
  * step applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads
  * state.fallback after each step.
  * Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the
- * largest, rbs_nmpc_detumble_m4f_casadi_qp_data's, 2040 reals and 26 ints, plus the
+ * largest, rbs_nmpc_detumble_m4f_casadi_qp_data's, 2571 reals and 26 ints, plus the
  * step's own 886 reals (measured figures in docs/performance.md).
  * Pointers: no argument may be NULL; a NULL gives RBSTEER_ERR_NULL (and zeroes tau_out
  * when it is not NULL).
@@ -107,8 +111,8 @@ typedef struct {
     rbsteer_real j2; /* principal moment of inertia about axis 2 [kg m^2]; default 800.0, finite, > 0 */
     rbsteer_real j3; /* principal moment of inertia about axis 3 [kg m^2]; default 600.0, finite, > 0 */
     rbsteer_real tau_max; /* torque bound, a hard constraint of every QP and a clip of the output [N m]; default 50.0, finite, > 0 */
-    rbsteer_real rho; /* weight of the terminal error |x_N|^2/2 against the time [s^3/rad^2]; default 1000000.0, finite, > 0 */
-    rbsteer_real mu; /* damping added to the QP's Hessian (Levenberg-Marquardt) [1]; default 0.0001, finite, > 0 */
+    rbsteer_real rho; /* weight of the terminal error |L^-1 x_N|^2/2 against the time, L L' = A A' + floor I the metric of its sensitivity A (the whitened QP) [s]; default 9000.0, finite, > 0 */
+    rbsteer_real mu; /* damping added to the QP's Hessian in the scaled step (Levenberg-Marquardt) [s]; default 1.0, finite, > 0 */
     rbsteer_real eps; /* weight of the input regularisation |tau/tau_max|^2/2 [s]; default 1e-06, finite, > 0 */
     rbsteer_real t_guess; /* the most the cold start's guess of the time the steering needs may be (the guess: design.rigid_body.rigid_body_time_scale of x, the body and the bound) [s]; default 20.0, finite, > 0 */
 } rbs_nmpc_detumble_m4f_params;

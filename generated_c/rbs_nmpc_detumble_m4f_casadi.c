@@ -128,6 +128,48 @@ static void casadi_copy(const rbsteer_real* x, int n, rbsteer_real* y) {
   }
 }
 
+static void casadi_mtimes_dense_sparse(const rbsteer_real* x, int nrow_x,
+    const rbsteer_real* y, const int* sp_y, rbsteer_real* z) {
+  int j, kk, i, ncol_y;
+  const int *colind_y, *row_y;
+  ncol_y = sp_y[1];
+  colind_y = sp_y + 2;
+  row_y = sp_y + 2 + ncol_y + 1;
+  for (j = 0; j < ncol_y; ++j) {
+    rbsteer_real* zj = z + j * nrow_x;
+    for (kk = colind_y[j]; kk < colind_y[j + 1]; ++kk) {
+      int rr = row_y[kk];
+      rbsteer_real yk = y[kk];
+      const rbsteer_real* x_col = x + rr * nrow_x;
+      for (i = 0; i < nrow_x; ++i) zj[i] += x_col[i] * yk;
+    }
+  }
+}
+
+static void casadi_mtimes_dense(const rbsteer_real* x, int nrow_x, int ncol_x,
+    const rbsteer_real* y, int ncol_y, rbsteer_real* z, int tr) {
+  int i, j, k;
+  if (tr) {
+    for (i=0; i<ncol_y; ++i) {
+      for (j=0; j<ncol_x; ++j) {
+        for (k=0; k<nrow_x; ++k) {
+          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
+        }
+      }
+    }
+  } else {
+    for (i=0; i<ncol_y; ++i) {
+      for (j=0; j<nrow_x; ++j) {
+        for (k=0; k<ncol_x; ++k) {
+          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
+        }
+      }
+    }
+  }
+}
+
+static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
+
 static void casadi_fill(rbsteer_real* x, int n, rbsteer_real alpha) {
   int i;
   if (x) {
@@ -1196,9 +1238,34 @@ static int casadi_qrqp_iterate(struct casadi_qrqp_data* d) {
   return 0;
 }
 
-static rbsteer_real casadi_sq(rbsteer_real x) { return x*x;}
+static const int casadi_s4[53] = 
+  {25, 25, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 25, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17, 18, 19,
+  20, 21, 22, 23, 24};
 
-static const int casadi_s4[127] = 
+static const int casadi_s5[52] = 
+  {24, 25, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 24, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17, 18, 19,
+  20, 21, 22, 23};
+
+static const int casadi_s6[51] = 
+  {25, 24, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 0, 1, 2, 3, 4,
+  5, 6, 7, 8, 9, 10, 11, 12,
+  13, 14, 15, 16, 17, 18, 19, 20,
+  21, 22, 23};
+
+static const int casadi_s7[127] = 
   {27, 25, 0, 4, 8, 12, 16, 20,
   24, 28, 32, 36, 40, 44, 48, 52,
   56, 60, 64, 68, 72, 76, 80, 84,
@@ -1216,7 +1283,7 @@ static const int casadi_s4[127] =
   0, 1, 2, 24, 0, 1, 2, 25,
   0, 1, 2, 26, 0, 1, 2};
 
-static const int casadi_s5[129] = 
+static const int casadi_s8[129] = 
   {25, 27, 0, 25, 50, 75, 76, 77,
   78, 79, 80, 81, 82, 83, 84, 85,
   86, 87, 88, 89, 90, 91, 92, 93,
@@ -1235,7 +1302,7 @@ static const int casadi_s5[129] =
   15, 16, 17, 18, 19, 20, 21, 22,
   23};
 
-static const int casadi_s6[653] = 
+static const int casadi_s9[653] = 
   {25, 25, 0, 25, 50, 75, 100, 125,
   150, 175, 200, 225, 250, 275, 300, 325,
   350, 375, 400, 425, 450, 475, 500, 525,
@@ -1319,39 +1386,30 @@ static const int casadi_s6[653] =
   12, 13, 14, 15, 16, 17, 18, 19,
   20, 21, 22, 23, 24};
 
-static const int casadi_s7[25] = 
+static const int casadi_s10[25] = 
   {0};
 
-static const int casadi_s8[53] = 
-  {25, 25, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 25, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24};
-
-static const int casadi_s9[29] = 
+static const int casadi_s11[29] = 
   {25, 1, 0, 25, 0, 1, 2, 3,
   4, 5, 6, 7, 8, 9, 10, 11,
   12, 13, 14, 15, 16, 17, 18, 19,
   20, 21, 22, 23, 24};
 
-static const int casadi_s10[31] = 
+static const int casadi_s12[31] = 
   {27, 1, 0, 27, 0, 1, 2, 3,
   4, 5, 6, 7, 8, 9, 10, 11,
   12, 13, 14, 15, 16, 17, 18, 19,
   20, 21, 22, 23, 24, 25, 26};
 
-static const int casadi_s12[28] = 
+static const int casadi_s14[28] = 
   {0, 25, 0, 0, 0, 0, 0, 0,
   0, 0, 0, 0, 0, 0, 0, 0,
   0, 0, 0, 0, 0, 0, 0, 0,
   0, 0, 0, 0};
 
-static const int casadi_s13[3] = {25, 0, 0};
+static const int casadi_s15[3] = {25, 0, 0};
 
-static const int casadi_s14[353] = 
+static const int casadi_s16[353] = 
   {25, 25, 0, 25, 49, 72, 94, 115,
   135, 154, 172, 189, 205, 220, 234, 247,
   259, 270, 280, 289, 297, 304, 310, 315,
@@ -1398,7 +1456,7 @@ static const int casadi_s14[353] =
   22, 23, 24, 22, 23, 24, 23, 24,
   24};
 
-static const int casadi_s15[353] = 
+static const int casadi_s17[353] = 
   {25, 25, 0, 1, 3, 6, 10, 15,
   21, 28, 36, 45, 55, 66, 78, 91,
   105, 120, 136, 153, 171, 190, 210, 231,
@@ -1445,17 +1503,11 @@ static const int casadi_s15[353] =
   16, 17, 18, 19, 20, 21, 22, 23,
   24};
 
-static const int casadi_s16[25] = 
+static const int casadi_s18[25] = 
   {0, 1, 2, 3, 4, 5, 6, 7,
   8, 9, 10, 11, 12, 13, 14, 15,
   16, 17, 18, 19, 20, 21, 22, 23,
   24};
-
-static const rbsteer_real casadi_c0[25] = 
-  {0., 0., 0., 0., 0., 0., 0., 0.,
-  0., 0., 0., 0., 0., 0., 0., 0.,
-  0., 0., 0., 0., 0., 0., 0., 0.,
-  1.};
 
 static const rbsteer_real casadi_zeros[25] = 
   {0.};
@@ -2334,1705 +2386,1847 @@ static int casadi_f3(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 
 /* rbs_nmpc_detumble_m4f_casadi_qp_data:(w[25],x[3],p[8],dt)->(h[25x25],g[25],lbx[25],ubx[25]) */
 static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
-  int i;
-  rbsteer_real **res1=res+4, *rr, *w000=w+131, *w001=w+756, *w002=w+855, w004, w005, w006, w007, w008, w009, w010;
-  rbsteer_real w011, w012, w013, w014, w015, w016, w017, w018, w019, w020, w021, w022;
-  rbsteer_real w023, w024, w025, w026, w027, w028, *w029=w+858, w030, *w033=w+860, *w034=w+863, w035, w036;
-  rbsteer_real w037, *w038=w+866, *w040=w+868, *w041=w+871, *w042=w+874, *w044=w+876, *w045=w+879, *w046=w+882, *w048=w+884, *w049=w+887, *w050=w+890, *w052=w+892;
-  rbsteer_real *w053=w+895, *w054=w+898, *w056=w+900, *w057=w+903, *w058=w+906, *w060=w+908, *w061=w+911, *w062=w+914, *w064=w+916, *w065=w+919, *w066=w+922, *w068=w+924;
-  rbsteer_real *w069=w+927, *w070=w+930, *w072=w+932, *w073=w+935, *w074=w+938, *w076=w+940, *w077=w+943, *w078=w+946, *w080=w+948, w081, w082, w083;
-  rbsteer_real w084, *w085=w+951, w086, *w087=w+954, *w088=w+957, *w089=w+966, *w090=w+975, *w091=w+981, w092, *w093=w+984, *w094=w+990, *w095=w+996;
-  rbsteer_real *w096=w+1002, *w097=w+1008, *w098=w+1014, *w099=w+1020, *w100=w+1026, *w101=w+1032, *w102=w+1038, *w103=w+1044, w104, w105, w106, w107;
-  rbsteer_real w108, w109, *w110=w+1050, *w111=w+1052, w112, w113, *w114=w+1054, *w115=w+1056, w116, w117, *w118=w+1058, *w119=w+1060;
-  rbsteer_real w120, w121, *w122=w+1062, *w123=w+1064, w124, w125, *w126=w+1066, *w127=w+1068, w128, w129, *w130=w+1070, *w131=w+1072;
-  rbsteer_real w132, w133, *w134=w+1074, *w135=w+1076, w136, w137, w138, w139, w140, w141, w142, w143;
+  int i, j;
+  rbsteer_real **res1=res+4, *rr, *w000=w+131, w002, w003, w004, w005, w006, *w007=w+756, w009, w010, w011;
+  rbsteer_real w012, w013, w014, w015, w016, w017, w018, w019, w020, w021, w022, w023;
+  rbsteer_real w024, w025, w026, w027, w028, w029, w030, w031, w032, w033, *w034=w+759, w035;
+  rbsteer_real *w036=w+761, w037, w038, w039, *w040=w+764, *w041=w+766, *w042=w+769, *w043=w+771, *w044=w+774, *w045=w+776, *w046=w+779, *w047=w+781;
+  rbsteer_real *w048=w+784, *w049=w+786, *w050=w+789, *w051=w+791, *w052=w+794, *w053=w+796, *w054=w+799, *w055=w+801, *w056=w+804, *w057=w+806, *w058=w+809, *w059=w+811;
+  rbsteer_real *w060=w+814, *w061=w+816, *w062=w+819, *w063=w+894, *w065=w+969, *w067=w+972, *w069=w+975, *w071=w+978, *w073=w+981, *w075=w+984, *w077=w+987, *w079=w+990;
+  rbsteer_real *w081=w+993, *w083=w+996, *w085=w+999, *w087=w+1002, *w088=w+1005, *w089=w+1008, *w090=w+1011, *w091=w+1020, *w092=w+1029, *w093=w+1035, *w094=w+1041, *w095=w+1047;
+  rbsteer_real *w096=w+1053, *w097=w+1059, *w098=w+1065, *w099=w+1071, *w100=w+1077, *w101=w+1083, *w102=w+1089, *w103=w+1095, w104, w105, w106, w107;
+  rbsteer_real w108, *w109=w+1101, w110, w111, *w112=w+1103, *w113=w+1105, w114, w115, *w116=w+1107, *w117=w+1109, w118, w119;
+  rbsteer_real *w120=w+1111, *w121=w+1113, w122, w123, *w124=w+1115, *w125=w+1117, w126, w127, *w128=w+1119, *w129=w+1121, w130, w131;
+  rbsteer_real *w132=w+1123, *w133=w+1125, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   rbsteer_real w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-  rbsteer_real w156, w157, w158, w159, w160, w161, w162, *w163=w+1078, *w164=w+1103, *w165=w+1127, *w166=w+1151, *w167=w+1250;
-  rbsteer_real *w168=w+1875, *w169=w+1900;
+  rbsteer_real w156, w157, w158, w159, w160, *w161=w+1127, *w162=w+1152, *w163=w+1227, *w164=w+1305, *w165=w+1331, *w166=w+1357, *w167=w+1383;
+  rbsteer_real *w168=w+1409, *w169=w+1435, *w170=w+1513, *w171=w+1537, *w172=w+1561, *w173=w+1586, *w174=w+1610, *w175=w+1709, *w176=w+1808, *w177=w+2433;
   const int *cii;
-  const rbsteer_real **arg1=arg+4, *cr, *cs, *wr003, *wr031, *wr163;
+  const rbsteer_real **arg1=arg+4, *cs, *wr001, *wr008;
   (void)mem;
   /* #0: @0 = zeros(25x25) */
   casadi_clear(w000, 625);
-  /* #1: @1 = zeros(25x27,99nz) */
-  casadi_clear(w001, 99);
-  /* #2: @2 = input[1][0] */
-  casadi_copy(arg[1], 3, w002);
-  /* #3: @3 = input[0][0] */
-  wr003 = arg[0] ? arg[0] : casadi_zeros;
-  /* #4: {@4, @5, @6, @7, @8, @9, @10, @11, @12, @13, @14, @15, @16, @17, @18, @19, @20, @21, @22, @23, @24, @25, @26, @27, @28} = vertsplit(@3) */
-  w004 = wr003[0];
-  w005 = wr003[1];
-  w006 = wr003[2];
-  w007 = wr003[3];
-  w008 = wr003[4];
-  w009 = wr003[5];
-  w010 = wr003[6];
-  w011 = wr003[7];
-  w012 = wr003[8];
-  w013 = wr003[9];
-  w014 = wr003[10];
-  w015 = wr003[11];
-  w016 = wr003[12];
-  w017 = wr003[13];
-  w018 = wr003[14];
-  w019 = wr003[15];
-  w020 = wr003[16];
-  w021 = wr003[17];
-  w022 = wr003[18];
-  w023 = wr003[19];
-  w024 = wr003[20];
-  w025 = wr003[21];
-  w026 = wr003[22];
-  w027 = wr003[23];
-  w028 = wr003[24];
-  /* #5: @29 = vertcat(@4, @5) */
-  rr=w029;
-  *rr++ = w004;
-  *rr++ = w005;
-  /* #6: @30 = input[3][0] */
-  w030 = arg[3] ? arg[3][0] : 0;
-  /* #7: @31 = input[2][0] */
-  wr031 = arg[2] ? arg[2] : casadi_zeros;
-  /* #8: @32 = zeros(3x1,0nz) */
-  /* #9: @33 = zeros(3x1) */
-  casadi_clear(w033, 3);
-  /* #10: @34 = rbs_nmpc_detumble_m4f_casadi_shooting(@2, @29, @30, @31) */
-  arg1[0]=w002;
-  arg1[1]=w029;
-  arg1[2]=(&w030);
-  arg1[3]=wr031;
-  res1[0]=w034;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #11: @35 = @34[0] */
-  for (rr=(&w035), cs=w034+0; cs!=w034+1; cs+=1) *rr++ = *cs;
-  /* #12: @36 = @34[1] */
-  for (rr=(&w036), cs=w034+1; cs!=w034+2; cs+=1) *rr++ = *cs;
-  /* #13: @37 = @34[2] */
-  for (rr=(&w037), cs=w034+2; cs!=w034+3; cs+=1) *rr++ = *cs;
-  /* #14: @34 = vertcat(@35, @36, @37) */
+  /* #1: @1 = input[2][0] */
+  wr001 = arg[2] ? arg[2] : casadi_zeros;
+  /* #2: {NULL, NULL, NULL, @2, @3, @4, @5, NULL} = vertsplit(@1) */
+  w002 = wr001[3];
+  w003 = wr001[4];
+  w004 = wr001[5];
+  w005 = wr001[6];
+  /* #3: @6 = RBSTEER_MATH(sqrt)(@3) */
+  w006 = RBSTEER_MATH(sqrt)( w003 );
+  /* #4: @7 = input[1][0] */
+  casadi_copy(arg[1], 3, w007);
+  /* #5: @8 = input[0][0] */
+  wr008 = arg[0] ? arg[0] : casadi_zeros;
+  /* #6: {@9, @10, @11, @12, @13, @14, @15, @16, @17, @18, @19, @20, @21, @22, @23, @24, @25, @26, @27, @28, @29, @30, @31, @32, @33} = vertsplit(@8) */
+  w009 = wr008[0];
+  w010 = wr008[1];
+  w011 = wr008[2];
+  w012 = wr008[3];
+  w013 = wr008[4];
+  w014 = wr008[5];
+  w015 = wr008[6];
+  w016 = wr008[7];
+  w017 = wr008[8];
+  w018 = wr008[9];
+  w019 = wr008[10];
+  w020 = wr008[11];
+  w021 = wr008[12];
+  w022 = wr008[13];
+  w023 = wr008[14];
+  w024 = wr008[15];
+  w025 = wr008[16];
+  w026 = wr008[17];
+  w027 = wr008[18];
+  w028 = wr008[19];
+  w029 = wr008[20];
+  w030 = wr008[21];
+  w031 = wr008[22];
+  w032 = wr008[23];
+  w033 = wr008[24];
+  /* #7: @34 = vertcat(@9, @10) */
   rr=w034;
-  *rr++ = w035;
-  *rr++ = w036;
+  *rr++ = w009;
+  *rr++ = w010;
+  /* #8: @35 = input[3][0] */
+  w035 = arg[3] ? arg[3][0] : 0;
+  /* #9: @36 = rbs_nmpc_detumble_m4f_casadi_shooting(@7, @34, @35, @1) */
+  arg1[0]=w007;
+  arg1[1]=w034;
+  arg1[2]=(&w035);
+  arg1[3]=wr001;
+  res1[0]=w036;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  /* #10: @37 = @36[0] */
+  for (rr=(&w037), cs=w036+0; cs!=w036+1; cs+=1) *rr++ = *cs;
+  /* #11: @38 = @36[1] */
+  for (rr=(&w038), cs=w036+1; cs!=w036+2; cs+=1) *rr++ = *cs;
+  /* #12: @39 = @36[2] */
+  for (rr=(&w039), cs=w036+2; cs!=w036+3; cs+=1) *rr++ = *cs;
+  /* #13: @36 = vertcat(@37, @38, @39) */
+  rr=w036;
   *rr++ = w037;
-  /* #15: @38 = vertcat(@6, @7) */
-  rr=w038;
-  *rr++ = w006;
-  *rr++ = w007;
-  /* #16: @35 = 11 */
-  w035 = ((rbsteer_real)11.);
-  /* #17: @28 = (@28/@35) */
-  w028 /= w035;
-  /* #18: @39 = zeros(3x1,0nz) */
-  /* #19: @40 = zeros(3x1) */
-  casadi_clear(w040, 3);
-  /* #20: @41 = rbs_nmpc_detumble_m4f_casadi_shooting(@34, @38, @28, @31) */
-  arg1[0]=w034;
-  arg1[1]=w038;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #14: @40 = vertcat(@11, @12) */
+  rr=w040;
+  *rr++ = w011;
+  *rr++ = w012;
+  /* #15: @37 = 11 */
+  w037 = ((rbsteer_real)11.);
+  /* #16: @33 = (@33/@37) */
+  w033 /= w037;
+  /* #17: @41 = rbs_nmpc_detumble_m4f_casadi_shooting(@36, @40, @33, @1) */
+  arg1[0]=w036;
+  arg1[1]=w040;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   res1[0]=w041;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #21: @35 = @41[0] */
-  for (rr=(&w035), cs=w041+0; cs!=w041+1; cs+=1) *rr++ = *cs;
-  /* #22: @36 = @41[1] */
-  for (rr=(&w036), cs=w041+1; cs!=w041+2; cs+=1) *rr++ = *cs;
-  /* #23: @37 = @41[2] */
-  for (rr=(&w037), cs=w041+2; cs!=w041+3; cs+=1) *rr++ = *cs;
-  /* #24: @41 = vertcat(@35, @36, @37) */
+  /* #18: @37 = @41[0] */
+  for (rr=(&w037), cs=w041+0; cs!=w041+1; cs+=1) *rr++ = *cs;
+  /* #19: @38 = @41[1] */
+  for (rr=(&w038), cs=w041+1; cs!=w041+2; cs+=1) *rr++ = *cs;
+  /* #20: @39 = @41[2] */
+  for (rr=(&w039), cs=w041+2; cs!=w041+3; cs+=1) *rr++ = *cs;
+  /* #21: @41 = vertcat(@37, @38, @39) */
   rr=w041;
-  *rr++ = w035;
-  *rr++ = w036;
   *rr++ = w037;
-  /* #25: @42 = vertcat(@8, @9) */
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #22: @42 = vertcat(@13, @14) */
   rr=w042;
-  *rr++ = w008;
-  *rr++ = w009;
-  /* #26: @43 = zeros(3x1,0nz) */
-  /* #27: @44 = zeros(3x1) */
-  casadi_clear(w044, 3);
-  /* #28: @45 = rbs_nmpc_detumble_m4f_casadi_shooting(@41, @42, @28, @31) */
+  *rr++ = w013;
+  *rr++ = w014;
+  /* #23: @43 = rbs_nmpc_detumble_m4f_casadi_shooting(@41, @42, @33, @1) */
   arg1[0]=w041;
   arg1[1]=w042;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  res1[0]=w043;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  /* #24: @37 = @43[0] */
+  for (rr=(&w037), cs=w043+0; cs!=w043+1; cs+=1) *rr++ = *cs;
+  /* #25: @38 = @43[1] */
+  for (rr=(&w038), cs=w043+1; cs!=w043+2; cs+=1) *rr++ = *cs;
+  /* #26: @39 = @43[2] */
+  for (rr=(&w039), cs=w043+2; cs!=w043+3; cs+=1) *rr++ = *cs;
+  /* #27: @43 = vertcat(@37, @38, @39) */
+  rr=w043;
+  *rr++ = w037;
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #28: @44 = vertcat(@15, @16) */
+  rr=w044;
+  *rr++ = w015;
+  *rr++ = w016;
+  /* #29: @45 = rbs_nmpc_detumble_m4f_casadi_shooting(@43, @44, @33, @1) */
+  arg1[0]=w043;
+  arg1[1]=w044;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   res1[0]=w045;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #29: @35 = @45[0] */
-  for (rr=(&w035), cs=w045+0; cs!=w045+1; cs+=1) *rr++ = *cs;
-  /* #30: @36 = @45[1] */
-  for (rr=(&w036), cs=w045+1; cs!=w045+2; cs+=1) *rr++ = *cs;
-  /* #31: @37 = @45[2] */
-  for (rr=(&w037), cs=w045+2; cs!=w045+3; cs+=1) *rr++ = *cs;
-  /* #32: @45 = vertcat(@35, @36, @37) */
+  /* #30: @37 = @45[0] */
+  for (rr=(&w037), cs=w045+0; cs!=w045+1; cs+=1) *rr++ = *cs;
+  /* #31: @38 = @45[1] */
+  for (rr=(&w038), cs=w045+1; cs!=w045+2; cs+=1) *rr++ = *cs;
+  /* #32: @39 = @45[2] */
+  for (rr=(&w039), cs=w045+2; cs!=w045+3; cs+=1) *rr++ = *cs;
+  /* #33: @45 = vertcat(@37, @38, @39) */
   rr=w045;
-  *rr++ = w035;
-  *rr++ = w036;
   *rr++ = w037;
-  /* #33: @46 = vertcat(@10, @11) */
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #34: @46 = vertcat(@17, @18) */
   rr=w046;
-  *rr++ = w010;
-  *rr++ = w011;
-  /* #34: @47 = zeros(3x1,0nz) */
-  /* #35: @48 = zeros(3x1) */
-  casadi_clear(w048, 3);
-  /* #36: @49 = rbs_nmpc_detumble_m4f_casadi_shooting(@45, @46, @28, @31) */
+  *rr++ = w017;
+  *rr++ = w018;
+  /* #35: @47 = rbs_nmpc_detumble_m4f_casadi_shooting(@45, @46, @33, @1) */
   arg1[0]=w045;
   arg1[1]=w046;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  res1[0]=w047;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  /* #36: @37 = @47[0] */
+  for (rr=(&w037), cs=w047+0; cs!=w047+1; cs+=1) *rr++ = *cs;
+  /* #37: @38 = @47[1] */
+  for (rr=(&w038), cs=w047+1; cs!=w047+2; cs+=1) *rr++ = *cs;
+  /* #38: @39 = @47[2] */
+  for (rr=(&w039), cs=w047+2; cs!=w047+3; cs+=1) *rr++ = *cs;
+  /* #39: @47 = vertcat(@37, @38, @39) */
+  rr=w047;
+  *rr++ = w037;
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #40: @48 = vertcat(@19, @20) */
+  rr=w048;
+  *rr++ = w019;
+  *rr++ = w020;
+  /* #41: @49 = rbs_nmpc_detumble_m4f_casadi_shooting(@47, @48, @33, @1) */
+  arg1[0]=w047;
+  arg1[1]=w048;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   res1[0]=w049;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #37: @35 = @49[0] */
-  for (rr=(&w035), cs=w049+0; cs!=w049+1; cs+=1) *rr++ = *cs;
-  /* #38: @36 = @49[1] */
-  for (rr=(&w036), cs=w049+1; cs!=w049+2; cs+=1) *rr++ = *cs;
-  /* #39: @37 = @49[2] */
-  for (rr=(&w037), cs=w049+2; cs!=w049+3; cs+=1) *rr++ = *cs;
-  /* #40: @49 = vertcat(@35, @36, @37) */
+  /* #42: @37 = @49[0] */
+  for (rr=(&w037), cs=w049+0; cs!=w049+1; cs+=1) *rr++ = *cs;
+  /* #43: @38 = @49[1] */
+  for (rr=(&w038), cs=w049+1; cs!=w049+2; cs+=1) *rr++ = *cs;
+  /* #44: @39 = @49[2] */
+  for (rr=(&w039), cs=w049+2; cs!=w049+3; cs+=1) *rr++ = *cs;
+  /* #45: @49 = vertcat(@37, @38, @39) */
   rr=w049;
-  *rr++ = w035;
-  *rr++ = w036;
   *rr++ = w037;
-  /* #41: @50 = vertcat(@12, @13) */
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #46: @50 = vertcat(@21, @22) */
   rr=w050;
-  *rr++ = w012;
-  *rr++ = w013;
-  /* #42: @51 = zeros(3x1,0nz) */
-  /* #43: @52 = zeros(3x1) */
-  casadi_clear(w052, 3);
-  /* #44: @53 = rbs_nmpc_detumble_m4f_casadi_shooting(@49, @50, @28, @31) */
+  *rr++ = w021;
+  *rr++ = w022;
+  /* #47: @51 = rbs_nmpc_detumble_m4f_casadi_shooting(@49, @50, @33, @1) */
   arg1[0]=w049;
   arg1[1]=w050;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  res1[0]=w051;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  /* #48: @37 = @51[0] */
+  for (rr=(&w037), cs=w051+0; cs!=w051+1; cs+=1) *rr++ = *cs;
+  /* #49: @38 = @51[1] */
+  for (rr=(&w038), cs=w051+1; cs!=w051+2; cs+=1) *rr++ = *cs;
+  /* #50: @39 = @51[2] */
+  for (rr=(&w039), cs=w051+2; cs!=w051+3; cs+=1) *rr++ = *cs;
+  /* #51: @51 = vertcat(@37, @38, @39) */
+  rr=w051;
+  *rr++ = w037;
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #52: @52 = vertcat(@23, @24) */
+  rr=w052;
+  *rr++ = w023;
+  *rr++ = w024;
+  /* #53: @53 = rbs_nmpc_detumble_m4f_casadi_shooting(@51, @52, @33, @1) */
+  arg1[0]=w051;
+  arg1[1]=w052;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   res1[0]=w053;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #45: @35 = @53[0] */
-  for (rr=(&w035), cs=w053+0; cs!=w053+1; cs+=1) *rr++ = *cs;
-  /* #46: @36 = @53[1] */
-  for (rr=(&w036), cs=w053+1; cs!=w053+2; cs+=1) *rr++ = *cs;
-  /* #47: @37 = @53[2] */
-  for (rr=(&w037), cs=w053+2; cs!=w053+3; cs+=1) *rr++ = *cs;
-  /* #48: @53 = vertcat(@35, @36, @37) */
+  /* #54: @37 = @53[0] */
+  for (rr=(&w037), cs=w053+0; cs!=w053+1; cs+=1) *rr++ = *cs;
+  /* #55: @38 = @53[1] */
+  for (rr=(&w038), cs=w053+1; cs!=w053+2; cs+=1) *rr++ = *cs;
+  /* #56: @39 = @53[2] */
+  for (rr=(&w039), cs=w053+2; cs!=w053+3; cs+=1) *rr++ = *cs;
+  /* #57: @53 = vertcat(@37, @38, @39) */
   rr=w053;
-  *rr++ = w035;
-  *rr++ = w036;
   *rr++ = w037;
-  /* #49: @54 = vertcat(@14, @15) */
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #58: @54 = vertcat(@25, @26) */
   rr=w054;
-  *rr++ = w014;
-  *rr++ = w015;
-  /* #50: @55 = zeros(3x1,0nz) */
-  /* #51: @56 = zeros(3x1) */
-  casadi_clear(w056, 3);
-  /* #52: @57 = rbs_nmpc_detumble_m4f_casadi_shooting(@53, @54, @28, @31) */
+  *rr++ = w025;
+  *rr++ = w026;
+  /* #59: @55 = rbs_nmpc_detumble_m4f_casadi_shooting(@53, @54, @33, @1) */
   arg1[0]=w053;
   arg1[1]=w054;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  res1[0]=w055;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  /* #60: @37 = @55[0] */
+  for (rr=(&w037), cs=w055+0; cs!=w055+1; cs+=1) *rr++ = *cs;
+  /* #61: @38 = @55[1] */
+  for (rr=(&w038), cs=w055+1; cs!=w055+2; cs+=1) *rr++ = *cs;
+  /* #62: @39 = @55[2] */
+  for (rr=(&w039), cs=w055+2; cs!=w055+3; cs+=1) *rr++ = *cs;
+  /* #63: @55 = vertcat(@37, @38, @39) */
+  rr=w055;
+  *rr++ = w037;
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #64: @56 = vertcat(@27, @28) */
+  rr=w056;
+  *rr++ = w027;
+  *rr++ = w028;
+  /* #65: @57 = rbs_nmpc_detumble_m4f_casadi_shooting(@55, @56, @33, @1) */
+  arg1[0]=w055;
+  arg1[1]=w056;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   res1[0]=w057;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #53: @35 = @57[0] */
-  for (rr=(&w035), cs=w057+0; cs!=w057+1; cs+=1) *rr++ = *cs;
-  /* #54: @36 = @57[1] */
-  for (rr=(&w036), cs=w057+1; cs!=w057+2; cs+=1) *rr++ = *cs;
-  /* #55: @37 = @57[2] */
-  for (rr=(&w037), cs=w057+2; cs!=w057+3; cs+=1) *rr++ = *cs;
-  /* #56: @57 = vertcat(@35, @36, @37) */
+  /* #66: @37 = @57[0] */
+  for (rr=(&w037), cs=w057+0; cs!=w057+1; cs+=1) *rr++ = *cs;
+  /* #67: @38 = @57[1] */
+  for (rr=(&w038), cs=w057+1; cs!=w057+2; cs+=1) *rr++ = *cs;
+  /* #68: @39 = @57[2] */
+  for (rr=(&w039), cs=w057+2; cs!=w057+3; cs+=1) *rr++ = *cs;
+  /* #69: @57 = vertcat(@37, @38, @39) */
   rr=w057;
-  *rr++ = w035;
-  *rr++ = w036;
   *rr++ = w037;
-  /* #57: @58 = vertcat(@16, @17) */
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #70: @58 = vertcat(@29, @30) */
   rr=w058;
-  *rr++ = w016;
-  *rr++ = w017;
-  /* #58: @59 = zeros(3x1,0nz) */
-  /* #59: @60 = zeros(3x1) */
-  casadi_clear(w060, 3);
-  /* #60: @61 = rbs_nmpc_detumble_m4f_casadi_shooting(@57, @58, @28, @31) */
+  *rr++ = w029;
+  *rr++ = w030;
+  /* #71: @59 = rbs_nmpc_detumble_m4f_casadi_shooting(@57, @58, @33, @1) */
   arg1[0]=w057;
   arg1[1]=w058;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  res1[0]=w059;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
+  /* #72: @37 = @59[0] */
+  for (rr=(&w037), cs=w059+0; cs!=w059+1; cs+=1) *rr++ = *cs;
+  /* #73: @38 = @59[1] */
+  for (rr=(&w038), cs=w059+1; cs!=w059+2; cs+=1) *rr++ = *cs;
+  /* #74: @39 = @59[2] */
+  for (rr=(&w039), cs=w059+2; cs!=w059+3; cs+=1) *rr++ = *cs;
+  /* #75: @59 = vertcat(@37, @38, @39) */
+  rr=w059;
+  *rr++ = w037;
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #76: @60 = vertcat(@31, @32) */
+  rr=w060;
+  *rr++ = w031;
+  *rr++ = w032;
+  /* #77: @61 = rbs_nmpc_detumble_m4f_casadi_shooting(@59, @60, @33, @1) */
+  arg1[0]=w059;
+  arg1[1]=w060;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   res1[0]=w061;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #61: @35 = @61[0] */
-  for (rr=(&w035), cs=w061+0; cs!=w061+1; cs+=1) *rr++ = *cs;
-  /* #62: @36 = @61[1] */
-  for (rr=(&w036), cs=w061+1; cs!=w061+2; cs+=1) *rr++ = *cs;
-  /* #63: @37 = @61[2] */
-  for (rr=(&w037), cs=w061+2; cs!=w061+3; cs+=1) *rr++ = *cs;
-  /* #64: @61 = vertcat(@35, @36, @37) */
+  /* #78: @37 = @61[0] */
+  for (rr=(&w037), cs=w061+0; cs!=w061+1; cs+=1) *rr++ = *cs;
+  /* #79: @38 = @61[1] */
+  for (rr=(&w038), cs=w061+1; cs!=w061+2; cs+=1) *rr++ = *cs;
+  /* #80: @39 = @61[2] */
+  for (rr=(&w039), cs=w061+2; cs!=w061+3; cs+=1) *rr++ = *cs;
+  /* #81: @61 = vertcat(@37, @38, @39) */
   rr=w061;
-  *rr++ = w035;
-  *rr++ = w036;
   *rr++ = w037;
-  /* #65: @62 = vertcat(@18, @19) */
-  rr=w062;
-  *rr++ = w018;
-  *rr++ = w019;
-  /* #66: @63 = zeros(3x1,0nz) */
-  /* #67: @64 = zeros(3x1) */
-  casadi_clear(w064, 3);
-  /* #68: @65 = rbs_nmpc_detumble_m4f_casadi_shooting(@61, @62, @28, @31) */
-  arg1[0]=w061;
-  arg1[1]=w062;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  res1[0]=w065;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #69: @35 = @65[0] */
-  for (rr=(&w035), cs=w065+0; cs!=w065+1; cs+=1) *rr++ = *cs;
-  /* #70: @36 = @65[1] */
-  for (rr=(&w036), cs=w065+1; cs!=w065+2; cs+=1) *rr++ = *cs;
-  /* #71: @37 = @65[2] */
-  for (rr=(&w037), cs=w065+2; cs!=w065+3; cs+=1) *rr++ = *cs;
-  /* #72: @65 = vertcat(@35, @36, @37) */
-  rr=w065;
-  *rr++ = w035;
-  *rr++ = w036;
-  *rr++ = w037;
-  /* #73: @66 = vertcat(@20, @21) */
-  rr=w066;
-  *rr++ = w020;
-  *rr++ = w021;
-  /* #74: @67 = zeros(3x1,0nz) */
-  /* #75: @68 = zeros(3x1) */
-  casadi_clear(w068, 3);
-  /* #76: @69 = rbs_nmpc_detumble_m4f_casadi_shooting(@65, @66, @28, @31) */
-  arg1[0]=w065;
-  arg1[1]=w066;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  res1[0]=w069;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #77: @35 = @69[0] */
-  for (rr=(&w035), cs=w069+0; cs!=w069+1; cs+=1) *rr++ = *cs;
-  /* #78: @36 = @69[1] */
-  for (rr=(&w036), cs=w069+1; cs!=w069+2; cs+=1) *rr++ = *cs;
-  /* #79: @37 = @69[2] */
-  for (rr=(&w037), cs=w069+2; cs!=w069+3; cs+=1) *rr++ = *cs;
-  /* #80: @69 = vertcat(@35, @36, @37) */
-  rr=w069;
-  *rr++ = w035;
-  *rr++ = w036;
-  *rr++ = w037;
-  /* #81: @70 = vertcat(@22, @23) */
-  rr=w070;
-  *rr++ = w022;
-  *rr++ = w023;
-  /* #82: @71 = zeros(3x1,0nz) */
-  /* #83: @72 = zeros(3x1) */
-  casadi_clear(w072, 3);
-  /* #84: @73 = rbs_nmpc_detumble_m4f_casadi_shooting(@69, @70, @28, @31) */
-  arg1[0]=w069;
-  arg1[1]=w070;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  res1[0]=w073;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #85: @35 = @73[0] */
-  for (rr=(&w035), cs=w073+0; cs!=w073+1; cs+=1) *rr++ = *cs;
-  /* #86: @36 = @73[1] */
-  for (rr=(&w036), cs=w073+1; cs!=w073+2; cs+=1) *rr++ = *cs;
-  /* #87: @37 = @73[2] */
-  for (rr=(&w037), cs=w073+2; cs!=w073+3; cs+=1) *rr++ = *cs;
-  /* #88: @73 = vertcat(@35, @36, @37) */
-  rr=w073;
-  *rr++ = w035;
-  *rr++ = w036;
-  *rr++ = w037;
-  /* #89: @74 = vertcat(@24, @25) */
-  rr=w074;
-  *rr++ = w024;
-  *rr++ = w025;
-  /* #90: @75 = zeros(3x1,0nz) */
-  /* #91: @76 = zeros(3x1) */
-  casadi_clear(w076, 3);
-  /* #92: @77 = rbs_nmpc_detumble_m4f_casadi_shooting(@73, @74, @28, @31) */
-  arg1[0]=w073;
-  arg1[1]=w074;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  res1[0]=w077;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #93: @35 = @77[0] */
-  for (rr=(&w035), cs=w077+0; cs!=w077+1; cs+=1) *rr++ = *cs;
-  /* #94: @36 = @77[1] */
-  for (rr=(&w036), cs=w077+1; cs!=w077+2; cs+=1) *rr++ = *cs;
-  /* #95: @37 = @77[2] */
-  for (rr=(&w037), cs=w077+2; cs!=w077+3; cs+=1) *rr++ = *cs;
-  /* #96: @77 = vertcat(@35, @36, @37) */
-  rr=w077;
-  *rr++ = w035;
-  *rr++ = w036;
-  *rr++ = w037;
-  /* #97: @78 = vertcat(@26, @27) */
-  rr=w078;
-  *rr++ = w026;
-  *rr++ = w027;
-  /* #98: @79 = zeros(3x1,0nz) */
-  /* #99: @80 = zeros(3x1) */
-  casadi_clear(w080, 3);
-  /* #100: {NULL, NULL, NULL, @35, @36, @37, @81, NULL} = vertsplit(@31) */
-  w035 = wr031[3];
-  w036 = wr031[4];
-  w037 = wr031[5];
-  w081 = wr031[6];
-  /* #101: @82 = RBSTEER_MATH(sqrt)(@36) */
-  w082 = RBSTEER_MATH(sqrt)( w036 );
-  /* #102: @83 = ones(27x1,1nz) */
-  w083 = ((rbsteer_real)1.);
-  /* #103: {@84, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL} = vertsplit(@83) */
-  w084 = w083;
-  /* #104: @84 = (@82*@84) */
-  w084  = (w082*w084);
-  /* #105: (@80[0] += @84) */
-  for (rr=w080+0, cs=(&w084); rr!=w080+1; rr+=1) *rr += *cs++;
-  /* #106: @85 = zeros(3x1) */
-  casadi_clear(w085, 3);
-  /* #107: @84 = RBSTEER_MATH(sqrt)(@36) */
-  w084 = RBSTEER_MATH(sqrt)( w036 );
-  /* #108: @83 = ones(27x1,1nz) */
-  w083 = ((rbsteer_real)1.);
-  /* #109: {NULL, @86, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL} = vertsplit(@83) */
-  w086 = w083;
-  /* #110: @86 = (@84*@86) */
-  w086  = (w084*w086);
-  /* #111: (@85[1] += @86) */
-  for (rr=w085+1, cs=(&w086); rr!=w085+2; rr+=1) *rr += *cs++;
-  /* #112: @87 = zeros(3x1) */
-  casadi_clear(w087, 3);
-  /* #113: @36 = RBSTEER_MATH(sqrt)(@36) */
-  w036 = RBSTEER_MATH(sqrt)( w036 );
-  /* #114: @86 = ones(27x1,1nz) */
-  w086 = ((rbsteer_real)1.);
-  /* #115: {NULL, NULL, @83, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL} = vertsplit(@86) */
-  w083 = w086;
-  /* #116: @83 = (@36*@83) */
-  w083  = (w036*w083);
-  /* #117: (@87[2] += @83) */
-  for (rr=w087+2, cs=(&w083); rr!=w087+3; rr+=1) *rr += *cs++;
-  /* #118: @88 = horzcat(@80, @85, @87) */
-  rr=w088;
-  for (i=0, cs=w080; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w085; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w087; i<3; ++i) *rr++ = *cs++;
-  /* #119: {@89, @90, @80, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@77, @78, @28, @31, @79, @88) */
-  arg1[0]=w077;
-  arg1[1]=w078;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  arg1[4]=0;
-  arg1[5]=w088;
-  res1[0]=w089;
-  res1[1]=w090;
-  res1[2]=w080;
-  res1[3]=0;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #120: {@85, @87, @91} = horzsplit(@89) */
-  casadi_copy(w089, 3, w085);
-  casadi_copy(w089+3, 3, w087);
-  casadi_copy(w089+6, 3, w091);
-  /* #121: {@83, @86, @92} = vertsplit(@85) */
-  w083 = w085[0];
-  w086 = w085[1];
-  w092 = w085[2];
-  /* #122: (@76[2] += @92) */
-  for (rr=w076+2, cs=(&w092); rr!=w076+3; rr+=1) *rr += *cs++;
-  /* #123: (@76[1] += @86) */
-  for (rr=w076+1, cs=(&w086); rr!=w076+2; rr+=1) *rr += *cs++;
-  /* #124: (@76[0] += @83) */
-  for (rr=w076+0, cs=(&w083); rr!=w076+1; rr+=1) *rr += *cs++;
-  /* #125: @85 = zeros(3x1) */
-  casadi_clear(w085, 3);
-  /* #126: {@83, @86, @92} = vertsplit(@87) */
-  w083 = w087[0];
-  w086 = w087[1];
-  w092 = w087[2];
-  /* #127: (@85[2] += @92) */
-  for (rr=w085+2, cs=(&w092); rr!=w085+3; rr+=1) *rr += *cs++;
-  /* #128: (@85[1] += @86) */
-  for (rr=w085+1, cs=(&w086); rr!=w085+2; rr+=1) *rr += *cs++;
-  /* #129: (@85[0] += @83) */
-  for (rr=w085+0, cs=(&w083); rr!=w085+1; rr+=1) *rr += *cs++;
-  /* #130: @87 = zeros(3x1) */
-  casadi_clear(w087, 3);
-  /* #131: {@83, @86, @92} = vertsplit(@91) */
-  w083 = w091[0];
-  w086 = w091[1];
-  w092 = w091[2];
-  /* #132: (@87[2] += @92) */
-  for (rr=w087+2, cs=(&w092); rr!=w087+3; rr+=1) *rr += *cs++;
-  /* #133: (@87[1] += @86) */
-  for (rr=w087+1, cs=(&w086); rr!=w087+2; rr+=1) *rr += *cs++;
-  /* #134: (@87[0] += @83) */
-  for (rr=w087+0, cs=(&w083); rr!=w087+1; rr+=1) *rr += *cs++;
-  /* #135: @89 = horzcat(@76, @85, @87) */
-  rr=w089;
-  for (i=0, cs=w076; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w085; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w087; i<3; ++i) *rr++ = *cs++;
-  /* #136: {@88, @93, @76, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@73, @74, @28, @31, @75, @89) */
-  arg1[0]=w073;
-  arg1[1]=w074;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  arg1[4]=0;
-  arg1[5]=w089;
-  res1[0]=w088;
-  res1[1]=w093;
-  res1[2]=w076;
-  res1[3]=0;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #137: {@73, @85, @87} = horzsplit(@88) */
-  casadi_copy(w088, 3, w073);
-  casadi_copy(w088+3, 3, w085);
-  casadi_copy(w088+6, 3, w087);
-  /* #138: {@83, @86, @92} = vertsplit(@73) */
-  w083 = w073[0];
-  w086 = w073[1];
-  w092 = w073[2];
-  /* #139: (@72[2] += @92) */
-  for (rr=w072+2, cs=(&w092); rr!=w072+3; rr+=1) *rr += *cs++;
-  /* #140: (@72[1] += @86) */
-  for (rr=w072+1, cs=(&w086); rr!=w072+2; rr+=1) *rr += *cs++;
-  /* #141: (@72[0] += @83) */
-  for (rr=w072+0, cs=(&w083); rr!=w072+1; rr+=1) *rr += *cs++;
-  /* #142: @73 = zeros(3x1) */
-  casadi_clear(w073, 3);
-  /* #143: {@83, @86, @92} = vertsplit(@85) */
-  w083 = w085[0];
-  w086 = w085[1];
-  w092 = w085[2];
-  /* #144: (@73[2] += @92) */
-  for (rr=w073+2, cs=(&w092); rr!=w073+3; rr+=1) *rr += *cs++;
-  /* #145: (@73[1] += @86) */
-  for (rr=w073+1, cs=(&w086); rr!=w073+2; rr+=1) *rr += *cs++;
-  /* #146: (@73[0] += @83) */
-  for (rr=w073+0, cs=(&w083); rr!=w073+1; rr+=1) *rr += *cs++;
-  /* #147: @85 = zeros(3x1) */
-  casadi_clear(w085, 3);
-  /* #148: {@83, @86, @92} = vertsplit(@87) */
-  w083 = w087[0];
-  w086 = w087[1];
-  w092 = w087[2];
-  /* #149: (@85[2] += @92) */
-  for (rr=w085+2, cs=(&w092); rr!=w085+3; rr+=1) *rr += *cs++;
-  /* #150: (@85[1] += @86) */
-  for (rr=w085+1, cs=(&w086); rr!=w085+2; rr+=1) *rr += *cs++;
-  /* #151: (@85[0] += @83) */
-  for (rr=w085+0, cs=(&w083); rr!=w085+1; rr+=1) *rr += *cs++;
-  /* #152: @88 = horzcat(@72, @73, @85) */
-  rr=w088;
-  for (i=0, cs=w072; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w073; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w085; i<3; ++i) *rr++ = *cs++;
-  /* #153: {@89, @94, @72, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@69, @70, @28, @31, @71, @88) */
-  arg1[0]=w069;
-  arg1[1]=w070;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  arg1[4]=0;
-  arg1[5]=w088;
-  res1[0]=w089;
-  res1[1]=w094;
-  res1[2]=w072;
-  res1[3]=0;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #154: {@69, @73, @85} = horzsplit(@89) */
-  casadi_copy(w089, 3, w069);
-  casadi_copy(w089+3, 3, w073);
-  casadi_copy(w089+6, 3, w085);
-  /* #155: {@83, @86, @92} = vertsplit(@69) */
-  w083 = w069[0];
-  w086 = w069[1];
-  w092 = w069[2];
-  /* #156: (@68[2] += @92) */
-  for (rr=w068+2, cs=(&w092); rr!=w068+3; rr+=1) *rr += *cs++;
-  /* #157: (@68[1] += @86) */
-  for (rr=w068+1, cs=(&w086); rr!=w068+2; rr+=1) *rr += *cs++;
-  /* #158: (@68[0] += @83) */
-  for (rr=w068+0, cs=(&w083); rr!=w068+1; rr+=1) *rr += *cs++;
-  /* #159: @69 = zeros(3x1) */
-  casadi_clear(w069, 3);
-  /* #160: {@83, @86, @92} = vertsplit(@73) */
-  w083 = w073[0];
-  w086 = w073[1];
-  w092 = w073[2];
-  /* #161: (@69[2] += @92) */
-  for (rr=w069+2, cs=(&w092); rr!=w069+3; rr+=1) *rr += *cs++;
-  /* #162: (@69[1] += @86) */
-  for (rr=w069+1, cs=(&w086); rr!=w069+2; rr+=1) *rr += *cs++;
-  /* #163: (@69[0] += @83) */
-  for (rr=w069+0, cs=(&w083); rr!=w069+1; rr+=1) *rr += *cs++;
-  /* #164: @73 = zeros(3x1) */
-  casadi_clear(w073, 3);
-  /* #165: {@83, @86, @92} = vertsplit(@85) */
-  w083 = w085[0];
-  w086 = w085[1];
-  w092 = w085[2];
-  /* #166: (@73[2] += @92) */
-  for (rr=w073+2, cs=(&w092); rr!=w073+3; rr+=1) *rr += *cs++;
-  /* #167: (@73[1] += @86) */
-  for (rr=w073+1, cs=(&w086); rr!=w073+2; rr+=1) *rr += *cs++;
-  /* #168: (@73[0] += @83) */
-  for (rr=w073+0, cs=(&w083); rr!=w073+1; rr+=1) *rr += *cs++;
-  /* #169: @89 = horzcat(@68, @69, @73) */
-  rr=w089;
-  for (i=0, cs=w068; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w069; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w073; i<3; ++i) *rr++ = *cs++;
-  /* #170: {@88, @95, @68, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@65, @66, @28, @31, @67, @89) */
-  arg1[0]=w065;
-  arg1[1]=w066;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  arg1[4]=0;
-  arg1[5]=w089;
-  res1[0]=w088;
-  res1[1]=w095;
-  res1[2]=w068;
-  res1[3]=0;
-  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #171: {@65, @69, @73} = horzsplit(@88) */
-  casadi_copy(w088, 3, w065);
-  casadi_copy(w088+3, 3, w069);
-  casadi_copy(w088+6, 3, w073);
-  /* #172: {@83, @86, @92} = vertsplit(@65) */
-  w083 = w065[0];
-  w086 = w065[1];
-  w092 = w065[2];
-  /* #173: (@64[2] += @92) */
-  for (rr=w064+2, cs=(&w092); rr!=w064+3; rr+=1) *rr += *cs++;
-  /* #174: (@64[1] += @86) */
-  for (rr=w064+1, cs=(&w086); rr!=w064+2; rr+=1) *rr += *cs++;
-  /* #175: (@64[0] += @83) */
-  for (rr=w064+0, cs=(&w083); rr!=w064+1; rr+=1) *rr += *cs++;
-  /* #176: @65 = zeros(3x1) */
+  *rr++ = w038;
+  *rr++ = w039;
+  /* #82: @62 = zeros(3x25) */
+  casadi_clear(w062, 75);
+  /* #83: @63 = zeros(25x3) */
+  casadi_clear(w063, 75);
+  /* #84: @64 = zeros(3x1,0nz) */
+  /* #85: @65 = zeros(3x1) */
   casadi_clear(w065, 3);
-  /* #177: {@83, @86, @92} = vertsplit(@69) */
-  w083 = w069[0];
-  w086 = w069[1];
-  w092 = w069[2];
-  /* #178: (@65[2] += @92) */
-  for (rr=w065+2, cs=(&w092); rr!=w065+3; rr+=1) *rr += *cs++;
-  /* #179: (@65[1] += @86) */
-  for (rr=w065+1, cs=(&w086); rr!=w065+2; rr+=1) *rr += *cs++;
-  /* #180: (@65[0] += @83) */
-  for (rr=w065+0, cs=(&w083); rr!=w065+1; rr+=1) *rr += *cs++;
-  /* #181: @69 = zeros(3x1) */
+  /* #86: @66 = zeros(3x1,0nz) */
+  /* #87: @67 = zeros(3x1) */
+  casadi_clear(w067, 3);
+  /* #88: @68 = zeros(3x1,0nz) */
+  /* #89: @69 = zeros(3x1) */
   casadi_clear(w069, 3);
-  /* #182: {@83, @86, @92} = vertsplit(@73) */
-  w083 = w073[0];
-  w086 = w073[1];
-  w092 = w073[2];
-  /* #183: (@69[2] += @92) */
-  for (rr=w069+2, cs=(&w092); rr!=w069+3; rr+=1) *rr += *cs++;
-  /* #184: (@69[1] += @86) */
-  for (rr=w069+1, cs=(&w086); rr!=w069+2; rr+=1) *rr += *cs++;
-  /* #185: (@69[0] += @83) */
-  for (rr=w069+0, cs=(&w083); rr!=w069+1; rr+=1) *rr += *cs++;
-  /* #186: @88 = horzcat(@64, @65, @69) */
-  rr=w088;
-  for (i=0, cs=w064; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w065; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w069; i<3; ++i) *rr++ = *cs++;
-  /* #187: {@89, @96, @64, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@61, @62, @28, @31, @63, @88) */
-  arg1[0]=w061;
-  arg1[1]=w062;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  /* #90: @70 = zeros(3x1,0nz) */
+  /* #91: @71 = zeros(3x1) */
+  casadi_clear(w071, 3);
+  /* #92: @72 = zeros(3x1,0nz) */
+  /* #93: @73 = zeros(3x1) */
+  casadi_clear(w073, 3);
+  /* #94: @74 = zeros(3x1,0nz) */
+  /* #95: @75 = zeros(3x1) */
+  casadi_clear(w075, 3);
+  /* #96: @76 = zeros(3x1,0nz) */
+  /* #97: @77 = zeros(3x1) */
+  casadi_clear(w077, 3);
+  /* #98: @78 = zeros(3x1,0nz) */
+  /* #99: @79 = zeros(3x1) */
+  casadi_clear(w079, 3);
+  /* #100: @80 = zeros(3x1,0nz) */
+  /* #101: @81 = zeros(3x1) */
+  casadi_clear(w081, 3);
+  /* #102: @82 = zeros(3x1,0nz) */
+  /* #103: @83 = zeros(3x1) */
+  casadi_clear(w083, 3);
+  /* #104: @84 = zeros(3x1,0nz) */
+  /* #105: @85 = zeros(3x1) */
+  casadi_clear(w085, 3);
+  /* #106: @86 = zeros(3x1,0nz) */
+  /* #107: @87 = zeros(3x1) */
+  casadi_clear(w087, 3);
+  /* #108: @37 = ones(3x1,1nz) */
+  w037 = ((rbsteer_real)1.);
+  /* #109: {@38, NULL, NULL} = vertsplit(@37) */
+  w038 = w037;
+  /* #110: (@87[0] += @38) */
+  for (rr=w087+0, cs=(&w038); rr!=w087+1; rr+=1) *rr += *cs++;
+  /* #111: @88 = zeros(3x1) */
+  casadi_clear(w088, 3);
+  /* #112: @38 = ones(3x1,1nz) */
+  w038 = ((rbsteer_real)1.);
+  /* #113: {NULL, @37, NULL} = vertsplit(@38) */
+  w037 = w038;
+  /* #114: (@88[1] += @37) */
+  for (rr=w088+1, cs=(&w037); rr!=w088+2; rr+=1) *rr += *cs++;
+  /* #115: @89 = zeros(3x1) */
+  casadi_clear(w089, 3);
+  /* #116: @37 = ones(3x1,1nz) */
+  w037 = ((rbsteer_real)1.);
+  /* #117: {NULL, NULL, @38} = vertsplit(@37) */
+  w038 = w037;
+  /* #118: (@89[2] += @38) */
+  for (rr=w089+2, cs=(&w038); rr!=w089+3; rr+=1) *rr += *cs++;
+  /* #119: @90 = horzcat(@87, @88, @89) */
+  rr=w090;
+  for (i=0, cs=w087; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w088; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w089; i<3; ++i) *rr++ = *cs++;
+  /* #120: {@91, @92, @87, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@59, @60, @33, @1, @86, @90) */
+  arg1[0]=w059;
+  arg1[1]=w060;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w088;
-  res1[0]=w089;
-  res1[1]=w096;
-  res1[2]=w064;
+  arg1[5]=w090;
+  res1[0]=w091;
+  res1[1]=w092;
+  res1[2]=w087;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #188: {@61, @65, @69} = horzsplit(@89) */
-  casadi_copy(w089, 3, w061);
-  casadi_copy(w089+3, 3, w065);
-  casadi_copy(w089+6, 3, w069);
-  /* #189: {@83, @86, @92} = vertsplit(@61) */
-  w083 = w061[0];
-  w086 = w061[1];
-  w092 = w061[2];
-  /* #190: (@60[2] += @92) */
-  for (rr=w060+2, cs=(&w092); rr!=w060+3; rr+=1) *rr += *cs++;
-  /* #191: (@60[1] += @86) */
-  for (rr=w060+1, cs=(&w086); rr!=w060+2; rr+=1) *rr += *cs++;
-  /* #192: (@60[0] += @83) */
-  for (rr=w060+0, cs=(&w083); rr!=w060+1; rr+=1) *rr += *cs++;
-  /* #193: @61 = zeros(3x1) */
-  casadi_clear(w061, 3);
-  /* #194: {@83, @86, @92} = vertsplit(@65) */
-  w083 = w065[0];
-  w086 = w065[1];
-  w092 = w065[2];
-  /* #195: (@61[2] += @92) */
-  for (rr=w061+2, cs=(&w092); rr!=w061+3; rr+=1) *rr += *cs++;
-  /* #196: (@61[1] += @86) */
-  for (rr=w061+1, cs=(&w086); rr!=w061+2; rr+=1) *rr += *cs++;
-  /* #197: (@61[0] += @83) */
-  for (rr=w061+0, cs=(&w083); rr!=w061+1; rr+=1) *rr += *cs++;
-  /* #198: @65 = zeros(3x1) */
-  casadi_clear(w065, 3);
-  /* #199: {@83, @86, @92} = vertsplit(@69) */
-  w083 = w069[0];
-  w086 = w069[1];
-  w092 = w069[2];
-  /* #200: (@65[2] += @92) */
-  for (rr=w065+2, cs=(&w092); rr!=w065+3; rr+=1) *rr += *cs++;
-  /* #201: (@65[1] += @86) */
-  for (rr=w065+1, cs=(&w086); rr!=w065+2; rr+=1) *rr += *cs++;
-  /* #202: (@65[0] += @83) */
-  for (rr=w065+0, cs=(&w083); rr!=w065+1; rr+=1) *rr += *cs++;
-  /* #203: @89 = horzcat(@60, @61, @65) */
-  rr=w089;
-  for (i=0, cs=w060; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w061; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w065; i<3; ++i) *rr++ = *cs++;
-  /* #204: {@88, @97, @60, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@57, @58, @28, @31, @59, @89) */
+  /* #121: {@59, @88, @89} = horzsplit(@91) */
+  casadi_copy(w091, 3, w059);
+  casadi_copy(w091+3, 3, w088);
+  casadi_copy(w091+6, 3, w089);
+  /* #122: {@38, @37, @39} = vertsplit(@59) */
+  w038 = w059[0];
+  w037 = w059[1];
+  w039 = w059[2];
+  /* #123: (@85[2] += @39) */
+  for (rr=w085+2, cs=(&w039); rr!=w085+3; rr+=1) *rr += *cs++;
+  /* #124: (@85[1] += @37) */
+  for (rr=w085+1, cs=(&w037); rr!=w085+2; rr+=1) *rr += *cs++;
+  /* #125: (@85[0] += @38) */
+  for (rr=w085+0, cs=(&w038); rr!=w085+1; rr+=1) *rr += *cs++;
+  /* #126: @59 = zeros(3x1) */
+  casadi_clear(w059, 3);
+  /* #127: {@38, @37, @39} = vertsplit(@88) */
+  w038 = w088[0];
+  w037 = w088[1];
+  w039 = w088[2];
+  /* #128: (@59[2] += @39) */
+  for (rr=w059+2, cs=(&w039); rr!=w059+3; rr+=1) *rr += *cs++;
+  /* #129: (@59[1] += @37) */
+  for (rr=w059+1, cs=(&w037); rr!=w059+2; rr+=1) *rr += *cs++;
+  /* #130: (@59[0] += @38) */
+  for (rr=w059+0, cs=(&w038); rr!=w059+1; rr+=1) *rr += *cs++;
+  /* #131: @88 = zeros(3x1) */
+  casadi_clear(w088, 3);
+  /* #132: {@38, @37, @39} = vertsplit(@89) */
+  w038 = w089[0];
+  w037 = w089[1];
+  w039 = w089[2];
+  /* #133: (@88[2] += @39) */
+  for (rr=w088+2, cs=(&w039); rr!=w088+3; rr+=1) *rr += *cs++;
+  /* #134: (@88[1] += @37) */
+  for (rr=w088+1, cs=(&w037); rr!=w088+2; rr+=1) *rr += *cs++;
+  /* #135: (@88[0] += @38) */
+  for (rr=w088+0, cs=(&w038); rr!=w088+1; rr+=1) *rr += *cs++;
+  /* #136: @91 = horzcat(@85, @59, @88) */
+  rr=w091;
+  for (i=0, cs=w085; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w059; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w088; i<3; ++i) *rr++ = *cs++;
+  /* #137: {@90, @93, @85, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@57, @58, @33, @1, @84, @91) */
   arg1[0]=w057;
   arg1[1]=w058;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w089;
-  res1[0]=w088;
-  res1[1]=w097;
-  res1[2]=w060;
+  arg1[5]=w091;
+  res1[0]=w090;
+  res1[1]=w093;
+  res1[2]=w085;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #205: {@57, @61, @65} = horzsplit(@88) */
-  casadi_copy(w088, 3, w057);
-  casadi_copy(w088+3, 3, w061);
-  casadi_copy(w088+6, 3, w065);
-  /* #206: {@83, @86, @92} = vertsplit(@57) */
-  w083 = w057[0];
-  w086 = w057[1];
-  w092 = w057[2];
-  /* #207: (@56[2] += @92) */
-  for (rr=w056+2, cs=(&w092); rr!=w056+3; rr+=1) *rr += *cs++;
-  /* #208: (@56[1] += @86) */
-  for (rr=w056+1, cs=(&w086); rr!=w056+2; rr+=1) *rr += *cs++;
-  /* #209: (@56[0] += @83) */
-  for (rr=w056+0, cs=(&w083); rr!=w056+1; rr+=1) *rr += *cs++;
-  /* #210: @57 = zeros(3x1) */
+  /* #138: {@57, @59, @88} = horzsplit(@90) */
+  casadi_copy(w090, 3, w057);
+  casadi_copy(w090+3, 3, w059);
+  casadi_copy(w090+6, 3, w088);
+  /* #139: {@38, @37, @39} = vertsplit(@57) */
+  w038 = w057[0];
+  w037 = w057[1];
+  w039 = w057[2];
+  /* #140: (@83[2] += @39) */
+  for (rr=w083+2, cs=(&w039); rr!=w083+3; rr+=1) *rr += *cs++;
+  /* #141: (@83[1] += @37) */
+  for (rr=w083+1, cs=(&w037); rr!=w083+2; rr+=1) *rr += *cs++;
+  /* #142: (@83[0] += @38) */
+  for (rr=w083+0, cs=(&w038); rr!=w083+1; rr+=1) *rr += *cs++;
+  /* #143: @57 = zeros(3x1) */
   casadi_clear(w057, 3);
-  /* #211: {@83, @86, @92} = vertsplit(@61) */
-  w083 = w061[0];
-  w086 = w061[1];
-  w092 = w061[2];
-  /* #212: (@57[2] += @92) */
-  for (rr=w057+2, cs=(&w092); rr!=w057+3; rr+=1) *rr += *cs++;
-  /* #213: (@57[1] += @86) */
-  for (rr=w057+1, cs=(&w086); rr!=w057+2; rr+=1) *rr += *cs++;
-  /* #214: (@57[0] += @83) */
-  for (rr=w057+0, cs=(&w083); rr!=w057+1; rr+=1) *rr += *cs++;
-  /* #215: @61 = zeros(3x1) */
-  casadi_clear(w061, 3);
-  /* #216: {@83, @86, @92} = vertsplit(@65) */
-  w083 = w065[0];
-  w086 = w065[1];
-  w092 = w065[2];
-  /* #217: (@61[2] += @92) */
-  for (rr=w061+2, cs=(&w092); rr!=w061+3; rr+=1) *rr += *cs++;
-  /* #218: (@61[1] += @86) */
-  for (rr=w061+1, cs=(&w086); rr!=w061+2; rr+=1) *rr += *cs++;
-  /* #219: (@61[0] += @83) */
-  for (rr=w061+0, cs=(&w083); rr!=w061+1; rr+=1) *rr += *cs++;
-  /* #220: @88 = horzcat(@56, @57, @61) */
-  rr=w088;
-  for (i=0, cs=w056; i<3; ++i) *rr++ = *cs++;
+  /* #144: {@38, @37, @39} = vertsplit(@59) */
+  w038 = w059[0];
+  w037 = w059[1];
+  w039 = w059[2];
+  /* #145: (@57[2] += @39) */
+  for (rr=w057+2, cs=(&w039); rr!=w057+3; rr+=1) *rr += *cs++;
+  /* #146: (@57[1] += @37) */
+  for (rr=w057+1, cs=(&w037); rr!=w057+2; rr+=1) *rr += *cs++;
+  /* #147: (@57[0] += @38) */
+  for (rr=w057+0, cs=(&w038); rr!=w057+1; rr+=1) *rr += *cs++;
+  /* #148: @59 = zeros(3x1) */
+  casadi_clear(w059, 3);
+  /* #149: {@38, @37, @39} = vertsplit(@88) */
+  w038 = w088[0];
+  w037 = w088[1];
+  w039 = w088[2];
+  /* #150: (@59[2] += @39) */
+  for (rr=w059+2, cs=(&w039); rr!=w059+3; rr+=1) *rr += *cs++;
+  /* #151: (@59[1] += @37) */
+  for (rr=w059+1, cs=(&w037); rr!=w059+2; rr+=1) *rr += *cs++;
+  /* #152: (@59[0] += @38) */
+  for (rr=w059+0, cs=(&w038); rr!=w059+1; rr+=1) *rr += *cs++;
+  /* #153: @90 = horzcat(@83, @57, @59) */
+  rr=w090;
+  for (i=0, cs=w083; i<3; ++i) *rr++ = *cs++;
   for (i=0, cs=w057; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w061; i<3; ++i) *rr++ = *cs++;
-  /* #221: {@89, @98, @56, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@53, @54, @28, @31, @55, @88) */
+  for (i=0, cs=w059; i<3; ++i) *rr++ = *cs++;
+  /* #154: {@91, @94, @83, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@55, @56, @33, @1, @82, @90) */
+  arg1[0]=w055;
+  arg1[1]=w056;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  arg1[4]=0;
+  arg1[5]=w090;
+  res1[0]=w091;
+  res1[1]=w094;
+  res1[2]=w083;
+  res1[3]=0;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  /* #155: {@55, @57, @59} = horzsplit(@91) */
+  casadi_copy(w091, 3, w055);
+  casadi_copy(w091+3, 3, w057);
+  casadi_copy(w091+6, 3, w059);
+  /* #156: {@38, @37, @39} = vertsplit(@55) */
+  w038 = w055[0];
+  w037 = w055[1];
+  w039 = w055[2];
+  /* #157: (@81[2] += @39) */
+  for (rr=w081+2, cs=(&w039); rr!=w081+3; rr+=1) *rr += *cs++;
+  /* #158: (@81[1] += @37) */
+  for (rr=w081+1, cs=(&w037); rr!=w081+2; rr+=1) *rr += *cs++;
+  /* #159: (@81[0] += @38) */
+  for (rr=w081+0, cs=(&w038); rr!=w081+1; rr+=1) *rr += *cs++;
+  /* #160: @55 = zeros(3x1) */
+  casadi_clear(w055, 3);
+  /* #161: {@38, @37, @39} = vertsplit(@57) */
+  w038 = w057[0];
+  w037 = w057[1];
+  w039 = w057[2];
+  /* #162: (@55[2] += @39) */
+  for (rr=w055+2, cs=(&w039); rr!=w055+3; rr+=1) *rr += *cs++;
+  /* #163: (@55[1] += @37) */
+  for (rr=w055+1, cs=(&w037); rr!=w055+2; rr+=1) *rr += *cs++;
+  /* #164: (@55[0] += @38) */
+  for (rr=w055+0, cs=(&w038); rr!=w055+1; rr+=1) *rr += *cs++;
+  /* #165: @57 = zeros(3x1) */
+  casadi_clear(w057, 3);
+  /* #166: {@38, @37, @39} = vertsplit(@59) */
+  w038 = w059[0];
+  w037 = w059[1];
+  w039 = w059[2];
+  /* #167: (@57[2] += @39) */
+  for (rr=w057+2, cs=(&w039); rr!=w057+3; rr+=1) *rr += *cs++;
+  /* #168: (@57[1] += @37) */
+  for (rr=w057+1, cs=(&w037); rr!=w057+2; rr+=1) *rr += *cs++;
+  /* #169: (@57[0] += @38) */
+  for (rr=w057+0, cs=(&w038); rr!=w057+1; rr+=1) *rr += *cs++;
+  /* #170: @91 = horzcat(@81, @55, @57) */
+  rr=w091;
+  for (i=0, cs=w081; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w055; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w057; i<3; ++i) *rr++ = *cs++;
+  /* #171: {@90, @95, @81, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@53, @54, @33, @1, @80, @91) */
   arg1[0]=w053;
   arg1[1]=w054;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w088;
-  res1[0]=w089;
-  res1[1]=w098;
-  res1[2]=w056;
+  arg1[5]=w091;
+  res1[0]=w090;
+  res1[1]=w095;
+  res1[2]=w081;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #222: {@53, @57, @61} = horzsplit(@89) */
-  casadi_copy(w089, 3, w053);
-  casadi_copy(w089+3, 3, w057);
-  casadi_copy(w089+6, 3, w061);
-  /* #223: {@83, @86, @92} = vertsplit(@53) */
-  w083 = w053[0];
-  w086 = w053[1];
-  w092 = w053[2];
-  /* #224: (@52[2] += @92) */
-  for (rr=w052+2, cs=(&w092); rr!=w052+3; rr+=1) *rr += *cs++;
-  /* #225: (@52[1] += @86) */
-  for (rr=w052+1, cs=(&w086); rr!=w052+2; rr+=1) *rr += *cs++;
-  /* #226: (@52[0] += @83) */
-  for (rr=w052+0, cs=(&w083); rr!=w052+1; rr+=1) *rr += *cs++;
-  /* #227: @53 = zeros(3x1) */
+  /* #172: {@53, @55, @57} = horzsplit(@90) */
+  casadi_copy(w090, 3, w053);
+  casadi_copy(w090+3, 3, w055);
+  casadi_copy(w090+6, 3, w057);
+  /* #173: {@38, @37, @39} = vertsplit(@53) */
+  w038 = w053[0];
+  w037 = w053[1];
+  w039 = w053[2];
+  /* #174: (@79[2] += @39) */
+  for (rr=w079+2, cs=(&w039); rr!=w079+3; rr+=1) *rr += *cs++;
+  /* #175: (@79[1] += @37) */
+  for (rr=w079+1, cs=(&w037); rr!=w079+2; rr+=1) *rr += *cs++;
+  /* #176: (@79[0] += @38) */
+  for (rr=w079+0, cs=(&w038); rr!=w079+1; rr+=1) *rr += *cs++;
+  /* #177: @53 = zeros(3x1) */
   casadi_clear(w053, 3);
-  /* #228: {@83, @86, @92} = vertsplit(@57) */
-  w083 = w057[0];
-  w086 = w057[1];
-  w092 = w057[2];
-  /* #229: (@53[2] += @92) */
-  for (rr=w053+2, cs=(&w092); rr!=w053+3; rr+=1) *rr += *cs++;
-  /* #230: (@53[1] += @86) */
-  for (rr=w053+1, cs=(&w086); rr!=w053+2; rr+=1) *rr += *cs++;
-  /* #231: (@53[0] += @83) */
-  for (rr=w053+0, cs=(&w083); rr!=w053+1; rr+=1) *rr += *cs++;
-  /* #232: @57 = zeros(3x1) */
-  casadi_clear(w057, 3);
-  /* #233: {@83, @86, @92} = vertsplit(@61) */
-  w083 = w061[0];
-  w086 = w061[1];
-  w092 = w061[2];
-  /* #234: (@57[2] += @92) */
-  for (rr=w057+2, cs=(&w092); rr!=w057+3; rr+=1) *rr += *cs++;
-  /* #235: (@57[1] += @86) */
-  for (rr=w057+1, cs=(&w086); rr!=w057+2; rr+=1) *rr += *cs++;
-  /* #236: (@57[0] += @83) */
-  for (rr=w057+0, cs=(&w083); rr!=w057+1; rr+=1) *rr += *cs++;
-  /* #237: @89 = horzcat(@52, @53, @57) */
-  rr=w089;
-  for (i=0, cs=w052; i<3; ++i) *rr++ = *cs++;
+  /* #178: {@38, @37, @39} = vertsplit(@55) */
+  w038 = w055[0];
+  w037 = w055[1];
+  w039 = w055[2];
+  /* #179: (@53[2] += @39) */
+  for (rr=w053+2, cs=(&w039); rr!=w053+3; rr+=1) *rr += *cs++;
+  /* #180: (@53[1] += @37) */
+  for (rr=w053+1, cs=(&w037); rr!=w053+2; rr+=1) *rr += *cs++;
+  /* #181: (@53[0] += @38) */
+  for (rr=w053+0, cs=(&w038); rr!=w053+1; rr+=1) *rr += *cs++;
+  /* #182: @55 = zeros(3x1) */
+  casadi_clear(w055, 3);
+  /* #183: {@38, @37, @39} = vertsplit(@57) */
+  w038 = w057[0];
+  w037 = w057[1];
+  w039 = w057[2];
+  /* #184: (@55[2] += @39) */
+  for (rr=w055+2, cs=(&w039); rr!=w055+3; rr+=1) *rr += *cs++;
+  /* #185: (@55[1] += @37) */
+  for (rr=w055+1, cs=(&w037); rr!=w055+2; rr+=1) *rr += *cs++;
+  /* #186: (@55[0] += @38) */
+  for (rr=w055+0, cs=(&w038); rr!=w055+1; rr+=1) *rr += *cs++;
+  /* #187: @90 = horzcat(@79, @53, @55) */
+  rr=w090;
+  for (i=0, cs=w079; i<3; ++i) *rr++ = *cs++;
   for (i=0, cs=w053; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w057; i<3; ++i) *rr++ = *cs++;
-  /* #238: {@88, @99, @52, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@49, @50, @28, @31, @51, @89) */
+  for (i=0, cs=w055; i<3; ++i) *rr++ = *cs++;
+  /* #188: {@91, @96, @79, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@51, @52, @33, @1, @78, @90) */
+  arg1[0]=w051;
+  arg1[1]=w052;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  arg1[4]=0;
+  arg1[5]=w090;
+  res1[0]=w091;
+  res1[1]=w096;
+  res1[2]=w079;
+  res1[3]=0;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  /* #189: {@51, @53, @55} = horzsplit(@91) */
+  casadi_copy(w091, 3, w051);
+  casadi_copy(w091+3, 3, w053);
+  casadi_copy(w091+6, 3, w055);
+  /* #190: {@38, @37, @39} = vertsplit(@51) */
+  w038 = w051[0];
+  w037 = w051[1];
+  w039 = w051[2];
+  /* #191: (@77[2] += @39) */
+  for (rr=w077+2, cs=(&w039); rr!=w077+3; rr+=1) *rr += *cs++;
+  /* #192: (@77[1] += @37) */
+  for (rr=w077+1, cs=(&w037); rr!=w077+2; rr+=1) *rr += *cs++;
+  /* #193: (@77[0] += @38) */
+  for (rr=w077+0, cs=(&w038); rr!=w077+1; rr+=1) *rr += *cs++;
+  /* #194: @51 = zeros(3x1) */
+  casadi_clear(w051, 3);
+  /* #195: {@38, @37, @39} = vertsplit(@53) */
+  w038 = w053[0];
+  w037 = w053[1];
+  w039 = w053[2];
+  /* #196: (@51[2] += @39) */
+  for (rr=w051+2, cs=(&w039); rr!=w051+3; rr+=1) *rr += *cs++;
+  /* #197: (@51[1] += @37) */
+  for (rr=w051+1, cs=(&w037); rr!=w051+2; rr+=1) *rr += *cs++;
+  /* #198: (@51[0] += @38) */
+  for (rr=w051+0, cs=(&w038); rr!=w051+1; rr+=1) *rr += *cs++;
+  /* #199: @53 = zeros(3x1) */
+  casadi_clear(w053, 3);
+  /* #200: {@38, @37, @39} = vertsplit(@55) */
+  w038 = w055[0];
+  w037 = w055[1];
+  w039 = w055[2];
+  /* #201: (@53[2] += @39) */
+  for (rr=w053+2, cs=(&w039); rr!=w053+3; rr+=1) *rr += *cs++;
+  /* #202: (@53[1] += @37) */
+  for (rr=w053+1, cs=(&w037); rr!=w053+2; rr+=1) *rr += *cs++;
+  /* #203: (@53[0] += @38) */
+  for (rr=w053+0, cs=(&w038); rr!=w053+1; rr+=1) *rr += *cs++;
+  /* #204: @91 = horzcat(@77, @51, @53) */
+  rr=w091;
+  for (i=0, cs=w077; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w051; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w053; i<3; ++i) *rr++ = *cs++;
+  /* #205: {@90, @97, @77, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@49, @50, @33, @1, @76, @91) */
   arg1[0]=w049;
   arg1[1]=w050;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w089;
-  res1[0]=w088;
-  res1[1]=w099;
-  res1[2]=w052;
+  arg1[5]=w091;
+  res1[0]=w090;
+  res1[1]=w097;
+  res1[2]=w077;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #239: {@49, @53, @57} = horzsplit(@88) */
-  casadi_copy(w088, 3, w049);
-  casadi_copy(w088+3, 3, w053);
-  casadi_copy(w088+6, 3, w057);
-  /* #240: {@83, @86, @92} = vertsplit(@49) */
-  w083 = w049[0];
-  w086 = w049[1];
-  w092 = w049[2];
-  /* #241: (@48[2] += @92) */
-  for (rr=w048+2, cs=(&w092); rr!=w048+3; rr+=1) *rr += *cs++;
-  /* #242: (@48[1] += @86) */
-  for (rr=w048+1, cs=(&w086); rr!=w048+2; rr+=1) *rr += *cs++;
-  /* #243: (@48[0] += @83) */
-  for (rr=w048+0, cs=(&w083); rr!=w048+1; rr+=1) *rr += *cs++;
-  /* #244: @49 = zeros(3x1) */
+  /* #206: {@49, @51, @53} = horzsplit(@90) */
+  casadi_copy(w090, 3, w049);
+  casadi_copy(w090+3, 3, w051);
+  casadi_copy(w090+6, 3, w053);
+  /* #207: {@38, @37, @39} = vertsplit(@49) */
+  w038 = w049[0];
+  w037 = w049[1];
+  w039 = w049[2];
+  /* #208: (@75[2] += @39) */
+  for (rr=w075+2, cs=(&w039); rr!=w075+3; rr+=1) *rr += *cs++;
+  /* #209: (@75[1] += @37) */
+  for (rr=w075+1, cs=(&w037); rr!=w075+2; rr+=1) *rr += *cs++;
+  /* #210: (@75[0] += @38) */
+  for (rr=w075+0, cs=(&w038); rr!=w075+1; rr+=1) *rr += *cs++;
+  /* #211: @49 = zeros(3x1) */
   casadi_clear(w049, 3);
-  /* #245: {@83, @86, @92} = vertsplit(@53) */
-  w083 = w053[0];
-  w086 = w053[1];
-  w092 = w053[2];
-  /* #246: (@49[2] += @92) */
-  for (rr=w049+2, cs=(&w092); rr!=w049+3; rr+=1) *rr += *cs++;
-  /* #247: (@49[1] += @86) */
-  for (rr=w049+1, cs=(&w086); rr!=w049+2; rr+=1) *rr += *cs++;
-  /* #248: (@49[0] += @83) */
-  for (rr=w049+0, cs=(&w083); rr!=w049+1; rr+=1) *rr += *cs++;
-  /* #249: @53 = zeros(3x1) */
-  casadi_clear(w053, 3);
-  /* #250: {@83, @86, @92} = vertsplit(@57) */
-  w083 = w057[0];
-  w086 = w057[1];
-  w092 = w057[2];
-  /* #251: (@53[2] += @92) */
-  for (rr=w053+2, cs=(&w092); rr!=w053+3; rr+=1) *rr += *cs++;
-  /* #252: (@53[1] += @86) */
-  for (rr=w053+1, cs=(&w086); rr!=w053+2; rr+=1) *rr += *cs++;
-  /* #253: (@53[0] += @83) */
-  for (rr=w053+0, cs=(&w083); rr!=w053+1; rr+=1) *rr += *cs++;
-  /* #254: @88 = horzcat(@48, @49, @53) */
-  rr=w088;
-  for (i=0, cs=w048; i<3; ++i) *rr++ = *cs++;
+  /* #212: {@38, @37, @39} = vertsplit(@51) */
+  w038 = w051[0];
+  w037 = w051[1];
+  w039 = w051[2];
+  /* #213: (@49[2] += @39) */
+  for (rr=w049+2, cs=(&w039); rr!=w049+3; rr+=1) *rr += *cs++;
+  /* #214: (@49[1] += @37) */
+  for (rr=w049+1, cs=(&w037); rr!=w049+2; rr+=1) *rr += *cs++;
+  /* #215: (@49[0] += @38) */
+  for (rr=w049+0, cs=(&w038); rr!=w049+1; rr+=1) *rr += *cs++;
+  /* #216: @51 = zeros(3x1) */
+  casadi_clear(w051, 3);
+  /* #217: {@38, @37, @39} = vertsplit(@53) */
+  w038 = w053[0];
+  w037 = w053[1];
+  w039 = w053[2];
+  /* #218: (@51[2] += @39) */
+  for (rr=w051+2, cs=(&w039); rr!=w051+3; rr+=1) *rr += *cs++;
+  /* #219: (@51[1] += @37) */
+  for (rr=w051+1, cs=(&w037); rr!=w051+2; rr+=1) *rr += *cs++;
+  /* #220: (@51[0] += @38) */
+  for (rr=w051+0, cs=(&w038); rr!=w051+1; rr+=1) *rr += *cs++;
+  /* #221: @90 = horzcat(@75, @49, @51) */
+  rr=w090;
+  for (i=0, cs=w075; i<3; ++i) *rr++ = *cs++;
   for (i=0, cs=w049; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w053; i<3; ++i) *rr++ = *cs++;
-  /* #255: {@89, @100, @48, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@45, @46, @28, @31, @47, @88) */
+  for (i=0, cs=w051; i<3; ++i) *rr++ = *cs++;
+  /* #222: {@91, @98, @75, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@47, @48, @33, @1, @74, @90) */
+  arg1[0]=w047;
+  arg1[1]=w048;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  arg1[4]=0;
+  arg1[5]=w090;
+  res1[0]=w091;
+  res1[1]=w098;
+  res1[2]=w075;
+  res1[3]=0;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  /* #223: {@47, @49, @51} = horzsplit(@91) */
+  casadi_copy(w091, 3, w047);
+  casadi_copy(w091+3, 3, w049);
+  casadi_copy(w091+6, 3, w051);
+  /* #224: {@38, @37, @39} = vertsplit(@47) */
+  w038 = w047[0];
+  w037 = w047[1];
+  w039 = w047[2];
+  /* #225: (@73[2] += @39) */
+  for (rr=w073+2, cs=(&w039); rr!=w073+3; rr+=1) *rr += *cs++;
+  /* #226: (@73[1] += @37) */
+  for (rr=w073+1, cs=(&w037); rr!=w073+2; rr+=1) *rr += *cs++;
+  /* #227: (@73[0] += @38) */
+  for (rr=w073+0, cs=(&w038); rr!=w073+1; rr+=1) *rr += *cs++;
+  /* #228: @47 = zeros(3x1) */
+  casadi_clear(w047, 3);
+  /* #229: {@38, @37, @39} = vertsplit(@49) */
+  w038 = w049[0];
+  w037 = w049[1];
+  w039 = w049[2];
+  /* #230: (@47[2] += @39) */
+  for (rr=w047+2, cs=(&w039); rr!=w047+3; rr+=1) *rr += *cs++;
+  /* #231: (@47[1] += @37) */
+  for (rr=w047+1, cs=(&w037); rr!=w047+2; rr+=1) *rr += *cs++;
+  /* #232: (@47[0] += @38) */
+  for (rr=w047+0, cs=(&w038); rr!=w047+1; rr+=1) *rr += *cs++;
+  /* #233: @49 = zeros(3x1) */
+  casadi_clear(w049, 3);
+  /* #234: {@38, @37, @39} = vertsplit(@51) */
+  w038 = w051[0];
+  w037 = w051[1];
+  w039 = w051[2];
+  /* #235: (@49[2] += @39) */
+  for (rr=w049+2, cs=(&w039); rr!=w049+3; rr+=1) *rr += *cs++;
+  /* #236: (@49[1] += @37) */
+  for (rr=w049+1, cs=(&w037); rr!=w049+2; rr+=1) *rr += *cs++;
+  /* #237: (@49[0] += @38) */
+  for (rr=w049+0, cs=(&w038); rr!=w049+1; rr+=1) *rr += *cs++;
+  /* #238: @91 = horzcat(@73, @47, @49) */
+  rr=w091;
+  for (i=0, cs=w073; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w047; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w049; i<3; ++i) *rr++ = *cs++;
+  /* #239: {@90, @99, @73, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@45, @46, @33, @1, @72, @91) */
   arg1[0]=w045;
   arg1[1]=w046;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w088;
-  res1[0]=w089;
-  res1[1]=w100;
-  res1[2]=w048;
+  arg1[5]=w091;
+  res1[0]=w090;
+  res1[1]=w099;
+  res1[2]=w073;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #256: {@45, @49, @53} = horzsplit(@89) */
-  casadi_copy(w089, 3, w045);
-  casadi_copy(w089+3, 3, w049);
-  casadi_copy(w089+6, 3, w053);
-  /* #257: {@83, @86, @92} = vertsplit(@45) */
-  w083 = w045[0];
-  w086 = w045[1];
-  w092 = w045[2];
-  /* #258: (@44[2] += @92) */
-  for (rr=w044+2, cs=(&w092); rr!=w044+3; rr+=1) *rr += *cs++;
-  /* #259: (@44[1] += @86) */
-  for (rr=w044+1, cs=(&w086); rr!=w044+2; rr+=1) *rr += *cs++;
-  /* #260: (@44[0] += @83) */
-  for (rr=w044+0, cs=(&w083); rr!=w044+1; rr+=1) *rr += *cs++;
-  /* #261: @45 = zeros(3x1) */
+  /* #240: {@45, @47, @49} = horzsplit(@90) */
+  casadi_copy(w090, 3, w045);
+  casadi_copy(w090+3, 3, w047);
+  casadi_copy(w090+6, 3, w049);
+  /* #241: {@38, @37, @39} = vertsplit(@45) */
+  w038 = w045[0];
+  w037 = w045[1];
+  w039 = w045[2];
+  /* #242: (@71[2] += @39) */
+  for (rr=w071+2, cs=(&w039); rr!=w071+3; rr+=1) *rr += *cs++;
+  /* #243: (@71[1] += @37) */
+  for (rr=w071+1, cs=(&w037); rr!=w071+2; rr+=1) *rr += *cs++;
+  /* #244: (@71[0] += @38) */
+  for (rr=w071+0, cs=(&w038); rr!=w071+1; rr+=1) *rr += *cs++;
+  /* #245: @45 = zeros(3x1) */
   casadi_clear(w045, 3);
-  /* #262: {@83, @86, @92} = vertsplit(@49) */
-  w083 = w049[0];
-  w086 = w049[1];
-  w092 = w049[2];
-  /* #263: (@45[2] += @92) */
-  for (rr=w045+2, cs=(&w092); rr!=w045+3; rr+=1) *rr += *cs++;
-  /* #264: (@45[1] += @86) */
-  for (rr=w045+1, cs=(&w086); rr!=w045+2; rr+=1) *rr += *cs++;
-  /* #265: (@45[0] += @83) */
-  for (rr=w045+0, cs=(&w083); rr!=w045+1; rr+=1) *rr += *cs++;
-  /* #266: @49 = zeros(3x1) */
-  casadi_clear(w049, 3);
-  /* #267: {@83, @86, @92} = vertsplit(@53) */
-  w083 = w053[0];
-  w086 = w053[1];
-  w092 = w053[2];
-  /* #268: (@49[2] += @92) */
-  for (rr=w049+2, cs=(&w092); rr!=w049+3; rr+=1) *rr += *cs++;
-  /* #269: (@49[1] += @86) */
-  for (rr=w049+1, cs=(&w086); rr!=w049+2; rr+=1) *rr += *cs++;
-  /* #270: (@49[0] += @83) */
-  for (rr=w049+0, cs=(&w083); rr!=w049+1; rr+=1) *rr += *cs++;
-  /* #271: @89 = horzcat(@44, @45, @49) */
-  rr=w089;
-  for (i=0, cs=w044; i<3; ++i) *rr++ = *cs++;
+  /* #246: {@38, @37, @39} = vertsplit(@47) */
+  w038 = w047[0];
+  w037 = w047[1];
+  w039 = w047[2];
+  /* #247: (@45[2] += @39) */
+  for (rr=w045+2, cs=(&w039); rr!=w045+3; rr+=1) *rr += *cs++;
+  /* #248: (@45[1] += @37) */
+  for (rr=w045+1, cs=(&w037); rr!=w045+2; rr+=1) *rr += *cs++;
+  /* #249: (@45[0] += @38) */
+  for (rr=w045+0, cs=(&w038); rr!=w045+1; rr+=1) *rr += *cs++;
+  /* #250: @47 = zeros(3x1) */
+  casadi_clear(w047, 3);
+  /* #251: {@38, @37, @39} = vertsplit(@49) */
+  w038 = w049[0];
+  w037 = w049[1];
+  w039 = w049[2];
+  /* #252: (@47[2] += @39) */
+  for (rr=w047+2, cs=(&w039); rr!=w047+3; rr+=1) *rr += *cs++;
+  /* #253: (@47[1] += @37) */
+  for (rr=w047+1, cs=(&w037); rr!=w047+2; rr+=1) *rr += *cs++;
+  /* #254: (@47[0] += @38) */
+  for (rr=w047+0, cs=(&w038); rr!=w047+1; rr+=1) *rr += *cs++;
+  /* #255: @90 = horzcat(@71, @45, @47) */
+  rr=w090;
+  for (i=0, cs=w071; i<3; ++i) *rr++ = *cs++;
   for (i=0, cs=w045; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w049; i<3; ++i) *rr++ = *cs++;
-  /* #272: {@88, @101, @44, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@41, @42, @28, @31, @43, @89) */
+  for (i=0, cs=w047; i<3; ++i) *rr++ = *cs++;
+  /* #256: {@91, @100, @71, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@43, @44, @33, @1, @70, @90) */
+  arg1[0]=w043;
+  arg1[1]=w044;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
+  arg1[4]=0;
+  arg1[5]=w090;
+  res1[0]=w091;
+  res1[1]=w100;
+  res1[2]=w071;
+  res1[3]=0;
+  if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
+  /* #257: {@43, @45, @47} = horzsplit(@91) */
+  casadi_copy(w091, 3, w043);
+  casadi_copy(w091+3, 3, w045);
+  casadi_copy(w091+6, 3, w047);
+  /* #258: {@38, @37, @39} = vertsplit(@43) */
+  w038 = w043[0];
+  w037 = w043[1];
+  w039 = w043[2];
+  /* #259: (@69[2] += @39) */
+  for (rr=w069+2, cs=(&w039); rr!=w069+3; rr+=1) *rr += *cs++;
+  /* #260: (@69[1] += @37) */
+  for (rr=w069+1, cs=(&w037); rr!=w069+2; rr+=1) *rr += *cs++;
+  /* #261: (@69[0] += @38) */
+  for (rr=w069+0, cs=(&w038); rr!=w069+1; rr+=1) *rr += *cs++;
+  /* #262: @43 = zeros(3x1) */
+  casadi_clear(w043, 3);
+  /* #263: {@38, @37, @39} = vertsplit(@45) */
+  w038 = w045[0];
+  w037 = w045[1];
+  w039 = w045[2];
+  /* #264: (@43[2] += @39) */
+  for (rr=w043+2, cs=(&w039); rr!=w043+3; rr+=1) *rr += *cs++;
+  /* #265: (@43[1] += @37) */
+  for (rr=w043+1, cs=(&w037); rr!=w043+2; rr+=1) *rr += *cs++;
+  /* #266: (@43[0] += @38) */
+  for (rr=w043+0, cs=(&w038); rr!=w043+1; rr+=1) *rr += *cs++;
+  /* #267: @45 = zeros(3x1) */
+  casadi_clear(w045, 3);
+  /* #268: {@38, @37, @39} = vertsplit(@47) */
+  w038 = w047[0];
+  w037 = w047[1];
+  w039 = w047[2];
+  /* #269: (@45[2] += @39) */
+  for (rr=w045+2, cs=(&w039); rr!=w045+3; rr+=1) *rr += *cs++;
+  /* #270: (@45[1] += @37) */
+  for (rr=w045+1, cs=(&w037); rr!=w045+2; rr+=1) *rr += *cs++;
+  /* #271: (@45[0] += @38) */
+  for (rr=w045+0, cs=(&w038); rr!=w045+1; rr+=1) *rr += *cs++;
+  /* #272: @91 = horzcat(@69, @43, @45) */
+  rr=w091;
+  for (i=0, cs=w069; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w043; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w045; i<3; ++i) *rr++ = *cs++;
+  /* #273: {@90, @101, @69, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@41, @42, @33, @1, @68, @91) */
   arg1[0]=w041;
   arg1[1]=w042;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w089;
-  res1[0]=w088;
+  arg1[5]=w091;
+  res1[0]=w090;
   res1[1]=w101;
-  res1[2]=w044;
+  res1[2]=w069;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #273: {@41, @45, @49} = horzsplit(@88) */
-  casadi_copy(w088, 3, w041);
-  casadi_copy(w088+3, 3, w045);
-  casadi_copy(w088+6, 3, w049);
-  /* #274: {@83, @86, @92} = vertsplit(@41) */
-  w083 = w041[0];
-  w086 = w041[1];
-  w092 = w041[2];
-  /* #275: (@40[2] += @92) */
-  for (rr=w040+2, cs=(&w092); rr!=w040+3; rr+=1) *rr += *cs++;
-  /* #276: (@40[1] += @86) */
-  for (rr=w040+1, cs=(&w086); rr!=w040+2; rr+=1) *rr += *cs++;
-  /* #277: (@40[0] += @83) */
-  for (rr=w040+0, cs=(&w083); rr!=w040+1; rr+=1) *rr += *cs++;
-  /* #278: @41 = zeros(3x1) */
+  /* #274: {@41, @43, @45} = horzsplit(@90) */
+  casadi_copy(w090, 3, w041);
+  casadi_copy(w090+3, 3, w043);
+  casadi_copy(w090+6, 3, w045);
+  /* #275: {@38, @37, @39} = vertsplit(@41) */
+  w038 = w041[0];
+  w037 = w041[1];
+  w039 = w041[2];
+  /* #276: (@67[2] += @39) */
+  for (rr=w067+2, cs=(&w039); rr!=w067+3; rr+=1) *rr += *cs++;
+  /* #277: (@67[1] += @37) */
+  for (rr=w067+1, cs=(&w037); rr!=w067+2; rr+=1) *rr += *cs++;
+  /* #278: (@67[0] += @38) */
+  for (rr=w067+0, cs=(&w038); rr!=w067+1; rr+=1) *rr += *cs++;
+  /* #279: @41 = zeros(3x1) */
   casadi_clear(w041, 3);
-  /* #279: {@83, @86, @92} = vertsplit(@45) */
-  w083 = w045[0];
-  w086 = w045[1];
-  w092 = w045[2];
-  /* #280: (@41[2] += @92) */
-  for (rr=w041+2, cs=(&w092); rr!=w041+3; rr+=1) *rr += *cs++;
-  /* #281: (@41[1] += @86) */
-  for (rr=w041+1, cs=(&w086); rr!=w041+2; rr+=1) *rr += *cs++;
-  /* #282: (@41[0] += @83) */
-  for (rr=w041+0, cs=(&w083); rr!=w041+1; rr+=1) *rr += *cs++;
-  /* #283: @45 = zeros(3x1) */
-  casadi_clear(w045, 3);
-  /* #284: {@83, @86, @92} = vertsplit(@49) */
-  w083 = w049[0];
-  w086 = w049[1];
-  w092 = w049[2];
-  /* #285: (@45[2] += @92) */
-  for (rr=w045+2, cs=(&w092); rr!=w045+3; rr+=1) *rr += *cs++;
-  /* #286: (@45[1] += @86) */
-  for (rr=w045+1, cs=(&w086); rr!=w045+2; rr+=1) *rr += *cs++;
-  /* #287: (@45[0] += @83) */
-  for (rr=w045+0, cs=(&w083); rr!=w045+1; rr+=1) *rr += *cs++;
-  /* #288: @88 = horzcat(@40, @41, @45) */
-  rr=w088;
-  for (i=0, cs=w040; i<3; ++i) *rr++ = *cs++;
+  /* #280: {@38, @37, @39} = vertsplit(@43) */
+  w038 = w043[0];
+  w037 = w043[1];
+  w039 = w043[2];
+  /* #281: (@41[2] += @39) */
+  for (rr=w041+2, cs=(&w039); rr!=w041+3; rr+=1) *rr += *cs++;
+  /* #282: (@41[1] += @37) */
+  for (rr=w041+1, cs=(&w037); rr!=w041+2; rr+=1) *rr += *cs++;
+  /* #283: (@41[0] += @38) */
+  for (rr=w041+0, cs=(&w038); rr!=w041+1; rr+=1) *rr += *cs++;
+  /* #284: @43 = zeros(3x1) */
+  casadi_clear(w043, 3);
+  /* #285: {@38, @37, @39} = vertsplit(@45) */
+  w038 = w045[0];
+  w037 = w045[1];
+  w039 = w045[2];
+  /* #286: (@43[2] += @39) */
+  for (rr=w043+2, cs=(&w039); rr!=w043+3; rr+=1) *rr += *cs++;
+  /* #287: (@43[1] += @37) */
+  for (rr=w043+1, cs=(&w037); rr!=w043+2; rr+=1) *rr += *cs++;
+  /* #288: (@43[0] += @38) */
+  for (rr=w043+0, cs=(&w038); rr!=w043+1; rr+=1) *rr += *cs++;
+  /* #289: @90 = horzcat(@67, @41, @43) */
+  rr=w090;
+  for (i=0, cs=w067; i<3; ++i) *rr++ = *cs++;
   for (i=0, cs=w041; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w045; i<3; ++i) *rr++ = *cs++;
-  /* #289: {@89, @102, @40, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@34, @38, @28, @31, @39, @88) */
-  arg1[0]=w034;
-  arg1[1]=w038;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
+  for (i=0, cs=w043; i<3; ++i) *rr++ = *cs++;
+  /* #290: {@91, @102, @67, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@36, @40, @33, @1, @66, @90) */
+  arg1[0]=w036;
+  arg1[1]=w040;
+  arg1[2]=(&w033);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w088;
-  res1[0]=w089;
+  arg1[5]=w090;
+  res1[0]=w091;
   res1[1]=w102;
-  res1[2]=w040;
+  res1[2]=w067;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #290: {@34, @41, @45} = horzsplit(@89) */
-  casadi_copy(w089, 3, w034);
-  casadi_copy(w089+3, 3, w041);
-  casadi_copy(w089+6, 3, w045);
-  /* #291: {@83, @86, @92} = vertsplit(@34) */
-  w083 = w034[0];
-  w086 = w034[1];
-  w092 = w034[2];
-  /* #292: (@33[2] += @92) */
-  for (rr=w033+2, cs=(&w092); rr!=w033+3; rr+=1) *rr += *cs++;
-  /* #293: (@33[1] += @86) */
-  for (rr=w033+1, cs=(&w086); rr!=w033+2; rr+=1) *rr += *cs++;
-  /* #294: (@33[0] += @83) */
-  for (rr=w033+0, cs=(&w083); rr!=w033+1; rr+=1) *rr += *cs++;
-  /* #295: @34 = zeros(3x1) */
-  casadi_clear(w034, 3);
-  /* #296: {@83, @86, @92} = vertsplit(@41) */
-  w083 = w041[0];
-  w086 = w041[1];
-  w092 = w041[2];
-  /* #297: (@34[2] += @92) */
-  for (rr=w034+2, cs=(&w092); rr!=w034+3; rr+=1) *rr += *cs++;
-  /* #298: (@34[1] += @86) */
-  for (rr=w034+1, cs=(&w086); rr!=w034+2; rr+=1) *rr += *cs++;
-  /* #299: (@34[0] += @83) */
-  for (rr=w034+0, cs=(&w083); rr!=w034+1; rr+=1) *rr += *cs++;
-  /* #300: @41 = zeros(3x1) */
+  /* #291: {@36, @41, @43} = horzsplit(@91) */
+  casadi_copy(w091, 3, w036);
+  casadi_copy(w091+3, 3, w041);
+  casadi_copy(w091+6, 3, w043);
+  /* #292: {@33, @38, @37} = vertsplit(@36) */
+  w033 = w036[0];
+  w038 = w036[1];
+  w037 = w036[2];
+  /* #293: (@65[2] += @37) */
+  for (rr=w065+2, cs=(&w037); rr!=w065+3; rr+=1) *rr += *cs++;
+  /* #294: (@65[1] += @38) */
+  for (rr=w065+1, cs=(&w038); rr!=w065+2; rr+=1) *rr += *cs++;
+  /* #295: (@65[0] += @33) */
+  for (rr=w065+0, cs=(&w033); rr!=w065+1; rr+=1) *rr += *cs++;
+  /* #296: @36 = zeros(3x1) */
+  casadi_clear(w036, 3);
+  /* #297: {@33, @38, @37} = vertsplit(@41) */
+  w033 = w041[0];
+  w038 = w041[1];
+  w037 = w041[2];
+  /* #298: (@36[2] += @37) */
+  for (rr=w036+2, cs=(&w037); rr!=w036+3; rr+=1) *rr += *cs++;
+  /* #299: (@36[1] += @38) */
+  for (rr=w036+1, cs=(&w038); rr!=w036+2; rr+=1) *rr += *cs++;
+  /* #300: (@36[0] += @33) */
+  for (rr=w036+0, cs=(&w033); rr!=w036+1; rr+=1) *rr += *cs++;
+  /* #301: @41 = zeros(3x1) */
   casadi_clear(w041, 3);
-  /* #301: {@83, @86, @92} = vertsplit(@45) */
-  w083 = w045[0];
-  w086 = w045[1];
-  w092 = w045[2];
-  /* #302: (@41[2] += @92) */
-  for (rr=w041+2, cs=(&w092); rr!=w041+3; rr+=1) *rr += *cs++;
-  /* #303: (@41[1] += @86) */
-  for (rr=w041+1, cs=(&w086); rr!=w041+2; rr+=1) *rr += *cs++;
-  /* #304: (@41[0] += @83) */
-  for (rr=w041+0, cs=(&w083); rr!=w041+1; rr+=1) *rr += *cs++;
-  /* #305: @89 = horzcat(@33, @34, @41) */
-  rr=w089;
-  for (i=0, cs=w033; i<3; ++i) *rr++ = *cs++;
-  for (i=0, cs=w034; i<3; ++i) *rr++ = *cs++;
+  /* #302: {@33, @38, @37} = vertsplit(@43) */
+  w033 = w043[0];
+  w038 = w043[1];
+  w037 = w043[2];
+  /* #303: (@41[2] += @37) */
+  for (rr=w041+2, cs=(&w037); rr!=w041+3; rr+=1) *rr += *cs++;
+  /* #304: (@41[1] += @38) */
+  for (rr=w041+1, cs=(&w038); rr!=w041+2; rr+=1) *rr += *cs++;
+  /* #305: (@41[0] += @33) */
+  for (rr=w041+0, cs=(&w033); rr!=w041+1; rr+=1) *rr += *cs++;
+  /* #306: @91 = horzcat(@65, @36, @41) */
+  rr=w091;
+  for (i=0, cs=w065; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w036; i<3; ++i) *rr++ = *cs++;
   for (i=0, cs=w041; i<3; ++i) *rr++ = *cs++;
-  /* #306: {NULL, @103, NULL, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@2, @29, @30, @31, @32, @89) */
-  arg1[0]=w002;
-  arg1[1]=w029;
-  arg1[2]=(&w030);
-  arg1[3]=wr031;
+  /* #307: {NULL, @103, NULL, NULL} = adj3_rbs_nmpc_detumble_m4f_casadi_shooting(@7, @34, @35, @1, @64, @91) */
+  arg1[0]=w007;
+  arg1[1]=w034;
+  arg1[2]=(&w035);
+  arg1[3]=wr001;
   arg1[4]=0;
-  arg1[5]=w089;
+  arg1[5]=w091;
   res1[0]=0;
   res1[1]=w103;
   res1[2]=0;
   res1[3]=0;
   if (casadi_f3(arg1, res1, iw, w, 0)) return 1;
-  /* #307: {@29, @38, @42} = horzsplit(@103) */
-  casadi_copy(w103, 2, w029);
-  casadi_copy(w103+2, 2, w038);
+  /* #308: {@34, @40, @42} = horzsplit(@103) */
+  casadi_copy(w103, 2, w034);
+  casadi_copy(w103+2, 2, w040);
   casadi_copy(w103+4, 2, w042);
-  /* #308: {@30, @83} = vertsplit(@29) */
-  w030 = w029[0];
-  w083 = w029[1];
-  /* #309: {@29, @46, @50} = horzsplit(@102) */
-  casadi_copy(w102, 2, w029);
-  casadi_copy(w102+2, 2, w046);
-  casadi_copy(w102+4, 2, w050);
-  /* #310: {@86, @92} = vertsplit(@29) */
-  w086 = w029[0];
-  w092 = w029[1];
-  /* #311: {@29, @54, @58} = horzsplit(@101) */
-  casadi_copy(w101, 2, w029);
-  casadi_copy(w101+2, 2, w054);
-  casadi_copy(w101+4, 2, w058);
-  /* #312: {@104, @105} = vertsplit(@29) */
-  w104 = w029[0];
-  w105 = w029[1];
-  /* #313: {@29, @62, @66} = horzsplit(@100) */
-  casadi_copy(w100, 2, w029);
-  casadi_copy(w100+2, 2, w062);
-  casadi_copy(w100+4, 2, w066);
-  /* #314: {@106, @107} = vertsplit(@29) */
-  w106 = w029[0];
-  w107 = w029[1];
-  /* #315: {@29, @70, @74} = horzsplit(@99) */
-  casadi_copy(w099, 2, w029);
-  casadi_copy(w099+2, 2, w070);
-  casadi_copy(w099+4, 2, w074);
-  /* #316: {@108, @109} = vertsplit(@29) */
-  w108 = w029[0];
-  w109 = w029[1];
-  /* #317: {@29, @110, @111} = horzsplit(@98) */
-  casadi_copy(w098, 2, w029);
-  casadi_copy(w098+2, 2, w110);
-  casadi_copy(w098+4, 2, w111);
-  /* #318: {@112, @113} = vertsplit(@29) */
-  w112 = w029[0];
-  w113 = w029[1];
-  /* #319: {@29, @114, @115} = horzsplit(@97) */
-  casadi_copy(w097, 2, w029);
-  casadi_copy(w097+2, 2, w114);
-  casadi_copy(w097+4, 2, w115);
-  /* #320: {@116, @117} = vertsplit(@29) */
-  w116 = w029[0];
-  w117 = w029[1];
-  /* #321: {@29, @118, @119} = horzsplit(@96) */
-  casadi_copy(w096, 2, w029);
-  casadi_copy(w096+2, 2, w118);
-  casadi_copy(w096+4, 2, w119);
-  /* #322: {@120, @121} = vertsplit(@29) */
-  w120 = w029[0];
-  w121 = w029[1];
-  /* #323: {@29, @122, @123} = horzsplit(@95) */
-  casadi_copy(w095, 2, w029);
-  casadi_copy(w095+2, 2, w122);
-  casadi_copy(w095+4, 2, w123);
-  /* #324: {@124, @125} = vertsplit(@29) */
-  w124 = w029[0];
-  w125 = w029[1];
-  /* #325: {@29, @126, @127} = horzsplit(@94) */
-  casadi_copy(w094, 2, w029);
-  casadi_copy(w094+2, 2, w126);
-  casadi_copy(w094+4, 2, w127);
-  /* #326: {@128, @129} = vertsplit(@29) */
-  w128 = w029[0];
-  w129 = w029[1];
-  /* #327: {@29, @130, @131} = horzsplit(@93) */
-  casadi_copy(w093, 2, w029);
-  casadi_copy(w093+2, 2, w130);
-  casadi_copy(w093+4, 2, w131);
-  /* #328: {@132, @133} = vertsplit(@29) */
-  w132 = w029[0];
-  w133 = w029[1];
-  /* #329: {@29, @134, @135} = horzsplit(@90) */
-  casadi_copy(w090, 2, w029);
-  casadi_copy(w090+2, 2, w134);
-  casadi_copy(w090+4, 2, w135);
-  /* #330: {@136, @137} = vertsplit(@29) */
-  w136 = w029[0];
-  w137 = w029[1];
-  /* #331: @138 = ((rbsteer_real)0.0909091) */
-  w138 = ((rbsteer_real)9.0909090909090912e-02);
-  /* #332: {@139, @140, @141} = horzsplit(@80) */
-  w139 = w080[0];
-  w140 = w080[1];
-  w141 = w080[2];
-  /* #333: {@142, @143, @144} = horzsplit(@76) */
-  w142 = w076[0];
-  w143 = w076[1];
-  w144 = w076[2];
-  /* #334: @139 = (@139+@142) */
-  w139 += w142;
-  /* #335: {@142, @145, @146} = horzsplit(@72) */
-  w142 = w072[0];
-  w145 = w072[1];
-  w146 = w072[2];
-  /* #336: @139 = (@139+@142) */
-  w139 += w142;
-  /* #337: {@142, @147, @148} = horzsplit(@68) */
-  w142 = w068[0];
-  w147 = w068[1];
-  w148 = w068[2];
-  /* #338: @139 = (@139+@142) */
-  w139 += w142;
-  /* #339: {@142, @149, @150} = horzsplit(@64) */
-  w142 = w064[0];
-  w149 = w064[1];
-  w150 = w064[2];
-  /* #340: @139 = (@139+@142) */
-  w139 += w142;
-  /* #341: {@142, @151, @152} = horzsplit(@60) */
-  w142 = w060[0];
-  w151 = w060[1];
-  w152 = w060[2];
-  /* #342: @139 = (@139+@142) */
-  w139 += w142;
-  /* #343: {@142, @153, @154} = horzsplit(@56) */
-  w142 = w056[0];
-  w153 = w056[1];
-  w154 = w056[2];
-  /* #344: @139 = (@139+@142) */
-  w139 += w142;
-  /* #345: {@142, @155, @156} = horzsplit(@52) */
-  w142 = w052[0];
-  w155 = w052[1];
-  w156 = w052[2];
-  /* #346: @139 = (@139+@142) */
-  w139 += w142;
-  /* #347: {@142, @157, @158} = horzsplit(@48) */
-  w142 = w048[0];
-  w157 = w048[1];
-  w158 = w048[2];
-  /* #348: @139 = (@139+@142) */
-  w139 += w142;
-  /* #349: {@142, @159, @160} = horzsplit(@44) */
-  w142 = w044[0];
-  w159 = w044[1];
-  w160 = w044[2];
-  /* #350: @139 = (@139+@142) */
-  w139 += w142;
-  /* #351: {@142, @161, @162} = horzsplit(@40) */
-  w142 = w040[0];
-  w161 = w040[1];
-  w162 = w040[2];
-  /* #352: @139 = (@139+@142) */
-  w139 += w142;
-  /* #353: @139 = (@138*@139) */
-  w139  = (w138*w139);
-  /* #354: @163 = vertcat(@30, @83, @86, @92, @104, @105, @106, @107, @108, @109, @112, @113, @116, @117, @120, @121, @124, @125, @128, @129, @132, @133, @136, @137, @139) */
-  rr=w163;
-  *rr++ = w030;
-  *rr++ = w083;
-  *rr++ = w086;
-  *rr++ = w092;
+  /* #309: {@35, @33} = vertsplit(@34) */
+  w035 = w034[0];
+  w033 = w034[1];
+  /* #310: {@34, @44, @46} = horzsplit(@102) */
+  casadi_copy(w102, 2, w034);
+  casadi_copy(w102+2, 2, w044);
+  casadi_copy(w102+4, 2, w046);
+  /* #311: {@38, @37} = vertsplit(@34) */
+  w038 = w034[0];
+  w037 = w034[1];
+  /* #312: {@34, @48, @50} = horzsplit(@101) */
+  casadi_copy(w101, 2, w034);
+  casadi_copy(w101+2, 2, w048);
+  casadi_copy(w101+4, 2, w050);
+  /* #313: {@39, @104} = vertsplit(@34) */
+  w039 = w034[0];
+  w104 = w034[1];
+  /* #314: {@34, @52, @54} = horzsplit(@100) */
+  casadi_copy(w100, 2, w034);
+  casadi_copy(w100+2, 2, w052);
+  casadi_copy(w100+4, 2, w054);
+  /* #315: {@105, @106} = vertsplit(@34) */
+  w105 = w034[0];
+  w106 = w034[1];
+  /* #316: {@34, @56, @58} = horzsplit(@99) */
+  casadi_copy(w099, 2, w034);
+  casadi_copy(w099+2, 2, w056);
+  casadi_copy(w099+4, 2, w058);
+  /* #317: {@107, @108} = vertsplit(@34) */
+  w107 = w034[0];
+  w108 = w034[1];
+  /* #318: {@34, @60, @109} = horzsplit(@98) */
+  casadi_copy(w098, 2, w034);
+  casadi_copy(w098+2, 2, w060);
+  casadi_copy(w098+4, 2, w109);
+  /* #319: {@110, @111} = vertsplit(@34) */
+  w110 = w034[0];
+  w111 = w034[1];
+  /* #320: {@34, @112, @113} = horzsplit(@97) */
+  casadi_copy(w097, 2, w034);
+  casadi_copy(w097+2, 2, w112);
+  casadi_copy(w097+4, 2, w113);
+  /* #321: {@114, @115} = vertsplit(@34) */
+  w114 = w034[0];
+  w115 = w034[1];
+  /* #322: {@34, @116, @117} = horzsplit(@96) */
+  casadi_copy(w096, 2, w034);
+  casadi_copy(w096+2, 2, w116);
+  casadi_copy(w096+4, 2, w117);
+  /* #323: {@118, @119} = vertsplit(@34) */
+  w118 = w034[0];
+  w119 = w034[1];
+  /* #324: {@34, @120, @121} = horzsplit(@95) */
+  casadi_copy(w095, 2, w034);
+  casadi_copy(w095+2, 2, w120);
+  casadi_copy(w095+4, 2, w121);
+  /* #325: {@122, @123} = vertsplit(@34) */
+  w122 = w034[0];
+  w123 = w034[1];
+  /* #326: {@34, @124, @125} = horzsplit(@94) */
+  casadi_copy(w094, 2, w034);
+  casadi_copy(w094+2, 2, w124);
+  casadi_copy(w094+4, 2, w125);
+  /* #327: {@126, @127} = vertsplit(@34) */
+  w126 = w034[0];
+  w127 = w034[1];
+  /* #328: {@34, @128, @129} = horzsplit(@93) */
+  casadi_copy(w093, 2, w034);
+  casadi_copy(w093+2, 2, w128);
+  casadi_copy(w093+4, 2, w129);
+  /* #329: {@130, @131} = vertsplit(@34) */
+  w130 = w034[0];
+  w131 = w034[1];
+  /* #330: {@34, @132, @133} = horzsplit(@92) */
+  casadi_copy(w092, 2, w034);
+  casadi_copy(w092+2, 2, w132);
+  casadi_copy(w092+4, 2, w133);
+  /* #331: {@134, @135} = vertsplit(@34) */
+  w134 = w034[0];
+  w135 = w034[1];
+  /* #332: @136 = ((rbsteer_real)0.0909091) */
+  w136 = ((rbsteer_real)9.0909090909090912e-02);
+  /* #333: {@137, @138, @139} = horzsplit(@87) */
+  w137 = w087[0];
+  w138 = w087[1];
+  w139 = w087[2];
+  /* #334: {@140, @141, @142} = horzsplit(@85) */
+  w140 = w085[0];
+  w141 = w085[1];
+  w142 = w085[2];
+  /* #335: @137 = (@137+@140) */
+  w137 += w140;
+  /* #336: {@140, @143, @144} = horzsplit(@83) */
+  w140 = w083[0];
+  w143 = w083[1];
+  w144 = w083[2];
+  /* #337: @137 = (@137+@140) */
+  w137 += w140;
+  /* #338: {@140, @145, @146} = horzsplit(@81) */
+  w140 = w081[0];
+  w145 = w081[1];
+  w146 = w081[2];
+  /* #339: @137 = (@137+@140) */
+  w137 += w140;
+  /* #340: {@140, @147, @148} = horzsplit(@79) */
+  w140 = w079[0];
+  w147 = w079[1];
+  w148 = w079[2];
+  /* #341: @137 = (@137+@140) */
+  w137 += w140;
+  /* #342: {@140, @149, @150} = horzsplit(@77) */
+  w140 = w077[0];
+  w149 = w077[1];
+  w150 = w077[2];
+  /* #343: @137 = (@137+@140) */
+  w137 += w140;
+  /* #344: {@140, @151, @152} = horzsplit(@75) */
+  w140 = w075[0];
+  w151 = w075[1];
+  w152 = w075[2];
+  /* #345: @137 = (@137+@140) */
+  w137 += w140;
+  /* #346: {@140, @153, @154} = horzsplit(@73) */
+  w140 = w073[0];
+  w153 = w073[1];
+  w154 = w073[2];
+  /* #347: @137 = (@137+@140) */
+  w137 += w140;
+  /* #348: {@140, @155, @156} = horzsplit(@71) */
+  w140 = w071[0];
+  w155 = w071[1];
+  w156 = w071[2];
+  /* #349: @137 = (@137+@140) */
+  w137 += w140;
+  /* #350: {@140, @157, @158} = horzsplit(@69) */
+  w140 = w069[0];
+  w157 = w069[1];
+  w158 = w069[2];
+  /* #351: @137 = (@137+@140) */
+  w137 += w140;
+  /* #352: {@140, @159, @160} = horzsplit(@67) */
+  w140 = w067[0];
+  w159 = w067[1];
+  w160 = w067[2];
+  /* #353: @137 = (@137+@140) */
+  w137 += w140;
+  /* #354: @137 = (@136*@137) */
+  w137  = (w136*w137);
+  /* #355: @161 = vertcat(@35, @33, @38, @37, @39, @104, @105, @106, @107, @108, @110, @111, @114, @115, @118, @119, @122, @123, @126, @127, @130, @131, @134, @135, @137) */
+  rr=w161;
+  *rr++ = w035;
+  *rr++ = w033;
+  *rr++ = w038;
+  *rr++ = w037;
+  *rr++ = w039;
   *rr++ = w104;
   *rr++ = w105;
   *rr++ = w106;
   *rr++ = w107;
   *rr++ = w108;
-  *rr++ = w109;
-  *rr++ = w112;
-  *rr++ = w113;
-  *rr++ = w116;
-  *rr++ = w117;
-  *rr++ = w120;
-  *rr++ = w121;
-  *rr++ = w124;
-  *rr++ = w125;
-  *rr++ = w128;
-  *rr++ = w129;
-  *rr++ = w132;
-  *rr++ = w133;
-  *rr++ = w136;
+  *rr++ = w110;
+  *rr++ = w111;
+  *rr++ = w114;
+  *rr++ = w115;
+  *rr++ = w118;
+  *rr++ = w119;
+  *rr++ = w122;
+  *rr++ = w123;
+  *rr++ = w126;
+  *rr++ = w127;
+  *rr++ = w130;
+  *rr++ = w131;
+  *rr++ = w134;
+  *rr++ = w135;
   *rr++ = w137;
-  *rr++ = w139;
-  /* #355: (@1[:25] = @163) */
-  for (rr=w001+0, cs=w163; rr!=w001+25; rr+=1) *rr = *cs++;
-  /* #356: {@30, @83} = vertsplit(@38) */
-  w030 = w038[0];
-  w083 = w038[1];
-  /* #357: {@86, @92} = vertsplit(@46) */
-  w086 = w046[0];
-  w092 = w046[1];
-  /* #358: {@104, @105} = vertsplit(@54) */
-  w104 = w054[0];
-  w105 = w054[1];
-  /* #359: {@106, @107} = vertsplit(@62) */
-  w106 = w062[0];
-  w107 = w062[1];
-  /* #360: {@108, @109} = vertsplit(@70) */
-  w108 = w070[0];
-  w109 = w070[1];
-  /* #361: {@112, @113} = vertsplit(@110) */
-  w112 = w110[0];
-  w113 = w110[1];
-  /* #362: {@116, @117} = vertsplit(@114) */
-  w116 = w114[0];
-  w117 = w114[1];
-  /* #363: {@120, @121} = vertsplit(@118) */
-  w120 = w118[0];
-  w121 = w118[1];
-  /* #364: {@124, @125} = vertsplit(@122) */
-  w124 = w122[0];
-  w125 = w122[1];
-  /* #365: {@128, @129} = vertsplit(@126) */
-  w128 = w126[0];
-  w129 = w126[1];
-  /* #366: {@132, @133} = vertsplit(@130) */
-  w132 = w130[0];
-  w133 = w130[1];
-  /* #367: {@136, @137} = vertsplit(@134) */
-  w136 = w134[0];
-  w137 = w134[1];
-  /* #368: @140 = (@140+@143) */
-  w140 += w143;
-  /* #369: @140 = (@140+@145) */
-  w140 += w145;
-  /* #370: @140 = (@140+@147) */
-  w140 += w147;
-  /* #371: @140 = (@140+@149) */
-  w140 += w149;
-  /* #372: @140 = (@140+@151) */
-  w140 += w151;
-  /* #373: @140 = (@140+@153) */
-  w140 += w153;
-  /* #374: @140 = (@140+@155) */
-  w140 += w155;
-  /* #375: @140 = (@140+@157) */
-  w140 += w157;
-  /* #376: @140 = (@140+@159) */
-  w140 += w159;
-  /* #377: @140 = (@140+@161) */
-  w140 += w161;
-  /* #378: @140 = (@138*@140) */
-  w140  = (w138*w140);
-  /* #379: @163 = vertcat(@30, @83, @86, @92, @104, @105, @106, @107, @108, @109, @112, @113, @116, @117, @120, @121, @124, @125, @128, @129, @132, @133, @136, @137, @140) */
-  rr=w163;
-  *rr++ = w030;
-  *rr++ = w083;
-  *rr++ = w086;
-  *rr++ = w092;
+  /* #356: (@63[:25] = @161) */
+  for (rr=w063+0, cs=w161; rr!=w063+25; rr+=1) *rr = *cs++;
+  /* #357: {@35, @33} = vertsplit(@40) */
+  w035 = w040[0];
+  w033 = w040[1];
+  /* #358: {@38, @37} = vertsplit(@44) */
+  w038 = w044[0];
+  w037 = w044[1];
+  /* #359: {@39, @104} = vertsplit(@48) */
+  w039 = w048[0];
+  w104 = w048[1];
+  /* #360: {@105, @106} = vertsplit(@52) */
+  w105 = w052[0];
+  w106 = w052[1];
+  /* #361: {@107, @108} = vertsplit(@56) */
+  w107 = w056[0];
+  w108 = w056[1];
+  /* #362: {@110, @111} = vertsplit(@60) */
+  w110 = w060[0];
+  w111 = w060[1];
+  /* #363: {@114, @115} = vertsplit(@112) */
+  w114 = w112[0];
+  w115 = w112[1];
+  /* #364: {@118, @119} = vertsplit(@116) */
+  w118 = w116[0];
+  w119 = w116[1];
+  /* #365: {@122, @123} = vertsplit(@120) */
+  w122 = w120[0];
+  w123 = w120[1];
+  /* #366: {@126, @127} = vertsplit(@124) */
+  w126 = w124[0];
+  w127 = w124[1];
+  /* #367: {@130, @131} = vertsplit(@128) */
+  w130 = w128[0];
+  w131 = w128[1];
+  /* #368: {@134, @135} = vertsplit(@132) */
+  w134 = w132[0];
+  w135 = w132[1];
+  /* #369: @138 = (@138+@141) */
+  w138 += w141;
+  /* #370: @138 = (@138+@143) */
+  w138 += w143;
+  /* #371: @138 = (@138+@145) */
+  w138 += w145;
+  /* #372: @138 = (@138+@147) */
+  w138 += w147;
+  /* #373: @138 = (@138+@149) */
+  w138 += w149;
+  /* #374: @138 = (@138+@151) */
+  w138 += w151;
+  /* #375: @138 = (@138+@153) */
+  w138 += w153;
+  /* #376: @138 = (@138+@155) */
+  w138 += w155;
+  /* #377: @138 = (@138+@157) */
+  w138 += w157;
+  /* #378: @138 = (@138+@159) */
+  w138 += w159;
+  /* #379: @138 = (@136*@138) */
+  w138  = (w136*w138);
+  /* #380: @161 = vertcat(@35, @33, @38, @37, @39, @104, @105, @106, @107, @108, @110, @111, @114, @115, @118, @119, @122, @123, @126, @127, @130, @131, @134, @135, @138) */
+  rr=w161;
+  *rr++ = w035;
+  *rr++ = w033;
+  *rr++ = w038;
+  *rr++ = w037;
+  *rr++ = w039;
   *rr++ = w104;
   *rr++ = w105;
   *rr++ = w106;
   *rr++ = w107;
   *rr++ = w108;
-  *rr++ = w109;
-  *rr++ = w112;
-  *rr++ = w113;
-  *rr++ = w116;
-  *rr++ = w117;
-  *rr++ = w120;
-  *rr++ = w121;
-  *rr++ = w124;
-  *rr++ = w125;
-  *rr++ = w128;
-  *rr++ = w129;
-  *rr++ = w132;
-  *rr++ = w133;
-  *rr++ = w136;
-  *rr++ = w137;
-  *rr++ = w140;
-  /* #380: (@1[25:50] = @163) */
-  for (rr=w001+25, cs=w163; rr!=w001+50; rr+=1) *rr = *cs++;
-  /* #381: {@30, @83} = vertsplit(@42) */
-  w030 = w042[0];
-  w083 = w042[1];
-  /* #382: {@86, @92} = vertsplit(@50) */
-  w086 = w050[0];
-  w092 = w050[1];
-  /* #383: {@104, @105} = vertsplit(@58) */
-  w104 = w058[0];
-  w105 = w058[1];
-  /* #384: {@106, @107} = vertsplit(@66) */
-  w106 = w066[0];
-  w107 = w066[1];
-  /* #385: {@108, @109} = vertsplit(@74) */
-  w108 = w074[0];
-  w109 = w074[1];
-  /* #386: {@112, @113} = vertsplit(@111) */
-  w112 = w111[0];
-  w113 = w111[1];
-  /* #387: {@116, @117} = vertsplit(@115) */
-  w116 = w115[0];
-  w117 = w115[1];
-  /* #388: {@120, @121} = vertsplit(@119) */
-  w120 = w119[0];
-  w121 = w119[1];
-  /* #389: {@124, @125} = vertsplit(@123) */
-  w124 = w123[0];
-  w125 = w123[1];
-  /* #390: {@128, @129} = vertsplit(@127) */
-  w128 = w127[0];
-  w129 = w127[1];
-  /* #391: {@132, @133} = vertsplit(@131) */
-  w132 = w131[0];
-  w133 = w131[1];
-  /* #392: {@136, @137} = vertsplit(@135) */
-  w136 = w135[0];
-  w137 = w135[1];
-  /* #393: @141 = (@141+@144) */
-  w141 += w144;
-  /* #394: @141 = (@141+@146) */
-  w141 += w146;
-  /* #395: @141 = (@141+@148) */
-  w141 += w148;
-  /* #396: @141 = (@141+@150) */
-  w141 += w150;
-  /* #397: @141 = (@141+@152) */
-  w141 += w152;
-  /* #398: @141 = (@141+@154) */
-  w141 += w154;
-  /* #399: @141 = (@141+@156) */
-  w141 += w156;
-  /* #400: @141 = (@141+@158) */
-  w141 += w158;
-  /* #401: @141 = (@141+@160) */
-  w141 += w160;
-  /* #402: @141 = (@141+@162) */
-  w141 += w162;
-  /* #403: @138 = (@138*@141) */
-  w138 *= w141;
-  /* #404: @163 = vertcat(@30, @83, @86, @92, @104, @105, @106, @107, @108, @109, @112, @113, @116, @117, @120, @121, @124, @125, @128, @129, @132, @133, @136, @137, @138) */
-  rr=w163;
-  *rr++ = w030;
-  *rr++ = w083;
-  *rr++ = w086;
-  *rr++ = w092;
-  *rr++ = w104;
-  *rr++ = w105;
-  *rr++ = w106;
-  *rr++ = w107;
-  *rr++ = w108;
-  *rr++ = w109;
-  *rr++ = w112;
-  *rr++ = w113;
-  *rr++ = w116;
-  *rr++ = w117;
-  *rr++ = w120;
-  *rr++ = w121;
-  *rr++ = w124;
-  *rr++ = w125;
-  *rr++ = w128;
-  *rr++ = w129;
-  *rr++ = w132;
-  *rr++ = w133;
-  *rr++ = w136;
-  *rr++ = w137;
+  *rr++ = w110;
+  *rr++ = w111;
+  *rr++ = w114;
+  *rr++ = w115;
+  *rr++ = w118;
+  *rr++ = w119;
+  *rr++ = w122;
+  *rr++ = w123;
+  *rr++ = w126;
+  *rr++ = w127;
+  *rr++ = w130;
+  *rr++ = w131;
+  *rr++ = w134;
+  *rr++ = w135;
   *rr++ = w138;
-  /* #405: (@1[50:75] = @163) */
-  for (rr=w001+50, cs=w163; rr!=w001+75; rr+=1) *rr = *cs++;
-  /* #406: @30 = RBSTEER_MATH(sqrt)(@81) */
-  w030 = RBSTEER_MATH(sqrt)( w081 );
-  /* #407: @164 = ones(27x1,24nz) */
-  casadi_fill(w164, 24, ((rbsteer_real)1.));
-  /* #408: {NULL, NULL, NULL, @83, @86, @92, @104, @105, @106, @107, @108, @109, @112, @113, @116, @117, @120, @121, @124, @125, @128, @129, @132, @133, @136, @137, @138} = vertsplit(@164) */
-  w083 = w164[0];
-  w086 = w164[1];
-  w092 = w164[2];
-  w104 = w164[3];
-  w105 = w164[4];
-  w106 = w164[5];
-  w107 = w164[6];
-  w108 = w164[7];
-  w109 = w164[8];
-  w112 = w164[9];
-  w113 = w164[10];
-  w116 = w164[11];
-  w117 = w164[12];
-  w120 = w164[13];
-  w121 = w164[14];
-  w124 = w164[15];
-  w125 = w164[16];
-  w128 = w164[17];
-  w129 = w164[18];
-  w132 = w164[19];
-  w133 = w164[20];
-  w136 = w164[21];
-  w137 = w164[22];
-  w138 = w164[23];
-  /* #409: @83 = (@83/@35) */
-  w083 /= w035;
-  /* #410: @83 = (@30*@83) */
-  w083  = (w030*w083);
-  /* #411: @141 = RBSTEER_MATH(sqrt)(@81) */
-  w141 = RBSTEER_MATH(sqrt)( w081 );
-  /* #412: @86 = (@86/@35) */
-  w086 /= w035;
-  /* #413: @86 = (@141*@86) */
-  w086  = (w141*w086);
-  /* #414: @162 = RBSTEER_MATH(sqrt)(@81) */
-  w162 = RBSTEER_MATH(sqrt)( w081 );
-  /* #415: @92 = (@92/@35) */
-  w092 /= w035;
-  /* #416: @92 = (@162*@92) */
-  w092  = (w162*w092);
-  /* #417: @160 = RBSTEER_MATH(sqrt)(@81) */
-  w160 = RBSTEER_MATH(sqrt)( w081 );
-  /* #418: @104 = (@104/@35) */
-  w104 /= w035;
-  /* #419: @104 = (@160*@104) */
-  w104  = (w160*w104);
-  /* #420: @158 = RBSTEER_MATH(sqrt)(@81) */
-  w158 = RBSTEER_MATH(sqrt)( w081 );
-  /* #421: @105 = (@105/@35) */
-  w105 /= w035;
-  /* #422: @105 = (@158*@105) */
-  w105  = (w158*w105);
-  /* #423: @156 = RBSTEER_MATH(sqrt)(@81) */
-  w156 = RBSTEER_MATH(sqrt)( w081 );
-  /* #424: @106 = (@106/@35) */
-  w106 /= w035;
-  /* #425: @106 = (@156*@106) */
-  w106  = (w156*w106);
-  /* #426: @154 = RBSTEER_MATH(sqrt)(@81) */
-  w154 = RBSTEER_MATH(sqrt)( w081 );
-  /* #427: @107 = (@107/@35) */
-  w107 /= w035;
-  /* #428: @107 = (@154*@107) */
-  w107  = (w154*w107);
-  /* #429: @152 = RBSTEER_MATH(sqrt)(@81) */
-  w152 = RBSTEER_MATH(sqrt)( w081 );
-  /* #430: @108 = (@108/@35) */
-  w108 /= w035;
-  /* #431: @108 = (@152*@108) */
-  w108  = (w152*w108);
-  /* #432: @150 = RBSTEER_MATH(sqrt)(@81) */
-  w150 = RBSTEER_MATH(sqrt)( w081 );
-  /* #433: @109 = (@109/@35) */
-  w109 /= w035;
-  /* #434: @109 = (@150*@109) */
-  w109  = (w150*w109);
-  /* #435: @148 = RBSTEER_MATH(sqrt)(@81) */
-  w148 = RBSTEER_MATH(sqrt)( w081 );
-  /* #436: @112 = (@112/@35) */
-  w112 /= w035;
-  /* #437: @112 = (@148*@112) */
-  w112  = (w148*w112);
-  /* #438: @146 = RBSTEER_MATH(sqrt)(@81) */
-  w146 = RBSTEER_MATH(sqrt)( w081 );
-  /* #439: @113 = (@113/@35) */
-  w113 /= w035;
-  /* #440: @113 = (@146*@113) */
-  w113  = (w146*w113);
-  /* #441: @144 = RBSTEER_MATH(sqrt)(@81) */
-  w144 = RBSTEER_MATH(sqrt)( w081 );
-  /* #442: @116 = (@116/@35) */
-  w116 /= w035;
-  /* #443: @116 = (@144*@116) */
-  w116  = (w144*w116);
-  /* #444: @140 = RBSTEER_MATH(sqrt)(@81) */
-  w140 = RBSTEER_MATH(sqrt)( w081 );
-  /* #445: @117 = (@117/@35) */
-  w117 /= w035;
-  /* #446: @117 = (@140*@117) */
-  w117  = (w140*w117);
-  /* #447: @161 = RBSTEER_MATH(sqrt)(@81) */
-  w161 = RBSTEER_MATH(sqrt)( w081 );
-  /* #448: @120 = (@120/@35) */
-  w120 /= w035;
-  /* #449: @120 = (@161*@120) */
-  w120  = (w161*w120);
-  /* #450: @159 = RBSTEER_MATH(sqrt)(@81) */
-  w159 = RBSTEER_MATH(sqrt)( w081 );
-  /* #451: @121 = (@121/@35) */
-  w121 /= w035;
-  /* #452: @121 = (@159*@121) */
-  w121  = (w159*w121);
-  /* #453: @157 = RBSTEER_MATH(sqrt)(@81) */
-  w157 = RBSTEER_MATH(sqrt)( w081 );
-  /* #454: @124 = (@124/@35) */
-  w124 /= w035;
-  /* #455: @124 = (@157*@124) */
-  w124  = (w157*w124);
-  /* #456: @155 = RBSTEER_MATH(sqrt)(@81) */
-  w155 = RBSTEER_MATH(sqrt)( w081 );
-  /* #457: @125 = (@125/@35) */
-  w125 /= w035;
-  /* #458: @125 = (@155*@125) */
-  w125  = (w155*w125);
-  /* #459: @153 = RBSTEER_MATH(sqrt)(@81) */
-  w153 = RBSTEER_MATH(sqrt)( w081 );
-  /* #460: @128 = (@128/@35) */
-  w128 /= w035;
-  /* #461: @128 = (@153*@128) */
-  w128  = (w153*w128);
-  /* #462: @151 = RBSTEER_MATH(sqrt)(@81) */
-  w151 = RBSTEER_MATH(sqrt)( w081 );
-  /* #463: @129 = (@129/@35) */
-  w129 /= w035;
-  /* #464: @129 = (@151*@129) */
-  w129  = (w151*w129);
-  /* #465: @149 = RBSTEER_MATH(sqrt)(@81) */
-  w149 = RBSTEER_MATH(sqrt)( w081 );
-  /* #466: @132 = (@132/@35) */
-  w132 /= w035;
-  /* #467: @132 = (@149*@132) */
-  w132  = (w149*w132);
-  /* #468: @147 = RBSTEER_MATH(sqrt)(@81) */
-  w147 = RBSTEER_MATH(sqrt)( w081 );
-  /* #469: @133 = (@133/@35) */
-  w133 /= w035;
-  /* #470: @133 = (@147*@133) */
-  w133  = (w147*w133);
-  /* #471: @145 = RBSTEER_MATH(sqrt)(@81) */
-  w145 = RBSTEER_MATH(sqrt)( w081 );
-  /* #472: @136 = (@136/@35) */
-  w136 /= w035;
-  /* #473: @136 = (@145*@136) */
-  w136  = (w145*w136);
-  /* #474: @143 = RBSTEER_MATH(sqrt)(@81) */
-  w143 = RBSTEER_MATH(sqrt)( w081 );
-  /* #475: @137 = (@137/@35) */
-  w137 /= w035;
-  /* #476: @137 = (@143*@137) */
-  w137  = (w143*w137);
-  /* #477: @81 = RBSTEER_MATH(sqrt)(@81) */
-  w081 = RBSTEER_MATH(sqrt)( w081 );
-  /* #478: @138 = (@138/@35) */
-  w138 /= w035;
-  /* #479: @138 = (@81*@138) */
-  w138  = (w081*w138);
-  /* #480: @32 = 00 */
-  /* #481: @164 = vertcat(@83, @86, @92, @104, @105, @106, @107, @108, @109, @112, @113, @116, @117, @120, @121, @124, @125, @128, @129, @132, @133, @136, @137, @138, @32) */
-  rr=w164;
-  *rr++ = w083;
-  *rr++ = w086;
-  *rr++ = w092;
+  /* #381: (@63[25:50] = @161) */
+  for (rr=w063+25, cs=w161; rr!=w063+50; rr+=1) *rr = *cs++;
+  /* #382: {@35, @33} = vertsplit(@42) */
+  w035 = w042[0];
+  w033 = w042[1];
+  /* #383: {@38, @37} = vertsplit(@46) */
+  w038 = w046[0];
+  w037 = w046[1];
+  /* #384: {@39, @104} = vertsplit(@50) */
+  w039 = w050[0];
+  w104 = w050[1];
+  /* #385: {@105, @106} = vertsplit(@54) */
+  w105 = w054[0];
+  w106 = w054[1];
+  /* #386: {@107, @108} = vertsplit(@58) */
+  w107 = w058[0];
+  w108 = w058[1];
+  /* #387: {@110, @111} = vertsplit(@109) */
+  w110 = w109[0];
+  w111 = w109[1];
+  /* #388: {@114, @115} = vertsplit(@113) */
+  w114 = w113[0];
+  w115 = w113[1];
+  /* #389: {@118, @119} = vertsplit(@117) */
+  w118 = w117[0];
+  w119 = w117[1];
+  /* #390: {@122, @123} = vertsplit(@121) */
+  w122 = w121[0];
+  w123 = w121[1];
+  /* #391: {@126, @127} = vertsplit(@125) */
+  w126 = w125[0];
+  w127 = w125[1];
+  /* #392: {@130, @131} = vertsplit(@129) */
+  w130 = w129[0];
+  w131 = w129[1];
+  /* #393: {@134, @135} = vertsplit(@133) */
+  w134 = w133[0];
+  w135 = w133[1];
+  /* #394: @139 = (@139+@142) */
+  w139 += w142;
+  /* #395: @139 = (@139+@144) */
+  w139 += w144;
+  /* #396: @139 = (@139+@146) */
+  w139 += w146;
+  /* #397: @139 = (@139+@148) */
+  w139 += w148;
+  /* #398: @139 = (@139+@150) */
+  w139 += w150;
+  /* #399: @139 = (@139+@152) */
+  w139 += w152;
+  /* #400: @139 = (@139+@154) */
+  w139 += w154;
+  /* #401: @139 = (@139+@156) */
+  w139 += w156;
+  /* #402: @139 = (@139+@158) */
+  w139 += w158;
+  /* #403: @139 = (@139+@160) */
+  w139 += w160;
+  /* #404: @136 = (@136*@139) */
+  w136 *= w139;
+  /* #405: @161 = vertcat(@35, @33, @38, @37, @39, @104, @105, @106, @107, @108, @110, @111, @114, @115, @118, @119, @122, @123, @126, @127, @130, @131, @134, @135, @136) */
+  rr=w161;
+  *rr++ = w035;
+  *rr++ = w033;
+  *rr++ = w038;
+  *rr++ = w037;
+  *rr++ = w039;
   *rr++ = w104;
   *rr++ = w105;
   *rr++ = w106;
   *rr++ = w107;
   *rr++ = w108;
-  *rr++ = w109;
-  *rr++ = w112;
-  *rr++ = w113;
-  *rr++ = w116;
-  *rr++ = w117;
-  *rr++ = w120;
-  *rr++ = w121;
-  *rr++ = w124;
-  *rr++ = w125;
-  *rr++ = w128;
-  *rr++ = w129;
-  *rr++ = w132;
-  *rr++ = w133;
+  *rr++ = w110;
+  *rr++ = w111;
+  *rr++ = w114;
+  *rr++ = w115;
+  *rr++ = w118;
+  *rr++ = w119;
+  *rr++ = w122;
+  *rr++ = w123;
+  *rr++ = w126;
+  *rr++ = w127;
+  *rr++ = w130;
+  *rr++ = w131;
+  *rr++ = w134;
+  *rr++ = w135;
   *rr++ = w136;
-  *rr++ = w137;
-  *rr++ = w138;
-  /* #482: @165 = @164[:24] */
-  for (rr=w165, cs=w164+0; cs!=w164+24; cs+=1) *rr++ = *cs;
-  /* #483: (@1[75:99] = @165) */
-  for (rr=w001+75, cs=w165; rr!=w001+99; rr+=1) *rr = *cs++;
-  /* #484: @166 = @1' */
-  casadi_trans(w001,casadi_s5, w166, casadi_s4, iw);
-  /* #485: @0 = mac(@1,@166,@0) */
-  casadi_mtimes(w001, casadi_s5, w166, casadi_s4, w000, casadi_s6, w, 0);
-  /* #486: @163 = @37[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0] */
-  for (cii=casadi_s7, rr=w163, cs=(&w037); cii!=casadi_s7+25; ++cii) *rr++ = cs[*cii];
-  /* #487: @167 = dense(@163) */
-  casadi_densify(w163, casadi_s8, w167, 0);
-  /* #488: @0 = (@0+@167) */
-  for (i=0, rr=w000, cs=w167; i<625; ++i) (*rr++) += (*cs++);
-  /* #489: output[0][0] = @0 */
+  /* #406: (@63[50:75] = @161) */
+  for (rr=w063+50, cs=w161; rr!=w063+75; rr+=1) *rr = *cs++;
+  /* #407: @162 = @63' */
+  for (i=0, rr=w162, cs=w063; i<3; ++i) for (j=0; j<25; ++j) rr[i+j*3] = *cs++;
+  /* #408: @35 = 1 */
+  w035 = ((rbsteer_real)1.);
+  /* #409: @161 = vertcat(@2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @35) */
+  rr=w161;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w035;
+  /* #410: @161 = sparsity_cast(@161) */
+  /* #411: @62 = mac(@162,@161,@62) */
+  casadi_mtimes_dense_sparse(w162, 3, w161, casadi_s4, w062);
+  /* #412: @163 = horzcat(@61, @62) */
+  rr=w163;
+  for (i=0, cs=w061; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w062; i<75; ++i) *rr++ = *cs++;
+  /* #413: @164 = @163[:78:3] */
+  for (rr=w164, cs=w163+0; cs!=w163+78; cs+=3) *rr++ = *cs;
+  /* #414: @35 = ((rbsteer_real)0.001) */
+  w035 = ((rbsteer_real)1.0000000000000000e-03);
+  /* #415: @91 = zeros(3x3) */
+  casadi_clear(w091, 9);
+  /* #416: @162 = @62' */
+  for (i=0, rr=w162, cs=w062; i<25; ++i) for (j=0; j<3; ++j) rr[i+j*25] = *cs++;
+  /* #417: @91 = mac(@62,@162,@91) */
+  casadi_mtimes_dense(w062, 3, 25, w162, 3, w091, 0);
+  /* #418: @33 = @91[0] */
+  for (rr=(&w033), cs=w091+0; cs!=w091+1; cs+=1) *rr++ = *cs;
+  /* #419: @35 = (@35+@33) */
+  w035 += w033;
+  /* #420: @35 = RBSTEER_MATH(sqrt)(@35) */
+  w035 = RBSTEER_MATH(sqrt)( w035 );
+  /* #421: @164 = (@164/@35) */
+  for (i=0, rr=w164; i<26; ++i) (*rr++) /= w035;
+  /* #422: @165 = @164' */
+  casadi_copy(w164, 26, w165);
+  /* #423: @166 = @163[1:79:3] */
+  for (rr=w166, cs=w163+1; cs!=w163+79; cs+=3) *rr++ = *cs;
+  /* #424: @33 = @91[1] */
+  for (rr=(&w033), cs=w091+1; cs!=w091+2; cs+=1) *rr++ = *cs;
+  /* #425: @33 = (@33/@35) */
+  w033 /= w035;
+  /* #426: @167 = (@33*@164) */
+  for (i=0, rr=w167, cs=w164; i<26; ++i) (*rr++)  = (w033*(*cs++));
+  /* #427: @166 = (@166-@167) */
+  for (i=0, rr=w166, cs=w167; i<26; ++i) (*rr++) -= (*cs++);
+  /* #428: @38 = ((rbsteer_real)0.001) */
+  w038 = ((rbsteer_real)1.0000000000000000e-03);
+  /* #429: @37 = @91[4] */
+  for (rr=(&w037), cs=w091+4; cs!=w091+5; cs+=1) *rr++ = *cs;
+  /* #430: @38 = (@38+@37) */
+  w038 += w037;
+  /* #431: @37 = sq(@33) */
+  w037 = casadi_sq( w033 );
+  /* #432: @38 = (@38-@37) */
+  w038 -= w037;
+  /* #433: @38 = RBSTEER_MATH(sqrt)(@38) */
+  w038 = RBSTEER_MATH(sqrt)( w038 );
+  /* #434: @166 = (@166/@38) */
+  for (i=0, rr=w166; i<26; ++i) (*rr++) /= w038;
+  /* #435: @167 = @166' */
+  casadi_copy(w166, 26, w167);
+  /* #436: @168 = @163[2:80:3] */
+  for (rr=w168, cs=w163+2; cs!=w163+80; cs+=3) *rr++ = *cs;
+  /* #437: @37 = @91[2] */
+  for (rr=(&w037), cs=w091+2; cs!=w091+3; cs+=1) *rr++ = *cs;
+  /* #438: @37 = (@37/@35) */
+  w037 /= w035;
+  /* #439: @164 = (@37*@164) */
+  for (i=0, rr=w164, cs=w164; i<26; ++i) (*rr++)  = (w037*(*cs++));
+  /* #440: @35 = @91[5] */
+  for (rr=(&w035), cs=w091+5; cs!=w091+6; cs+=1) *rr++ = *cs;
+  /* #441: @33 = (@37*@33) */
+  w033  = (w037*w033);
+  /* #442: @35 = (@35-@33) */
+  w035 -= w033;
+  /* #443: @35 = (@35/@38) */
+  w035 /= w038;
+  /* #444: @166 = (@35*@166) */
+  for (i=0, rr=w166, cs=w166; i<26; ++i) (*rr++)  = (w035*(*cs++));
+  /* #445: @164 = (@164+@166) */
+  for (i=0, rr=w164, cs=w166; i<26; ++i) (*rr++) += (*cs++);
+  /* #446: @168 = (@168-@164) */
+  for (i=0, rr=w168, cs=w164; i<26; ++i) (*rr++) -= (*cs++);
+  /* #447: @38 = ((rbsteer_real)0.001) */
+  w038 = ((rbsteer_real)1.0000000000000000e-03);
+  /* #448: @33 = @91[8] */
+  for (rr=(&w033), cs=w091+8; cs!=w091+9; cs+=1) *rr++ = *cs;
+  /* #449: @38 = (@38+@33) */
+  w038 += w033;
+  /* #450: @37 = sq(@37) */
+  w037 = casadi_sq( w037 );
+  /* #451: @35 = sq(@35) */
+  w035 = casadi_sq( w035 );
+  /* #452: @37 = (@37+@35) */
+  w037 += w035;
+  /* #453: @38 = (@38-@37) */
+  w038 -= w037;
+  /* #454: @38 = RBSTEER_MATH(sqrt)(@38) */
+  w038 = RBSTEER_MATH(sqrt)( w038 );
+  /* #455: @168 = (@168/@38) */
+  for (i=0, rr=w168; i<26; ++i) (*rr++) /= w038;
+  /* #456: @168 = @168' */
+  /* #457: @163 = horzcat(@165, @167, @168) */
+  rr=w163;
+  for (i=0, cs=w165; i<26; ++i) *rr++ = *cs++;
+  for (i=0, cs=w167; i<26; ++i) *rr++ = *cs++;
+  for (i=0, cs=w168; i<26; ++i) *rr++ = *cs++;
+  /* #458: @169 = @163' */
+  for (i=0, rr=w169, cs=w163; i<3; ++i) for (j=0; j<26; ++j) rr[i+j*3] = *cs++;
+  /* #459: @62 = @169[3:78] */
+  for (rr=w062, cs=w169+3; cs!=w169+78; cs+=1) *rr++ = *cs;
+  /* #460: @62 = (@6*@62) */
+  for (i=0, rr=w062, cs=w062; i<75; ++i) (*rr++)  = (w006*(*cs++));
+  /* #461: @162 = @62' */
+  for (i=0, rr=w162, cs=w062; i<25; ++i) for (j=0; j<3; ++j) rr[i+j*25] = *cs++;
+  /* #462: @170 = zeros(24x25,24nz) */
+  casadi_clear(w170, 24);
+  /* #463: @171 = zeros(25x24,24nz) */
+  casadi_clear(w171, 24);
+  /* #464: @6 = RBSTEER_MATH(sqrt)(@5) */
+  w006 = RBSTEER_MATH(sqrt)( w005 );
+  /* #465: @172 = ones(25x1) */
+  casadi_fill(w172, 25, ((rbsteer_real)1.));
+  /* #466: {@38, @37, @35, @33, @39, @104, @105, @106, @107, @108, @110, @111, @114, @115, @118, @119, @122, @123, @126, @127, @130, @131, @134, @135, NULL} = vertsplit(@172) */
+  w038 = w172[0];
+  w037 = w172[1];
+  w035 = w172[2];
+  w033 = w172[3];
+  w039 = w172[4];
+  w104 = w172[5];
+  w105 = w172[6];
+  w106 = w172[7];
+  w107 = w172[8];
+  w108 = w172[9];
+  w110 = w172[10];
+  w111 = w172[11];
+  w114 = w172[12];
+  w115 = w172[13];
+  w118 = w172[14];
+  w119 = w172[15];
+  w122 = w172[16];
+  w123 = w172[17];
+  w126 = w172[18];
+  w127 = w172[19];
+  w130 = w172[20];
+  w131 = w172[21];
+  w134 = w172[22];
+  w135 = w172[23];
+  /* #467: @38 = (@6*@38) */
+  w038  = (w006*w038);
+  /* #468: @38 = (@38/@2) */
+  w038 /= w002;
+  /* #469: @136 = RBSTEER_MATH(sqrt)(@5) */
+  w136 = RBSTEER_MATH(sqrt)( w005 );
+  /* #470: @37 = (@136*@37) */
+  w037  = (w136*w037);
+  /* #471: @37 = (@37/@2) */
+  w037 /= w002;
+  /* #472: @139 = RBSTEER_MATH(sqrt)(@5) */
+  w139 = RBSTEER_MATH(sqrt)( w005 );
+  /* #473: @35 = (@139*@35) */
+  w035  = (w139*w035);
+  /* #474: @35 = (@35/@2) */
+  w035 /= w002;
+  /* #475: @160 = RBSTEER_MATH(sqrt)(@5) */
+  w160 = RBSTEER_MATH(sqrt)( w005 );
+  /* #476: @33 = (@160*@33) */
+  w033  = (w160*w033);
+  /* #477: @33 = (@33/@2) */
+  w033 /= w002;
+  /* #478: @158 = RBSTEER_MATH(sqrt)(@5) */
+  w158 = RBSTEER_MATH(sqrt)( w005 );
+  /* #479: @39 = (@158*@39) */
+  w039  = (w158*w039);
+  /* #480: @39 = (@39/@2) */
+  w039 /= w002;
+  /* #481: @156 = RBSTEER_MATH(sqrt)(@5) */
+  w156 = RBSTEER_MATH(sqrt)( w005 );
+  /* #482: @104 = (@156*@104) */
+  w104  = (w156*w104);
+  /* #483: @104 = (@104/@2) */
+  w104 /= w002;
+  /* #484: @154 = RBSTEER_MATH(sqrt)(@5) */
+  w154 = RBSTEER_MATH(sqrt)( w005 );
+  /* #485: @105 = (@154*@105) */
+  w105  = (w154*w105);
+  /* #486: @105 = (@105/@2) */
+  w105 /= w002;
+  /* #487: @152 = RBSTEER_MATH(sqrt)(@5) */
+  w152 = RBSTEER_MATH(sqrt)( w005 );
+  /* #488: @106 = (@152*@106) */
+  w106  = (w152*w106);
+  /* #489: @106 = (@106/@2) */
+  w106 /= w002;
+  /* #490: @150 = RBSTEER_MATH(sqrt)(@5) */
+  w150 = RBSTEER_MATH(sqrt)( w005 );
+  /* #491: @107 = (@150*@107) */
+  w107  = (w150*w107);
+  /* #492: @107 = (@107/@2) */
+  w107 /= w002;
+  /* #493: @148 = RBSTEER_MATH(sqrt)(@5) */
+  w148 = RBSTEER_MATH(sqrt)( w005 );
+  /* #494: @108 = (@148*@108) */
+  w108  = (w148*w108);
+  /* #495: @108 = (@108/@2) */
+  w108 /= w002;
+  /* #496: @146 = RBSTEER_MATH(sqrt)(@5) */
+  w146 = RBSTEER_MATH(sqrt)( w005 );
+  /* #497: @110 = (@146*@110) */
+  w110  = (w146*w110);
+  /* #498: @110 = (@110/@2) */
+  w110 /= w002;
+  /* #499: @144 = RBSTEER_MATH(sqrt)(@5) */
+  w144 = RBSTEER_MATH(sqrt)( w005 );
+  /* #500: @111 = (@144*@111) */
+  w111  = (w144*w111);
+  /* #501: @111 = (@111/@2) */
+  w111 /= w002;
+  /* #502: @142 = RBSTEER_MATH(sqrt)(@5) */
+  w142 = RBSTEER_MATH(sqrt)( w005 );
+  /* #503: @114 = (@142*@114) */
+  w114  = (w142*w114);
+  /* #504: @114 = (@114/@2) */
+  w114 /= w002;
+  /* #505: @138 = RBSTEER_MATH(sqrt)(@5) */
+  w138 = RBSTEER_MATH(sqrt)( w005 );
+  /* #506: @115 = (@138*@115) */
+  w115  = (w138*w115);
+  /* #507: @115 = (@115/@2) */
+  w115 /= w002;
+  /* #508: @159 = RBSTEER_MATH(sqrt)(@5) */
+  w159 = RBSTEER_MATH(sqrt)( w005 );
+  /* #509: @118 = (@159*@118) */
+  w118  = (w159*w118);
+  /* #510: @118 = (@118/@2) */
+  w118 /= w002;
+  /* #511: @157 = RBSTEER_MATH(sqrt)(@5) */
+  w157 = RBSTEER_MATH(sqrt)( w005 );
+  /* #512: @119 = (@157*@119) */
+  w119  = (w157*w119);
+  /* #513: @119 = (@119/@2) */
+  w119 /= w002;
+  /* #514: @155 = RBSTEER_MATH(sqrt)(@5) */
+  w155 = RBSTEER_MATH(sqrt)( w005 );
+  /* #515: @122 = (@155*@122) */
+  w122  = (w155*w122);
+  /* #516: @122 = (@122/@2) */
+  w122 /= w002;
+  /* #517: @153 = RBSTEER_MATH(sqrt)(@5) */
+  w153 = RBSTEER_MATH(sqrt)( w005 );
+  /* #518: @123 = (@153*@123) */
+  w123  = (w153*w123);
+  /* #519: @123 = (@123/@2) */
+  w123 /= w002;
+  /* #520: @151 = RBSTEER_MATH(sqrt)(@5) */
+  w151 = RBSTEER_MATH(sqrt)( w005 );
+  /* #521: @126 = (@151*@126) */
+  w126  = (w151*w126);
+  /* #522: @126 = (@126/@2) */
+  w126 /= w002;
+  /* #523: @149 = RBSTEER_MATH(sqrt)(@5) */
+  w149 = RBSTEER_MATH(sqrt)( w005 );
+  /* #524: @127 = (@149*@127) */
+  w127  = (w149*w127);
+  /* #525: @127 = (@127/@2) */
+  w127 /= w002;
+  /* #526: @147 = RBSTEER_MATH(sqrt)(@5) */
+  w147 = RBSTEER_MATH(sqrt)( w005 );
+  /* #527: @130 = (@147*@130) */
+  w130  = (w147*w130);
+  /* #528: @130 = (@130/@2) */
+  w130 /= w002;
+  /* #529: @145 = RBSTEER_MATH(sqrt)(@5) */
+  w145 = RBSTEER_MATH(sqrt)( w005 );
+  /* #530: @131 = (@145*@131) */
+  w131  = (w145*w131);
+  /* #531: @131 = (@131/@2) */
+  w131 /= w002;
+  /* #532: @143 = RBSTEER_MATH(sqrt)(@5) */
+  w143 = RBSTEER_MATH(sqrt)( w005 );
+  /* #533: @134 = (@143*@134) */
+  w134  = (w143*w134);
+  /* #534: @134 = (@134/@2) */
+  w134 /= w002;
+  /* #535: @5 = RBSTEER_MATH(sqrt)(@5) */
+  w005 = RBSTEER_MATH(sqrt)( w005 );
+  /* #536: @135 = (@5*@135) */
+  w135  = (w005*w135);
+  /* #537: @135 = (@135/@2) */
+  w135 /= w002;
+  /* #538: @173 = vertcat(@38, @37, @35, @33, @39, @104, @105, @106, @107, @108, @110, @111, @114, @115, @118, @119, @122, @123, @126, @127, @130, @131, @134, @135) */
+  rr=w173;
+  *rr++ = w038;
+  *rr++ = w037;
+  *rr++ = w035;
+  *rr++ = w033;
+  *rr++ = w039;
+  *rr++ = w104;
+  *rr++ = w105;
+  *rr++ = w106;
+  *rr++ = w107;
+  *rr++ = w108;
+  *rr++ = w110;
+  *rr++ = w111;
+  *rr++ = w114;
+  *rr++ = w115;
+  *rr++ = w118;
+  *rr++ = w119;
+  *rr++ = w122;
+  *rr++ = w123;
+  *rr++ = w126;
+  *rr++ = w127;
+  *rr++ = w130;
+  *rr++ = w131;
+  *rr++ = w134;
+  *rr++ = w135;
+  /* #539: (@171[:24] = @173) */
+  for (rr=w171+0, cs=w173; rr!=w171+24; rr+=1) *rr = *cs++;
+  /* #540: @173 = @171' */
+  casadi_trans(w171,casadi_s6, w173, casadi_s5, iw);
+  /* #541: @170 = mac(@173,@161,@170) */
+  casadi_mtimes(w173, casadi_s5, w161, casadi_s4, w170, casadi_s5, w, 0);
+  /* #542: @173 = @170' */
+  casadi_trans(w170,casadi_s5, w173, casadi_s6, iw);
+  /* #543: @174 = horzcat(@162, @173) */
+  rr=w174;
+  for (i=0, cs=w162; i<75; ++i) *rr++ = *cs++;
+  for (i=0, cs=w173; i<24; ++i) *rr++ = *cs++;
+  /* #544: @175 = @174' */
+  casadi_trans(w174,casadi_s8, w175, casadi_s7, iw);
+  /* #545: @0 = mac(@174,@175,@0) */
+  casadi_mtimes(w174, casadi_s8, w175, casadi_s7, w000, casadi_s9, w, 0);
+  /* #546: @161 = @4[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0] */
+  for (cii=casadi_s10, rr=w161, cs=(&w004); cii!=casadi_s10+25; ++cii) *rr++ = cs[*cii];
+  /* #547: @176 = dense(@161) */
+  casadi_densify(w161, casadi_s4, w176, 0);
+  /* #548: @0 = (@0+@176) */
+  for (i=0, rr=w000, cs=w176; i<625; ++i) (*rr++) += (*cs++);
+  /* #549: output[0][0] = @0 */
   casadi_copy(w000, 625, res[0]);
-  /* #490: @163 = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1] */
-  wr163 = casadi_c0;
-  /* #491: @168 = zeros(25x1) */
-  casadi_clear(w168, 25);
-  /* #492: @40 = rbs_nmpc_detumble_m4f_casadi_shooting(@77, @78, @28, @31) */
-  arg1[0]=w077;
-  arg1[1]=w078;
-  arg1[2]=(&w028);
-  arg1[3]=wr031;
-  res1[0]=w040;
-  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  /* #493: @28 = @40[0] */
-  for (rr=(&w028), cs=w040+0; cs!=w040+1; cs+=1) *rr++ = *cs;
-  /* #494: @82 = (@82*@28) */
-  w082 *= w028;
-  /* #495: @28 = @40[1] */
-  for (rr=(&w028), cs=w040+1; cs!=w040+2; cs+=1) *rr++ = *cs;
-  /* #496: @84 = (@84*@28) */
-  w084 *= w028;
-  /* #497: @28 = @40[2] */
-  for (rr=(&w028), cs=w040+2; cs!=w040+3; cs+=1) *rr++ = *cs;
-  /* #498: @36 = (@36*@28) */
-  w036 *= w028;
-  /* #499: @30 = (@30*@4) */
-  w030 *= w004;
-  /* #500: @30 = (@30/@35) */
-  w030 /= w035;
-  /* #501: @141 = (@141*@5) */
-  w141 *= w005;
-  /* #502: @141 = (@141/@35) */
-  w141 /= w035;
-  /* #503: @162 = (@162*@6) */
-  w162 *= w006;
-  /* #504: @162 = (@162/@35) */
-  w162 /= w035;
-  /* #505: @160 = (@160*@7) */
-  w160 *= w007;
-  /* #506: @160 = (@160/@35) */
-  w160 /= w035;
-  /* #507: @158 = (@158*@8) */
-  w158 *= w008;
-  /* #508: @158 = (@158/@35) */
-  w158 /= w035;
-  /* #509: @156 = (@156*@9) */
-  w156 *= w009;
-  /* #510: @156 = (@156/@35) */
-  w156 /= w035;
-  /* #511: @154 = (@154*@10) */
-  w154 *= w010;
-  /* #512: @154 = (@154/@35) */
-  w154 /= w035;
-  /* #513: @152 = (@152*@11) */
-  w152 *= w011;
-  /* #514: @152 = (@152/@35) */
-  w152 /= w035;
-  /* #515: @150 = (@150*@12) */
-  w150 *= w012;
-  /* #516: @150 = (@150/@35) */
-  w150 /= w035;
-  /* #517: @148 = (@148*@13) */
-  w148 *= w013;
-  /* #518: @148 = (@148/@35) */
-  w148 /= w035;
-  /* #519: @146 = (@146*@14) */
-  w146 *= w014;
-  /* #520: @146 = (@146/@35) */
-  w146 /= w035;
-  /* #521: @144 = (@144*@15) */
-  w144 *= w015;
-  /* #522: @144 = (@144/@35) */
-  w144 /= w035;
-  /* #523: @140 = (@140*@16) */
-  w140 *= w016;
-  /* #524: @140 = (@140/@35) */
-  w140 /= w035;
-  /* #525: @161 = (@161*@17) */
-  w161 *= w017;
-  /* #526: @161 = (@161/@35) */
-  w161 /= w035;
-  /* #527: @159 = (@159*@18) */
-  w159 *= w018;
-  /* #528: @159 = (@159/@35) */
-  w159 /= w035;
-  /* #529: @157 = (@157*@19) */
-  w157 *= w019;
-  /* #530: @157 = (@157/@35) */
-  w157 /= w035;
-  /* #531: @155 = (@155*@20) */
-  w155 *= w020;
-  /* #532: @155 = (@155/@35) */
-  w155 /= w035;
-  /* #533: @153 = (@153*@21) */
-  w153 *= w021;
-  /* #534: @153 = (@153/@35) */
-  w153 /= w035;
-  /* #535: @151 = (@151*@22) */
-  w151 *= w022;
-  /* #536: @151 = (@151/@35) */
-  w151 /= w035;
-  /* #537: @149 = (@149*@23) */
-  w149 *= w023;
-  /* #538: @149 = (@149/@35) */
-  w149 /= w035;
-  /* #539: @147 = (@147*@24) */
-  w147 *= w024;
-  /* #540: @147 = (@147/@35) */
-  w147 /= w035;
-  /* #541: @145 = (@145*@25) */
-  w145 *= w025;
-  /* #542: @145 = (@145/@35) */
-  w145 /= w035;
-  /* #543: @143 = (@143*@26) */
-  w143 *= w026;
-  /* #544: @143 = (@143/@35) */
-  w143 /= w035;
-  /* #545: @81 = (@81*@27) */
-  w081 *= w027;
-  /* #546: @81 = (@81/@35) */
-  w081 /= w035;
-  /* #547: @169 = vertcat(@82, @84, @36, @30, @141, @162, @160, @158, @156, @154, @152, @150, @148, @146, @144, @140, @161, @159, @157, @155, @153, @151, @149, @147, @145, @143, @81) */
-  rr=w169;
-  *rr++ = w082;
-  *rr++ = w084;
-  *rr++ = w036;
-  *rr++ = w030;
-  *rr++ = w141;
-  *rr++ = w162;
+  /* #550: @161 = zeros(25x1) */
+  casadi_clear(w161, 25);
+  /* #551: @3 = RBSTEER_MATH(sqrt)(@3) */
+  w003 = RBSTEER_MATH(sqrt)( w003 );
+  /* #552: @61 = @169[:3] */
+  for (rr=w061, cs=w169+0; cs!=w169+3; cs+=1) *rr++ = *cs;
+  /* #553: @61 = (@3*@61) */
+  for (i=0, rr=w061, cs=w061; i<3; ++i) (*rr++)  = (w003*(*cs++));
+  /* #554: @6 = (@6*@9) */
+  w006 *= w009;
+  /* #555: @6 = (@6/@2) */
+  w006 /= w002;
+  /* #556: @136 = (@136*@10) */
+  w136 *= w010;
+  /* #557: @136 = (@136/@2) */
+  w136 /= w002;
+  /* #558: @139 = (@139*@11) */
+  w139 *= w011;
+  /* #559: @139 = (@139/@2) */
+  w139 /= w002;
+  /* #560: @160 = (@160*@12) */
+  w160 *= w012;
+  /* #561: @160 = (@160/@2) */
+  w160 /= w002;
+  /* #562: @158 = (@158*@13) */
+  w158 *= w013;
+  /* #563: @158 = (@158/@2) */
+  w158 /= w002;
+  /* #564: @156 = (@156*@14) */
+  w156 *= w014;
+  /* #565: @156 = (@156/@2) */
+  w156 /= w002;
+  /* #566: @154 = (@154*@15) */
+  w154 *= w015;
+  /* #567: @154 = (@154/@2) */
+  w154 /= w002;
+  /* #568: @152 = (@152*@16) */
+  w152 *= w016;
+  /* #569: @152 = (@152/@2) */
+  w152 /= w002;
+  /* #570: @150 = (@150*@17) */
+  w150 *= w017;
+  /* #571: @150 = (@150/@2) */
+  w150 /= w002;
+  /* #572: @148 = (@148*@18) */
+  w148 *= w018;
+  /* #573: @148 = (@148/@2) */
+  w148 /= w002;
+  /* #574: @146 = (@146*@19) */
+  w146 *= w019;
+  /* #575: @146 = (@146/@2) */
+  w146 /= w002;
+  /* #576: @144 = (@144*@20) */
+  w144 *= w020;
+  /* #577: @144 = (@144/@2) */
+  w144 /= w002;
+  /* #578: @142 = (@142*@21) */
+  w142 *= w021;
+  /* #579: @142 = (@142/@2) */
+  w142 /= w002;
+  /* #580: @138 = (@138*@22) */
+  w138 *= w022;
+  /* #581: @138 = (@138/@2) */
+  w138 /= w002;
+  /* #582: @159 = (@159*@23) */
+  w159 *= w023;
+  /* #583: @159 = (@159/@2) */
+  w159 /= w002;
+  /* #584: @157 = (@157*@24) */
+  w157 *= w024;
+  /* #585: @157 = (@157/@2) */
+  w157 /= w002;
+  /* #586: @155 = (@155*@25) */
+  w155 *= w025;
+  /* #587: @155 = (@155/@2) */
+  w155 /= w002;
+  /* #588: @153 = (@153*@26) */
+  w153 *= w026;
+  /* #589: @153 = (@153/@2) */
+  w153 /= w002;
+  /* #590: @151 = (@151*@27) */
+  w151 *= w027;
+  /* #591: @151 = (@151/@2) */
+  w151 /= w002;
+  /* #592: @149 = (@149*@28) */
+  w149 *= w028;
+  /* #593: @149 = (@149/@2) */
+  w149 /= w002;
+  /* #594: @147 = (@147*@29) */
+  w147 *= w029;
+  /* #595: @147 = (@147/@2) */
+  w147 /= w002;
+  /* #596: @145 = (@145*@30) */
+  w145 *= w030;
+  /* #597: @145 = (@145/@2) */
+  w145 /= w002;
+  /* #598: @143 = (@143*@31) */
+  w143 *= w031;
+  /* #599: @143 = (@143/@2) */
+  w143 /= w002;
+  /* #600: @5 = (@5*@32) */
+  w005 *= w032;
+  /* #601: @5 = (@5/@2) */
+  w005 /= w002;
+  /* #602: @177 = vertcat(@61, @6, @136, @139, @160, @158, @156, @154, @152, @150, @148, @146, @144, @142, @138, @159, @157, @155, @153, @151, @149, @147, @145, @143, @5) */
+  rr=w177;
+  for (i=0, cs=w061; i<3; ++i) *rr++ = *cs++;
+  *rr++ = w006;
+  *rr++ = w136;
+  *rr++ = w139;
   *rr++ = w160;
   *rr++ = w158;
   *rr++ = w156;
@@ -4042,8 +4236,8 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w148;
   *rr++ = w146;
   *rr++ = w144;
-  *rr++ = w140;
-  *rr++ = w161;
+  *rr++ = w142;
+  *rr++ = w138;
   *rr++ = w159;
   *rr++ = w157;
   *rr++ = w155;
@@ -4053,97 +4247,138 @@ static int casadi_f1(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   *rr++ = w147;
   *rr++ = w145;
   *rr++ = w143;
-  *rr++ = w081;
-  /* #548: @168 = mac(@1,@169,@168) */
-  casadi_mtimes(w001, casadi_s5, w169, casadi_s10, w168, casadi_s9, w, 0);
-  /* #549: @163 = (@163+@168) */
-  for (i=0, rr=w163, cr=wr163, cs=w168; i<25; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #550: output[1][0] = @163 */
-  casadi_copy(w163, 25, res[1]);
-  /* #551: @82 = (-@35) */
-  w082 = (- w035 );
-  /* #552: @84 = 0 */
-  w084 = ((rbsteer_real)0.);
-  /* #553: @163 = vertcat(@82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @82, @84) */
-  rr=w163;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w082;
-  *rr++ = w084;
-  /* #554: @163 = (@163-@3) */
-  for (i=0, rr=w163, cs=wr003; i<25; ++i) (*rr++) -= (*cs++);
-  /* #555: @82 = -1 */
-  w082 = -((rbsteer_real)1.);
-  /* #556: @84 = @163[24] */
-  for (rr=(&w084), cs=w163+24; cs!=w163+25; cs+=1) *rr++ = *cs;
-  /* #557: @82 = RBSTEER_MATH(fmax)(@82,@84) */
-  w082  = casadi_fmax(w082,w084);
-  /* #558: (@163[24] = @82) */
-  for (rr=w163+24, cs=(&w082); rr!=w163+25; rr+=1) *rr = *cs++;
-  /* #559: output[2][0] = @163 */
-  casadi_copy(w163, 25, res[2]);
-  /* #560: @82 = 100 */
-  w082 = ((rbsteer_real)100.);
-  /* #561: @163 = vertcat(@35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @35, @82) */
-  rr=w163;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w035;
-  *rr++ = w082;
-  /* #562: @163 = (@163-@3) */
-  for (i=0, rr=w163, cs=wr003; i<25; ++i) (*rr++) -= (*cs++);
-  /* #563: @35 = 1 */
-  w035 = ((rbsteer_real)1.);
-  /* #564: @82 = @163[24] */
-  for (rr=(&w082), cs=w163+24; cs!=w163+25; cs+=1) *rr++ = *cs;
-  /* #565: @35 = RBSTEER_MATH(fmin)(@35,@82) */
-  w035  = casadi_fmin(w035,w082);
-  /* #566: (@163[24] = @35) */
-  for (rr=w163+24, cs=(&w035); rr!=w163+25; rr+=1) *rr = *cs++;
-  /* #567: output[3][0] = @163 */
-  casadi_copy(w163, 25, res[3]);
+  *rr++ = w005;
+  /* #603: @161 = mac(@174,@177,@161) */
+  casadi_mtimes(w174, casadi_s8, w177, casadi_s12, w161, casadi_s11, w, 0);
+  /* #604: @173 = zeros(24x1) */
+  casadi_clear(w173, 24);
+  /* #605: @6 = 1 */
+  w006 = ((rbsteer_real)1.);
+  /* #606: @172 = vertcat(@173, @6) */
+  rr=w172;
+  for (i=0, cs=w173; i<24; ++i) *rr++ = *cs++;
+  *rr++ = w006;
+  /* #607: @161 = (@161+@172) */
+  for (i=0, rr=w161, cs=w172; i<25; ++i) (*rr++) += (*cs++);
+  /* #608: output[1][0] = @161 */
+  casadi_copy(w161, 25, res[1]);
+  /* #609: @6 = (-@2) */
+  w006 = (- w002 );
+  /* #610: @136 = 0 */
+  w136 = ((rbsteer_real)0.);
+  /* #611: @161 = vertcat(@6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @6, @136) */
+  rr=w161;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w006;
+  *rr++ = w136;
+  /* #612: @161 = (@161-@8) */
+  for (i=0, rr=w161, cs=wr008; i<25; ++i) (*rr++) -= (*cs++);
+  /* #613: @6 = -1 */
+  w006 = -((rbsteer_real)1.);
+  /* #614: @136 = @161[24] */
+  for (rr=(&w136), cs=w161+24; cs!=w161+25; cs+=1) *rr++ = *cs;
+  /* #615: @6 = RBSTEER_MATH(fmax)(@6,@136) */
+  w006  = casadi_fmax(w006,w136);
+  /* #616: (@161[24] = @6) */
+  for (rr=w161+24, cs=(&w006); rr!=w161+25; rr+=1) *rr = *cs++;
+  /* #617: @6 = 1 */
+  w006 = ((rbsteer_real)1.);
+  /* #618: @172 = vertcat(@2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @6) */
+  rr=w172;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w006;
+  /* #619: @161 = (@161/@172) */
+  for (i=0, rr=w161, cs=w172; i<25; ++i) (*rr++) /= (*cs++);
+  /* #620: output[2][0] = @161 */
+  casadi_copy(w161, 25, res[2]);
+  /* #621: @6 = 100 */
+  w006 = ((rbsteer_real)100.);
+  /* #622: @161 = vertcat(@2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @2, @6) */
+  rr=w161;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w002;
+  *rr++ = w006;
+  /* #623: @161 = (@161-@8) */
+  for (i=0, rr=w161, cs=wr008; i<25; ++i) (*rr++) -= (*cs++);
+  /* #624: @2 = 1 */
+  w002 = ((rbsteer_real)1.);
+  /* #625: @6 = @161[24] */
+  for (rr=(&w006), cs=w161+24; cs!=w161+25; cs+=1) *rr++ = *cs;
+  /* #626: @2 = RBSTEER_MATH(fmin)(@2,@6) */
+  w002  = casadi_fmin(w002,w006);
+  /* #627: (@161[24] = @2) */
+  for (rr=w161+24, cs=(&w002); rr!=w161+25; rr+=1) *rr = *cs++;
+  /* #628: @161 = (@161/@172) */
+  for (i=0, rr=w161, cs=w172; i<25; ++i) (*rr++) /= (*cs++);
+  /* #629: output[3][0] = @161 */
+  casadi_copy(w161, 25, res[3]);
   return 0;
 }
 
@@ -4160,8 +4395,8 @@ static int casadi_f4(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   struct casadi_qrqp_data d;
   struct casadi_qrqp_prob p;
   d_qp.prob = &p_qp;
-  p_qp.sp_a = casadi_s12;
-  p_qp.sp_h = casadi_s6;
+  p_qp.sp_a = casadi_s14;
+  p_qp.sp_h = casadi_s9;
   casadi_qp_setup(&p_qp);
   casadi_qp_set_work(&d_qp, &arg, &res, &iw, &w);
   d_qp.h = arg[0];
@@ -4179,17 +4414,17 @@ static int casadi_f4(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   d_qp.lam_x = res[3];
   d_qp.lam_a = res[2];
   p.qp = &p_qp;
-  p.sp_at = casadi_s13;
-  p.sp_kkt = casadi_s6;
-  p.sp_v = casadi_s14;
-  p.sp_r = casadi_s15;
-  p.prinv = casadi_s16;
-  p.pc =  casadi_s16;
+  p.sp_at = casadi_s15;
+  p.sp_kkt = casadi_s9;
+  p.sp_v = casadi_s16;
+  p.sp_r = casadi_s17;
+  p.prinv = casadi_s18;
+  p.pc =  casadi_s18;
   casadi_qrqp_setup(&p);
   p.max_iter = 100;
   p.min_lam = 0;
-  p.constr_viol_tol = ((rbsteer_real)1e-08);
-  p.dual_inf_tol = ((rbsteer_real)1e-08);
+  p.constr_viol_tol = ((rbsteer_real)0.0001);
+  p.dual_inf_tol = ((rbsteer_real)0.0001);
   d.prob = &p;
   d.qp = &d_qp;
   casadi_qrqp_set_work(&d, &arg, &res, &iw, &w);
@@ -4257,7 +4492,7 @@ int rbs_nmpc_detumble_m4f_casadi_qp(const rbsteer_real** arg, rbsteer_real** res
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-/* rbs_nmpc_detumble_m4f_casadi_update:(w[25],dw[25],lbx[25],ubx[25])->(w_next[25],viol) */
+/* rbs_nmpc_detumble_m4f_casadi_update:(w[25],dw[25],lbx[25],ubx[25],p[8])->(w_next[25],viol) */
 static int casadi_f5(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   rbsteer_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -4265,357 +4500,380 @@ static int casadi_f5(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   rbsteer_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   rbsteer_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   rbsteer_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
-  rbsteer_real a72, a73, a74, a75, a76;
+  rbsteer_real a72, a73, a74, a75, a76, a77;
   (void)iw; (void)w; (void)mem;
   a00=arg[0]? arg[0][0] : 0;
-  a01=arg[1]? arg[1][0] : 0;
-  a02=(a00+a01);
+  a01=arg[4]? arg[4][3] : 0;
+  a02=arg[1]? arg[1][0] : 0;
   a03=arg[2]? arg[2][0] : 0;
-  a04=(a00+a03);
-  a02=casadi_fmax(a02,a04);
-  a04=arg[3]? arg[3][0] : 0;
+  a04=casadi_fmax(a02,a03);
+  a05=arg[3]? arg[3][0] : 0;
+  a04=casadi_fmin(a04,a05);
+  a04=(a01*a04);
   a00=(a00+a04);
-  a02=casadi_fmin(a02,a00);
-  if (res[0]!=0) res[0][0]=a02;
-  a02=arg[0]? arg[0][1] : 0;
-  a00=arg[1]? arg[1][1] : 0;
-  a05=(a02+a00);
+  if (res[0]!=0) res[0][0]=a00;
+  a00=arg[0]? arg[0][1] : 0;
+  a04=arg[1]? arg[1][1] : 0;
   a06=arg[2]? arg[2][1] : 0;
-  a07=(a02+a06);
-  a05=casadi_fmax(a05,a07);
-  a07=arg[3]? arg[3][1] : 0;
-  a02=(a02+a07);
-  a05=casadi_fmin(a05,a02);
-  if (res[0]!=0) res[0][1]=a05;
-  a05=arg[0]? arg[0][2] : 0;
-  a02=arg[1]? arg[1][2] : 0;
-  a08=(a05+a02);
+  a07=casadi_fmax(a04,a06);
+  a08=arg[3]? arg[3][1] : 0;
+  a07=casadi_fmin(a07,a08);
+  a07=(a01*a07);
+  a00=(a00+a07);
+  if (res[0]!=0) res[0][1]=a00;
+  a00=arg[0]? arg[0][2] : 0;
+  a07=arg[1]? arg[1][2] : 0;
   a09=arg[2]? arg[2][2] : 0;
-  a10=(a05+a09);
-  a08=casadi_fmax(a08,a10);
-  a10=arg[3]? arg[3][2] : 0;
-  a05=(a05+a10);
-  a08=casadi_fmin(a08,a05);
-  if (res[0]!=0) res[0][2]=a08;
-  a08=arg[0]? arg[0][3] : 0;
-  a05=arg[1]? arg[1][3] : 0;
-  a11=(a08+a05);
+  a10=casadi_fmax(a07,a09);
+  a11=arg[3]? arg[3][2] : 0;
+  a10=casadi_fmin(a10,a11);
+  a10=(a01*a10);
+  a00=(a00+a10);
+  if (res[0]!=0) res[0][2]=a00;
+  a00=arg[0]? arg[0][3] : 0;
+  a10=arg[1]? arg[1][3] : 0;
   a12=arg[2]? arg[2][3] : 0;
-  a13=(a08+a12);
-  a11=casadi_fmax(a11,a13);
-  a13=arg[3]? arg[3][3] : 0;
-  a08=(a08+a13);
-  a11=casadi_fmin(a11,a08);
-  if (res[0]!=0) res[0][3]=a11;
-  a11=arg[0]? arg[0][4] : 0;
-  a08=arg[1]? arg[1][4] : 0;
-  a14=(a11+a08);
+  a13=casadi_fmax(a10,a12);
+  a14=arg[3]? arg[3][3] : 0;
+  a13=casadi_fmin(a13,a14);
+  a13=(a01*a13);
+  a00=(a00+a13);
+  if (res[0]!=0) res[0][3]=a00;
+  a00=arg[0]? arg[0][4] : 0;
+  a13=arg[1]? arg[1][4] : 0;
   a15=arg[2]? arg[2][4] : 0;
-  a16=(a11+a15);
-  a14=casadi_fmax(a14,a16);
-  a16=arg[3]? arg[3][4] : 0;
-  a11=(a11+a16);
-  a14=casadi_fmin(a14,a11);
-  if (res[0]!=0) res[0][4]=a14;
-  a14=arg[0]? arg[0][5] : 0;
-  a11=arg[1]? arg[1][5] : 0;
-  a17=(a14+a11);
+  a16=casadi_fmax(a13,a15);
+  a17=arg[3]? arg[3][4] : 0;
+  a16=casadi_fmin(a16,a17);
+  a16=(a01*a16);
+  a00=(a00+a16);
+  if (res[0]!=0) res[0][4]=a00;
+  a00=arg[0]? arg[0][5] : 0;
+  a16=arg[1]? arg[1][5] : 0;
   a18=arg[2]? arg[2][5] : 0;
-  a19=(a14+a18);
-  a17=casadi_fmax(a17,a19);
-  a19=arg[3]? arg[3][5] : 0;
-  a14=(a14+a19);
-  a17=casadi_fmin(a17,a14);
-  if (res[0]!=0) res[0][5]=a17;
-  a17=arg[0]? arg[0][6] : 0;
-  a14=arg[1]? arg[1][6] : 0;
-  a20=(a17+a14);
+  a19=casadi_fmax(a16,a18);
+  a20=arg[3]? arg[3][5] : 0;
+  a19=casadi_fmin(a19,a20);
+  a19=(a01*a19);
+  a00=(a00+a19);
+  if (res[0]!=0) res[0][5]=a00;
+  a00=arg[0]? arg[0][6] : 0;
+  a19=arg[1]? arg[1][6] : 0;
   a21=arg[2]? arg[2][6] : 0;
-  a22=(a17+a21);
-  a20=casadi_fmax(a20,a22);
-  a22=arg[3]? arg[3][6] : 0;
-  a17=(a17+a22);
-  a20=casadi_fmin(a20,a17);
-  if (res[0]!=0) res[0][6]=a20;
-  a20=arg[0]? arg[0][7] : 0;
-  a17=arg[1]? arg[1][7] : 0;
-  a23=(a20+a17);
+  a22=casadi_fmax(a19,a21);
+  a23=arg[3]? arg[3][6] : 0;
+  a22=casadi_fmin(a22,a23);
+  a22=(a01*a22);
+  a00=(a00+a22);
+  if (res[0]!=0) res[0][6]=a00;
+  a00=arg[0]? arg[0][7] : 0;
+  a22=arg[1]? arg[1][7] : 0;
   a24=arg[2]? arg[2][7] : 0;
-  a25=(a20+a24);
-  a23=casadi_fmax(a23,a25);
-  a25=arg[3]? arg[3][7] : 0;
-  a20=(a20+a25);
-  a23=casadi_fmin(a23,a20);
-  if (res[0]!=0) res[0][7]=a23;
-  a23=arg[0]? arg[0][8] : 0;
-  a20=arg[1]? arg[1][8] : 0;
-  a26=(a23+a20);
+  a25=casadi_fmax(a22,a24);
+  a26=arg[3]? arg[3][7] : 0;
+  a25=casadi_fmin(a25,a26);
+  a25=(a01*a25);
+  a00=(a00+a25);
+  if (res[0]!=0) res[0][7]=a00;
+  a00=arg[0]? arg[0][8] : 0;
+  a25=arg[1]? arg[1][8] : 0;
   a27=arg[2]? arg[2][8] : 0;
-  a28=(a23+a27);
-  a26=casadi_fmax(a26,a28);
-  a28=arg[3]? arg[3][8] : 0;
-  a23=(a23+a28);
-  a26=casadi_fmin(a26,a23);
-  if (res[0]!=0) res[0][8]=a26;
-  a26=arg[0]? arg[0][9] : 0;
-  a23=arg[1]? arg[1][9] : 0;
-  a29=(a26+a23);
+  a28=casadi_fmax(a25,a27);
+  a29=arg[3]? arg[3][8] : 0;
+  a28=casadi_fmin(a28,a29);
+  a28=(a01*a28);
+  a00=(a00+a28);
+  if (res[0]!=0) res[0][8]=a00;
+  a00=arg[0]? arg[0][9] : 0;
+  a28=arg[1]? arg[1][9] : 0;
   a30=arg[2]? arg[2][9] : 0;
-  a31=(a26+a30);
-  a29=casadi_fmax(a29,a31);
-  a31=arg[3]? arg[3][9] : 0;
-  a26=(a26+a31);
-  a29=casadi_fmin(a29,a26);
-  if (res[0]!=0) res[0][9]=a29;
-  a29=arg[0]? arg[0][10] : 0;
-  a26=arg[1]? arg[1][10] : 0;
-  a32=(a29+a26);
+  a31=casadi_fmax(a28,a30);
+  a32=arg[3]? arg[3][9] : 0;
+  a31=casadi_fmin(a31,a32);
+  a31=(a01*a31);
+  a00=(a00+a31);
+  if (res[0]!=0) res[0][9]=a00;
+  a00=arg[0]? arg[0][10] : 0;
+  a31=arg[1]? arg[1][10] : 0;
   a33=arg[2]? arg[2][10] : 0;
-  a34=(a29+a33);
-  a32=casadi_fmax(a32,a34);
-  a34=arg[3]? arg[3][10] : 0;
-  a29=(a29+a34);
-  a32=casadi_fmin(a32,a29);
-  if (res[0]!=0) res[0][10]=a32;
-  a32=arg[0]? arg[0][11] : 0;
-  a29=arg[1]? arg[1][11] : 0;
-  a35=(a32+a29);
+  a34=casadi_fmax(a31,a33);
+  a35=arg[3]? arg[3][10] : 0;
+  a34=casadi_fmin(a34,a35);
+  a34=(a01*a34);
+  a00=(a00+a34);
+  if (res[0]!=0) res[0][10]=a00;
+  a00=arg[0]? arg[0][11] : 0;
+  a34=arg[1]? arg[1][11] : 0;
   a36=arg[2]? arg[2][11] : 0;
-  a37=(a32+a36);
-  a35=casadi_fmax(a35,a37);
-  a37=arg[3]? arg[3][11] : 0;
-  a32=(a32+a37);
-  a35=casadi_fmin(a35,a32);
-  if (res[0]!=0) res[0][11]=a35;
-  a35=arg[0]? arg[0][12] : 0;
-  a32=arg[1]? arg[1][12] : 0;
-  a38=(a35+a32);
+  a37=casadi_fmax(a34,a36);
+  a38=arg[3]? arg[3][11] : 0;
+  a37=casadi_fmin(a37,a38);
+  a37=(a01*a37);
+  a00=(a00+a37);
+  if (res[0]!=0) res[0][11]=a00;
+  a00=arg[0]? arg[0][12] : 0;
+  a37=arg[1]? arg[1][12] : 0;
   a39=arg[2]? arg[2][12] : 0;
-  a40=(a35+a39);
-  a38=casadi_fmax(a38,a40);
-  a40=arg[3]? arg[3][12] : 0;
-  a35=(a35+a40);
-  a38=casadi_fmin(a38,a35);
-  if (res[0]!=0) res[0][12]=a38;
-  a38=arg[0]? arg[0][13] : 0;
-  a35=arg[1]? arg[1][13] : 0;
-  a41=(a38+a35);
+  a40=casadi_fmax(a37,a39);
+  a41=arg[3]? arg[3][12] : 0;
+  a40=casadi_fmin(a40,a41);
+  a40=(a01*a40);
+  a00=(a00+a40);
+  if (res[0]!=0) res[0][12]=a00;
+  a00=arg[0]? arg[0][13] : 0;
+  a40=arg[1]? arg[1][13] : 0;
   a42=arg[2]? arg[2][13] : 0;
-  a43=(a38+a42);
-  a41=casadi_fmax(a41,a43);
-  a43=arg[3]? arg[3][13] : 0;
-  a38=(a38+a43);
-  a41=casadi_fmin(a41,a38);
-  if (res[0]!=0) res[0][13]=a41;
-  a41=arg[0]? arg[0][14] : 0;
-  a38=arg[1]? arg[1][14] : 0;
-  a44=(a41+a38);
+  a43=casadi_fmax(a40,a42);
+  a44=arg[3]? arg[3][13] : 0;
+  a43=casadi_fmin(a43,a44);
+  a43=(a01*a43);
+  a00=(a00+a43);
+  if (res[0]!=0) res[0][13]=a00;
+  a00=arg[0]? arg[0][14] : 0;
+  a43=arg[1]? arg[1][14] : 0;
   a45=arg[2]? arg[2][14] : 0;
-  a46=(a41+a45);
-  a44=casadi_fmax(a44,a46);
-  a46=arg[3]? arg[3][14] : 0;
-  a41=(a41+a46);
-  a44=casadi_fmin(a44,a41);
-  if (res[0]!=0) res[0][14]=a44;
-  a44=arg[0]? arg[0][15] : 0;
-  a41=arg[1]? arg[1][15] : 0;
-  a47=(a44+a41);
+  a46=casadi_fmax(a43,a45);
+  a47=arg[3]? arg[3][14] : 0;
+  a46=casadi_fmin(a46,a47);
+  a46=(a01*a46);
+  a00=(a00+a46);
+  if (res[0]!=0) res[0][14]=a00;
+  a00=arg[0]? arg[0][15] : 0;
+  a46=arg[1]? arg[1][15] : 0;
   a48=arg[2]? arg[2][15] : 0;
-  a49=(a44+a48);
-  a47=casadi_fmax(a47,a49);
-  a49=arg[3]? arg[3][15] : 0;
-  a44=(a44+a49);
-  a47=casadi_fmin(a47,a44);
-  if (res[0]!=0) res[0][15]=a47;
-  a47=arg[0]? arg[0][16] : 0;
-  a44=arg[1]? arg[1][16] : 0;
-  a50=(a47+a44);
+  a49=casadi_fmax(a46,a48);
+  a50=arg[3]? arg[3][15] : 0;
+  a49=casadi_fmin(a49,a50);
+  a49=(a01*a49);
+  a00=(a00+a49);
+  if (res[0]!=0) res[0][15]=a00;
+  a00=arg[0]? arg[0][16] : 0;
+  a49=arg[1]? arg[1][16] : 0;
   a51=arg[2]? arg[2][16] : 0;
-  a52=(a47+a51);
-  a50=casadi_fmax(a50,a52);
-  a52=arg[3]? arg[3][16] : 0;
-  a47=(a47+a52);
-  a50=casadi_fmin(a50,a47);
-  if (res[0]!=0) res[0][16]=a50;
-  a50=arg[0]? arg[0][17] : 0;
-  a47=arg[1]? arg[1][17] : 0;
-  a53=(a50+a47);
+  a52=casadi_fmax(a49,a51);
+  a53=arg[3]? arg[3][16] : 0;
+  a52=casadi_fmin(a52,a53);
+  a52=(a01*a52);
+  a00=(a00+a52);
+  if (res[0]!=0) res[0][16]=a00;
+  a00=arg[0]? arg[0][17] : 0;
+  a52=arg[1]? arg[1][17] : 0;
   a54=arg[2]? arg[2][17] : 0;
-  a55=(a50+a54);
-  a53=casadi_fmax(a53,a55);
-  a55=arg[3]? arg[3][17] : 0;
-  a50=(a50+a55);
-  a53=casadi_fmin(a53,a50);
-  if (res[0]!=0) res[0][17]=a53;
-  a53=arg[0]? arg[0][18] : 0;
-  a50=arg[1]? arg[1][18] : 0;
-  a56=(a53+a50);
+  a55=casadi_fmax(a52,a54);
+  a56=arg[3]? arg[3][17] : 0;
+  a55=casadi_fmin(a55,a56);
+  a55=(a01*a55);
+  a00=(a00+a55);
+  if (res[0]!=0) res[0][17]=a00;
+  a00=arg[0]? arg[0][18] : 0;
+  a55=arg[1]? arg[1][18] : 0;
   a57=arg[2]? arg[2][18] : 0;
-  a58=(a53+a57);
-  a56=casadi_fmax(a56,a58);
-  a58=arg[3]? arg[3][18] : 0;
-  a53=(a53+a58);
-  a56=casadi_fmin(a56,a53);
-  if (res[0]!=0) res[0][18]=a56;
-  a56=arg[0]? arg[0][19] : 0;
-  a53=arg[1]? arg[1][19] : 0;
-  a59=(a56+a53);
+  a58=casadi_fmax(a55,a57);
+  a59=arg[3]? arg[3][18] : 0;
+  a58=casadi_fmin(a58,a59);
+  a58=(a01*a58);
+  a00=(a00+a58);
+  if (res[0]!=0) res[0][18]=a00;
+  a00=arg[0]? arg[0][19] : 0;
+  a58=arg[1]? arg[1][19] : 0;
   a60=arg[2]? arg[2][19] : 0;
-  a61=(a56+a60);
-  a59=casadi_fmax(a59,a61);
-  a61=arg[3]? arg[3][19] : 0;
-  a56=(a56+a61);
-  a59=casadi_fmin(a59,a56);
-  if (res[0]!=0) res[0][19]=a59;
-  a59=arg[0]? arg[0][20] : 0;
-  a56=arg[1]? arg[1][20] : 0;
-  a62=(a59+a56);
+  a61=casadi_fmax(a58,a60);
+  a62=arg[3]? arg[3][19] : 0;
+  a61=casadi_fmin(a61,a62);
+  a61=(a01*a61);
+  a00=(a00+a61);
+  if (res[0]!=0) res[0][19]=a00;
+  a00=arg[0]? arg[0][20] : 0;
+  a61=arg[1]? arg[1][20] : 0;
   a63=arg[2]? arg[2][20] : 0;
-  a64=(a59+a63);
-  a62=casadi_fmax(a62,a64);
-  a64=arg[3]? arg[3][20] : 0;
-  a59=(a59+a64);
-  a62=casadi_fmin(a62,a59);
-  if (res[0]!=0) res[0][20]=a62;
-  a62=arg[0]? arg[0][21] : 0;
-  a59=arg[1]? arg[1][21] : 0;
-  a65=(a62+a59);
+  a64=casadi_fmax(a61,a63);
+  a65=arg[3]? arg[3][20] : 0;
+  a64=casadi_fmin(a64,a65);
+  a64=(a01*a64);
+  a00=(a00+a64);
+  if (res[0]!=0) res[0][20]=a00;
+  a00=arg[0]? arg[0][21] : 0;
+  a64=arg[1]? arg[1][21] : 0;
   a66=arg[2]? arg[2][21] : 0;
-  a67=(a62+a66);
-  a65=casadi_fmax(a65,a67);
-  a67=arg[3]? arg[3][21] : 0;
-  a62=(a62+a67);
-  a65=casadi_fmin(a65,a62);
-  if (res[0]!=0) res[0][21]=a65;
-  a65=arg[0]? arg[0][22] : 0;
-  a62=arg[1]? arg[1][22] : 0;
-  a68=(a65+a62);
+  a67=casadi_fmax(a64,a66);
+  a68=arg[3]? arg[3][21] : 0;
+  a67=casadi_fmin(a67,a68);
+  a67=(a01*a67);
+  a00=(a00+a67);
+  if (res[0]!=0) res[0][21]=a00;
+  a00=arg[0]? arg[0][22] : 0;
+  a67=arg[1]? arg[1][22] : 0;
   a69=arg[2]? arg[2][22] : 0;
-  a70=(a65+a69);
-  a68=casadi_fmax(a68,a70);
-  a70=arg[3]? arg[3][22] : 0;
-  a65=(a65+a70);
-  a68=casadi_fmin(a68,a65);
-  if (res[0]!=0) res[0][22]=a68;
-  a68=arg[0]? arg[0][23] : 0;
-  a65=arg[1]? arg[1][23] : 0;
-  a71=(a68+a65);
+  a70=casadi_fmax(a67,a69);
+  a71=arg[3]? arg[3][22] : 0;
+  a70=casadi_fmin(a70,a71);
+  a70=(a01*a70);
+  a00=(a00+a70);
+  if (res[0]!=0) res[0][22]=a00;
+  a00=arg[0]? arg[0][23] : 0;
+  a70=arg[1]? arg[1][23] : 0;
   a72=arg[2]? arg[2][23] : 0;
-  a73=(a68+a72);
-  a71=casadi_fmax(a71,a73);
-  a73=arg[3]? arg[3][23] : 0;
-  a68=(a68+a73);
-  a71=casadi_fmin(a71,a68);
-  if (res[0]!=0) res[0][23]=a71;
-  a71=arg[0]? arg[0][24] : 0;
-  a68=arg[1]? arg[1][24] : 0;
-  a74=(a71+a68);
+  a73=casadi_fmax(a70,a72);
+  a74=arg[3]? arg[3][23] : 0;
+  a73=casadi_fmin(a73,a74);
+  a73=(a01*a73);
+  a00=(a00+a73);
+  if (res[0]!=0) res[0][23]=a00;
+  a00=arg[0]? arg[0][24] : 0;
+  a73=arg[1]? arg[1][24] : 0;
   a75=arg[2]? arg[2][24] : 0;
-  a76=(a71+a75);
-  a74=casadi_fmax(a74,a76);
-  a76=arg[3]? arg[3][24] : 0;
-  a71=(a71+a76);
-  a74=casadi_fmin(a74,a71);
-  if (res[0]!=0) res[0][24]=a74;
-  a03=(a03-a01);
-  a06=(a06-a00);
+  a76=casadi_fmax(a73,a75);
+  a77=arg[3]? arg[3][24] : 0;
+  a76=casadi_fmin(a76,a77);
+  a00=(a00+a76);
+  if (res[0]!=0) res[0][24]=a00;
+  a03=(a03-a02);
+  a03=(a01*a03);
+  a06=(a06-a04);
+  a06=(a01*a06);
   a03=casadi_fmax(a03,a06);
-  a09=(a09-a02);
+  a09=(a09-a07);
+  a09=(a01*a09);
   a03=casadi_fmax(a03,a09);
-  a12=(a12-a05);
+  a12=(a12-a10);
+  a12=(a01*a12);
   a03=casadi_fmax(a03,a12);
-  a15=(a15-a08);
+  a15=(a15-a13);
+  a15=(a01*a15);
   a03=casadi_fmax(a03,a15);
-  a18=(a18-a11);
+  a18=(a18-a16);
+  a18=(a01*a18);
   a03=casadi_fmax(a03,a18);
-  a21=(a21-a14);
+  a21=(a21-a19);
+  a21=(a01*a21);
   a03=casadi_fmax(a03,a21);
-  a24=(a24-a17);
+  a24=(a24-a22);
+  a24=(a01*a24);
   a03=casadi_fmax(a03,a24);
-  a27=(a27-a20);
+  a27=(a27-a25);
+  a27=(a01*a27);
   a03=casadi_fmax(a03,a27);
-  a30=(a30-a23);
+  a30=(a30-a28);
+  a30=(a01*a30);
   a03=casadi_fmax(a03,a30);
-  a33=(a33-a26);
+  a33=(a33-a31);
+  a33=(a01*a33);
   a03=casadi_fmax(a03,a33);
-  a36=(a36-a29);
+  a36=(a36-a34);
+  a36=(a01*a36);
   a03=casadi_fmax(a03,a36);
-  a39=(a39-a32);
+  a39=(a39-a37);
+  a39=(a01*a39);
   a03=casadi_fmax(a03,a39);
-  a42=(a42-a35);
+  a42=(a42-a40);
+  a42=(a01*a42);
   a03=casadi_fmax(a03,a42);
-  a45=(a45-a38);
+  a45=(a45-a43);
+  a45=(a01*a45);
   a03=casadi_fmax(a03,a45);
-  a48=(a48-a41);
+  a48=(a48-a46);
+  a48=(a01*a48);
   a03=casadi_fmax(a03,a48);
-  a51=(a51-a44);
+  a51=(a51-a49);
+  a51=(a01*a51);
   a03=casadi_fmax(a03,a51);
-  a54=(a54-a47);
+  a54=(a54-a52);
+  a54=(a01*a54);
   a03=casadi_fmax(a03,a54);
-  a57=(a57-a50);
+  a57=(a57-a55);
+  a57=(a01*a57);
   a03=casadi_fmax(a03,a57);
-  a60=(a60-a53);
+  a60=(a60-a58);
+  a60=(a01*a60);
   a03=casadi_fmax(a03,a60);
-  a63=(a63-a56);
+  a63=(a63-a61);
+  a63=(a01*a63);
   a03=casadi_fmax(a03,a63);
-  a66=(a66-a59);
+  a66=(a66-a64);
+  a66=(a01*a66);
   a03=casadi_fmax(a03,a66);
-  a69=(a69-a62);
+  a69=(a69-a67);
+  a69=(a01*a69);
   a03=casadi_fmax(a03,a69);
-  a72=(a72-a65);
+  a72=(a72-a70);
+  a72=(a01*a72);
   a03=casadi_fmax(a03,a72);
-  a75=(a75-a68);
+  a75=(a75-a73);
   a03=casadi_fmax(a03,a75);
-  a01=(a01-a04);
-  a03=casadi_fmax(a03,a01);
-  a00=(a00-a07);
-  a03=casadi_fmax(a03,a00);
-  a02=(a02-a10);
+  a02=(a02-a05);
+  a02=(a01*a02);
   a03=casadi_fmax(a03,a02);
-  a05=(a05-a13);
-  a03=casadi_fmax(a03,a05);
-  a08=(a08-a16);
-  a03=casadi_fmax(a03,a08);
-  a11=(a11-a19);
-  a03=casadi_fmax(a03,a11);
-  a14=(a14-a22);
-  a03=casadi_fmax(a03,a14);
-  a17=(a17-a25);
-  a03=casadi_fmax(a03,a17);
-  a20=(a20-a28);
-  a03=casadi_fmax(a03,a20);
-  a23=(a23-a31);
-  a03=casadi_fmax(a03,a23);
-  a26=(a26-a34);
-  a03=casadi_fmax(a03,a26);
-  a29=(a29-a37);
-  a03=casadi_fmax(a03,a29);
-  a32=(a32-a40);
-  a03=casadi_fmax(a03,a32);
-  a35=(a35-a43);
-  a03=casadi_fmax(a03,a35);
-  a38=(a38-a46);
-  a03=casadi_fmax(a03,a38);
-  a41=(a41-a49);
-  a03=casadi_fmax(a03,a41);
-  a44=(a44-a52);
-  a03=casadi_fmax(a03,a44);
-  a47=(a47-a55);
-  a03=casadi_fmax(a03,a47);
-  a50=(a50-a58);
-  a03=casadi_fmax(a03,a50);
-  a53=(a53-a61);
-  a03=casadi_fmax(a03,a53);
-  a56=(a56-a64);
-  a03=casadi_fmax(a03,a56);
-  a59=(a59-a67);
-  a03=casadi_fmax(a03,a59);
-  a62=(a62-a70);
-  a03=casadi_fmax(a03,a62);
-  a65=(a65-a73);
-  a03=casadi_fmax(a03,a65);
-  a68=(a68-a76);
-  a03=casadi_fmax(a03,a68);
+  a04=(a04-a08);
+  a04=(a01*a04);
+  a03=casadi_fmax(a03,a04);
+  a07=(a07-a11);
+  a07=(a01*a07);
+  a03=casadi_fmax(a03,a07);
+  a10=(a10-a14);
+  a10=(a01*a10);
+  a03=casadi_fmax(a03,a10);
+  a13=(a13-a17);
+  a13=(a01*a13);
+  a03=casadi_fmax(a03,a13);
+  a16=(a16-a20);
+  a16=(a01*a16);
+  a03=casadi_fmax(a03,a16);
+  a19=(a19-a23);
+  a19=(a01*a19);
+  a03=casadi_fmax(a03,a19);
+  a22=(a22-a26);
+  a22=(a01*a22);
+  a03=casadi_fmax(a03,a22);
+  a25=(a25-a29);
+  a25=(a01*a25);
+  a03=casadi_fmax(a03,a25);
+  a28=(a28-a32);
+  a28=(a01*a28);
+  a03=casadi_fmax(a03,a28);
+  a31=(a31-a35);
+  a31=(a01*a31);
+  a03=casadi_fmax(a03,a31);
+  a34=(a34-a38);
+  a34=(a01*a34);
+  a03=casadi_fmax(a03,a34);
+  a37=(a37-a41);
+  a37=(a01*a37);
+  a03=casadi_fmax(a03,a37);
+  a40=(a40-a44);
+  a40=(a01*a40);
+  a03=casadi_fmax(a03,a40);
+  a43=(a43-a47);
+  a43=(a01*a43);
+  a03=casadi_fmax(a03,a43);
+  a46=(a46-a50);
+  a46=(a01*a46);
+  a03=casadi_fmax(a03,a46);
+  a49=(a49-a53);
+  a49=(a01*a49);
+  a03=casadi_fmax(a03,a49);
+  a52=(a52-a56);
+  a52=(a01*a52);
+  a03=casadi_fmax(a03,a52);
+  a55=(a55-a59);
+  a55=(a01*a55);
+  a03=casadi_fmax(a03,a55);
+  a58=(a58-a62);
+  a58=(a01*a58);
+  a03=casadi_fmax(a03,a58);
+  a61=(a61-a65);
+  a61=(a01*a61);
+  a03=casadi_fmax(a03,a61);
+  a64=(a64-a68);
+  a64=(a01*a64);
+  a03=casadi_fmax(a03,a64);
+  a67=(a67-a71);
+  a67=(a01*a67);
+  a03=casadi_fmax(a03,a67);
+  a70=(a70-a74);
+  a01=(a01*a70);
+  a03=casadi_fmax(a03,a01);
+  a73=(a73-a77);
+  a03=casadi_fmax(a03,a73);
   if (res[1]!=0) res[1][0]=a03;
   return 0;
 }

@@ -22,10 +22,10 @@ int rbs_nmpc_detumble_m4f_casadi_guess(const rbsteer_real** arg, rbsteer_real** 
 #define rbs_nmpc_detumble_m4f_casadi_guess_SZ_W 0
 #define rbs_nmpc_detumble_m4f_casadi_qp_data RBSTEER_SYMBOL(rbs_nmpc_detumble_m4f_casadi_qp_data)
 int rbs_nmpc_detumble_m4f_casadi_qp_data(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
-#define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_ARG 31
-#define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_RES 31
+#define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_ARG 29
+#define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_RES 29
 #define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_IW 26
-#define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_W 1927
+#define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_W 2460
 #define rbs_nmpc_detumble_m4f_casadi_qp RBSTEER_SYMBOL(rbs_nmpc_detumble_m4f_casadi_qp)
 int rbs_nmpc_detumble_m4f_casadi_qp(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
 #define rbs_nmpc_detumble_m4f_casadi_qp_SZ_ARG 12
@@ -35,7 +35,7 @@ int rbs_nmpc_detumble_m4f_casadi_qp(const rbsteer_real** arg, rbsteer_real** res
 #define rbs_nmpc_detumble_m4f_casadi_qp_SZ_W 1575
 #define rbs_nmpc_detumble_m4f_casadi_update RBSTEER_SYMBOL(rbs_nmpc_detumble_m4f_casadi_update)
 int rbs_nmpc_detumble_m4f_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
-#define rbs_nmpc_detumble_m4f_casadi_update_SZ_ARG 4
+#define rbs_nmpc_detumble_m4f_casadi_update_SZ_ARG 5
 #define rbs_nmpc_detumble_m4f_casadi_update_SZ_RES 2
 #define rbs_nmpc_detumble_m4f_casadi_update_SZ_IW 0
 #define rbs_nmpc_detumble_m4f_casadi_update_SZ_W 0

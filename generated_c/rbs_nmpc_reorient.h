@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-reorient (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 a2dc66cab872b44c2bda6b2ebc730cb8df1d64c31d15f7d512f01e8bb9d33388
+ *   symbolic spec: sha256 020dfaea4f54468959b48022e16478db9217fa1cf36f18f422acc2770133b0e7
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-reorient`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

@@ -1,8 +1,9 @@
 """An NMPC design's C cross-compiled for a Cortex-M and run on QEMU (semihosting): vectors, closed loop, image.
 
 The same nmpc_harness.c and the same files as the host harness (harness/nmpc.py), in
-double precision (the built-in NMPC designs refuse float; a Cortex-M4F computes double
-in software). Modes: **vectors**, **closed-loop** and **api** on the target against
+double precision (the built-in NMPC designs refuse float, nmpc-detumble-m4f's whitened QP
+included until its float build is validated here; a Cortex-M4F computes double in
+software). Modes: **vectors**, **closed-loop** and **api** on the target against
 CasADi's virtual machine (the host's double tolerances: the target's IEEE double is
 bit-identical with -ffp-contract=off), and **image**: ``.text``/``.data``/``.bss`` of the
 design's two objects, the linked image's size, and the worst stack of ``step``; RAM is

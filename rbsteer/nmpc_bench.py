@@ -83,12 +83,14 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
                  + [lambda d=d, i=i: build_bench_nmpc(d, Path(tmp) / f"bench-{i}") for i, d in enumerate(designs)]
                  + [lambda d=d, m=m, i=i: build_soak(d, Path(tmp) / f"soak-{i}", m) for i, (d, m) in enumerate(soaks)]
                  + [lambda d=d: _on_target(d) for d in on_target] + [lambda: _at_bound(rate, plant) if rate else None]
-                 + [lambda d=d: _replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs])
+                 + [lambda d=d: _replay(d, replay_starts, REPLAY_SPREAD.get(d.plant.name, 1.5)) for d in designs]
+                 + [lambda d=d: _conditioning(d) for d in designs])
         # seconds, roughly, as measured: a minimum time 1 to 5, a build 3 to 8, an image on QEMU 17, a replay's
         # start 2 to 4
         costs = ([1.0 + 3.0 * (len(pr[1]) > 3) for pr in problems.values()]
                  + [3.0 + d.horizon * d.plant.nx / 20 for d in designs] + [8.0] * len(soaks) + [17.0] * len(on_target)
-                 + [4.0] + [replay_starts * (2.0 + d.horizon * d.plant.nx / 20) for d in designs])
+                 + [4.0] + [replay_starts * (2.0 + d.horizon * d.plant.nx / 20) for d in designs]
+                 + [1.0 + d.horizon * d.plant.nx / 40 for d in designs])
         progress.step(f"{len(tasks)} minimum times, builds, images and replays, side by side", weight=2)
         done = iter(ordered_map(tasks, costs=costs))
         progress.step("the step times and the soaks, one after another")
@@ -102,6 +104,8 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
             out["designs"][-1].update(images.get(d.name, {}))
         out["bound"] = next(done)
         out["qp_replay"] = [next(done) for _ in designs]
+        for e in out["designs"]:
+            e["qp"] = next(done)
         out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, soak_exes)]
     return out
 
@@ -130,6 +134,13 @@ def _entry(d, r: dict, t_min: float, runs: int) -> dict:
         "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter},
         "runs": runs,
     }
+
+
+def _conditioning(d) -> dict:
+    """`design.rti.qp_conditioning` of ``d`` along its reference run (no clock: it runs side by side)."""
+    from design.rti import lower_nmpc, qp_conditioning
+
+    return qp_conditioning(lower_nmpc(d))
 
 
 def _on_target(d) -> dict:
@@ -201,6 +212,15 @@ def format_nmpc(rep: dict) -> str:
                      f"{e['cpu_max_ms']:.3f} ms")
         lines.append(f"    first sample {e['first_ms']:.2f} ms; worst case bounded by {c['iterations']} QP(s) per "
                      f"sample ({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
+        q = e.get("qp")
+        if q:
+            bound = (f"the whitened QP's bound 1 + (rho + eps)/mu = {q['bound']:.6g}" if q["bound"] is not None
+                     else "the plain QP: no bound")
+            lines.append(f"    QP Hessian along the reference run: cond max {q['cond_max']:.3g}, median "
+                         f"{q['cond_median']:.3g} over {q['qps']} QPs ({bound}); answers qrqp called solved that "
+                         f"needed a projection onto their bounds: {q['projected_cold']} of the {q['cold_qps']} cold "
+                         f"QPs, {q['projected_later']} of the {q['qps'] - q['cold_qps']} later; {q['refused']} "
+                         "refused")
         for line in e.get("m4f_image", []):
             lines.append(f"    on target: {line.strip()}")
     b = rep.get("bound")

@@ -18,7 +18,7 @@ from codegen.lowering import c_prefix
 from codegen.toolchain import STD_FLAGS, WARN_FLAGS
 from design.errors import DesignError, ParameterError
 from design.library import builtin
-from design.nmpc import RHO_OVER_MU
+from design.nmpc import COND_MAX, RHO_OVER_MU
 from design.rti import lower_nmpc
 from design.rules import Rule, check_values
 from harness.build import find_compiler
@@ -34,12 +34,18 @@ def _with(d, **values):
     return p
 
 
-#: (gain values, the rule's text they break): the issue's two values of t_guess, and each rule just past its edge.
+#: (gain values, the rule's text they break): the issue's two values of t_guess, and each rule just past its edge,
+#: for the whitened QP of the rigid body's designs (cond(H) <= 1 + (rho + eps) / mu: eps counts, so rho = 9999 mu
+#: is past the edge).
 BROKEN = [({"t_guess": 150.0}, "t_guess <= 100"), ({"t_guess": 1e16}, "t_guess <= 100"),
           ({"t_guess": 100.5}, "t_guess <= 100"),
-          ({"rho": 1e9}, "rho <= 1e+12 * mu"), ({"rho": 1e6, "mu": 1e-7}, "rho <= 1e+12 * mu")]
+          ({"rho": 1e4}, "rho + eps <= 9999 * mu"), ({"rho": 1e3, "mu": 0.09}, "rho + eps <= 9999 * mu"),
+          ({"rho": 9999.0, "mu": 1.0}, "rho + eps <= 9999 * mu")]
 #: Values on the accepted side of each edge.
-KEPT = [{"t_guess": 100.0}, {"t_guess": 99.0}, {"rho": 1e8}, {"rho": 1e10, "mu": 1e-2}]
+KEPT = [{"t_guess": 100.0}, {"t_guess": 99.0}, {"rho": 1999.0}, {"rho": 9998.0, "mu": 1.0}]
+#: The plain QP's numerical rule (nmpc-detumble, nmpc-reorient): broken and kept values.
+PLAIN_BROKEN = [({"rho": 1e12 * 1e-4 * 2}, "rho <= 1e+12 * mu"), ({"rho": 1e6, "mu": 1e-7}, "rho <= 1e+12 * mu")]
+PLAIN_KEPT = [{"rho": 1e8}, {"rho": 1e10, "mu": 1e-2}]
 
 
 def test_rules_with_a_bound_or_a_scale_read_decide_and_render_alike():
@@ -60,10 +66,9 @@ def test_rules_with_a_bound_or_a_scale_read_decide_and_render_alike():
         Rule(("a",), "<=", (), const=math.inf)
 
 
-@pytest.mark.parametrize("name", ["nmpc-detumble", SMALL])
-def test_the_defaults_hold_and_python_refuses_each_broken_rule(name):
-    d = builtin(name)
-    assert [r.text() for r in d.gain_rules] == ["t_guess <= 100", "rho <= 1e+12 * mu"]
+def test_the_defaults_hold_and_python_refuses_each_broken_rule():
+    d = builtin(SMALL)
+    assert [r.text() for r in d.gain_rules] == ["t_guess <= 100", "rho + eps <= 9999 * mu"]
     assert d.vector_valid(d.vector_defaults)
     for values, text in BROKEN:
         p = _with(d, **values)
@@ -72,6 +77,28 @@ def test_the_defaults_hold_and_python_refuses_each_broken_rule(name):
             check_values(d.vector_names, p, d.rules, d.vector_units)
     for values in KEPT:
         assert d.vector_valid(_with(d, **values)), values
+
+
+def test_the_plain_qp_keeps_its_numerical_rule():
+    d = builtin("nmpc-detumble")
+    assert d.qp_form == "plain" and [r.text() for r in d.gain_rules] == ["t_guess <= 100", "rho <= 1e+12 * mu"]
+    assert d.vector_valid(d.vector_defaults)
+    for values, text in PLAIN_BROKEN:
+        with pytest.raises(ParameterError, match=re.escape(text)):
+            check_values(d.vector_names, _with(d, **values), d.rules, d.vector_units)
+    for values in PLAIN_KEPT:
+        assert d.vector_valid(_with(d, **values)), values
+
+
+def test_the_whitened_rule_is_the_hessians_bound():
+    """rho + eps <= (COND_MAX - 1) mu is cond(H) <= COND_MAX for H = rho P + eps E + mu I (P a projection, E the
+    inputs' identity): at the edge the bound is COND_MAX exactly, and the numbers agree."""
+    d = builtin(SMALL)
+    rule = d.gain_rules[1]
+    assert rule.scale == COND_MAX - 1 == 9999
+    g = dict(d.default_gains)
+    assert 1 + (g["rho"] + g["eps"]) / g["mu"] <= COND_MAX
+    assert rule.holds(g) and not rule.holds(dict(g, rho=(COND_MAX - 1) * g["mu"]))
 
 
 def test_a_design_whose_default_gains_break_a_rule_is_refused():
@@ -154,7 +181,7 @@ def test_the_committed_c_refuses_each_broken_rule_with_err_param(tmp_path):
 
 
 @pytest.mark.c
-@pytest.mark.parametrize("rule", [0, 1], ids=["t_guess<=t_cap", "rho<=1e12*mu"])
+@pytest.mark.parametrize("rule", [0, 1], ids=["t_guess<=t_cap", "conditioning"])
 def test_the_harness_catches_a_c_without_the_rule(tmp_path, rule):
     """The generated C with one gain rule's check deleted: the NMPC harness's vectors must fail on it."""
     from harness.nmpc import TOLERANCES, build_nmpc_harness, nmpc_vectors

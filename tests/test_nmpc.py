@@ -51,7 +51,10 @@ def with_gains(d, **values):
     ({"claims": ("closed-loop-time",)}, "with 'torque-bound'"),
     ({"claims": ("torque-bound", "vdot")}, "claims from"),
     ({"precisions": ("half",)}, "precisions must name"),
-    ({"qp_tol": float("nan")}, "qp_tol must be finite"),
+    ({"qp_tol": float("nan")}, "qp_tol, time_unit and terminal_floor must be finite"),
+    ({"terminal_floor": 0.0}, "qp_tol, time_unit and terminal_floor must be finite and > 0"),
+    ({"time_unit": float("inf")}, "time_unit and terminal_floor must be finite"),
+    ({"qp_form": "scaled"}, "qp_form must be one of plain, whitened, got 'scaled'"),
     ({"x0": (0.5, 0.5)}, "x0 must have 3 components"),
 ])
 def test_malformed_designs_are_refused(small, change, message):

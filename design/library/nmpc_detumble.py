@@ -3,10 +3,12 @@
 rbsteer's own, not in the paper. The controller re-plans the minimum-time steering of
 `rbsteer mintime` at every sample (design.nmpc) with one Gauss-Newton QP (design.rti,
 CasADi's qrqp), warm-started from the previous plan shifted by one sample. Two
-configurations, both for double precision (the float build is not recommended: see
-harness/nmpc.py): ``nmpc-detumble`` (N = 20 intervals, for a host or an application
-processor) and ``nmpc-detumble-m4f`` (N = 12, sized for a Cortex-M4F: code, state and
-stack within 256 KB of flash and 64 KB of RAM; figures in docs/performance.md).
+configurations, both validated in double precision: ``nmpc-detumble`` (N = 20 intervals,
+for a host or an application processor; its QP in the plan's units, cond(H) near 1e8, so
+float leaves it no correct digit: harness/nmpc.py) and ``nmpc-detumble-m4f`` (N = 12, sized
+for a Cortex-M4F: code, state and stack within 256 KB of flash and 64 KB of RAM; figures in
+docs/performance.md). The M4F's QP is whitened (`design.nmpc.QP_FORMS`): cond(H) <= 9001 by
+construction, toward the float build its FPU computes (issue 19; docs/nmpc.md).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from ..nmpc import Nmpc
 from ..rigid_body import rigid_body, rigid_body_time_scale
 from ..spec import Gain
 
-__all__ = ["make", "make_m4f", "GAINS"]
+__all__ = ["make", "make_m4f", "GAINS", "GAINS_WHITENED"]
 
 GAINS = (
     Gain("tau_max", 50.0, doc="torque bound, a hard constraint of every QP and a clip of the output", unit="N m"),
@@ -27,8 +29,21 @@ GAINS = (
                               "design.rigid_body.rigid_body_time_scale of x, the body and the bound)", unit="s"),
 )
 
+#: nmpc-detumble-m4f's gains: its QP is whitened (design.nmpc.QP_FORMS), so rho weighs the terminal error in the
+#: metric of its own sensitivity and mu damps the scaled step: cond(H) <= 1 + (rho + eps) / mu = 9001. Chosen
+#: with the metric's floor 1e-3 (the design's terminal_floor) over 1e3/0.2, 5e3/1 and floors 1e-6 to 1e-3 as the
+#: one that settles from the four starts of closed-loop-time, and the same moved by 1e-9, at 50, 100, 200 and
+#: 500 N m (32 of 32; 1e3/0.2 with 1e-6: 20 of 32, none at 500 N m; docs/nmpc.md).
+GAINS_WHITENED = tuple(
+    Gain("rho", 9e3, doc="weight of the terminal error |L^-1 x_N|^2/2 against the time, L L' = A A' + floor I the "
+                         "metric of its sensitivity A (the whitened QP)", unit="s") if g.name == "rho"
+    else Gain("mu", 1.0, doc="damping added to the QP's Hessian in the scaled step (Levenberg-Marquardt)", unit="s")
+    if g.name == "mu" else g for g in GAINS)
+
 _NOTES = ("Minimum-time objective with a terminal least-squares term and a free remaining time: no "
           "terminal equality constraint, so the QP stays regular near the origin.")
+_NOTES_M4F = _NOTES + (" The QP is whitened: scaled steps, the terminal error in the metric of its own sensitivity, "
+                       "cond(H) <= 1 + (rho + eps) / mu = 9001, the conditioning a single-precision solve needs.")
 
 
 def make(plant=None) -> Nmpc:
@@ -44,6 +59,7 @@ def make_m4f(plant=None) -> Nmpc:
     return Nmpc(
         name="nmpc-detumble-m4f",
         description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
-        horizon=12, gains=GAINS, cold_iterations=30, iterations=1, qp_max_iter=100,
+        horizon=12, gains=GAINS_WHITENED, cold_iterations=30, iterations=1, qp_max_iter=100, qp_tol=1e-4,
+        qp_form="whitened", terminal_floor=1e-3,
         plant=plant if plant is not None else rigid_body(), target="cortex-m4f",
-        fallback=rigid_body_fallback(), time_scale=rigid_body_time_scale, notes=_NOTES)
+        fallback=rigid_body_fallback(), time_scale=rigid_body_time_scale, notes=_NOTES_M4F)

@@ -133,8 +133,9 @@ def nmpc_context(low) -> dict:
                             ["h", "g", "NULL", "NULL", "NULL", "lbx", "ubx", "NULL", "lam_x", "NULL"],
                             ["dw", "NULL", "NULL", "lam_out"]),
             function_entry("update", low.update, "const rbsteer_real *plan, const rbsteer_real *dw, "
-                            "const rbsteer_real *lbx, const rbsteer_real *ubx, rbsteer_real *w_out, "
-                            "rbsteer_real *viol", ["plan", "dw", "lbx", "ubx"], ["w_out", "viol"]),
+                            "const rbsteer_real *lbx, const rbsteer_real *ubx, const rbsteer_real *p, "
+                            "rbsteer_real *w_out, rbsteer_real *viol", ["plan", "dw", "lbx", "ubx", "p"],
+                            ["w_out", "viol"]),
             function_entry("shift", low.shift, "const rbsteer_real *plan, const rbsteer_real *lam_x, "
                             "const rbsteer_real *dt, rbsteer_real *w_out, rbsteer_real *lam_out",
                             ["plan", "lam_x", "dt"], ["w_out", "lam_out"]),

@@ -143,8 +143,6 @@ install(TARGETS rbs_nmpc_detumble EXPORT rbsteerTargets
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 endif()
 
-# rbs_nmpc_detumble_m4f is validated in double only (see its header): left out of a float build.
-if(RBSTEER_REAL STREQUAL "double")
 add_library(rbs_nmpc_detumble_m4f STATIC rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f_casadi.c)
 add_library(rbsteer::rbs_nmpc_detumble_m4f ALIAS rbs_nmpc_detumble_m4f)
 set_target_properties(rbs_nmpc_detumble_m4f PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
@@ -161,7 +159,6 @@ endif()
 install(TARGETS rbs_nmpc_detumble_m4f EXPORT rbsteerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
-endif()
 
 # rbs_nmpc_reorient is validated in double only (see its header): left out of a float build.
 if(RBSTEER_REAL STREQUAL "double")

@@ -23,7 +23,7 @@ OUT = $(BUILD)/$(REAL)
 
 # A design validated in double only (an NMPC design: see its header) is left out of the float build.
 LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_nmpc_reorient.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble.a $(OUT)/librbs_ekf_fast_steering.a
-LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_fast_steering.a
+LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_fast_steering.a
 LIBS = $(LIBS_$(REAL))
 
 

@@ -18,9 +18,6 @@
 #error "rbsteer controllers need FLT_EVAL_METHOD 0 (e.g. SSE2 or a single-precision FPU, not x87)"
 #endif
 
-/* This design is validated in double precision only (see its header): a float build stops here. */
-typedef char rbs_nmpc_detumble_m4f_needs_double_precision[(sizeof(rbsteer_real) == sizeof(double)) ? 1 : -1];
-
 #define NX RBS_NMPC_DETUMBLE_M4F_NX
 #define NU RBS_NMPC_DETUMBLE_M4F_NU
 #define NP RBS_NMPC_DETUMBLE_M4F_NP

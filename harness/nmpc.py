@@ -15,15 +15,16 @@ torque and the plan):
   tolerance (1e-12 relative) leaves room for a libm that rounds differently, while an
   active-set decision taken differently, a wrong formula or index is far above it.
 - float: not asserted, reported, for a design that declares float among its precisions
-  (`design.nmpc.Nmpc.precisions`). The built-in designs do not. nmpc-detumble's plain QP
-  has a Hessian J_r'J_r + mu I with a condition number near 1e8 (rho = 1e6 against mu =
-  1e-4), so float's relative precision 6e-8 leaves no correct digit in the solve: built
-  in float anyway, its plans part from the double ones on the first sample, by up to the
-  whole torque range. nmpc-detumble-m4f's whitened QP (cond(H) <= 9001 by construction)
-  settles in float on the host at the double build's time (docs/nmpc.md), but its float
-  build is not validated on the target yet; both refuse a float build. For a float
-  design the harness asserts the contract instead: every return code, |tau| <= tau_max
-  at every sample, zeros and an untouched state on every error.
+  (`design.nmpc.Nmpc.precisions`): nmpc-detumble-m4f, whose whitened QP has cond(H) <=
+  9001 by construction (its float loop settles at the double build's time, docs/nmpc.md).
+  The other built-ins do not: nmpc-detumble's plain QP has a Hessian J_r'J_r + mu I with
+  a condition number near 1e8 (rho = 1e6 against mu = 1e-4), so float's relative precision
+  6e-8 leaves no correct digit in the solve (built in float anyway, its plans part from
+  the double ones on the first sample, by up to the whole torque range), and its C
+  refuses a float build. For a float design the harness asserts the contract instead:
+  every return code (OK and RESULT may trade places where float's range overflows, and a
+  record whose x or state float cannot hold may give X or STATE: reported), |tau| <=
+  tau_max at every sample, zeros and an untouched state on every error.
 """
 
 from __future__ import annotations

@@ -100,10 +100,19 @@ static int bounded(const rbsteer_real *tau, rbsteer_real bound)
     return ok;
 }
 
+/* Records where a build with a reported (negative) tolerance, float, took another path than the double
+ * reference: RBSTEER_OK against RBSTEER_ERR_RESULT (float's range overflows first), another hand-over or
+ * refused-samples count (a QP float refuses). Reported; the contract is asserted on the build's own code. */
+static long n_other_path = 0;
+
 static int summary(void)
 {
     printf("worst |tau error| %.3g N m, |plan error| %.3g, |multiplier error| %.3g, |x error| %.3g\n", worst_tau,
            worst_w, worst_lam, worst_x);
+    if (n_other_path > 0) {
+        printf("%ld records took another path than the double reference (reported: a code OK against "
+               "RESULT, another hand-over or refused count)\n", n_other_path);
+    }
     printf("%ld passed, %ld failed\n", n_passed, n_failed);
     return n_failed ? 1 : 0;
 }
@@ -117,6 +126,24 @@ static int read_monitor(FILE *f, int *flags, double *reals)
     return fscanf(f, "%d %d", &flags[0], &flags[1]) == 2 && read_doubles(f, reals, NMON);
 }
 #endif
+
+/* 1 when the record's x or state, finite in double, is not in the build's precision (float's range). */
+static int overflowed(const state_t *s, const rbsteer_real xr[NX])
+{
+    int i, bad = 0;
+    for (i = 0; i < NX; ++i) {
+        bad |= !isfinite(xr[i]);
+    }
+    for (i = 0; i < NW; ++i) {
+        bad |= !isfinite(s->w[i]) || !isfinite(s->lam_x[i]);
+    }
+#ifdef RBS_FALLBACK
+    for (i = 0; i < NMON; ++i) {
+        bad |= !isfinite(s->monitor[i]);
+    }
+#endif
+    return bad;
+}
 
 /* Header: "tol ABS REL" then records "R rc x[NX] dt p[NP] warm w[NW] lam[NW] [m] tau[NU] w'[NW] lam'[NW] [m']",
  * [m] the monitor's fields (fallback refused monitor[]) of a design with a fallback (RBS_FALLBACK). */
@@ -173,7 +200,15 @@ static int vectors(const char *path)
         }
         fill_params(&prm, p);
         rc = FN(_step)(&s, &prm, xr, (rbsteer_real)dt, tau);
-        check(rc == rc_e, "return code", record);
+        if ((tol[0] < 0) && (rc != rc_e) &&
+            ((((rc == RBSTEER_OK) || (rc == RBSTEER_ERR_RESULT)) &&
+              ((rc_e == RBSTEER_OK) || (rc_e == RBSTEER_ERR_RESULT))) ||
+             (((rc == RBSTEER_ERR_X) || (rc == RBSTEER_ERR_STATE)) && overflowed(&before, xr)))) {
+            n_other_path++; /* float: its own result (or inputs float cannot hold), checked by its own code */
+            rc_e = rc;
+        } else {
+            check(rc == rc_e, "return code", record);
+        }
         if (rc_e == RBSTEER_OK || rc_e == RBSTEER_ERR_PARAM) { /* params_set decides as step does */
             params_t set;
             rbsteer_real values[NP];
@@ -196,8 +231,15 @@ static int vectors(const char *path)
 #ifdef RBS_FALLBACK
             {
                 double worst_m = 0.0;
-                check(s.fallback == flags_e[0], "the monitor's hand-over", record);
-                check(s.refused == flags_e[1], "the refused-samples count", record);
+                if (tol[0] >= 0) {
+                    check(s.fallback == flags_e[0], "the monitor's hand-over", record);
+                    check(s.refused == flags_e[1], "the refused-samples count", record);
+                } else if ((s.fallback != flags_e[0]) || (s.refused != flags_e[1])) {
+                    n_other_path++;
+                }
+                check((s.fallback == 0) || (s.fallback == 1), "the hand-over flag is 0 or 1", record);
+                check((s.refused >= 0) && (s.refused <= M(_REFUSED_SAMPLES)), "the refused-samples count in range",
+                      record);
                 if (tol[0] >= 0) {
                     check(close_all(s.monitor, reals_e, NMON, tol[0] * 50.0, tol[1], &worst_m), "the monitor's values",
                           record);

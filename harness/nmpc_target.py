@@ -1,13 +1,16 @@
 """An NMPC design's C cross-compiled for a Cortex-M and run on QEMU (semihosting): vectors, closed loop, image.
 
 The same nmpc_harness.c and the same files as the host harness (harness/nmpc.py), in
-double precision (the built-in NMPC designs refuse float, nmpc-detumble-m4f's whitened QP
-included until its float build is validated here; a Cortex-M4F computes double in
-software). Modes: **vectors**, **closed-loop** and **api** on the target against
-CasADi's virtual machine (the host's double tolerances: the target's IEEE double is
-bit-identical with -ffp-contract=off), and **image**: ``.text``/``.data``/``.bss`` of the
-design's two objects, the linked image's size, and the worst stack of ``step``; RAM is
-the state struct, the image's data and bss, and that stack.
+each precision the design is validated in (`design.nmpc.Nmpc.precisions`): double (a
+Cortex-M4F computes it in software) and, for nmpc-detumble-m4f's whitened QP, float on
+the FPU (hard-float ABI). Modes: **vectors**, **closed-loop** and **api** on the target
+against CasADi's virtual machine (double: the host's double tolerances, the target's IEEE
+double being bit-identical with -ffp-contract=off; float: the host's float rules, the
+agreement reported and the contract asserted), and **image**: ``.text``/``.data``/``.bss``
+of the design's two objects, the linked image's size, and the worst stack of ``step``;
+RAM is the state struct, the image's data and bss, and that stack. A float image must
+call no double-precision routine (the FPU is single precision), and is measured against
+issue 19's float budget too (64 KB of code, 16 KB of RAM: reported).
 """
 
 from __future__ import annotations
@@ -25,22 +28,25 @@ from .build import HarnessBuildError, harness_units, write_plant_c
 from .nmpc import TOLERANCES, _closed_loop_file, harness_defines, nmpc_vectors
 from .run import HarnessResult, ModeResult
 from .stack import stack_usage
-from .target import CC, TARGETS, _cc, _folder, _qemu, _target_flags, missing_tools
+from .target import CC, DOUBLE_SYMBOLS, TARGETS, _cc, _folder, _qemu, _target_flags, missing_tools
 
 __all__ = ["run_nmpc_target", "target_refusal", "RAM_LIMIT", "CODE_LIMIT", "FITS"]
 
 #: The issue's budget for the M4F configuration (bytes).
 CODE_LIMIT, RAM_LIMIT = 256 * 1024, 64 * 1024
+#: Issue 19's budget for the float build on the M4F (bytes): reported, not asserted.
+FLOAT_CODE_LIMIT, FLOAT_RAM_LIMIT = 64 * 1024, 16 * 1024
 #: The targets an NMPC design fits: its step's work arrays need more RAM than the micro:bit's 16 KB.
 FITS = ("cortex-m4f",)
 
 
-def _flags(c_dir: Path, obj_dir: Path, target) -> list:
+def _flags(c_dir: Path, obj_dir: Path, target, real: str = "double") -> list:
     flags = _target_flags(c_dir, obj_dir, target)
-    return [a if a != "-DRBSTEER_REAL=float" else "-DRBSTEER_REAL=double" for a in flags]
+    return [a if a != "-DRBSTEER_REAL=float" else f"-DRBSTEER_REAL={real}" for a in flags]
 
 
-def _image(elf: Path, objects, state_bytes: int, stack: int, target, sized: bool = True) -> ModeResult:
+def _image(elf: Path, objects, state_bytes: int, stack: int, target, sized: bool = True,
+           real: str = "double") -> ModeResult:
     """The image mode's figures; the budget is asserted where the design is sized for the target (its
     ``target``), reported otherwise (nmpc-reorient is a host design: it runs on the board, it is not sized
     for its flash and RAM)."""
@@ -55,15 +61,31 @@ def _image(elf: Path, objects, state_bytes: int, stack: int, target, sized: bool
     code = text + data
     fits = code <= CODE_LIMIT and ram <= RAM_LIMIT
     ok = fits or not sized
-    lines = [f"mode image: design objects .text {text} B, .data {data} B, .bss {bss} B; linked harness image "
-             f".text {etext} B (with the C library and soft double)",
+    lib = "the C library and soft double" if real == "double" else "the C library"
+    lines = [f"mode image ({real}): design objects .text {text} B, .data {data} B, .bss {bss} B; linked harness "
+             f"image .text {etext} B (with {lib})",
              f"  RAM: state {state_bytes} B + data/bss {data + bss} B + step's stack {stack} B = {ram} B "
              f"(limit {RAM_LIMIT} B); code {code} B (limit {CODE_LIMIT} B)"]
     if not fits:
         lines.append("FAIL over the Cortex-M4F budget" if sized else
                      "over the Cortex-M4F budget: not asserted, the design is not sized for this target")
+    if real == "float":
+        doubles = _double_calls(objects, target)
+        if doubles and target.single_fpu:
+            ok = False
+            lines.append(f"FAIL double-precision arithmetic on a single-precision FPU: {', '.join(doubles)}")
+        lines.append(f"  issue 19's float budget (reported): code {code} B of {FLOAT_CODE_LIMIT} B "
+                     f"({'within' if code <= FLOAT_CODE_LIMIT else 'over'}), RAM {ram} B of {FLOAT_RAM_LIMIT} B "
+                     f"({'within' if ram <= FLOAT_RAM_LIMIT else 'over'})")
     lines.append(f"{int(ok)} passed, {int(not ok)} failed")
     return ModeResult("image", int(ok), int(not ok), "\n".join(lines), 0)
+
+
+def _double_calls(objects, target) -> list:
+    """The software double-precision routines the design's objects call (`harness.target.DOUBLE_SYMBOLS`)."""
+    nm = subprocess.run([target.tool("nm"), "-u", *map(str, objects)], capture_output=True, text=True, check=True)
+    names = {ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip() and not ln.endswith(":")}
+    return sorted(n for n in names if DOUBLE_SYMBOLS.match(n))
 
 
 def target_refusal(design, target: str) -> str | None:
@@ -75,9 +97,10 @@ def target_refusal(design, target: str) -> str | None:
 
 
 def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None = None,
-                    samples: int | None = None) -> HarnessResult:
-    """Cross-compile the design and harness/nmpc_harness.c for ``target``, run them on QEMU (see the module doc)."""
-    why = target_refusal(design, target)
+                    samples: int | None = None, real: str = "double") -> HarnessResult:
+    """Cross-compile the design and harness/nmpc_harness.c for ``target`` in ``real``, run them on QEMU (see the
+    module doc)."""
+    why = target_refusal(design, target) or design.precision_refusal(real)
     if why:
         raise HarnessBuildError(why)
     missing = missing_tools()
@@ -89,12 +112,12 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
         low = lower_nmpc(design, c_prefix(design))
-        c_dir, obj = base / "c", base / f"obj-{target}"
+        c_dir, obj = base / "c", base / f"obj-{target}-{real}"
         generate([design], c_dir)
         obj.mkdir(parents=True, exist_ok=True)
         npp = write_plant_c(design.plant, obj)
         src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
-        common = [*_flags(c_dir, obj, tgt), f"-I{src.parent}"]
+        common = [*_flags(c_dir, obj, tgt, real), f"-I{src.parent}"]
         prefix = low.prefix
         units = harness_units(low, c_dir, obj, src, npp, ("-DNMPC_HARNESS_NO_CLOCK", *harness_defines(low)))
         objects = []
@@ -110,17 +133,18 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
         _cc([*arch, "--specs=nano.specs", "--specs=rdimon.specs", "-u", "_printf_float", "-nostartfiles",
              f"-L{_folder()}", "-T", str(_folder() / tgt.linker_script), *map(str, objects), str(startup), "-lm",
              "-lrdimon", "-o", str(elf)], "the harness image")
-        vec = base / "vectors.txt"
-        tol = TOLERANCES["double"]["vectors"]
+        vec = base / f"vectors-{real}.txt"
+        tol = TOLERANCES[real]["vectors"]
         vec.write_text(f"tol {tol[0]!r} {tol[1]!r}\n" + "\n".join(nmpc_vectors(low)) + "\n", encoding="utf-8")
-        loop = base / "closed-loop.txt"
-        _closed_loop_file(low, loop, "double", samples)
-        step_name = f"{prefix}_step_double"
-        (usage,) = stack_usage(CC, _flags(c_dir, base / "stack", tgt), [c_dir / f"{prefix}.c",
-                                                                          c_dir / f"{prefix}_casadi.c"],
-                               base / "stack", [step_name])
-        state_bytes = 8 * 2 * low.nw + 8  # two plans of doubles and the warm flag (padded)
+        loop = base / f"closed-loop-{real}.txt"
+        _closed_loop_file(low, loop, real, samples)
+        step_name = f"{prefix}_step_{real}"
+        (usage,) = stack_usage(CC, _flags(c_dir, base / f"stack-{real}", tgt, real), [c_dir / f"{prefix}.c",
+                                                                                c_dir / f"{prefix}_casadi.c"],
+                               base / f"stack-{real}", [step_name])
+        size = 8 if real == "double" else 4
+        state_bytes = size * 2 * low.nw + 8  # two plans and the warm flag (padded)
         modes = [_qemu(tgt, elf, "vectors", str(vec)), _qemu(tgt, elf, "closed-loop", str(loop)),
                  _qemu(tgt, elf, "api"), _image(elf, objects[:2], state_bytes, usage.bytes, tgt,
-                                                     sized=design.target == target)]
-        return HarnessResult(design.name, f"double, {target}", modes)
+                                                     sized=design.target == target, real=real)]
+        return HarnessResult(design.name, f"{real}, {target}", modes)

@@ -88,7 +88,8 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
         # seconds, roughly, as measured: a minimum time 1 to 5, a build 3 to 8, an image on QEMU 17, a replay's
         # start 2 to 4
         costs = ([1.0 + 3.0 * (len(pr[1]) > 3) for pr in problems.values()]
-                 + [3.0 + d.horizon * d.plant.nx / 20 for d in designs] + [8.0] * len(soaks) + [17.0] * len(on_target)
+                 + [3.0 + d.horizon * d.plant.nx / 20 for d in designs] + [8.0] * len(soaks)
+                 + [17.0 * len(d.precisions) for d in on_target]
                  + [4.0] + [replay_starts * (2.0 + d.horizon * d.plant.nx / 20) for d in designs]
                  + [1.0 + d.horizon * d.plant.nx / 40 for d in designs])
         progress.step(f"{len(tasks)} minimum times, builds, images and replays, side by side", weight=2)
@@ -144,12 +145,19 @@ def _conditioning(d) -> dict:
 
 
 def _on_target(d) -> dict:
-    """The Cortex-M4F configuration's image on the target (`harness.nmpc_target`): its first two lines."""
+    """The Cortex-M4F configuration on the target (`harness.nmpc_target`) in each precision it is validated in:
+    its image's lines (sizes, RAM, and in float the float budget) and its closed loop's last line."""
     from harness.nmpc_target import run_nmpc_target
 
-    res = run_nmpc_target(d, "cortex-m4f")
-    image = next(m for m in res.modes if m.mode == "image")
-    return {"m4f_image": image.output.splitlines()[:2], "m4f_ok": res.ok}
+    lines, ok = [], True
+    for real in d.precisions:
+        res = run_nmpc_target(d, "cortex-m4f", real=real)
+        image = next(m for m in res.modes if m.mode == "image")
+        loop = next(m for m in res.modes if m.mode == "closed-loop")
+        lines += [ln for ln in image.output.splitlines() if not ln.endswith(" failed")]
+        lines += [f"closed loop ({real}) on the target: " + "; ".join(ln for ln in loop.output.splitlines()[:2])]
+        ok &= res.ok
+    return {"m4f_image": lines, "m4f_ok": ok}
 
 
 def _at_bound(designs, plant) -> dict:

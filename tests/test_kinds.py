@@ -10,7 +10,7 @@ import pytest
 import codegen.kinds
 import harness.kinds
 import rbsteer.kinds
-from design.errors import DesignError
+from design.errors import DesignError, RbsteerError
 from design.kind import ControllerKind, KindRegistry
 from design.library import ALL, NMPC, builtin
 from design.loader import load_design
@@ -118,9 +118,9 @@ design = Estimator()
 def test_harness_on_a_target_over_every_builtin_skips_by_name_what_does_not_fit(monkeypatch):
     ran = []
 
-    def fake_run(design, target, method="rk4"):
+    def fake_run(design, target, method="rk4", real=None):
         ran.append(design.name)
-        return HarnessResult(design.name, f"float, {target}", [ModeResult("api", 1, 0, "1 passed, 0 failed", 0)])
+        return HarnessResult(design.name, f"{real}, {target}", [ModeResult("api", 1, 0, "1 passed, 0 failed", 0)])
 
     monkeypatch.setattr(harness.kinds, "run_on_target", fake_run)
     lines = []
@@ -166,12 +166,18 @@ def test_harness_on_a_target_refuses_a_precision_its_kind_does_not_build_there(c
 
 
 def test_harness_on_a_target_runs_each_kind_in_its_own_precision_by_default(monkeypatch):
+    """No --real: a closed-form law in float (the FPU's), nmpc-detumble-m4f in each precision it is validated in
+    (double, then float: its whitened QP); --real picks one, and one the on-target harness does not build is
+    refused in one line."""
     asked = []
-    monkeypatch.setattr(harness.kinds, "run_on_target",
-                        lambda d, target, method="rk4": asked.append(d.name) or HarnessResult(d.name, target, []))
+    monkeypatch.setattr(harness.kinds, "run_on_target", lambda d, target, method="rk4", real=None:
+                        asked.append((d.name, real)) or HarnessResult(d.name, f"{real}, {target}", []))
     report = harness_command.run(design=["smooth-steering", "nmpc-detumble-m4f"], target="cortex-m4f",
                                  emit=lambda line: None)
-    assert report.code == 0 and asked == ["smooth-steering", "nmpc-detumble-m4f"]
+    assert report.code == 0 and asked == [("smooth-steering", "float"), ("nmpc-detumble-m4f", "double"),
+                                          ("nmpc-detumble-m4f", "float")]
     report = harness_command.run(design=["nmpc-detumble-m4f"], real=["double"], target="cortex-m4f",
                                  emit=lambda line: None)
-    assert asked[-1] == "nmpc-detumble-m4f"
+    assert asked[-1] == ("nmpc-detumble-m4f", "double") and len(asked) == 4
+    with pytest.raises(RbsteerError, match=r"--target runs smooth-steering's float build only"):
+        harness_command.run(design=["smooth-steering"], real=["double"], target="cortex-m4f", emit=lambda line: None)

@@ -236,18 +236,24 @@ def test_committed_nmpc_c_is_clean_under_strict_flags_and_refuses_float(cc, stri
     made = strict_make(cc, "double")  # the Makefile's build under these flags (tests/test_firmware_c.py)
     assert made.returncode == 0 and not made.stderr, made.stderr
     for name in NMPC:
-        prefix = c_prefix(builtin(name))
+        d = builtin(name)
+        prefix = c_prefix(d)
         assert {f"{prefix}.o", f"{prefix}_casadi.o"} <= {p.name for p in made.folder.glob("*.o")}
-        run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=float", "-c", str(committed / f"{prefix}.c"), "-o",
-                              "/dev/null"], capture_output=True, text=True)
-        assert run.returncode != 0 and f"{prefix}_needs_double_precision" in run.stderr
+        for src in (f"{prefix}.c", f"{prefix}_casadi.c"):
+            run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=float", "-c", str(committed / src), "-o",
+                                  "/dev/null"], capture_output=True, text=True)
+            if "float" in d.precisions:  # nmpc-detumble-m4f's whitened QP: its float build compiles clean
+                assert run.returncode == 0 and not run.stderr, run.stderr
+            elif src == f"{prefix}.c":
+                assert run.returncode != 0 and f"{prefix}_needs_double_precision" in run.stderr
+    assert {n for n in NMPC if "float" in builtin(n).precisions} == {"nmpc-detumble-m4f"}
 
 
-def test_the_harness_refuses_a_precision_the_design_is_not_validated_in(small):
+def test_the_harness_refuses_a_precision_the_design_is_not_validated_in():
     from harness.nmpc import run_nmpc_harness
 
     with pytest.raises(RbsteerError, match="validated in double only"):
-        run_nmpc_harness(small, "float")
+        run_nmpc_harness(builtin("nmpc-detumble"), "float")
 
 
 # -- the command line -----------------------------------------------------------------------------------

@@ -39,13 +39,15 @@ def test_every_builtin_on_every_target_matches_python_and_the_host(name, target,
     if why:
         pytest.skip(why)
     if name in NMPC:
-        res = run_nmpc_target(d, target)
+        res = run_nmpc_target(d, target, real=real)
         assert res.real == f"{real}, {target}"
         assert res.ok, "\n".join(m.output for m in res.modes)
         assert [m.mode for m in res.modes] == ["vectors", "closed-loop", "api", "image"]
         if target == "cortex-m4f":  # the board's flash and RAM, the limits the image is checked against
             image = res.modes[-1].output
             assert "limit 65536 B" in image and "limit 262144 B" in image
+            # a float image on the FPU calls no software double, and is measured against issue 19's budget
+            assert ("issue 19's float budget" in image) == (real == "float") and "FAIL" not in image
         return
     res = run_target_harness(d, target, n_random=10, steps=300)
     assert res.real == f"{real}, {target}"

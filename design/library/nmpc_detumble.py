@@ -3,12 +3,13 @@
 rbsteer's own, not in the paper. The controller re-plans the minimum-time steering of
 `rbsteer mintime` at every sample (design.nmpc) with one Gauss-Newton QP (design.rti,
 CasADi's qrqp), warm-started from the previous plan shifted by one sample. Two
-configurations, both validated in double precision: ``nmpc-detumble`` (N = 20 intervals,
-for a host or an application processor; its QP in the plan's units, cond(H) near 1e8, so
-float leaves it no correct digit: harness/nmpc.py) and ``nmpc-detumble-m4f`` (N = 12, sized
-for a Cortex-M4F: code, state and stack within 256 KB of flash and 64 KB of RAM; figures in
-docs/performance.md). The M4F's QP is whitened (`design.nmpc.QP_FORMS`): cond(H) <= 9001 by
-construction, toward the float build its FPU computes (issue 19; docs/nmpc.md).
+configurations: ``nmpc-detumble`` (N = 20 intervals, for a host or an application
+processor; double only: its QP in the plan's units has cond(H) near 1e8, so float leaves
+it no correct digit, harness/nmpc.py) and ``nmpc-detumble-m4f`` (N = 12, sized for a
+Cortex-M4F: code, state and stack within 256 KB of flash and 64 KB of RAM; figures in
+docs/performance.md), validated in double and float: its QP is whitened
+(`design.nmpc.QP_FORMS`), cond(H) <= 9001 by construction, so the M4F's single-precision
+FPU can run it (issue 19; docs/nmpc.md).
 """
 
 from __future__ import annotations
@@ -60,6 +61,6 @@ def make_m4f(plant=None) -> Nmpc:
         name="nmpc-detumble-m4f",
         description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
         horizon=12, gains=GAINS_WHITENED, cold_iterations=30, iterations=1, qp_max_iter=100, qp_tol=1e-4,
-        qp_form="whitened", terminal_floor=1e-3,
+        qp_form="whitened", terminal_floor=1e-3, precisions=("double", "float"),
         plant=plant if plant is not None else rigid_body(), target="cortex-m4f",
         fallback=rigid_body_fallback(), time_scale=rigid_body_time_scale, notes=_NOTES_M4F)

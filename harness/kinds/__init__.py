@@ -6,6 +6,6 @@
 """
 
 from . import closed_form, composition, estimator, nmpc  # noqa: F401  (the built-in kinds register themselves)
-from .registry import HARNESS, KindHarness, fuzz_target, part, refusal, run, run_on_target
+from .registry import HARNESS, KindHarness, fuzz_target, part, refusal, run, run_on_target, target_reals
 
-__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "fuzz_target"]
+__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "target_reals", "fuzz_target"]

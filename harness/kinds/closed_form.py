@@ -17,12 +17,13 @@ FUZZ_DT = 1e-3
 
 @HARNESS.register(Design)
 class ClosedFormHarness:
-    target_real = "float"  # the single-precision FPU's build
+    def target_reals(self, design):
+        return ("float",)  # the single-precision FPU's build
 
     def run(self, design, real, method, sanitize):
         return run_harness(design, real, method, sanitize=sanitize)
 
-    def run_on_target(self, design, target, method):
+    def run_on_target(self, design, target, method, real):
         return run_target_harness(design, target, method=method)
 
     def target_refusal(self, design, target):

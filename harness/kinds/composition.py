@@ -38,7 +38,8 @@ def _t_final(c) -> float:
 
 @HARNESS.register(Composition)
 class CompositionHarness:
-    target_real = "double"
+    def target_reals(self, design):
+        return ("double",)
 
     def run(self, design, real, method, sanitize):
         from ..composed_reference import simulate_composed
@@ -70,7 +71,7 @@ class CompositionHarness:
         lines.append(f"{passed} passed, {failed} failed")
         return HarnessResult(c.name, real, [ModeResult("closed-loop", passed, failed, "\n".join(lines), 0)])
 
-    def run_on_target(self, design, target, method):
+    def run_on_target(self, design, target, method, real):
         raise RbsteerError(HOST_ONLY)
 
     def target_refusal(self, design, target):

@@ -17,12 +17,13 @@ NOT_YET = "an estimator has a host harness and a fuzz target only so far: no on-
 
 @HARNESS.register(Ekf)
 class EstimatorHarness:
-    target_real = "float"
+    def target_reals(self, design):
+        return ("float",)
 
     def run(self, design, real, method, sanitize):
         return run_estimator_harness(design, real, sanitize=sanitize)  # the model's RK4 whatever ``method``
 
-    def run_on_target(self, design, target, method):
+    def run_on_target(self, design, target, method, real):
         raise RbsteerError(NOT_YET)
 
     def target_refusal(self, design, target):

@@ -14,13 +14,14 @@ __all__ = ["NmpcHarness"]
 
 @HARNESS.register(Nmpc)
 class NmpcHarness:
-    target_real = "double"  # double: its only validated precision
+    def target_reals(self, design):
+        return tuple(design.precisions)  # each precision it is validated in (nmpc-detumble-m4f: double, float)
 
     def run(self, design, real, method, sanitize):
         return run_nmpc_harness(design, real, sanitize=sanitize)  # RK4 shooting whatever ``method``
 
-    def run_on_target(self, design, target, method):
-        return run_nmpc_target(design, target)
+    def run_on_target(self, design, target, method, real):
+        return run_nmpc_target(design, target, real=real)
 
     def target_refusal(self, design, target):
         return target_refusal(design, target)

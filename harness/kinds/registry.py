@@ -9,20 +9,20 @@ from design.kind import KindRegistry
 from ..fuzz_target import FuzzTarget
 from ..run import HarnessResult
 
-__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "fuzz_target"]
+__all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", "target_reals", "fuzz_target"]
 
 
 class KindHarness(Protocol):
     """What the harness asks of a kind."""
 
-    #: the precision its on-target harness builds
-    target_real: str
+    def target_reals(self, design) -> tuple:
+        """The precisions its on-target harness builds ``design`` in, in order."""
 
     def run(self, design, real: str, method: str, sanitize: bool) -> HarnessResult:
         """Its C built in ``real`` on the host and checked (vectors, closed loop, API)."""
 
-    def run_on_target(self, design, target: str, method: str) -> HarnessResult:
-        """Its C cross-compiled for ``target`` and checked on QEMU."""
+    def run_on_target(self, design, target: str, method: str, real: str) -> HarnessResult:
+        """Its C cross-compiled for ``target`` in ``real`` (one of `target_reals`) and checked on QEMU."""
 
     def target_refusal(self, design, target: str) -> str | None:
         """None when the design fits ``target``, else why not, in one line."""
@@ -51,9 +51,9 @@ def refusal(design, real: str | None = None, target: str | None = None, fuzz: bo
     fuzzed, or None."""
     why = ((real and design.precision_refusal(real)) or (target and part(design).target_refusal(design, target))
            or (fuzz and part(design).fuzz_refusal(design)))
-    if not why and target and real and real != part(design).target_real:
-        why = (f"--target runs {design.name}'s {part(design).target_real} build only (its on-target harness "
-               f"compares that build with Python and the host), not --real {real}")
+    if not why and target and real and real not in target_reals(design):
+        why = (f"--target runs {design.name}'s {' and '.join(target_reals(design))} build only (its on-target "
+               f"harness compares that build with Python and the host), not --real {real}")
     return why or None
 
 
@@ -62,9 +62,14 @@ def run(design, real: str = "double", method: str = "rk4", sanitize: bool = Fals
     return part(design).run(design, real, method, sanitize)
 
 
-def run_on_target(design, target: str, method: str = "rk4") -> HarnessResult:
-    """The on-target harness of ``design``'s kind."""
-    return part(design).run_on_target(design, target, method)
+def target_reals(design) -> tuple:
+    """The precisions ``design``'s on-target harness builds, in order."""
+    return tuple(part(design).target_reals(design))
+
+
+def run_on_target(design, target: str, method: str = "rk4", real: str | None = None) -> HarnessResult:
+    """The on-target harness of ``design``'s kind, in ``real`` (None: the first of `target_reals`)."""
+    return part(design).run_on_target(design, target, method, real or target_reals(design)[0])
 
 
 def fuzz_target(design) -> FuzzTarget:

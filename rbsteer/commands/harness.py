@@ -14,7 +14,12 @@ def run(design=(), method="rk4", real=None, sanitize=False, target=None, load_ti
 
     designs = load(design, load_timeout, on_stuck)
     runs = [(d, r) for d in designs for r in (real or [None] if target else real or ("double",))]
-    with progress.steps(len(runs), f"harness{f' --target {target}' if target else ''}"):
+    steps = len(runs)
+    if target:  # a run without --real builds each precision the design's on-target harness builds
+        from harness import kinds
+
+        steps = sum(1 if r else len(kinds.target_reals(d)) for d, r in runs)
+    with progress.steps(steps, f"harness{f' --target {target}' if target else ''}"):
         if target:
             return _on_target(runs, bool(design), target, method, emit)
         return _on_host(runs, method, sanitize, emit)
@@ -83,13 +88,14 @@ def _on_target(runs, named: bool, target: str, method: str, emit) -> Report:
             emit(f"== {d.name} ==\nskipped on {target}: {why}")
             skipped[d.name] = why
             continue
-        progress.step(f"{d.name}: cross-compiling and running on QEMU")
-        res = kinds.run_on_target(d, target, method)
-        emit(f"== {d.name} ({res.real}) ==")
-        for m in res.modes:
-            emit(m.output)
-        results.append(res)
-        passed, failed = passed + res.passed, failed + res.failed + (not res.ok and not res.failed)
+        for real in [r] if r else kinds.target_reals(d):  # no --real: each precision its harness builds
+            progress.step(f"{d.name}: cross-compiling and running on QEMU ({real})")
+            res = kinds.run_on_target(d, target, method, real)
+            emit(f"== {d.name} ({res.real}) ==")
+            for m in res.modes:
+                emit(m.output)
+            results.append(res)
+            passed, failed = passed + res.passed, failed + res.failed + (not res.ok and not res.failed)
     if not results:
         raise RbsteerError(f"no design runs on --target {target} as asked: "
                            + "; ".join(f"{n}: {w}" for n, w in skipped.items()))

@@ -22,6 +22,10 @@
  *                                   step timed): the closed-loop header, then "episodes M SIGMA" and
  *                                   M rows "pp[NPP] x0[NX] SEED"; one line per episode and the step
  *                                   times' percentiles (see soak(); harness/nmpc_soak.py reads them)
+ *   nmpc_harness count FILE         the closed loop of FILE with each step's length counted by the
+ *                                   Cortex-M SysTick (a bare-metal target under QEMU's -icount, built
+ *                                   with -DNMPC_HARNESS_COUNT): "K ticks for N instructions" of a
+ *                                   calibration loop, then "I k TICKS" per step
  *   nmpc_harness campaign FILE NOISE  the runs of a campaign (rbsteer sweep): the closed-loop header, then
  *                                   "runs M TOL LAG CLIP" and M rows "pp[NPP] x0[NX]"; NOISE is a file of
  *                                   M * n * NX doubles (this machine's order), the noise on each measured
@@ -723,8 +727,77 @@ static int campaign(const char *path, const char *noise_path)
 
 #endif /* NMPC_HARNESS_NO_CLOCK */
 
+#ifdef NMPC_HARNESS_COUNT
+/* The Cortex-M SysTick (ARMv7-M B3.3): its 24-bit counter counts down at the core clock, which QEMU's
+ * -icount drives by the instructions executed. No interrupt: a step is far shorter than a wrap, so the
+ * difference of two readings modulo 2^24 is its length in ticks. */
+#define SYST_CSR (*(volatile unsigned long *)0xE000E010UL)
+#define SYST_RVR (*(volatile unsigned long *)0xE000E014UL)
+#define SYST_CVR (*(volatile unsigned long *)0xE000E018UL)
+#define SYST_MASK 0xFFFFFFUL
+#define SPIN 1000000UL /* the calibration loop's iterations: two instructions each (subs, bne) */
+
+static unsigned long ticks_since(unsigned long start)
+{
+    return (start - SYST_CVR) & SYST_MASK;
+}
+
+static void spin(unsigned long n)
+{
+    __asm volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n) : : "cc");
+}
+
+static int count(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    loop_t loop;
+    double x[NX];
+    int k, i;
+    state_t s;
+    params_t prm;
+    unsigned long t0;
+    if (!read_loop(f, &loop)) {
+        fprintf(stderr, "cannot read %s\n", path);
+        if (f != NULL) {
+            fclose(f);
+        }
+        return 2;
+    }
+    fclose(f);
+    SYST_RVR = SYST_MASK;
+    SYST_CVR = 0UL;
+    SYST_CSR = 5UL; /* enabled, the core clock, no interrupt */
+    t0 = SYST_CVR;
+    spin(SPIN);
+    printf("%lu ticks for %lu instructions\n", ticks_since(t0), 2UL * SPIN);
+    FN(_init)(&s);
+    fill_params(&prm, loop.p);
+    memcpy(x, loop.x0, sizeof x);
+    for (k = 0; k < loop.n; ++k) {
+        rbsteer_real xr[NX], tau[NU];
+        unsigned long d;
+        int rc;
+        for (i = 0; i < NX; ++i) {
+            xr[i] = (rbsteer_real)x[i];
+        }
+        t0 = SYST_CVR;
+        rc = FN(_step)(&s, &prm, xr, (rbsteer_real)loop.dt, tau);
+        d = ticks_since(t0);
+        check(rc == RBSTEER_OK, "step code", k);
+        printf("I %d %lu\n", k, d);
+        advance(x, tau, &loop);
+    }
+    return summary();
+}
+#endif
+
 int main(int argc, char **argv)
 {
+#ifdef NMPC_HARNESS_COUNT
+    if (argc >= 3 && strcmp(argv[1], "count") == 0) {
+        return count(argv[2]);
+    }
+#endif
     if (argc >= 3 && strcmp(argv[1], "vectors") == 0) {
         return vectors(argv[2]);
     }

@@ -15,10 +15,13 @@ issue 19's float budget too (64 KB of code, 16 KB of RAM: reported).
 
 from __future__ import annotations
 
+import re
 import subprocess
 import tempfile
 from importlib import resources
 from pathlib import Path
+
+import numpy as np
 
 from codegen.generate import generate
 from codegen.lowering import c_prefix
@@ -36,6 +39,11 @@ __all__ = ["run_nmpc_target", "target_refusal", "RAM_LIMIT", "CODE_LIMIT", "FITS
 CODE_LIMIT, RAM_LIMIT = 256 * 1024, 64 * 1024
 #: Issue 19's budget for the float build on the M4F (bytes): reported, not asserted.
 FLOAT_CODE_LIMIT, FLOAT_RAM_LIMIT = 64 * 1024, 16 * 1024
+#: The count mode's clock: QEMU's -icount with one instruction per ns of virtual time, unaligned to the host's.
+ICOUNT = ("-icount", "shift=0,align=off")
+#: The M4F's clock for the time the counts mean, and the cycles per instruction assumed (a lower bound: the
+#: FPU's divide and square root take 14 cycles, loads and branches more than one).
+CLOCK_HZ, CPI = 168e6, 1.0
 #: The targets an NMPC design fits: its step's work arrays need more RAM than the micro:bit's 16 KB.
 FITS = ("cortex-m4f",)
 
@@ -81,6 +89,31 @@ def _image(elf: Path, objects, state_bytes: int, stack: int, target, sized: bool
     return ModeResult("image", int(ok), int(not ok), "\n".join(lines), 0)
 
 
+def _count(target, elf: Path, loop: Path, real: str, dt: float) -> ModeResult:
+    """Instructions per ``step`` on the target, counted by its SysTick under QEMU's -icount (nmpc_harness.c's
+    count mode, the closed loop of ``loop``) and calibrated against a loop of known length."""
+    run = _qemu(target, elf, "count", str(loop), qemu_args=ICOUNT)
+    cal = re.search(r"^(\d+) ticks for (\d+) instructions$", run.output, re.M)
+    ticks = [int(m.group(1)) for m in re.finditer(r"^I \d+ (\d+)$", run.output, re.M)]
+    if run.returncode != 0 or cal is None or len(ticks) < 2 or int(cal.group(1)) == 0:
+        return ModeResult("count", 0, 1, f"mode count ({real}): FAIL no counts\n{run.output[-400:]}", 1)
+    per_tick = int(cal.group(2)) / int(cal.group(1))
+    insns = np.array(ticks, float) * per_tick
+    first, rest = insns[0], insns[1:]
+    med, worst = float(np.median(rest)), float(rest.max())
+
+    def at_clock(n):
+        return n * CPI / CLOCK_HZ
+
+    lines = [f"mode count ({real}): instructions per step (QEMU -icount, the SysTick calibrated at {per_tick:.4g} "
+             f"instructions a tick): the first (cold) sample {first:,.0f}; after it median {med:,.0f}, worst "
+             f"{worst:,.0f} over {len(rest)} samples",
+             f"  at {CLOCK_HZ / 1e6:g} MHz and {CPI:g} cycle per instruction: median {at_clock(med) * 1e3:.3f} ms, "
+             f"worst {at_clock(worst) * 1e3:.3f} ms, cold {at_clock(first) * 1e3:.2f} ms, against the "
+             f"{dt * 1e3:g} ms sample", "1 passed, 0 failed"]
+    return ModeResult("count", 1, 0, "\n".join(lines), 0)
+
+
 def _double_calls(objects, target) -> list:
     """The software double-precision routines the design's objects call (`harness.target.DOUBLE_SYMBOLS`)."""
     nm = subprocess.run([target.tool("nm"), "-u", *map(str, objects)], capture_output=True, text=True, check=True)
@@ -119,7 +152,8 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
         src = Path(str(resources.files("harness").joinpath("nmpc_harness.c")))
         common = [*_flags(c_dir, obj, tgt, real), f"-I{src.parent}"]
         prefix = low.prefix
-        units = harness_units(low, c_dir, obj, src, npp, ("-DNMPC_HARNESS_NO_CLOCK", *harness_defines(low)))
+        units = harness_units(low, c_dir, obj, src, npp, ("-DNMPC_HARNESS_NO_CLOCK", "-DNMPC_HARNESS_COUNT",
+                                                           *harness_defines(low)))
         objects = []
         for path, extra in units:
             o = obj / (path.stem + ".o")
@@ -146,5 +180,6 @@ def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None 
         state_bytes = size * 2 * low.nw + 8  # two plans and the warm flag (padded)
         modes = [_qemu(tgt, elf, "vectors", str(vec)), _qemu(tgt, elf, "closed-loop", str(loop)),
                  _qemu(tgt, elf, "api"), _image(elf, objects[:2], state_bytes, usage.bytes, tgt,
-                                                     sized=design.target == target, real=real)]
+                                                     sized=design.target == target, real=real),
+                 _count(tgt, elf, loop, real, design.sample)]
         return HarnessResult(design.name, f"{real}, {target}", modes)

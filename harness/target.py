@@ -111,8 +111,9 @@ def _compile_target(low, c_dir: Path, obj_dir: Path, target: Target) -> tuple[Pa
     return elf, objects[:2]
 
 
-def _qemu(target: Target, elf: Path, *args) -> ModeResult:
-    cmd = [target.qemu, "-M", target.machine, "-nographic", "-monitor", "none", "-serial", "none",
+def _qemu(target: Target, elf: Path, *args, qemu_args=()) -> ModeResult:
+    """The harness ``elf`` run on ``target``'s board with ``args`` (``qemu_args``: QEMU's own, e.g. -icount)."""
+    cmd = [target.qemu, "-M", target.machine, "-nographic", "-monitor", "none", "-serial", "none", *qemu_args,
            "-semihosting-config", "enable=on,target=native," + ",".join(f"arg={a}" for a in ("harness", *args)),
            "-kernel", str(elf)]
     try:

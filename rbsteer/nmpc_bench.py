@@ -146,16 +146,18 @@ def _conditioning(d) -> dict:
 
 def _on_target(d) -> dict:
     """The Cortex-M4F configuration on the target (`harness.nmpc_target`) in each precision it is validated in:
-    its image's lines (sizes, RAM, and in float the float budget) and its closed loop's last line."""
+    its image's lines (sizes, RAM, and in float the float budget), its closed loop's result and its instructions
+    per step."""
     from harness.nmpc_target import run_nmpc_target
 
     lines, ok = [], True
     for real in d.precisions:
         res = run_nmpc_target(d, "cortex-m4f", real=real)
-        image = next(m for m in res.modes if m.mode == "image")
-        loop = next(m for m in res.modes if m.mode == "closed-loop")
-        lines += [ln for ln in image.output.splitlines() if not ln.endswith(" failed")]
-        lines += [f"closed loop ({real}) on the target: " + "; ".join(ln for ln in loop.output.splitlines()[:2])]
+        modes = {m.mode: m for m in res.modes}
+        lines += [ln for ln in modes["image"].output.splitlines() if not ln.endswith(" failed")]
+        lines += [f"closed loop ({real}) on the target: "
+                  + "; ".join(ln for ln in modes["closed-loop"].output.splitlines()[:2])]
+        lines += [ln for ln in modes["count"].output.splitlines() if not ln.endswith(" failed")]
         ok &= res.ok
     return {"m4f_image": lines, "m4f_ok": ok}
 

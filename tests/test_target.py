@@ -42,9 +42,11 @@ def test_every_builtin_on_every_target_matches_python_and_the_host(name, target,
         res = run_nmpc_target(d, target, real=real)
         assert res.real == f"{real}, {target}"
         assert res.ok, "\n".join(m.output for m in res.modes)
-        assert [m.mode for m in res.modes] == ["vectors", "closed-loop", "api", "image"]
+        assert [m.mode for m in res.modes] == ["vectors", "closed-loop", "api", "image", "count"]
+        count = res.modes[-1].output  # instructions per step, counted under QEMU's -icount
+        assert f"mode count ({real}): instructions per step" in count and "40 instructions a tick" in count
         if target == "cortex-m4f":  # the board's flash and RAM, the limits the image is checked against
-            image = res.modes[-1].output
+            image = res.modes[-2].output
             assert "limit 65536 B" in image and "limit 262144 B" in image
             # a float image on the FPU calls no software double, and is measured against issue 19's budget
             assert ("issue 19's float budget" in image) == (real == "float") and "FAIL" not in image

@@ -227,26 +227,30 @@ def _shift(d, prefix):
 
     Old interval starts: 0, dt, dt + h, dt + 2h, ... (h = Tr / (N - 1)); the new plan
     starts dt later and needs Tr - dt after its first sample. The bound multipliers
-    move with their inputs, so the QP starts from the active set it ended with.
+    move with their inputs, so the QP starts from the active set it ended with. The
+    choice of the old interval for one new one is its own Function, called N times: its C
+    is written once, not N times over (it was 18 KB of nmpc-detumble-m4f's 66 KB in float).
     """
     lay = d.layout
     N, nu = lay.N, lay.nu
-    w, lx, dt = ca.SX.sym("w", lay.nw), ca.SX.sym("lam_x", lay.nw), ca.SX.sym("dt")
+    vec_w, vec_l = ca.SX.sym("w", nu * N), ca.SX.sym("lam_x", nu * N)
+    t, dt_s, h_s = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("h_old")
+    # vec's input of the old interval holding old time t (> dt: every new midpoint is later)
+    at = ca.floor(ca.fmin(1 + (t - dt_s) / ca.fmax(h_s, 1e-12), N - 0.5))
+    picked = [[sum((at == j) * vec[nu * j + c] for j in range(N)) for c in range(nu)] for vec in (vec_w, vec_l)]
+    pick = ca.Function(f"{prefix}_casadi_shift_pick", [vec_w, vec_l, t, dt_s, h_s],
+                       [_vec(picked[0]), _vec(picked[1])], ["w", "lam_x", "t", "dt", "h_old"], ["u", "lam_u"],
+                       {"cse": True})
+    w, lx, dt = ca.MX.sym("w", lay.nw), ca.MX.sym("lam_x", lay.nw), ca.MX.sym("dt")
     tr = w[lay.tr]
     h_old = tr / (N - 1)
     tr_new = ca.fmax(tr - dt, 0)
     h_new = tr_new / (N - 1)
-
-    def interval(vec, t):
-        """vec's input of the old interval holding old time t (> dt: every new midpoint is later)."""
-        at = ca.floor(ca.fmin(1 + (t - dt) / ca.fmax(h_old, 1e-12), N - 0.5))
-        return [sum((at == j) * vec[nu * j + c] for j in range(N)) for c in range(nu)]
-
     mids = [1.5 * dt] + [2 * dt + (k - 0.5) * h_new for k in range(1, N)]
-    Un = [v for t in mids for v in interval(w, t)]
-    LXn = [v for t in mids for v in interval(lx, t)] + [lx[lay.tr]]
-    return ca.Function(f"{prefix}_casadi_shift", [w, lx, dt], [_vec(Un + [tr_new]), _vec(LXn)],
-                       ["w", "lam_x", "dt"], ["w_next", "lam_x_next"], {"cse": True})
+    outs = [pick(w[:nu * N], lx[:nu * N], m, dt, h_old) for m in mids]
+    return ca.Function(f"{prefix}_casadi_shift", [w, lx, dt],
+                       [ca.vertcat(*[o[0] for o in outs], tr_new), ca.vertcat(*[o[1] for o in outs], lx[lay.tr])],
+                       ["w", "lam_x", "dt"], ["w_next", "lam_x_next"])
 
 
 #: The cap on the cold plan's energy envelope: a rollout that overflowed gives this, not inf or NaN (C99's

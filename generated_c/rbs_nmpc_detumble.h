@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 4fca4a7cd377f3aed2dcca6344d88a4639903f53c90ec6820c05e49aff227f82
+ *   symbolic spec: sha256 b33ad2990454e8e1b244bd422bb7eaa74e7584e489147239ed886135bd000b6a
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

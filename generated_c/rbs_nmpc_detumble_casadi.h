@@ -41,10 +41,10 @@ int rbs_nmpc_detumble_casadi_update(const rbsteer_real** arg, rbsteer_real** res
 #define rbs_nmpc_detumble_casadi_update_SZ_W 0
 #define rbs_nmpc_detumble_casadi_shift RBSTEER_SYMBOL(rbs_nmpc_detumble_casadi_shift)
 int rbs_nmpc_detumble_casadi_shift(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
-#define rbs_nmpc_detumble_casadi_shift_SZ_ARG 3
-#define rbs_nmpc_detumble_casadi_shift_SZ_RES 2
+#define rbs_nmpc_detumble_casadi_shift_SZ_ARG 8
+#define rbs_nmpc_detumble_casadi_shift_SZ_RES 4
 #define rbs_nmpc_detumble_casadi_shift_SZ_IW 0
-#define rbs_nmpc_detumble_casadi_shift_SZ_W 0
+#define rbs_nmpc_detumble_casadi_shift_SZ_W 64
 #define rbs_nmpc_detumble_casadi_output RBSTEER_SYMBOL(rbs_nmpc_detumble_casadi_output)
 int rbs_nmpc_detumble_casadi_output(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
 #define rbs_nmpc_detumble_casadi_output_SZ_ARG 2

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 e244b0d2502e38f590f718ee45671f063ec6fa8c50a0ea6904b573b349c9f874
+ *   symbolic spec: sha256 948d500de0d98b28522753a4621fdf4bddd6a3c9b1143d3063d966a275d51e15
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

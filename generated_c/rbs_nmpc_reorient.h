@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-reorient (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 020dfaea4f54468959b48022e16478db9217fa1cf36f18f422acc2770133b0e7
+ *   symbolic spec: sha256 520817a5528108b9cc39845526f7bcd0a34df22d79227499e63df35d7d147df8
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-reorient`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

@@ -126,7 +126,8 @@ def target_refusal(design, target: str) -> str | None:
     if target in FITS:
         return None
     return (f"design {design.name} runs on --target cortex-m4f only: its step keeps tens of KB of work arrays on "
-            "the stack (25 KB for nmpc-detumble-m4f), more than the micro:bit's 16 KB of RAM")
+            "the stack (29 KB for nmpc-detumble-m4f in double, 15 KB in float), more than the micro:bit's 16 KB "
+            "of RAM leaves")
 
 
 def run_nmpc_target(design, target: str = "cortex-m4f", work: str | Path | None = None,

@@ -31,7 +31,7 @@ from .build import HarnessBuildError, harness_units, write_plant_c
 from .nmpc import TOLERANCES, _closed_loop_file, harness_defines, nmpc_vectors
 from .run import HarnessResult, ModeResult
 from .stack import stack_usage
-from .target import CC, DOUBLE_SYMBOLS, TARGETS, _cc, _folder, _qemu, _target_flags, missing_tools
+from .target import CC, TARGETS, _cc, _folder, _qemu, _target_flags, double_calls, missing_tools
 
 __all__ = ["run_nmpc_target", "target_refusal", "RAM_LIMIT", "CODE_LIMIT", "FITS"]
 
@@ -78,7 +78,7 @@ def _image(elf: Path, objects, state_bytes: int, stack: int, target, sized: bool
         lines.append("FAIL over the Cortex-M4F budget" if sized else
                      "over the Cortex-M4F budget: not asserted, the design is not sized for this target")
     if real == "float":
-        doubles = _double_calls(objects, target)
+        doubles = double_calls(objects, target)
         if doubles and target.single_fpu:
             ok = False
             lines.append(f"FAIL double-precision arithmetic on a single-precision FPU: {', '.join(doubles)}")
@@ -112,13 +112,6 @@ def _count(target, elf: Path, loop: Path, real: str, dt: float) -> ModeResult:
              f"worst {at_clock(worst) * 1e3:.3f} ms, cold {at_clock(first) * 1e3:.2f} ms, against the "
              f"{dt * 1e3:g} ms sample", "1 passed, 0 failed"]
     return ModeResult("count", 1, 0, "\n".join(lines), 0)
-
-
-def _double_calls(objects, target) -> list:
-    """The software double-precision routines the design's objects call (`harness.target.DOUBLE_SYMBOLS`)."""
-    nm = subprocess.run([target.tool("nm"), "-u", *map(str, objects)], capture_output=True, text=True, check=True)
-    names = {ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip() and not ln.endswith(":")}
-    return sorted(n for n in names if DOUBLE_SYMBOLS.match(n))
 
 
 def target_refusal(design, target: str) -> str | None:

@@ -41,7 +41,8 @@ from .run import CLOSED_LOOP_TOL, HarnessResult, ModeResult, _run_mode
 from .stack import stack_usage
 from .vectors import EPS, build_vectors, write_vectors
 
-__all__ = ["Target", "TARGETS", "TOOLS", "LIBM_ULPS", "missing_tools", "run_target_harness", "image_report"]
+__all__ = ["Target", "TARGETS", "TOOLS", "LIBM_ULPS", "missing_tools", "run_target_harness", "image_report",
+           "external_symbols", "double_calls"]
 
 #: The targets the harness runs on QEMU: the cross targets of the one table (codegen.targets).
 TARGETS = {t.name: t for t in CROSS}
@@ -186,6 +187,21 @@ def _identical(host: ModeResult, tgt: ModeResult, target: Target, low, records, 
     return ModeResult("host-identical", same + near, failed, "\n".join(lines), 0)
 
 
+def external_symbols(objects, target: Target) -> list:
+    """The symbols the objects use and none of them defines (the C library, the compiler's runtime), sorted."""
+    nm = subprocess.run([target.tool("nm"), "-u", *map(str, objects)], capture_output=True, text=True, check=True)
+    undefined = sorted({ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip().startswith("U")})
+    own = {ln.split()[-1] for ln in subprocess.run([target.tool("nm"), "--defined-only", *map(str, objects)],
+                                                    capture_output=True, text=True, check=True).stdout.splitlines()
+           if len(ln.split()) == 3}
+    return [u for u in undefined if u not in own]
+
+
+def double_calls(objects, target: Target) -> list:
+    """The software double-precision routines among the objects' `external_symbols` (`DOUBLE_SYMBOLS`)."""
+    return [u for u in external_symbols(objects, target) if DOUBLE_SYMBOLS.match(u)]
+
+
 def image_report(objects, target: Target, stack=()) -> ModeResult:
     """Sizes, stack and undefined symbols of the design's objects; double arithmetic fails a single-FPU target."""
     size = subprocess.run([target.tool("size"), *map(str, objects)], capture_output=True, text=True, check=True)
@@ -194,12 +210,7 @@ def image_report(objects, target: Target, stack=()) -> ModeResult:
         parts = line.split()
         for i in range(3):
             totals[i] += int(parts[i])
-    nm = subprocess.run([target.tool("nm"), "-u", *map(str, objects)], capture_output=True, text=True, check=True)
-    undefined = sorted({ln.split()[-1] for ln in nm.stdout.splitlines() if ln.strip().startswith("U")})
-    own = {ln.split()[-1] for ln in subprocess.run([target.tool("nm"), "--defined-only", *map(str, objects)],
-                                                    capture_output=True, text=True, check=True).stdout.splitlines()
-           if len(ln.split()) == 3}
-    external = [u for u in undefined if u not in own]
+    external = external_symbols(objects, target)
     doubles = [u for u in external if DOUBLE_SYMBOLS.match(u)]
     bad = target.single_fpu and bool(doubles)
     lines = [f"mode image, {target.name}: .text {totals[0]} B, .data {totals[1]} B, .bss {totals[2]} B "

@@ -143,6 +143,50 @@ def closed_loop_time_claim(d) -> Claim:
                  figure=f"t_s = {times[0]:.4g} s from x0, at most {max(times):.4g} s")
 
 
+def _coupling_proof(d, x, xdot, y, q, definitions, T, dt, pos, params) -> tuple[bool | None, str]:
+    """The energy argument of a fallback with a `design.fallback.Coupling` (after E' = sum tau_i y_i): the
+    coupling's identity, the composed law's power -alpha sum c_i y_i^2 for every gain and turn, alpha > 0, and
+    each gain c_i > 0 over the share w in [0, 1]."""
+    fb, pl = d.fallback, d.plant
+    cp = fb.coupling
+    k = cp.state
+    if len(y) != 2:
+        return None, f"a fallback coupling needs two outputs (its turn is a 2 x 2 skew matrix), got {len(y)}"
+    off = sp.cancel(sp.together((sp.sympify(xdot[k]) - cp.coefficient(q) * cp.regressor(x)).subs(definitions)))
+    if off != 0:
+        return False, (f"exact: along the plant, x{k + 1}' - ({cp.coefficient_text}) {cp.regressor_text} = {off}: the "
+                       "monitor's in-flight estimate is not of the plant's coefficient")
+    qp = {n: pos[n] for n in pl.param_names}
+    law = [sp.sympify(v) for v in fb.law(x, qp, T, dt)]
+    c_x = fb.gains(qp, dt, fb.share(x, qp))
+    composed = fb.compose(c_x, cp.turn(list(x), qp, sp.sign(cp.coefficient(qp)), c_x, cp.turn_rate), y, T)
+    if any(sp.sympify(a - b) != 0 for a, b in zip(law, composed)):
+        return False, ("exact: the fallback's law is not alpha (-c o y + g S y) of its gains and turn (its "
+                       "difference from that form is not 0), the form whose power the proof bounds")
+    C = [sp.Symbol(f"c{i + 1}", positive=True) for i in range(2)]
+    G, W = sp.Symbol("g", real=True), sp.Symbol("w", real=True)
+    raw = fb.turned(C, G, y)
+    alpha = T / fb.bound(raw, T)
+    power = sum(ti * yi for ti, yi in zip(fb.compose(C, G, y, T), y))
+    residual = sp.expand(power + alpha * sum(ci * yi ** 2 for ci, yi in zip(C, y)))
+    if residual != 0:
+        return False, (f"exact: E' = sum_i tau_i y_i along the plant, but the law's power is not -alpha sum_i c_i "
+                       f"y_i^2: it leaves {sp.factor(residual.subs(alpha, sp.Symbol('alpha')))}, which the turn g "
+                       "makes positive")
+    if alpha.is_positive is not True:
+        return None, f"the law's scaling alpha = {alpha} is not positive for every value"
+    for i, ci in enumerate(fb.gains({n: pos[n] for n in pl.param_names}, dt, W)):
+        low = sp.solveset(sp.sympify(ci) <= 0, W, sp.Interval(0, 1))
+        if not low.is_empty:
+            return None, f"the fallback's gain c_{i + 1} = {ci} is not positive where its share w lies in {low}"
+    return True, (f"exact: along the plant, E' = sum_i tau_i y_i for every input and parameter (E = {fb.storage_text}, "
+                  f"y = {fb.outputs_text}) and x{k + 1}' = ({cp.coefficient_text}) {cp.regressor_text} (identities of "
+                  "rational functions); the law tau = alpha (-c o y + g S y) has power -alpha sum_i c_i y_i^2 for "
+                  "every gain c and every turn g (an identity: S is skew), alpha = "
+                  f"{sp.sstr(alpha)} > 0, and each c_i > 0 for every share w in [0, 1] (solveset over the interval), "
+                  "so E' <= 0 while the fallback acts, on every body, at every bound and sample")
+
+
 def fallback_proof(d) -> tuple[bool | None, str]:
     """(holds, evidence) of the fallback's energy argument, exactly: E' = sum_i tau_i y_i along the plant for
     every input and parameter (an identity of rational functions), and tau_i y_i <= 0 for every y_i under the
@@ -164,6 +208,8 @@ def fallback_proof(d) -> tuple[bool | None, str]:
     pos = {n: sp.Symbol(n, positive=True) for n in pl.param_names}  # the law's gains need positive moments
     law = [sp.sympify(v).subs({params[n]: pos[n] for n in pl.param_names}) for v in fb.law(x, q, T, dt)]
     rates = [sp.sympify(c).subs({params[n]: pos[n] for n in pl.param_names}) for c in fb.rates(q, dt)]
+    if fb.coupling is not None:
+        return _coupling_proof(d, x, xdot, y, q, definitions, T, dt, pos, params)
     found = []
     Z = sp.Symbol("Z", real=True)
     for i, (yi, li, ci) in enumerate(zip(y, law, rates)):
@@ -220,22 +266,33 @@ def soak_runs(d, cases=None, t_final: float = SOAK_T) -> list:
 def _rule_says(d, run, p) -> list:
     """The monitor's stated rule, recomputed from a run's record: 1 on each sample it hands over (latched)."""
     fb = d.fallback
+    cp = fb.coupling
     npl = len(d.plant.params)
     base = dict(zip(d.plant.param_names, p[:npl]))
+    dt = run.t[1] - run.t[0]
     said, on, refused, envelope, e_cold, tr_cold = [], 0, 0, 0.0, 0.0, 0.0
+    sxy = syy = 0.0
     for k, (meas, taken, tr) in enumerate(zip(run.measured, run.taken, run.t_remaining)):
         if not on:
             refused = 0 if taken else min(refused + 1, fb.refused_samples)
             e = float(fb.storage(list(meas), base))
             if k == 0:  # the cold plan's energy envelope: the most storage over the states it predicts
-                nodes = d.rollout(list(run.cold_plan), list(meas), list(p), run.t[1] - run.t[0])
+                nodes = d.rollout(list(run.cold_plan), list(meas), list(p), dt)
                 envelope, e_cold, tr_cold = max(float(fb.storage(list(v), base)) for v in nodes), e, tr
+            elif cp is not None:  # the coupling's estimate, from the last measurement and this one
+                last = run.measured[k - 1]
+                phi = dt * (float(cp.regressor(list(last))) + float(cp.regressor(list(meas)))) / 2
+                sxy, syy = sxy + phi * (meas[cp.state] - last[cp.state]), syy + phi * phi
             due = run.t[k] - run.t[0] + tr
             slack = 1e-9 * max(1.0, due)  # the step sums its dt; the rule here multiplies
             late, harm = (tr > fb.rest_time and due > ratio * tr_cold + slack
                           for ratio in (fb.deadline_ratio, fb.harm_deadline_ratio))
+            contradicted = False
+            if cp is not None:
+                theta = float(cp.coefficient(base))
+                contradicted = syy >= cp.excitation and sxy * theta < cp.ratio * theta * theta * syy
             on = int(refused >= fb.refused_samples or not (0.0 <= tr <= d.t_cap) or e > fb.energy_ratio * envelope
-                     or late or (harm and e > e_cold))
+                     or late or (harm and e > e_cold) or contradicted)
         said.append(on)
     return said
 
@@ -247,7 +304,8 @@ def no_spin_up_claim(d) -> Claim:
                  f"sample where every QP was refused {fb.refused_samples} samples running, Tr leaves [0, "
                  f"{d.t_cap:g}] s, E(x) exceeds {fb.energy_ratio:g} times the cold plan's energy envelope, or Tr "
                  f"exceeds {fb.rest_time:g} s and the time since the cold start plus Tr exceeds {fb.deadline_ratio:g} "
-                 f"times the cold plan's Tr ({fb.harm_deadline_ratio:g} times while E(x) is above its cold value)")
+                 f"times the cold plan's Tr ({fb.harm_deadline_ratio:g} times while E(x) is above its cold value)"
+                 + ("" if fb.coupling is None else ", or " + fb.coupling.rule_text))
     holds, proof = fallback_proof(d)
     if holds is None:
         return Claim(d.name, "no-spin-up", "", statement, UNDECIDED, "", proof)

@@ -45,8 +45,8 @@ import numpy as np
 
 from .qp_process import QpSolver
 
-__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop",
-           "qp_conditioning"]
+__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "monitor_values", "NmpcReference", "QP_OPTIONS",
+           "ClosedLoop", "closed_loop", "qp_conditioning"]
 
 #: qrqp quiet, returning its last iterate instead of raising (its return code decides).
 QP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
@@ -258,27 +258,44 @@ def _shift(d, prefix):
 ENVELOPE_CAP = 1e300
 
 
-#: The monitor's values in the controller state, in order (`NmpcReference` and the C's ``monitor`` array).
+#: The monitor's values in the controller state, in order (`NmpcReference` and the C's ``monitor`` array); a
+#: fallback with a `design.fallback.Coupling` adds `monitor_values`' estimate after them.
 MONITOR_VALUES = ("e_envelope", "e_cold", "tr_cold", "elapsed")
+
+
+def monitor_values(d) -> tuple:
+    """The names of design ``d``'s monitor values: `MONITOR_VALUES`, then with a coupling the last measured
+    state (``x_prev1`` ..) and the estimate's two sums, of dt phi dx_k (``s_xy``) and of (dt phi)^2 (``s_yy``)."""
+    fb = d.fallback
+    if fb is None:
+        return ()
+    if fb.coupling is None:
+        return MONITOR_VALUES
+    return MONITOR_VALUES + tuple(f"x_prev{i + 1}" for i in range(d.plant.nx)) + ("s_xy", "s_yy")
 
 
 def _monitor(d, prefix) -> ca.Function:
     """The monitor and the fallback law of `design.fallback` as one Function.
 
     (x, w, p, m, refused, warm, dt) -> (trip, m_next, tau_fb), for the plan w after this sample's QPs and
-    m the monitor's values (`MONITOR_VALUES`): on a cold sample (warm 0) m_next = (the plan's energy
+    m the monitor's values (`monitor_values`): on a cold sample (warm 0) m_next = (the plan's energy
     envelope: the largest storage over its predicted states x_0 = x, ..., x_N, at most `ENVELOPE_CAP`;
-    E(x); the plan's Tr; 0), else m with dt added to the elapsed time. trip is 1 when ``refused``
-    (samples running with every QP refused, this one included) reaches the fallback's
-    ``refused_samples``, Tr lies outside [0, t_cap], E(x) exceeds ``energy_ratio`` times the envelope,
-    or, with Tr above ``rest_time``, elapsed + Tr exceeds ``deadline_ratio`` tr_cold, or exceeds
-    ``harm_deadline_ratio`` tr_cold while E(x) is above e_cold; tau_fb the fallback's law
-    (`design.fallback.Fallback.law`).
+    E(x); the plan's Tr; 0), else m with dt added to the elapsed time; with a coupling, then x and the
+    estimate's sums (0 cold; warm, s_xy + dt phi dx_k and s_yy + (dt phi)^2, phi the mean of the regressor at
+    the last x and at x, dx_k the change of x_k). trip is 1 when ``refused`` (samples running with every QP
+    refused, this one included) reaches the fallback's ``refused_samples``, Tr lies outside [0, t_cap], E(x)
+    exceeds ``energy_ratio`` times the envelope, or, with Tr above ``rest_time``, elapsed + Tr exceeds
+    ``deadline_ratio`` tr_cold, or exceeds ``harm_deadline_ratio`` tr_cold while E(x) is above e_cold, or, with
+    a coupling, s_yy >= its ``excitation`` and s_xy theta < ``ratio`` theta^2 s_yy (the estimate s_xy / s_yy
+    below ``ratio`` theta in theta's sign); tau_fb the fallback's law (`design.fallback.Fallback.law`, steering
+    by the sign of m's estimate once it was excited, else by the model's).
     """
     fb, lay, pl = d.fallback, d.layout, d.plant
+    names = monitor_values(d)
     x, w, p = ca.SX.sym("x", pl.nx), ca.SX.sym("w", lay.nw), ca.SX.sym("p", len(d.vector_names))
-    m, refused, warm, dt = ca.SX.sym("m", len(MONITOR_VALUES)), ca.SX.sym("refused"), ca.SX.sym("warm"), ca.SX.sym("dt")
+    m, refused, warm, dt = ca.SX.sym("m", len(names)), ca.SX.sym("refused"), ca.SX.sym("warm"), ca.SX.sym("dt")
     xs, ws, ps = [x[i] for i in range(pl.nx)], [w[i] for i in range(lay.nw)], [p[i] for i in range(p.numel())]
+    ms = [m[i] for i in range(len(names))]
     base, g = d._split_p(ps)
     e = fb.storage(xs, base)
     peak = e
@@ -289,16 +306,30 @@ def _monitor(d, prefix) -> ca.Function:
     # strict compilers refuse (-Wfloat-conversion)
     cold = 1 - warm
     fresh = [ca.fmin(peak, ENVELOPE_CAP), e, tr, 0]
-    kept = [m[0], m[1], m[2], m[3] + dt]
+    kept = [ms[0], ms[1], ms[2], ms[3] + dt]
+    cp = fb.coupling
+    if cp is not None:
+        nb = len(MONITOR_VALUES)
+        last, sxy, syy = ms[nb:nb + pl.nx], ms[nb + pl.nx], ms[nb + pl.nx + 1]
+        phi = dt * (cp.regressor(last) + cp.regressor(xs)) / 2
+        fresh += xs + [0, 0]
+        kept += xs + [sxy + phi * (xs[cp.state] - last[cp.state]), syy + phi * phi]
     nxt = [warm * a + cold * b for a, b in zip(kept, fresh)]
-    envelope, e_cold, tr_cold, elapsed = nxt
+    envelope, e_cold, tr_cold, elapsed = nxt[:4]
     due = elapsed + tr
     moving = tr > fb.rest_time
     late = moving * (due > fb.deadline_ratio * tr_cold)
     harm = moving * (due > fb.harm_deadline_ratio * tr_cold) * (e > e_cold)
     trip = ca.fmax(ca.fmax(refused >= fb.refused_samples, ca.fmax(tr < 0, tr > d.t_cap)),
                    ca.fmax(e > fb.energy_ratio * envelope, ca.fmax(late, harm)))
-    tau = _vec(fb.law(xs, base, g["tau_max"], dt))
+    sign = None
+    if cp is not None:
+        theta = cp.coefficient(base)
+        est_xy, est_yy = nxt[-2], nxt[-1]
+        trip = ca.fmax(trip, (est_yy >= cp.excitation) * (est_xy * theta < cp.ratio * theta * theta * est_yy))
+        trusted = syy >= cp.excitation  # the law steers by m's estimate (frozen at the hand-over) once excited
+        sign = trusted * ca.sign(sxy) + (1 - trusted) * ca.sign(theta)
+    tau = _vec(fb.law(xs, base, g["tau_max"], dt, sign))
     return ca.Function(f"{prefix}_casadi_monitor", [x, w, p, m, refused, warm, dt], [trip, _vec(nxt), tau],
                        ["x", "w", "p", "m", "refused", "warm", "dt"], ["trip", "m_next", "tau_fb"], {"cse": True})
 
@@ -325,7 +356,7 @@ class NmpcReference:
 
     ``state`` is a dict with ``w``, ``lam_x`` (numpy arrays), ``warm`` (bool) and, for a design with a
     fallback, ``fallback`` (0 or 1), ``refused`` (samples running with every QP refused) and ``monitor``
-    (the values of `MONITOR_VALUES`), as the C's state struct; `init` gives the cold one.
+    (the values of `monitor_values`), as the C's state struct; `init` gives the cold one.
     """
 
     def __init__(self, low: LoweredNmpc, on_qp=None):
@@ -336,7 +367,7 @@ class NmpcReference:
         nw = self.low.nw
         state = {"w": np.zeros(nw), "lam_x": np.zeros(nw), "warm": False}
         if self.low.monitor is not None:
-            state.update(fallback=0, refused=0, monitor=np.zeros(len(MONITOR_VALUES)))
+            state.update(fallback=0, refused=0, monitor=np.zeros(len(monitor_values(self.low.design))))
         return state
 
     def step(self, state: dict, x, p, dt) -> tuple[np.ndarray, dict, dict]:

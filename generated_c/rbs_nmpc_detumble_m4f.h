@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 948d500de0d98b28522753a4621fdf4bddd6a3c9b1143d3063d966a275d51e15
+ *   symbolic spec: sha256 4a810dd5e96062428e81342dbcfae9a6441eb67dc0a5cb71108e5fbaaddf1ded
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -13,13 +13,18 @@
  *     closed-loop-time: holds (numerical) -- from x0 = (0.5, 0.5, 0.5) and 3 states near
  *         it, with |tau| <= 50 N m and a sample of 0.2 s, |x| < 0.001 from t_s on,
  *         before t_final = 30 s [t_s = 20.6 s from x0, at most 22.8 s]
- *     no-spin-up: holds (numerical) -- while the fallback tau_i = -clip(0.5 m_i y_i /
- *         dt, tau_max) with y = (x1, x2), m = (j1, j2), which cannot raise E = (j1 x1^2
- *         + j2 x2^2 + j3 x3^2)/2 acts, E cannot increase; the monitor hands over on the
- *         first sample where every QP was refused 5 samples running, Tr leaves [0, 100]
- *         s, E(x) exceeds 1.25 times the cold plan's energy envelope, or Tr exceeds 10 s
- *         and the time since the cold start plus Tr exceeds 3 times the cold plan's Tr
- *         (1.5 times while E(x) is above its cold value)
+ *     no-spin-up: holds (numerical) -- while the fallback tau = alpha (-c o y + g S y)
+ *         with y = (x1, x2), S = [[0, -1], [1, 0]], c_i = (0.01 + 0.49 w) m_i / dt, m =
+ *         (j1, j2), w in [0, 1] the share of E outside x3, g a turn that drains x3 (x3'
+ *         = (j1 - j2)/j3 x1 x2) and alpha in (0, 1] the bound's scaling, which cannot
+ *         raise E = (j1 x1^2 + j2 x2^2 + j3 x3^2)/2 acts, E cannot increase; the monitor
+ *         hands over on the first sample where every QP was refused 5 samples running,
+ *         Tr leaves [0, 100] s, E(x) exceeds 1.25 times the cold plan's energy envelope,
+ *         or Tr exceeds 10 s and the time since the cold start plus Tr exceeds 3 times
+ *         the cold plan's Tr (1.5 times while E(x) is above its cold value), or the body
+ *         contradicts the model: x3' = theta x1 x2 with theta = (j1 - j2)/j3, estimated
+ *         in flight by least squares from the measured samples, is below 0.25 times the
+ *         model's theta in its sign once the sum of (dt x1 x2)^2 reaches 0.001
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -53,15 +58,20 @@
  * as every file that includes this header (the link names carry the precision, so a
  * mismatch is an undefined reference, never a silent one). C99; C++ callers may include it.
  * Monitor and fallback (claim no-spin-up): each step checks its plan and hands the
- * actuators over to a verified fallback law, tau_i = -clip(0.5 m_i y_i / dt, tau_max)
- * with y = (x1, x2), m = (j1, j2), which cannot raise E = (j1 x1^2 + j2 x2^2 + j3
+ * actuators over to a verified fallback law, tau = alpha (-c o y + g S y) with y = (x1,
+ * x2), S = [[0, -1], [1, 0]], c_i = (0.01 + 0.49 w) m_i / dt, m = (j1, j2), w in [0, 1]
+ * the share of E outside x3, g a turn that drains x3 (x3' = (j1 - j2)/j3 x1 x2) and
+ * alpha in (0, 1] the bound's scaling, which cannot raise E = (j1 x1^2 + j2 x2^2 + j3
  * x3^2)/2 (E' = sum tau_i y_i <= 0 on every body), on the first sample where every QP
  * was refused 5 samples running, Tr leaves [0, 100] s, E(x) exceeds 1.25 times the cold
  * plan's energy envelope (the most E over its predicted states), or Tr exceeds 10 s and
  * what is left of 3 times the cold plan's Tr, or 1.5 times it while E(x) is above its
- * value at the cold start. The hand-over is latched: state.fallback is 1 and every later
- * step applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads
- * state.fallback after each step.
+ * value at the cold start, or the body contradicts the model: x3' = theta x1 x2 with
+ * theta = (j1 - j2)/j3, estimated in flight by least squares from the measured samples,
+ * is below 0.25 times the model's theta in its sign once the sum of (dt x1 x2)^2 reaches
+ * 0.001. The hand-over is latched: state.fallback is 1 and every later step applies the
+ * fallback law (no QP, still RBSTEER_OK) until init. The caller reads state.fallback
+ * after each step.
  * Stack: no recursion, no VLA; step keeps CasADi's work arrays on the stack: the
  * largest, rbs_nmpc_detumble_m4f_casadi_qp_data's, 2571 reals and 26 ints, plus the
  * step's own 886 reals (measured figures in docs/performance.md).
@@ -98,8 +108,9 @@ typedef struct {
     int warm;                   /* 0: the next step starts cold (init sets it); 1: warm */
     int fallback;               /* 1: the monitor handed over, the fallback law acts until init; else 0 */
     int refused;                /* samples running with every QP refused, 0 .. RBS_NMPC_DETUMBLE_M4F_REFUSED_SAMPLES */
-    rbsteer_real monitor[4];   /* at the cold start: the plan's energy envelope, E(x), the plan's Tr [s];
-                                 * then the time since [s] */
+    /* monitor: at the cold start: the plan's energy envelope, E(x), the plan's Tr [s]; then the time since
+     * [s]; the last measured x; the coupling estimate's sums of dt phi dx and of (dt phi)^2 */
+    rbsteer_real monitor[9];
 } rbs_nmpc_detumble_m4f_state;
 
 /* Run-time parameters, in the order of rbs_nmpc_detumble_m4f_params_set. */

@@ -99,8 +99,9 @@ typedef struct {
     int warm;                   /* 0: the next step starts cold (init sets it); 1: warm */
     int fallback;               /* 1: the monitor handed over, the fallback law acts until init; else 0 */
     int refused;                /* samples running with every QP refused, 0 .. RBS_NMPC_REORIENT_REFUSED_SAMPLES */
-    rbsteer_real monitor[4];   /* at the cold start: the plan's energy envelope, E(x), the plan's Tr [s];
-                                 * then the time since [s] */
+    /* monitor: at the cold start: the plan's energy envelope, E(x), the plan's Tr [s]; then the time since
+     * [s] */
+    rbsteer_real monitor[4];
 } rbs_nmpc_reorient_state;
 
 /* Run-time parameters, in the order of rbs_nmpc_reorient_params_set. */

@@ -123,7 +123,7 @@ static int summary(void)
 
 #ifdef RBS_FALLBACK
 #define NMON ((int)(sizeof(((state_t *)0)->monitor) / sizeof(rbsteer_real)))
-typedef char nmon_fits_the_records[(NMON <= 8) ? 1 : -1]; /* vectors() reads at most 8 */
+typedef char nmon_fits_the_records[(NMON <= 16) ? 1 : -1]; /* vectors() reads at most 16 */
 /* The monitor's fields of a record: "fallback refused monitor[NMON]". */
 static int read_monitor(FILE *f, int *flags, double *reals)
 {
@@ -163,7 +163,7 @@ static int vectors(const char *path)
     }
     while (fscanf(f, "%7s", tag) == 1 && strcmp(tag, "R") == 0) {
         int rc_e, warm, rc, i, flags[2] = {0, 0}, flags_e[2] = {0, 0};
-        double reals[8] = {0}, reals_e[8] = {0};
+        double reals[16] = {0}, reals_e[16] = {0};
         state_t s, before;
         params_t prm;
         rbsteer_real xr[NX], tau[NU];

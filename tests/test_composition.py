@@ -81,8 +81,8 @@ def test_the_composed_loop_in_c_is_the_python_reference(tmp_path, name, t_final)
 @pytest.mark.c
 def test_a_plan_for_the_wrong_body_is_not_flown(tmp_path):
     """On a body whose J12 is a fifth of the model's, the composition without the re-plan on J12's change keeps the
-    plan (and the monitor's yardstick) of the nominal body, hands over to the damping fallback, which cannot touch
-    x3, and ends with x3 held; with it, the loop settles."""
+    plan (and the monitor's yardstick) of the nominal body, hands over to the fallback, which can drain x3 only
+    slowly through this J12, and ends with x3 far from rest; with it, the loop settles."""
     from harness.composed_runs import build_composed_runner
 
     c = COMPOSITIONS["ekf-nmpc-detumble"]()

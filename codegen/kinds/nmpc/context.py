@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from design.rti import MONITOR_VALUES
+import textwrap
+
+from design.rti import monitor_values
 
 from ...context import (
     c_sizes,
@@ -44,6 +46,18 @@ def _precision_doc(d) -> str:
             "not compile.")
 
 
+def _coupling_doc(fb) -> str:
+    return "" if fb.coupling is None else ", or " + fb.coupling.rule_text
+
+
+def _monitor_doc(d) -> str:
+    """The comment on the state's monitor array, its values in order (`design.rti.monitor_values`)."""
+    doc = "at the cold start: the plan's energy envelope, E(x), the plan's Tr [s]; then the time since [s]"
+    if d.fallback is not None and d.fallback.coupling is not None:
+        doc += "; the last measured x; the coupling estimate's sums of dt phi dx and of (dt phi)^2"
+    return doc
+
+
 def _fallback_doc(d) -> list:
     fb = d.fallback
     if fb is None:
@@ -54,7 +68,8 @@ def _fallback_doc(d) -> list:
             f"{fb.energy_ratio:g} times the cold plan's energy envelope (the most E over its predicted states), or "
             f"Tr exceeds {fb.rest_time:g} s and what is left of "
             f"{fb.deadline_ratio:g} times the cold plan's Tr, or {fb.harm_deadline_ratio:g} times it while E(x) is "
-            "above its value at the cold start. The hand-over is latched: state.fallback is 1 and every "
+            "above its value at the cold start" + _coupling_doc(fb) + ". The hand-over is latched: state.fallback is 1 "
+            "and every "
             "later step applies the fallback law (no QP, still RBSTEER_OK) until init. The caller reads "
             "state.fallback after each step."]
 
@@ -100,7 +115,8 @@ def nmpc_context(low) -> dict:
         "fail_outputs": [{"out": "out", "n": "n"}],
         "init_statements": ["zero(state->w, NW);", "zero(state->lam_x, NW);", "state->warm = 0;"]
         + (["state->fallback = 0;", "state->refused = 0;", "zero(state->monitor, NM);"] if d.fallback else []),
-        "monitor_values": len(MONITOR_VALUES),
+        "monitor_values": len(monitor_values(d)),
+        "monitor_lines": textwrap.wrap("monitor: " + _monitor_doc(d), 100),
         "fallback": d.fallback is not None,
         "refused_samples": d.fallback.refused_samples if d.fallback else 0,
         "fallback_lines": wrap(_fallback_doc(d)),

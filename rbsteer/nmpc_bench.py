@@ -19,16 +19,19 @@
 - at ten times the bound (|tau| <= 500 N m, the default gains otherwise: issue 20, a changed bound needs no
   retuning): the minimum time and each detumble design's closed loop (its reference, the C's operations),
   target 1.15;
+- the QP solvers side by side (`harness.qp_solvers.compare`, issue 19 §2): the QPs of ``solver_starts``
+  closed loops of each detumble design through CasADi's qrqp, DAQP, OSQP and qpOASES: answers outside their
+  box, the objective against the best, the solve times (the solvers' own, one after another in one process);
 - the soak (`harness.nmpc_soak`, issue 22; the detumble designs, whose flight world it is): ``soak_episodes``
   episodes of 60 s in the flight world,
   the design with its monitor and without, side by side on the same episodes; targets: no episode
   ends with more energy than it started with, 0 torques not finite, 0 codes but OK, and no warm or
   fallback step slower than the slowest cold one (the header's worst case).
 
-What a clock measures runs alone, one design after another: the closed loops' step times, and each soak
-(its step times). What none does runs side by side on the machine's cores first (`design.parallel`): the
-minimum times, the programs' builds, the images on the target, the runs at ten times the bound and the QP
-replays.
+What a clock measures runs alone, one design after another: the closed loops' step times, the QP solvers'
+comparison, and each soak (its step times). What none does runs side by side on the machine's cores first
+(`design.parallel`): the minimum times, the programs' builds, the images on the target, the runs at ten times
+the bound and the QP replays.
 """
 
 from __future__ import annotations
@@ -55,7 +58,8 @@ REPLAY_SPREAD = {"rigid-body-attitude": (1.0, 1.0, 1.0, 0.02, 0.02, 0.02)}
 BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
 
-def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40) -> dict:
+def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40,
+               solver_starts: int = 20) -> dict:
     import tempfile
     from pathlib import Path
 
@@ -107,6 +111,7 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
         out["qp_replay"] = [next(done) for _ in designs]
         for e in out["designs"]:
             e["qp"] = next(done)
+        out["qp_solvers"] = [_solvers(d, solver_starts) for d in rate] if solver_starts else []
         out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, soak_exes)]
     return out
 
@@ -179,6 +184,13 @@ def _at_bound(designs, plant) -> dict:
     return {"tau_max": BOUND, "t_min": t_min, "target_ratio": BOUND_RATIO, "designs": rows}
 
 
+def _solvers(d, starts: int) -> dict:
+    from harness.qp_solvers import compare, format_compare
+
+    r = compare(d, starts=starts)
+    return dict(r, text=format_compare(r))
+
+
 def _soak(d, episodes: int, monitor: bool, exe=None) -> dict:
     from harness.nmpc_soak import format_soak, soak_nmpc
 
@@ -249,6 +261,9 @@ def format_nmpc(rep: dict) -> str:
                      f"qrqp under AddressSanitizer: {verdict}; {r['answered']} answered, {r['differ']} differ from "
                      f"the reference, {r['success_nonfinite']} 'success' with a non-finite x (refused by the step); "
                      f"{r['collect_s']:.0f} s collecting, {r['replay_s']:.0f} s building and replaying")
+    for r in rep.get("qp_solvers", []):
+        lines += ["  QP solvers, " + ln.strip() if i == 0 else "    " + ln.strip()
+                  for i, ln in enumerate(r["text"].splitlines())]
     for r in rep.get("soak", []):
         lines.append("  " + r["text"])
     return "\n".join(lines)

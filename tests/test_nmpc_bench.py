@@ -16,7 +16,7 @@ def test_the_section_keeps_each_figure_with_its_design(monkeypatch):
 
     monkeypatch.setattr(harness.target, "missing_tools", lambda: ["qemu-system-arm"])
     d = builtin("nmpc-detumble-m4f")
-    rep = nmpc_bench([d], runs=1, soak_episodes=3, replay_starts=1)
+    rep = nmpc_bench([d], runs=1, soak_episodes=3, replay_starts=1, solver_starts=1)
     (entry,) = rep["designs"]
     assert entry["design"] == d.name and entry["ratio"] is not None and entry["step_median_ms"] > 0
     assert "m4f_image" not in entry
@@ -27,8 +27,11 @@ def test_the_section_keeps_each_figure_with_its_design(monkeypatch):
     assert [(r["design"], r["monitor"], r["episodes"]) for r in rep["soak"]] == [(d.name, True, 3),
                                                                                  (d.name, False, 3)]
     assert rep["soak"][0]["handed_over"] is not None and rep["soak"][1]["handed_over"] is None
+    (solvers,) = rep["qp_solvers"]
+    assert solvers["design"] == d.name and solvers["starts"] == 1 and "qrqp" in solvers["solvers"]
     text = format_nmpc(rep)
     assert f"soak {d.name}: 3 episodes" in text and f"soak {d.name} without its monitor: 3 episodes" in text
+    assert f"  QP solvers, {d.name}: " in text and "    daqp: solved" in text
 
 
 def test_a_soak_program_built_beforehand_runs_the_same_episodes(tmp_path):

@@ -66,5 +66,6 @@ class NmpcRuns:
         from ..nmpc_bench import format_nmpc, nmpc_bench
 
         rep = nmpc_bench(designs, runs=options["runs"], soak_episodes=options.get("soak_episodes", 1000),
-                         replay_starts=4 if options.get("quick") else 40)
+                         replay_starts=4 if options.get("quick") else 40,
+                         solver_starts=2 if options.get("quick") else 20)
         return rep, format_nmpc(rep)

@@ -1,0 +1,44 @@
+"""harness.qp_solvers: the NMPC's QPs through CasADi's QP plugins side by side (issue 19 §2)."""
+
+from __future__ import annotations
+
+import pytest
+
+from design.library import builtin
+from design.rti import lower_nmpc, qp_conditioning
+from harness.qp_solvers import SOLVERS, compare, format_compare, main
+
+
+@pytest.fixture(scope="module")
+def small():
+    return builtin("nmpc-detumble-m4f")
+
+
+@pytest.fixture(scope="module")
+def reference_run(small):
+    return compare(small, starts=1)
+
+
+def test_qrqp_through_the_comparison_counts_what_the_reference_projects(small, reference_run):
+    """The comparison's qrqp is the reference's (the same options and warm starts): on the reference run its answers
+    outside the box are the ones `qp_conditioning` counts as projected."""
+    c = qp_conditioning(lower_nmpc(small))
+    q = reference_run["solvers"]["qrqp"]
+    assert q["qps"] == c["qps"] == reference_run["qps"]
+    assert q["outside"] == c["projected_cold"] + c["projected_later"] and q["outside"] >= 1
+
+
+def test_every_solver_answers_every_qp_of_the_reference_run_and_is_reported(reference_run):
+    assert set(reference_run["solvers"]) == set(SOLVERS)
+    for name, s in reference_run["solvers"].items():
+        assert "error" not in s, name
+        assert 0 < s["solved"] <= s["qps"] and 0 <= s["outside"] <= s["solved"] and s["wall_median_us"] > 0
+        assert s["worst_gap"] >= -1e-9  # no answer better than the best of all
+    text = format_compare(reference_run)
+    assert all(f"  {name}: solved" in text for name in SOLVERS)
+
+
+def test_the_command_refuses_a_design_that_is_not_nmpc(capsys):
+    assert main(["--design", "smooth-steering"]) == 2
+    err = capsys.readouterr().err
+    assert "not an NMPC design" in err and err.count("\n") == 1

@@ -28,12 +28,16 @@ import casadi as ca
 import numpy as np
 
 from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
+from design.errors import RbsteerError
 from design.rti import closed_loop
 
 from .build import SANITIZE_FLAGS, find_compiler, link_program
 
 __all__ = ["QP_KEYS", "RecordingSolver", "collect_qps", "write_corpus", "read_corpus", "build_qp_replay",
-           "replay", "Replay", "corpus_replay", "same_answer"]
+           "replay", "Replay", "corpus_replay", "same_answer", "FLOAT_UNIT", "float_agreement"]
+
+#: The unit roundoff of IEEE single precision, 2^-24.
+FLOAT_UNIT = 2.0 ** -24
 
 #: A QP's data, in the order qp_replay.c reads them.
 QP_KEYS = ("h", "g", "lbx", "ubx", "lam_x0")
@@ -76,8 +80,9 @@ def read_corpus(path: str | Path) -> list[dict]:
 
 
 def build_qp_replay(low, c_dir: Path, out: Path, sanitize: bool = True, cc: str | None = None,
-                    opt: str = "-O0") -> Path:
-    """Compile the design's ``<prefix>_casadi.c`` in ``c_dir`` (strict flags) and qp_replay.c into ``out``.
+                    opt: str = "-O0", real: str = "double") -> Path:
+    """Compile the design's ``<prefix>_casadi.c`` in ``c_dir`` (strict flags) and qp_replay.c into ``out``, in
+    ``real`` (a precision the design is validated in: the QPs are read in double and rounded to it).
 
     -O0 by default: the sanitized build of the QP data's large function takes tens of seconds at -O2, and
     on x86-64 (no FMA without -march) the answers are the same bits at any level."""
@@ -86,7 +91,7 @@ def build_qp_replay(low, c_dir: Path, out: Path, sanitize: bool = True, cc: str 
     out.parent.mkdir(parents=True, exist_ok=True)
     src = Path(str(resources.files("harness").joinpath("qp_replay.c")))
     qp = low.qp.name()
-    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, "-g", "-DRBSTEER_REAL=double", f"-I{c_dir}",
+    common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, "-g", f"-DRBSTEER_REAL={real}", f"-I{c_dir}",
               *(SANITIZE_FLAGS if sanitize else ())]
     defines = [f"-DRBS_QP={qp}", *(f"-DRBS_SZ_{x}={qp}_SZ_{x}" for x in ("ARG", "RES", "IW", "W")),
                f'-DRBS_CASADI_HEADER="{low.prefix}_casadi.h"', f"-DRBS_NW={low.nw}"]
@@ -167,3 +172,62 @@ def same_answer(reference, flag, x, lam) -> bool:
     sol, ok = reference
     return ((flag == 0) == ok and np.array_equal(x, sol["x"], equal_nan=True)
             and np.array_equal(lam, sol["lam_x"], equal_nan=True))
+
+
+def float_agreement(design, starts: int = 1, seed: int = 0, spread: float = 1.5) -> dict:
+    """Each QP of the design's closed loops (the reference run, then ``starts`` - 1 from states uniform in [-spread,
+    spread]^nx) through its generated qrqp built in float, against the double reference's answer (issue 19 §3).
+
+    Where both solve and end on the same active set (the bounds with a nonzero multiplier), the float answer
+    solves the same linear system on the free variables as the double one, H_FF dx_F = -(g_F + H_FA x_A), whose
+    condition number is at most cond(H) (a principal submatrix's eigenvalues lie within H's). A backward-stable
+    solve of it in a precision of unit roundoff u, on data rounded to that precision, is then off by at most
+    about cond(H) u (1 + c n) relative, c a small constant of the factorisation: so the tolerance is stated as
+    the ratio of the relative error to cond(H) u, which should be O(n), n the QP's size. A double answer outside
+    its box by more than the design's ``qp_tol`` (qrqp's false "success", issue 19 §2) is no answer to agree
+    with: counted apart. Returns: the QPs, those both solved, those on the same active set, the worst relative
+    error there (inf-norm of the difference over the double answer's), the worst ratio to cond(H) u, cond(H)
+    max, the QPs where the active sets differ or one precision refused, and those outside."""
+    from codegen.generate import generate
+    from codegen.lowering import c_prefix
+    from design.rti import lower_nmpc
+
+    if "float" not in design.precisions:
+        raise RbsteerError(f"design {design.name} is not validated in float: {design.precision_refusal('float')}")
+    low = lower_nmpc(design, c_prefix(design))
+    rng = np.random.default_rng(seed)
+    xs = [tuple(design.x0)] + [tuple(rng.uniform(-spread, spread, design.plant.nx)) for _ in range(starts - 1)]
+    qps = collect_qps(low, xs, design.t_final)
+    with tempfile.TemporaryDirectory() as tmp:
+        generate([design], Path(tmp) / "c")
+        exe = build_qp_replay(low, Path(tmp) / "c", Path(tmp) / "obj" / "qp_float", sanitize=False, opt="-O2",
+                              real="float")
+        out = replay(exe, qps)
+    if not out.clean:
+        raise RbsteerError(f"the float QP replay of {design.name} failed: {out.report or out.returncode}")
+    both = same = differ = outside = 0
+    worst_rel = worst_ratio = cond_max = 0.0
+    for q, (flag, x, lam) in zip(qps, out.answers):
+        sol, ok = low.solver.solve(**q)
+        h = np.asarray(q["h"], float).reshape(low.nw, low.nw)
+        cond = float(np.linalg.cond(h))
+        cond_max = max(cond_max, cond)
+        if not (ok and flag == 0 and np.all(np.isfinite(x))):
+            differ += ok != (flag == 0)
+            continue
+        both += 1
+        xd, ld = np.asarray(sol["x"], float).ravel(), np.asarray(sol["lam_x"], float).ravel()
+        lb, ub = np.asarray(q["lbx"], float).ravel(), np.asarray(q["ubx"], float).ravel()
+        if max(float(np.max(lb - xd)), float(np.max(xd - ub))) > design.qp_tol:
+            outside += 1  # qrqp's "success" outside its box (issue 19 §2): no answer to agree with
+            continue
+        if not np.array_equal(ld != 0, lam != 0):
+            differ += 1
+            continue
+        same += 1
+        rel = float(np.max(np.abs(x - xd)) / max(float(np.max(np.abs(xd))), 1e-300))
+        worst_rel = max(worst_rel, rel)
+        worst_ratio = max(worst_ratio, rel / (cond * FLOAT_UNIT))
+    return {"design": design.name, "starts": starts, "qps": len(qps), "both_solved": both, "same_active_set": same,
+            "differ": differ, "outside": outside, "worst_rel_error": worst_rel, "worst_ratio": worst_ratio,
+            "cond_max": cond_max, "unit": FLOAT_UNIT, "n": low.nw}

@@ -22,6 +22,8 @@
 - the QP solvers side by side (`harness.qp_solvers.compare`, issue 19 §2): the QPs of ``solver_starts``
   closed loops of each detumble design through CasADi's qrqp, DAQP, OSQP and qpOASES: answers outside their
   box, the objective against the best, the solve times (the solvers' own, one after another in one process);
+- the float QP (`harness.qp_replay.float_agreement`, issue 19 §3; a design validated in float): the same
+  QPs through its generated qrqp built in float against the double reference, the error against cond(H) u;
 - the soak (`harness.nmpc_soak`, issue 22; the detumble designs, whose flight world it is): ``soak_episodes``
   episodes of 60 s in the flight world,
   the design with its monitor and without, side by side on the same episodes; targets: no episode
@@ -112,6 +114,7 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
         for e in out["designs"]:
             e["qp"] = next(done)
         out["qp_solvers"] = [_solvers(d, solver_starts) for d in rate] if solver_starts else []
+        out["float_qp"] = [_float_qp(d, solver_starts) for d in designs if "float" in d.precisions and solver_starts]
         out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, soak_exes)]
     return out
 
@@ -182,6 +185,12 @@ def _at_bound(designs, plant) -> dict:
         settle = None if above.size and above[-1] == len(norms) - 1 else float(r.t[above[-1] + 1] if above.size else 0)
         rows.append({"design": d.name, "settle_s": settle, "ratio": None if settle is None else settle / t_min})
     return {"tau_max": BOUND, "t_min": t_min, "target_ratio": BOUND_RATIO, "designs": rows}
+
+
+def _float_qp(d, starts: int) -> dict:
+    from harness.qp_replay import float_agreement
+
+    return float_agreement(d, starts=starts)
 
 
 def _solvers(d, starts: int) -> dict:
@@ -264,6 +273,13 @@ def format_nmpc(rep: dict) -> str:
     for r in rep.get("qp_solvers", []):
         lines += ["  QP solvers, " + ln.strip() if i == 0 else "    " + ln.strip()
                   for i, ln in enumerate(r["text"].splitlines())]
+    for r in rep.get("float_qp", []):
+        lines.append(f"  QP in float, {r['design']}: {r['qps']} QPs of {r['starts']} closed loops through the "
+                     f"generated qrqp built in float against the double reference: {r['both_solved']} solved by both, "
+                     f"{r['outside']} of those outside their box in double (no answer), {r['same_active_set']} on "
+                     f"the same active set, where the worst relative error is {r['worst_rel_error']:.3g} = "
+                     f"{r['worst_ratio']:.3g} cond(H) u (u = 2^-24, cond(H) at most {r['cond_max']:.4g}; the "
+                     f"tolerance: n = {r['n']} cond(H) u); {r['differ']} on another active set or refused by one")
     for r in rep.get("soak", []):
         lines.append("  " + r["text"])
     return "\n".join(lines)

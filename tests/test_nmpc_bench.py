@@ -32,6 +32,8 @@ def test_the_section_keeps_each_figure_with_its_design(monkeypatch):
     text = format_nmpc(rep)
     assert f"soak {d.name}: 3 episodes" in text and f"soak {d.name} without its monitor: 3 episodes" in text
     assert f"  QP solvers, {d.name}: " in text and "    daqp: solved" in text
+    (fq,) = rep["float_qp"]
+    assert fq["design"] == d.name and f"  QP in float, {d.name}: " in text
 
 
 def test_a_soak_program_built_beforehand_runs_the_same_episodes(tmp_path):

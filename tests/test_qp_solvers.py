@@ -42,3 +42,22 @@ def test_the_command_refuses_a_design_that_is_not_nmpc(capsys):
     assert main(["--design", "smooth-steering"]) == 2
     err = capsys.readouterr().err
     assert "not an NMPC design" in err and err.count("\n") == 1
+
+
+@pytest.mark.c
+def test_a_float_qp_on_the_same_active_set_is_off_by_at_most_n_cond_h_u(small):
+    """Issue 19 §3's tolerance: the generated qrqp in float against the double reference, on the reference run."""
+    from harness.qp_replay import FLOAT_UNIT, float_agreement
+
+    r = float_agreement(small)
+    assert r["qps"] == 179 and r["same_active_set"] >= 100 and r["outside"] <= 2
+    assert 0 < r["worst_ratio"] <= r["n"] and r["worst_rel_error"] <= r["n"] * r["cond_max"] * FLOAT_UNIT
+    assert r["cond_max"] <= 9001.5  # the whitened form's bound 1 + (rho + eps) / mu
+
+
+def test_float_agreement_refuses_a_design_not_validated_in_float():
+    from design.errors import RbsteerError
+    from harness.qp_replay import float_agreement
+
+    with pytest.raises(RbsteerError, match="not validated in float"):
+        float_agreement(builtin("nmpc-detumble"))

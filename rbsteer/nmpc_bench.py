@@ -19,7 +19,7 @@
 - at ten times the bound (|tau| <= 500 N m, the default gains otherwise: issue 20, a changed bound needs no
   retuning): the minimum time and each detumble design's closed loop (its reference, the C's operations),
   target 1.15;
-- the QP solvers side by side (`harness.qp_solvers.compare`, issue 19 §2): the QPs of ``solver_starts``
+- the QP solvers side by side (`harness.nmpc_qp_solvers.compare`, issue 19 §2): the QPs of ``solver_starts``
   closed loops of each detumble design through CasADi's qrqp, DAQP, OSQP and qpOASES: answers outside their
   box, the objective against the best, the solve times (the solvers' own, one after another in one process);
 - the float QP (`harness.qp_replay.float_agreement`, issue 19 §3; a design validated in float): the same
@@ -194,7 +194,7 @@ def _float_qp(d, starts: int) -> dict:
 
 
 def _solvers(d, starts: int) -> dict:
-    from harness.qp_solvers import compare, format_compare
+    from harness.nmpc_qp_solvers import compare, format_compare
 
     r = compare(d, starts=starts)
     return dict(r, text=format_compare(r))

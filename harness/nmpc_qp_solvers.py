@@ -18,7 +18,7 @@ created for a box QP with no linear constraints and no stage structure (``conic(
 
 A measurement in double on the host, through the plugins' libraries: what it says of a solver's answers holds
 for its embedded C build in the same precision only as far as that build is the same code.
-``python -m harness.qp_solvers [--design D] [--starts N]`` prints the table; docs/nmpc.md quotes it.
+``python -m harness.nmpc_qp_solvers [--design D] [--starts N]`` prints the table; docs/nmpc.md quotes it.
 """
 
 from __future__ import annotations
@@ -134,7 +134,7 @@ def format_compare(r: dict) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m harness.qp_solvers", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m harness.nmpc_qp_solvers", description=__doc__.splitlines()[0])
     ap.add_argument("--design", default="nmpc-detumble-m4f", help="an NMPC built-in (default nmpc-detumble-m4f)")
     ap.add_argument("--starts", type=int, default=10, help="closed loops whose QPs are compared (default 10)")
     ap.add_argument("--seed", type=int, default=0)
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
             raise RbsteerError(f"--design {a.design} is not an NMPC design, or --starts is below 1")
         print(format_compare(compare(d, a.starts, a.seed)))
     except RbsteerError as e:
-        print(f"python -m harness.qp_solvers: {e}", file=sys.stderr)
+        print(f"python -m harness.nmpc_qp_solvers: {e}", file=sys.stderr)
         return 2
     return 0
 

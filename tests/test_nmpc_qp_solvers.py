@@ -1,4 +1,4 @@
-"""harness.qp_solvers: the NMPC's QPs through CasADi's QP plugins side by side (issue 19 §2)."""
+"""harness.nmpc_qp_solvers: the NMPC's QPs through CasADi's QP plugins side by side (issue 19 §2)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 
 from design.library import builtin
 from design.rti import lower_nmpc, qp_conditioning
-from harness.qp_solvers import SOLVERS, compare, format_compare, main
+from harness.nmpc_qp_solvers import SOLVERS, compare, format_compare, main
 
 
 @pytest.fixture(scope="module")

@@ -34,7 +34,7 @@ from design.errors import RbsteerError
 
 from .qp_replay import collect_qps
 
-__all__ = ["SOLVERS", "compare", "format_compare", "main"]
+__all__ = ["SOLVERS", "compare", "format_compare", "projection_sweep", "format_sweep", "main"]
 
 #: name -> the plugin's options besides printing (the design's tolerance is added where a solver takes one).
 SOLVERS = {
@@ -120,6 +120,43 @@ def compare(design, starts: int = 10, seed: int = 0, spread: float = 1.5, box_to
     return {"design": design.name, "starts": starts, "qps": len(qps), "box_tol": box_tol, "solvers": out}
 
 
+def projection_sweep(design, runs: int = 1000, seed: int = 0, seconds: float = 60.0) -> dict:
+    """qrqp's answers that needed a projection onto their box (issue 19 §2), counted over ``runs`` closed loops of
+    the flight world (`harness.nmpc_soak.draw_episodes`: the true body within 10 % of the model's per moment,
+    |x(0)| <= 1.5, gyro noise 1e-3; the reference, the C's operations, with its monitor): the QPs, those refused,
+    those qrqp called solved with a bound violation above 1e-9 before `update` projected them, split into the
+    first sample's (cold) and the later ones, the worst violation, and the runs with at least one."""
+    from design.rti import closed_loop, lower_nmpc
+
+    from .nmpc_soak import draw_episodes
+
+    low = lower_nmpc(design)
+    p = np.asarray(design.vector_defaults, float)
+    qps = refused = cold = later = hit = 0
+    worst = 0.0
+    for body, x0, s in draw_episodes(design, runs, 0.1, 1.5, seed):
+        seen: list = []
+        run = closed_loop(low, x0, seconds, params=p, true_params=body, noise=1e-3, seed=s % 2**32,
+                          on_qp=lambda h, viol, seen=seen: seen.append(viol))
+        first = min(run.taken[0] + 1, design.cold_iterations, len(seen))
+        over = [v is not None and v > 1e-9 for v in seen]
+        qps += len(seen)
+        refused += sum(v is None for v in seen)
+        cold += sum(over[:first])
+        later += sum(over[first:])
+        hit += any(over)
+        worst = max([worst] + [v for v in seen if v is not None])
+    return {"design": design.name, "runs": runs, "seconds": seconds, "qps": qps, "refused": refused,
+            "projected_cold": cold, "projected_later": later, "runs_with_one": hit, "worst_violation": worst}
+
+
+def format_sweep(r: dict) -> str:
+    return (f"{r['design']}: {r['runs']} closed loops of the flight world ({r['seconds']:g} s), {r['qps']} QPs: qrqp "
+            f"called {r['projected_cold'] + r['projected_later']} solved outside their box (projected by the step: "
+            f"{r['projected_cold']} on a cold first sample, {r['projected_later']} later; worst by "
+            f"{r['worst_violation']:.3g}; in {r['runs_with_one']} of the runs); {r['refused']} refused")
+
+
 def format_compare(r: dict) -> str:
     lines = [f"{r['design']}: {r['qps']} QPs from {r['starts']} closed loops (answers outside the box by more than "
              f"{r['box_tol']:g}; objective gap of the answer projected onto the box, relative to the best)"]
@@ -138,6 +175,8 @@ def main(argv=None) -> int:
     ap.add_argument("--design", default="nmpc-detumble-m4f", help="an NMPC built-in (default nmpc-detumble-m4f)")
     ap.add_argument("--starts", type=int, default=10, help="closed loops whose QPs are compared (default 10)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sweep", type=int, default=0, metavar="RUNS",
+                    help="also count qrqp's answers outside their box over RUNS closed loops of the flight world")
     a = ap.parse_args(argv)
     from design.library import builtin
     from design.nmpc import Nmpc
@@ -147,6 +186,8 @@ def main(argv=None) -> int:
         if not isinstance(d, Nmpc) or a.starts < 1:
             raise RbsteerError(f"--design {a.design} is not an NMPC design, or --starts is below 1")
         print(format_compare(compare(d, a.starts, a.seed)))
+        if a.sweep > 0:
+            print(format_sweep(projection_sweep(d, a.sweep, a.seed)))
     except RbsteerError as e:
         print(f"python -m harness.nmpc_qp_solvers: {e}", file=sys.stderr)
         return 2

@@ -22,6 +22,8 @@
 - the QP solvers side by side (`harness.nmpc_qp_solvers.compare`, issue 19 §2): the QPs of ``solver_starts``
   closed loops of each detumble design through CasADi's qrqp, DAQP, OSQP and qpOASES: answers outside their
   box, the objective against the best, the solve times (the solvers' own, one after another in one process);
+- qrqp's answers outside their box over ``projection_runs`` closed loops of the flight world
+  (`harness.nmpc_qp_solvers.projection_sweep`, issue 19 §2; the detumble design validated in float);
 - the float QP (`harness.qp_replay.float_agreement`, issue 19 §3; a design validated in float): the same
   QPs through its generated qrqp built in float against the double reference, the error against cond(H) u;
 - the soak (`harness.nmpc_soak`, issue 22; the detumble designs, whose flight world it is): ``soak_episodes``
@@ -61,7 +63,7 @@ BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
 
 def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40,
-               solver_starts: int = 20) -> dict:
+               solver_starts: int = 20, projection_runs: int = 1000) -> dict:
     import tempfile
     from pathlib import Path
 
@@ -115,6 +117,8 @@ def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts:
             e["qp"] = next(done)
         out["qp_solvers"] = [_solvers(d, solver_starts) for d in rate] if solver_starts else []
         out["float_qp"] = [_float_qp(d, solver_starts) for d in designs if "float" in d.precisions and solver_starts]
+        out["projections"] = [projection_sweep(d, projection_runs) for d in rate
+                              if "float" in d.precisions and projection_runs]
         out["soak"] = [_soak(d, soak_episodes, m, exe) for (d, m), exe in zip(soaks, soak_exes)]
     return out
 
@@ -185,6 +189,14 @@ def _at_bound(designs, plant) -> dict:
         settle = None if above.size and above[-1] == len(norms) - 1 else float(r.t[above[-1] + 1] if above.size else 0)
         rows.append({"design": d.name, "settle_s": settle, "ratio": None if settle is None else settle / t_min})
     return {"tau_max": BOUND, "t_min": t_min, "target_ratio": BOUND_RATIO, "designs": rows}
+
+
+def projection_sweep(d, runs: int) -> dict:
+    from harness.nmpc_qp_solvers import format_sweep
+    from harness.nmpc_qp_solvers import projection_sweep as sweep
+
+    r = sweep(d, runs)
+    return dict(r, text=format_sweep(r))
 
 
 def _float_qp(d, starts: int) -> dict:
@@ -273,6 +285,8 @@ def format_nmpc(rep: dict) -> str:
     for r in rep.get("qp_solvers", []):
         lines += ["  QP solvers, " + ln.strip() if i == 0 else "    " + ln.strip()
                   for i, ln in enumerate(r["text"].splitlines())]
+    for r in rep.get("projections", []):
+        lines.append("  qrqp over the flight world, " + r["text"])
     for r in rep.get("float_qp", []):
         lines.append(f"  QP in float, {r['design']}: {r['qps']} QPs of {r['starts']} closed loops through the "
                      f"generated qrqp built in float against the double reference: {r['both_solved']} solved by both, "

@@ -16,7 +16,7 @@ def test_the_section_keeps_each_figure_with_its_design(monkeypatch):
 
     monkeypatch.setattr(harness.target, "missing_tools", lambda: ["qemu-system-arm"])
     d = builtin("nmpc-detumble-m4f")
-    rep = nmpc_bench([d], runs=1, soak_episodes=3, replay_starts=1, solver_starts=1)
+    rep = nmpc_bench([d], runs=1, soak_episodes=3, replay_starts=1, solver_starts=1, projection_runs=2)
     (entry,) = rep["designs"]
     assert entry["design"] == d.name and entry["ratio"] is not None and entry["step_median_ms"] > 0
     assert "m4f_image" not in entry
@@ -32,6 +32,8 @@ def test_the_section_keeps_each_figure_with_its_design(monkeypatch):
     text = format_nmpc(rep)
     assert f"soak {d.name}: 3 episodes" in text and f"soak {d.name} without its monitor: 3 episodes" in text
     assert f"  QP solvers, {d.name}: " in text and "    daqp: solved" in text
+    (pr,) = rep["projections"]
+    assert pr["design"] == d.name and pr["runs"] == 2 and f"  qrqp over the flight world, {d.name}: 2 closed" in text
     (fq,) = rep["float_qp"]
     assert fq["design"] == d.name and f"  QP in float, {d.name}: " in text
 

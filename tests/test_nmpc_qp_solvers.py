@@ -6,7 +6,7 @@ import pytest
 
 from design.library import builtin
 from design.rti import lower_nmpc, qp_conditioning
-from harness.nmpc_qp_solvers import SOLVERS, compare, format_compare, main
+from harness.nmpc_qp_solvers import SOLVERS, compare, format_compare, format_sweep, main, projection_sweep
 
 
 @pytest.fixture(scope="module")
@@ -61,3 +61,11 @@ def test_float_agreement_refuses_a_design_not_validated_in_float():
 
     with pytest.raises(RbsteerError, match="not validated in float"):
         float_agreement(builtin("nmpc-detumble"))
+
+
+def test_the_sweep_counts_qrqps_answers_outside_their_box_in_the_flight_world(small):
+    r = projection_sweep(small, runs=2, seconds=20.0)
+    assert r["runs"] == 2 and r["qps"] >= 2 * 100  # at least a QP a sample
+    assert 0 <= r["projected_cold"] + r["projected_later"] <= r["qps"] - r["refused"]
+    assert r["runs_with_one"] <= 2 and (r["worst_violation"] > 1e-9) == (r["runs_with_one"] > 0)
+    assert format_sweep(r).startswith(f"{small.name}: 2 closed loops of the flight world (20 s)")

@@ -67,5 +67,6 @@ class NmpcRuns:
 
         rep = nmpc_bench(designs, runs=options["runs"], soak_episodes=options.get("soak_episodes", 1000),
                          replay_starts=4 if options.get("quick") else 40,
-                         solver_starts=2 if options.get("quick") else 20)
+                         solver_starts=2 if options.get("quick") else 20,
+                         projection_runs=10 if options.get("quick") else 1000)
         return rep, format_nmpc(rep)

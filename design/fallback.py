@@ -215,7 +215,8 @@ class Fallback:
     @staticmethod
     def bound(raw, tau_max):
         """D = max(|raw_1|, |raw_2|, tau_max) >= tau_max > 0: the law is tau_max (raw / D), alpha = tau_max / D."""
-        return _fn.fmax(_fn.fmax(_fn.abs_(raw[0]), _fn.abs_(raw[1])), tau_max)
+        # SymPy's Max kept unevaluated: the proof needs only alpha > 0, which tau_max > 0 gives
+        return _fn.fmax(_fn.fmax(_fn.abs_(raw[0]), _fn.abs_(raw[1]), evaluate=False), tau_max, evaluate=False)
 
     def compose(self, c, g, y, tau_max) -> list:
         """tau = alpha (-c o y + g S y), alpha = tau_max / D in (0, 1]: the law of a `Coupling` from its gains c and

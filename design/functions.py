@@ -127,11 +127,15 @@ def clip(v, bound):
     return min(max(float(v), -float(bound)), float(bound))
 
 
-def fmax(a, b):
-    """The larger of a and b, exactly, on SymPy, CasADi or floats (like `clip`, not one of `FUNCTIONS`)."""
+def fmax(a, b, evaluate: bool = True):
+    """The larger of a and b, exactly, on SymPy, CasADi or floats (like `clip`, not one of `FUNCTIONS`).
+
+    ``evaluate=False`` keeps SymPy's Max as written (its arguments in SymPy's canonical order): on large
+    arguments its evaluation, a search for pairs it can order, costs seconds and, where the caller needs
+    only Max's sign from its arguments', decides nothing."""
     kinds = {_backend(a), _backend(b)}
     if "sympy" in kinds:
-        return sp.Max(a, b)
+        return sp.Max(a, b, evaluate=evaluate)
     if "casadi" in kinds:
         return _casadi().fmax(a, b)
     return max(float(a), float(b))

@@ -183,8 +183,8 @@ def _coupling_proof(d, x, xdot, y, q, definitions, T, dt, pos, params) -> tuple[
                   f"y = {fb.outputs_text}) and x{k + 1}' = ({cp.coefficient_text}) {cp.regressor_text} (identities of "
                   "rational functions); the law tau = alpha (-c o y + g S y) has power -alpha sum_i c_i y_i^2 for "
                   "every gain c and every turn g (an identity: S is skew), alpha = "
-                  f"{sp.sstr(alpha)} > 0, and each c_i > 0 for every share w in [0, 1] (solveset over the interval), "
-                  "so E' <= 0 while the fallback acts, on every body, at every bound and sample")
+                  f"{sp.sstr(alpha.doit())} > 0, and each c_i > 0 for every share w in [0, 1] (solveset over the "
+                  "interval), so E' <= 0 while the fallback acts, on every body, at every bound and sample")
 
 
 def fallback_proof(d) -> tuple[bool | None, str]:

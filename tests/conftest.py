@@ -55,13 +55,16 @@ def builtin_designs():
 
 @pytest.fixture(scope="session")
 def builtin_verdicts(builtin_designs, tmp_path_factory):
-    """A verdict cache folder holding every built-in design's claims, decided once for the whole run: by the
-    first test process (pytest-xdist worker) that asks, under a lock, the others reading it. Decided before
-    any test patches a check (a session fixture), with the checks as they are."""
+    """A verdict cache folder holding the claims of every design of the registry (`design.library.ALL`: every
+    kind, the paper's claims with them), decided once for the whole run: by the first test process
+    (pytest-xdist worker) that asks, under a lock, the others reading it; and the claims of
+    ``builtin_designs`` from it. Decided before any test patches a check (a session fixture), with the checks
+    as they are."""
     import os
 
     from filelock import FileLock
 
+    from design.library import ALL
     from design.verify import verify
 
     base = tmp_path_factory.getbasetemp()
@@ -71,6 +74,7 @@ def builtin_verdicts(builtin_designs, tmp_path_factory):
         saved = os.environ.pop("RBSTEER_CACHE"), os.environ["RBSTEER_CACHE_DIR"]
         os.environ["RBSTEER_CACHE_DIR"] = str(folder)
         try:
+            verify([builtin(n) for n in ALL])  # what the commands over every built-in read
             claims = verify(builtin_designs)
         finally:
             os.environ["RBSTEER_CACHE"], os.environ["RBSTEER_CACHE_DIR"] = saved

@@ -21,6 +21,8 @@ IN_PRECISION = {r: sorted(c_prefix(d) for d in _EVERY if r in d.precisions) for 
 #: The NMPC designs and the compositions of them: built in double only (their C refuses float;
 #: tests/test_nmpc.py shows it).
 DOUBLE_ONLY = [c_prefix(d) for d in _EVERY if d.precisions == ("double",)]
+#: Their files, which no float build holds: the API file refuses float, and the CasADi file is built with it.
+DOUBLE_ONLY_FILES = {stem for prefix in DOUBLE_ONLY for stem in (prefix, f"{prefix}_casadi")}
 #: The issue's flag set, and no other warning flag: what a firmware build turns on.
 STRICT = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
           "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]
@@ -54,7 +56,8 @@ def _flags(cc, target):
 def test_every_file_compiles_clean_under_strict_flags_and_no_other(tmp_path, strict_make, cc, target, real):
     """Every C file, under the strict flags and the target's, with nothing on stderr: the Makefile's build of
     the folder (it compiles each file with exactly these flags: `test_the_makefile_compiles_every_file_alike`),
-    shared with the other tests that build it, and the files its precision's build leaves out."""
+    shared with the other tests that build it, and the files its precision's build leaves out, but a double-only
+    design's in float (`DOUBLE_ONLY_FILES`)."""
     if shutil.which(cc) is None:
         pytest.skip(f"{cc} is not installed (Debian: {'gcc-arm-none-eabi' if 'arm' in cc else cc})")
     arch = _flags(cc, target)
@@ -64,7 +67,7 @@ def test_every_file_compiles_clean_under_strict_flags_and_no_other(tmp_path, str
     assert made.returncode == 0 and not made.stderr, f"{cc} {target} {real}:\n{made.stderr}"
     built = {p.stem for p in made.folder.glob("*.o")}
     for src in sorted(COMMITTED.glob("*.c")):
-        if (real == "float" and src.stem in DOUBLE_ONLY) or src.stem in built:
+        if (real == "float" and src.stem in DOUBLE_ONLY_FILES) or src.stem in built:
             continue
         run = subprocess.run([cc, *STRICT, *arch, f"-DRBSTEER_REAL={real}", f"-I{COMMITTED}", "-c", str(src),
                               "-o", str(tmp_path / (src.stem + ".o"))], capture_output=True, text=True)

@@ -233,19 +233,24 @@ def test_committed_nmpc_c_is_clean_under_strict_flags_and_refuses_float(cc, stri
     committed = ROOT / "generated_c"
     strict = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Wconversion", "-Wshadow",
               "-Wstrict-prototypes", "-Wmissing-prototypes", "-Werror"]
-    made = strict_make(cc, "double")  # the Makefile's build under these flags (tests/test_firmware_c.py)
-    assert made.returncode == 0 and not made.stderr, made.stderr
+    # the Makefile's builds under these flags, shared with tests/test_firmware_c.py: the float build holds the
+    # designs validated in float (nmpc-detumble-m4f's whitened QP) and leaves the others out
+    made = {real: strict_make(cc, real) for real in ("double", "float")}
+    for real, run in made.items():
+        assert run.returncode == 0 and not run.stderr, f"{real}: {run.stderr}"
+    objects = {real: {p.name for p in run.folder.glob("*.o")} for real, run in made.items()}
     for name in NMPC:
         d = builtin(name)
         prefix = c_prefix(d)
-        assert {f"{prefix}.o", f"{prefix}_casadi.o"} <= {p.name for p in made.folder.glob("*.o")}
-        for src in (f"{prefix}.c", f"{prefix}_casadi.c"):
-            run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=float", "-c", str(committed / src), "-o",
-                                  "/dev/null"], capture_output=True, text=True)
-            if "float" in d.precisions:  # nmpc-detumble-m4f's whitened QP: its float build compiles clean
-                assert run.returncode == 0 and not run.stderr, run.stderr
-            elif src == f"{prefix}.c":
-                assert run.returncode != 0 and f"{prefix}_needs_double_precision" in run.stderr
+        pair = {f"{prefix}.o", f"{prefix}_casadi.o"}
+        assert pair <= objects["double"]
+        if "float" in d.precisions:
+            assert pair <= objects["float"]
+            continue
+        assert not pair & objects["float"]
+        run = subprocess.run([cc, *strict, "-DRBSTEER_REAL=float", "-c", str(committed / f"{prefix}.c"), "-o",
+                              "/dev/null"], capture_output=True, text=True)
+        assert run.returncode != 0 and f"{prefix}_needs_double_precision" in run.stderr
     assert {n for n in NMPC if "float" in builtin(n).precisions} == {"nmpc-detumble-m4f"}
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import os
 import shutil
 import subprocess
@@ -17,7 +19,7 @@ from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 
 __all__ = ["find_compiler", "supports", "compile_harness", "write_plant_c", "harness_units", "link_program",
-           "PLANT_FUNCTION", "SANITIZE_FLAGS", "HarnessBuildError", "write_function_c"]
+           "PLANT_FUNCTION", "SANITIZE_FLAGS", "HarnessBuildError", "write_function_c", "objects_folder", "kept_object"]
 
 #: The C name of the plant's RK4 step in the harness.
 PLANT_FUNCTION = "rbsteer_plant_rk4"
@@ -97,19 +99,114 @@ def harness_units(low, c_dir: Path, obj_dir: Path, program: Path, npp: int, defi
                        f"-DRBS_NPP={npp}", *defines])]
 
 
+def objects_folder() -> Path | None:
+    """Where the harness programs' objects are kept by what they are compiled from (`kept_object`): ``objects``
+    in rbsteer's cache folder (`design.cache_folder`), so that a later build of the same C reuses them (an NMPC's
+    CasADi file takes seconds at -O2); None with ``RBSTEER_CACHE=off``: each build compiles its own."""
+    from design.cache_folder import cache_dir, enabled
+
+    return cache_dir() / "objects" if enabled() else None
+
+
+@cache
+def _compiler_id(cc: str) -> str:
+    """The compiler by what it is: its resolved path and its ``--version`` banner (cc and gcc are one)."""
+    exe = shutil.which(cc) or cc
+    run = subprocess.run([exe, "--version"], capture_output=True, text=True, check=False)
+    return f"{os.path.realpath(exe)}\n{run.stdout}"
+
+
+@contextlib.contextmanager
+def _lock(obj: Path):
+    """An exclusive lock on ``obj``'s build among processes (POSIX ``flock`` on a file beside it; none elsewhere)."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: two builders may both compile it, each renaming a whole object into place
+        yield
+        return
+    with open(f"{obj}.lock", "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def kept_object(cmd, src: Path, objects: Path, folders: dict, headers: bytes, cwd=None) -> tuple[Path, bool]:
+    """``(object, reused)``: ``cmd`` (a compile of ``src``, all but its ``-o``) built into ``objects`` under the
+    hash of what it is compiled from: the command with each folder of ``folders`` (path -> placeholder) written
+    as its placeholder, the compiler's path and banner, the source's bytes and ``headers`` (every header it may
+    include). A later build of the same C anywhere reuses it; another process building the same object is
+    waited for; an object is renamed into place whole or not at all. The command must leave no folder in the
+    object (no ``-g`` without a prefix map; a source compiled by name in ``cwd``), so that it is the same
+    wherever it was built."""
+    keyed = "\0".join(map(str, cmd))
+    for folder, placeholder in sorted(folders.items(), key=lambda kv: -len(str(kv[0]))):  # a nested folder first
+        keyed = keyed.replace(str(folder), placeholder)
+    digest = hashlib.sha256((keyed + _compiler_id(str(cmd[0]))).encode() + Path(src).read_bytes() + headers)
+    obj = (Path(objects) / f"{Path(src).stem}-{digest.hexdigest()[:16]}.o").absolute()
+    Path(objects).mkdir(parents=True, exist_ok=True)
+    with _lock(obj):
+        if obj.exists():
+            return obj, True
+        tmp = Path(f"{obj}.{os.getpid()}.tmp")
+        _run([*map(str, cmd), "-o", str(tmp)], src, cwd=cwd)
+        tmp.replace(obj)
+    return obj, False
+
+
+def _headers(folders) -> bytes:
+    """The bytes of every header in ``folders``, by name and content, in a fixed order."""
+    paths = sorted({p for f in folders for p in Path(f).glob("*.h")}, key=lambda p: (p.name, str(p)))
+    return b"".join(p.name.encode() + b"\0" + p.read_bytes() for p in paths)
+
+
 def link_program(cc: str, common, units, out: Path, sanitize: bool = False) -> Path:
-    """Compile each (source, flags) of ``units`` with ``common`` beside ``out``, and link them into ``out``."""
-    objects = []
-    for src, extra in units:
-        obj = out.parent / (src.stem + ".o")
-        _run([cc, *common, *extra, "-c", str(src), "-o", str(obj)], src)
-        objects.append(str(obj))
-    _run([cc, *(SANITIZE_FLAGS if sanitize else ()), *objects, "-o", str(out), "-lm"], out)
-    return out
+    """Compile each (source, flags) of ``units`` with ``common`` beside ``out``, and link them into ``out``.
+
+    Each object is kept in `objects_folder` by what it is compiled from (`kept_object`: each source compiled
+    by name in its own folder, the folders of ``-I`` and of the sources keyed as placeholders), unless the
+    cache is off or the flags ask for debug information (``-g``, which would hold the folder); a kept object
+    the linker refuses is compiled again."""
+    out = Path(out).absolute()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    kept = objects_folder()
+    if kept is not None and "-g" in common:
+        kept = None
+    for attempt in (1, 2):
+        objects, reused = [], []
+        for src, extra in units:
+            src = Path(src).absolute()
+            flags = [_absolute_include(f) for f in (*common, *extra)]
+            if kept is None:
+                obj = out.parent / (src.stem + ".o")
+                _run([cc, *flags, "-c", str(src), "-o", str(obj)], src)
+            else:
+                includes = [f[2:] for f in flags if f.startswith("-I")] + [str(src.parent)]
+                folders = {f: f"<folder{i}>" for i, f in enumerate(dict.fromkeys(includes))}  # by place
+                obj, hit = kept_object([cc, *flags, "-c", src.name], src, kept, folders, _headers(includes),
+                                       cwd=src.parent)
+                if hit:
+                    reused.append(obj)
+            objects.append(str(obj))
+        try:
+            _run([cc, *(SANITIZE_FLAGS if sanitize else ()), *objects, "-o", str(out), "-lm"], out)
+            return out
+        except HarnessBuildError:
+            if attempt == 2 or not reused:
+                raise
+            for obj in reused:  # a kept object the linker refuses (damaged in the cache): never trusted, rebuilt
+                obj.unlink(missing_ok=True)
+    raise AssertionError("unreachable")
 
 
-def _run(cmd, what):
-    run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+def _absolute_include(flag: str) -> str:
+    """``-I<folder>`` with the folder made absolute (the sources compile in their own folders); others as given."""
+    return f"-I{Path(flag[2:]).absolute()}" if flag.startswith("-I") else flag
+
+
+def _run(cmd, what, cwd=None):
+    run = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=cwd)
     if run.returncode != 0:
         msg = (run.stderr or run.stdout).strip().splitlines()
         raise HarnessBuildError(f"compiling {Path(str(what)).name} failed: " + " | ".join(msg[:6]))

@@ -12,9 +12,6 @@ the input that did it (the reproducer: run the target on that file to see it aga
 
 from __future__ import annotations
 
-import contextlib
-import hashlib
-import os
 import re
 import shutil
 import subprocess
@@ -30,7 +27,7 @@ from codegen.lowering import c_prefix
 from codegen.toolchain import STD_FLAGS, STRICT_FLAGS, WARN_FLAGS
 from design.errors import RbsteerError
 
-from .build import HarnessBuildError
+from .build import HarnessBuildError, kept_object
 from .fuzz_target import FuzzTarget
 
 __all__ = ["FuzzTarget", "FuzzResult", "FUZZ_FLAGS", "TIMEOUT", "fuzz_refusal", "objects_folder", "fuzz_folder",
@@ -99,13 +96,6 @@ def fuzz_refusal() -> str | None:
     return None
 
 
-@cache
-def _clang_banner() -> str:
-    """clang's ``--version`` (a cached object is keyed by the compiler that built it)."""
-    run = subprocess.run([_clang(), "--version"], capture_output=True, text=True, check=False)
-    return run.stdout
-
-
 def objects_folder(work: Path) -> Path:
     """Where fuzz objects are kept: ``fuzz-objects`` in rbsteer's cache folder (`design.cache_folder`), so
     that a later run on the same C reuses them, or ``work``/objects with ``RBSTEER_CACHE=off``."""
@@ -148,17 +138,13 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
         for src, flags in units:
             # compiled from its own folder by name: UBSan's reports keep the file name as given (no prefix map
             # in clang 14), so an object holds no folder of the build
-            cmd = [cc, *common, *flags, "-c", src.name]
-            keyed = "\0".join(cmd).replace(str(c_dir), "<generated>").replace(str(here), "<harness>")
-            key = hashlib.sha256((keyed + _clang_banner()).encode() + src.read_bytes() + headers).hexdigest()[:16]
-            obj = (objects / f"{src.stem}-{key}.o").absolute()
-            with _lock(obj):  # another process building the same object: wait for it, then use it
-                if obj.exists():
-                    reused.append(obj)
-                else:
-                    tmp = Path(f"{obj}.{os.getpid()}.tmp")  # whole or not at all
-                    _build([*cmd, "-o", str(tmp)], src, cwd=src.parent)
-                    tmp.replace(obj)
+            try:
+                obj, hit = kept_object([cc, *common, *flags, "-c", src.name], src, objects,
+                                       {c_dir: "<generated>", here: "<harness>"}, headers, cwd=src.parent)
+            except HarnessBuildError as exc:
+                raise HarnessBuildError(f"{exc} (the fuzz target)") from None
+            if hit:
+                reused.append(obj)
             built.append(str(obj))
         try:
             _build([cc, *FUZZ_FLAGS, *built, "-o", str(exe), "-lm"], exe)
@@ -169,22 +155,6 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
             for obj in reused:  # a kept object the linker refuses (damaged in the cache): never trusted, rebuilt
                 obj.unlink(missing_ok=True)
     raise AssertionError("unreachable")
-
-
-@contextlib.contextmanager
-def _lock(obj: Path):
-    """An exclusive lock on ``obj``'s build among processes (POSIX ``flock`` on a file beside it; none elsewhere)."""
-    try:
-        import fcntl
-    except ImportError:  # not POSIX: two builders may both compile it, each renaming a whole object into place
-        yield
-        return
-    with open(f"{obj}.lock", "a") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def build_fuzzers(jobs, objects: Path | None = None) -> list[Path]:

@@ -30,6 +30,24 @@ def _verdict_cache(tmp_path_factory):
             os.environ[k] = v
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _shared_objects(tmp_path_factory):
+    """The harness programs' objects kept for the whole run in one folder for every test process (pytest-xdist's
+    workers), though the cache is off (`_verdict_cache`): an object is keyed by what it is compiled from, so no
+    patched Python can make a kept one wrong, and an NMPC's CasADi file, which a dozen tests build, is compiled
+    once (`harness.build.kept_object`). tests/test_harness.py checks the folder with the cache off and on."""
+    import os
+
+    import harness.build
+
+    base = tmp_path_factory.getbasetemp()
+    shared = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "objects"
+    original = harness.build.objects_folder
+    harness.build.objects_folder = lambda: shared
+    yield original
+    harness.build.objects_folder = original
+
+
 @pytest.fixture(autouse=True)
 def _sigint_is_pythons():
     """SIGINT is Python's KeyboardInterrupt in every test, whatever the run inherited: a shell starts a background

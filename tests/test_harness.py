@@ -227,3 +227,69 @@ def test_the_host_harness_runs_designs_on_every_core_and_reports_in_order(monkey
         harness_command._on_host([(builtin("smooth-steering"), "double"), (builtin("adaptive-steering"), "double")],
                                  "rk4", False, lines.append)
     assert lines == ["== smooth-steering (double) ==", "smooth-steering vectors 3 passed"]
+
+
+# -- the harness programs' objects, kept by what they are compiled from ------------------------------------------
+
+
+def _program(folder, body="return 0;"):
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "k.h").write_text("#define K 3\n")
+    (folder / "main.c").write_text(f'#include "k.h"\nint main(void) {{ {body} }}\n')
+    return folder / "main.c"
+
+
+def test_an_object_is_kept_by_content_reused_from_another_folder_and_rebuilt_when_its_c_changes(tmp_path, monkeypatch):
+    import harness.build
+
+    objects = tmp_path / "objects"
+    monkeypatch.setattr(harness.build, "objects_folder", lambda: objects)
+    cc = find_compiler()
+    common = ["-std=c99", "-O1", f"-I{tmp_path / 'a'}"]
+    first = harness.build.link_program(cc, common, [(_program(tmp_path / "a"), [])], tmp_path / "a" / "p")
+    assert subprocess.run([str(first)], check=False).returncode == 0
+    (kept,) = objects.glob("main-*.o")
+    stamp = kept.stat().st_mtime_ns
+    common_b = ["-std=c99", "-O1", f"-I{tmp_path / 'b'}"]
+    harness.build.link_program(cc, common_b, [(_program(tmp_path / "b"), [])], tmp_path / "b" / "p")
+    assert list(objects.glob("main-*.o")) == [kept] and kept.stat().st_mtime_ns == stamp  # reused, not rebuilt
+    assert str(tmp_path).encode() not in kept.read_bytes()  # no folder of the build in it
+    (tmp_path / "b" / "k.h").write_text("#define K 4\n")  # a header it includes changed: compiled again
+    harness.build.link_program(cc, common_b, [(tmp_path / "b" / "main.c", [])], tmp_path / "b" / "p")
+    changed = _program(tmp_path / "c", "return K - 3;")  # the source changed: compiled again
+    exe = harness.build.link_program(cc, ["-std=c99", "-O1", f"-I{tmp_path / 'c'}"], [(changed, [])],
+                                     tmp_path / "c" / "p")
+    assert len(list(objects.glob("main-*.o"))) == 3 and subprocess.run([str(exe)], check=False).returncode == 0
+
+
+def test_a_damaged_kept_object_is_compiled_again_not_trusted(tmp_path, monkeypatch):
+    import harness.build
+
+    objects = tmp_path / "objects"
+    monkeypatch.setattr(harness.build, "objects_folder", lambda: objects)
+    cc, common = find_compiler(), ["-std=c99", f"-I{tmp_path / 'a'}"]
+    harness.build.link_program(cc, common, [(_program(tmp_path / "a"), [])], tmp_path / "a" / "p")
+    (kept,) = objects.glob("main-*.o")
+    kept.write_bytes(b"not an object")
+    exe = harness.build.link_program(cc, common, [(tmp_path / "a" / "main.c", [])], tmp_path / "a" / "q")
+    assert subprocess.run([str(exe)], check=False).returncode == 0 and kept.read_bytes() != b"not an object"
+
+
+def test_objects_are_kept_in_the_cache_folder_unless_the_cache_is_off_or_the_build_wants_debug_information(
+        tmp_path, monkeypatch, _shared_objects):
+    import harness.build
+
+    monkeypatch.setenv("RBSTEER_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("RBSTEER_CACHE", "on")
+    assert _shared_objects() == tmp_path / "cache" / "objects"
+    monkeypatch.setenv("RBSTEER_CACHE", "off")
+    assert _shared_objects() is None
+    monkeypatch.setattr(harness.build, "objects_folder", _shared_objects)
+    cc = find_compiler()
+    harness.build.link_program(cc, ["-std=c99", f"-I{tmp_path / 'a'}"], [(_program(tmp_path / "a"), [])],
+                               tmp_path / "a" / "p")
+    assert (tmp_path / "a" / "main.o").is_file() and not (tmp_path / "cache").exists()  # beside the program
+    monkeypatch.setenv("RBSTEER_CACHE", "on")
+    harness.build.link_program(cc, ["-std=c99", "-g", f"-I{tmp_path / 'b'}"], [(_program(tmp_path / "b"), [])],
+                               tmp_path / "b" / "p")
+    assert (tmp_path / "b" / "main.o").is_file() and not (tmp_path / "cache" / "objects").exists()

@@ -132,14 +132,16 @@ def _lock(obj: Path):
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def kept_object(cmd, src: Path, objects: Path, folders: dict, headers: bytes, cwd=None) -> tuple[Path, bool]:
+def kept_object(cmd, src: Path, objects: Path, folders: dict, headers: bytes, cwd=None,
+                run=None) -> tuple[Path, bool]:
     """``(object, reused)``: ``cmd`` (a compile of ``src``, all but its ``-o``) built into ``objects`` under the
     hash of what it is compiled from: the command with each folder of ``folders`` (path -> placeholder) written
     as its placeholder, the compiler's path and banner, the source's bytes and ``headers`` (every header it may
     include). A later build of the same C anywhere reuses it; another process building the same object is
     waited for; an object is renamed into place whole or not at all. The command must leave no folder in the
     object (no ``-g`` without a prefix map; a source compiled by name in ``cwd``), so that it is the same
-    wherever it was built."""
+    wherever it was built. ``run(cmd, src, cwd)`` compiles (default: this module's, which raises
+    `HarnessBuildError` naming the file)."""
     keyed = "\0".join(map(str, cmd))
     for folder, placeholder in sorted(folders.items(), key=lambda kv: -len(str(kv[0]))):  # a nested folder first
         keyed = keyed.replace(str(folder), placeholder)
@@ -150,7 +152,7 @@ def kept_object(cmd, src: Path, objects: Path, folders: dict, headers: bytes, cw
         if obj.exists():
             return obj, True
         tmp = Path(f"{obj}.{os.getpid()}.tmp")
-        _run([*map(str, cmd), "-o", str(tmp)], src, cwd=cwd)
+        (run or _run)([*map(str, cmd), "-o", str(tmp)], src, cwd=cwd)
         tmp.replace(obj)
     return obj, False
 

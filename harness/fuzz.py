@@ -138,11 +138,8 @@ def build_fuzzer(design, target: FuzzTarget, real: str, work: Path, objects: Pat
         for src, flags in units:
             # compiled from its own folder by name: UBSan's reports keep the file name as given (no prefix map
             # in clang 14), so an object holds no folder of the build
-            try:
-                obj, hit = kept_object([cc, *common, *flags, "-c", src.name], src, objects,
-                                       {c_dir: "<generated>", here: "<harness>"}, headers, cwd=src.parent)
-            except HarnessBuildError as exc:
-                raise HarnessBuildError(f"{exc} (the fuzz target)") from None
+            obj, hit = kept_object([cc, *common, *flags, "-c", src.name], src, objects,
+                                   {c_dir: "<generated>", here: "<harness>"}, headers, cwd=src.parent, run=_build)
             if hit:
                 reused.append(obj)
             built.append(str(obj))

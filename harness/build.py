@@ -173,14 +173,12 @@ def link_program(cc: str, common, units, out: Path, sanitize: bool = False) -> P
     out = Path(out).absolute()
     out.parent.mkdir(parents=True, exist_ok=True)
     kept = objects_folder()
-    if kept is not None and "-g" in common:
-        kept = None
     for attempt in (1, 2):
         objects, reused = [], []
         for src, extra in units:
             src = Path(src).absolute()
             flags = [_absolute_include(f) for f in (*common, *extra)]
-            if kept is None:
+            if kept is None or "-g" in flags:
                 obj = out.parent / (src.stem + ".o")
                 _run([cc, *flags, "-c", str(src), "-o", str(obj)], src)
             else:

@@ -9,7 +9,8 @@ RETURN_CODES = (
     ("RBSTEER_OK", 0, "success"),
     ("RBSTEER_ERR_NULL", 1, "a required pointer is null"),
     ("RBSTEER_ERR_X", 2, "x has a NaN or an infinity"),
-    ("RBSTEER_ERR_DT", 3, "dt is not finite or not > 0"),
+    ("RBSTEER_ERR_DT", 3, "dt is not finite or not > 0; or, checked after the parameters, dt breaks a "
+                          "sampling rule the header states"),
     ("RBSTEER_ERR_PARAM", 4, "a parameter is not finite or breaks a validity rule of the plant or "
                              "the gains (listed in each controller's header)"),
     ("RBSTEER_ERR_STATE", 5, "the controller state has a NaN or an infinity"),

@@ -169,6 +169,9 @@ def common_entries(low, rules, sum_doc) -> dict:
     """
     d = low.design
     prefix = low.prefix
+    index = {n: i for i, n in enumerate(param_names(d))}
+    dt_rules = [{"c": r.c_condition(index), "text": comment_safe(f"{r.edge}, written {r.text()}")}
+                for r in d.sampling_rules]
     return {
         "design": d.name,
         "description": comment_safe(d.description),
@@ -186,6 +189,12 @@ def common_entries(low, rules, sum_doc) -> dict:
                              "break one, with RBSTEER_ERR_PARAM): every value finite; "
                              + "; ".join(r["text"] for r in rules) + "."]) if rules
         else wrap(["Validity rule of the parameters: every value finite."]),
+        "dt_rules": dt_rules,
+        "dt_rule_lines": wrap([f"Sampling rule{'s' if len(dt_rules) > 1 else ''} of step's dt, with valid "
+                               "parameters (step refuses a dt that breaks one with RBSTEER_ERR_DT, checked after "
+                               "the parameters; rbsteer verify's claim dt-rule): "
+                               + "; ".join(r["text"] for r in dt_rules) + ". Past one the sampled loop's "
+                               "Jacobian at rest has an eigenvalue below -1: rest is unstable."]) if dt_rules else [],
     }
 
 

@@ -1,7 +1,7 @@
 """A design's own claims: one registry {claim id: check}, and the checks that decide them.
 
 A design claims ids from `CLAIMS` (``vdot``, the requirement, ``v-positive``,
-``convergence``, ``larc``); adding a claim is one entry: its check and its
+``convergence``, ``larc``, ``dt-rule``, ...); adding a claim is one entry: its check and its
 explanation. A check that cannot decide a design gives the verdict
 ``undecided`` with the reason, never an exception. The paper's claims live in
 `design.paper.claims`; `design.verify` collects both.
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .checks.dt_rules import dt_rules
 from .checks.equilibria import TRIG_UNSOLVED, branch_text, equilibria, invariant_subset, nonzero_x
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
@@ -27,8 +28,8 @@ from .symbolic import closed_loop
 from .text import conds_text, fmt, plain
 from .text import names as _names
 
-__all__ = ["CLAIMS", "ClaimCheck", "convergence_claim", "decide", "design_claims", "larc_claim", "v_positive_claim",
-           "vdot_claim"]
+__all__ = ["CLAIMS", "DT_RULE_STATEMENT", "ClaimCheck", "convergence_claim", "decide", "design_claims",
+           "dt_rule_claim", "larc_claim", "v_positive_claim", "vdot_claim"]
 
 
 def vdot_claim(d, cl, eq="", statement=None, cid="vdot", requirement=True) -> Claim:
@@ -265,6 +266,31 @@ def _ultimate(d, cl) -> Claim:
                  figure=f"limsup V <= {float(at):.4g}")
 
 
+DT_RULE_STATEMENT = ("run every dt with the input held, rest is unstable when dt breaks the stated rule, "
+                     "and step refuses such a dt (RBSTEER_ERR_DT)")
+
+
+def dt_rule_claim(d) -> Claim:
+    """The rules on dt from the sampled loop's linearisation at rest (`design.checks.dt_rules`), exact."""
+    res = dt_rules(d)
+    if res.reason:
+        return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, UNDECIDED, "", f"{res.reason}.")
+    rows = ", ".join("[" + ", ".join(fmt(v) for v in row) + "]" for row in res.jacobian.tolist())
+    how = (f"exact: the plant's field has no linear part at rest, so the sampled map's Jacobian there is "
+           f"I + dt J with J = [{rows}] (the closed loop's, symbolic parameters), eigenvalues "
+           + ", ".join(fmt(v) for v in res.eigenvalues))
+    if res.unstable:
+        return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, FAILS, "", f"{how}; {res.unstable}.")
+    values = dict(zip(d.vector_names, d.vector_defaults))
+    rules = "; ".join(f"{r.edge} (written {r.text()}; {r.dt_max(values):.4g} s at the defaults)" for r in res.rules)
+    tail = (f". Each real eigenvalue -r < 0 is 1 - dt r of the sampled map, below -1 when dt r > 2, so the "
+            f"rules are necessary: {rules}. Not sufficient: a zero eigenvalue is an eigenvalue 1 of the map, on "
+            "which the linearisation decides nothing" if res.rules else
+            ". Every eigenvalue is 0: the linearisation gives no rule")
+    figure = "; ".join(r.edge for r in res.rules) or "no rule"
+    return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, HOLDS, "", how + tail + ".", figure=figure)
+
+
 #: The claim registry: id -> check. ``vdot`` is the requirement every design makes.
 CLAIMS = {
     "vdot": ClaimCheck(
@@ -297,6 +323,13 @@ CLAIMS = {
         "run every dt with the input held, V decreases and the loop converges up to the stated dt",
         "The C runs the law every dt with the torque held: the largest dt for which V still decreases "
         "between samples and the loop still converges, found by simulation (numerical evidence)."),
+    "dt-rule": ClaimCheck(
+        lambda d, cl: dt_rule_claim(d),
+        DT_RULE_STATEMENT,
+        "The sampled loop's Jacobian at rest is I + dt J where the plant has no linear drift: each real "
+        "eigenvalue -r of J gives the rule dt r < 2, without which rest is unstable; step refuses a dt "
+        "that breaks it. Derived for static laws.",
+        default=False),
     "ultimate-bound": ClaimCheck(
         _ultimate,
         "V is uniformly ultimately bounded: V-dot <= -2 lam V + beta",

@@ -157,6 +157,13 @@ class Design(RunTimeVector):
     def precision_refusal(self, real: str) -> str | None:
         return precision_refusal(self, real)
 
+    @property
+    def sampling_rules(self) -> tuple:
+        """The rules on dt the sampled loop needs at rest, derived exactly (`design.checks.dt_rules`)."""
+        from .checks.dt_rules import dt_rules
+
+        return dt_rules(self).rules
+
     def symbolic_content(self) -> list:
         """The closed loop, the laws, the error map, V and the claimed V-dot, on symbols."""
         cl = closed_loop(self)

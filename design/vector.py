@@ -45,6 +45,16 @@ class RunTimeVector:
         return ()
 
     @property
+    def sampling_rules(self) -> tuple:
+        """Rules on step's dt with the vector (`design.checks.dt_rules.DtRule`): none unless the kind derives them."""
+        return ()
+
+    def dt_allowed(self, values, dt) -> bool:
+        """Whether ``dt`` obeys every rule of `sampling_rules` at the (valid) parameter vector ``values``."""
+        mapping = dict(zip(self.vector_names, (float(v) for v in values)))
+        return all(r.holds(mapping, dt) for r in self.sampling_rules)
+
+    @property
     def rules(self) -> tuple:
         """Validity rules of the run-time parameter vector: the plant's, each positive gain > 0, and `gain_rules`."""
         return (tuple(self.plant.rules) + tuple(positive(g.name) for g in self.gains if g.positive)

@@ -259,6 +259,22 @@ int rbs_adaptive_steering_params_set(rbs_adaptive_steering_params *params, const
     return RBSTEER_OK;
 }
 
+int rbs_adaptive_steering_dt_check(const rbs_adaptive_steering_params *params, rbsteer_real dt)
+{
+    rbsteer_real v[NP];
+    if (params == NULL) {
+        return RBSTEER_ERR_NULL;
+    }
+    if (!(isfinite(dt) && (dt > (rbsteer_real)0))) {
+        return RBSTEER_ERR_DT;
+    }
+    pack(params, v);
+    if (params_valid(v) == 0) {
+        return RBSTEER_ERR_PARAM;
+    }
+    return RBSTEER_OK;
+}
+
 int rbs_adaptive_steering_step(rbs_adaptive_steering_state *state, const rbs_adaptive_steering_params *params,
                                const rbsteer_real x[NX], rbsteer_real dt, rbsteer_real tau_out[NU])
 {

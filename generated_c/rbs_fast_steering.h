@@ -14,6 +14,9 @@
  *         x3**2)**(1/6) along the closed loop, V = e1**2/2 + e2**2/2 + x3**2/2
  *     larc: holds-if J12 != 0 (j1 != j2) -- the brackets of {f, g1, g2} span R^3 at
  *         every x (LARC)
+ *     dt-rule: holds -- run every dt with the input held, rest is unstable when dt
+ *         breaks the stated rule, and step refuses such a dt (RBSTEER_ERR_DT) [dt < 2
+ *         eps^(1/3) / c]
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -30,6 +33,10 @@
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
  * (the triangle inequality); a > 0; b > 0; c > 0; eps > 0; j1 != j2 (the requirement
  * needs J12 != 0).
+ * Sampling rule of step's dt, with valid parameters (step refuses a dt that breaks one
+ * with RBSTEER_ERR_DT, checked after the parameters; rbsteer verify's claim dt-rule): dt
+ * < 2 eps^(1/3) / c, written c^3 dt^3 < 8 eps. Past one the sampled loop's Jacobian at
+ * rest has an eigenvalue below -1: rest is unstable.
  *
  * Use: fill a rbs_fast_steering_params (or rbs_fast_steering_params_default), call
  * rbs_fast_steering_init once, then rbs_fast_steering_step at every sample with the measured x.
@@ -105,18 +112,25 @@ int rbs_fast_steering_params_default(rbs_fast_steering_params *params);
  * leaving *params unchanged, when a value is not finite or not physical (see rbs_fast_steering_params). */
 int rbs_fast_steering_params_set(rbs_fast_steering_params *params, const rbsteer_real values[RBS_FAST_STEERING_NP]);
 
+/* Whether step accepts the sample period dt with these parameters, without a state:
+ * RBSTEER_OK, or RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0),
+ * RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt breaks a sampling rule, above), in that order,
+ * as step decides them. Call it when the sample period or the gains are chosen. */
+int rbs_fast_steering_dt_check(const rbs_fast_steering_params *params, rbsteer_real dt);
+
 /* One sample: the torque for the measured x, then xi advanced by dt seconds with x held
  * (zero-order hold, rk4).
  *   state:   controller state, updated in place on success
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_FAST_STEERING_NX values
- *   dt:      sample period [s], finite and > 0
+ *   dt:      sample period [s], finite and > 0, within the sampling rules
  *   tau_out: torque tau1, tau2 [N m], RBS_FAST_STEERING_NU values
- * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
- * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
- * finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow),
- * checked in that order. On error *state is left exactly as it was and tau_out is zero:
- * the caller can retry with the next sample. */
+ * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not
+ * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt
+ * breaks a sampling rule, above), RBSTEER_ERR_STATE (state not finite),
+ * RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow), checked
+ * in that order. On error *state is left exactly as it was and tau_out is zero: the
+ * caller can retry with the next sample. */
 int rbs_fast_steering_step(rbs_fast_steering_state *state, const rbs_fast_steering_params *params,
                            const rbsteer_real x[RBS_FAST_STEERING_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_FAST_STEERING_NU]);
 

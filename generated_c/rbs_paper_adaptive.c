@@ -237,6 +237,22 @@ int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbste
     return RBSTEER_OK;
 }
 
+int rbs_paper_adaptive_dt_check(const rbs_paper_adaptive_params *params, rbsteer_real dt)
+{
+    rbsteer_real v[NP];
+    if (params == NULL) {
+        return RBSTEER_ERR_NULL;
+    }
+    if (!(isfinite(dt) && (dt > (rbsteer_real)0))) {
+        return RBSTEER_ERR_DT;
+    }
+    pack(params, v);
+    if (params_valid(v) == 0) {
+        return RBSTEER_ERR_PARAM;
+    }
+    return RBSTEER_OK;
+}
+
 int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_adaptive_params *params,
                             const rbsteer_real x[NX], rbsteer_real dt, rbsteer_real tau_out[NU])
 {

@@ -123,6 +123,12 @@ int rbs_paper_adaptive_params_default(rbs_paper_adaptive_params *params);
  * leaving *params unchanged, when a value is not finite or not physical (see rbs_paper_adaptive_params). */
 int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbsteer_real values[RBS_PAPER_ADAPTIVE_NP]);
 
+/* Whether step accepts the sample period dt with these parameters, without a state:
+ * RBSTEER_OK, or RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0),
+ * RBSTEER_ERR_PARAM, in that order, as step decides them. No sampling rule is derived
+ * for this design. */
+int rbs_paper_adaptive_dt_check(const rbs_paper_adaptive_params *params, rbsteer_real dt);
+
 /* One sample: the torque for the measured x, then xi advanced by dt seconds with x held
  * (zero-order hold, rk4).
  *   state:   controller state, updated in place on success
@@ -130,11 +136,11 @@ int rbs_paper_adaptive_params_set(rbs_paper_adaptive_params *params, const rbste
  *   x:       measured angular velocity [rad/s], RBS_PAPER_ADAPTIVE_NX values
  *   dt:      sample period [s], finite and > 0
  *   tau_out: torque tau1, tau2 [N m], RBS_PAPER_ADAPTIVE_NU values
- * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
- * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
- * finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow),
- * checked in that order. On error *state is left exactly as it was and tau_out is zero:
- * the caller can retry with the next sample. */
+ * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not
+ * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE
+ * (state not finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite,
+ * e.g. overflow), checked in that order. On error *state is left exactly as it was and
+ * tau_out is zero: the caller can retry with the next sample. */
 int rbs_paper_adaptive_step(rbs_paper_adaptive_state *state, const rbs_paper_adaptive_params *params,
                             const rbsteer_real x[RBS_PAPER_ADAPTIVE_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_PAPER_ADAPTIVE_NU]);
 

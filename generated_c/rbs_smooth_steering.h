@@ -23,6 +23,9 @@
  *     sampled: holds (numerical) -- with the law run every dt and its input held, V
  *         decreases between samples for dt <= dt_V and the loop converges (stays
  *         bounded, V settles) for dt <= dt_conv [dt_V = 1.05 s, dt_conv = 1.74 s]
+ *     dt-rule: holds -- run every dt with the input held, rest is unstable when dt
+ *         breaks the stated rule, and step refuses such a dt (RBSTEER_ERR_DT) [dt < 2 /
+ *         c1; dt < 2 / c2]
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -39,6 +42,10 @@
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
  * (the triangle inequality); k > 0; c1 > 0; c2 > 0; j1 != j2 (the requirement needs J12
  * != 0).
+ * Sampling rules of step's dt, with valid parameters (step refuses a dt that breaks one
+ * with RBSTEER_ERR_DT, checked after the parameters; rbsteer verify's claim dt-rule): dt
+ * < 2 / c1, written c1 dt < 2; dt < 2 / c2, written c2 dt < 2. Past one the sampled
+ * loop's Jacobian at rest has an eigenvalue below -1: rest is unstable.
  *
  * Use: fill a rbs_smooth_steering_params (or rbs_smooth_steering_params_default), call
  * rbs_smooth_steering_init once, then rbs_smooth_steering_step at every sample with the measured x.
@@ -113,18 +120,25 @@ int rbs_smooth_steering_params_default(rbs_smooth_steering_params *params);
  * leaving *params unchanged, when a value is not finite or not physical (see rbs_smooth_steering_params). */
 int rbs_smooth_steering_params_set(rbs_smooth_steering_params *params, const rbsteer_real values[RBS_SMOOTH_STEERING_NP]);
 
+/* Whether step accepts the sample period dt with these parameters, without a state:
+ * RBSTEER_OK, or RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0),
+ * RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt breaks a sampling rule, above), in that order,
+ * as step decides them. Call it when the sample period or the gains are chosen. */
+int rbs_smooth_steering_dt_check(const rbs_smooth_steering_params *params, rbsteer_real dt);
+
 /* One sample: the torque for the measured x, then xi advanced by dt seconds with x held
  * (zero-order hold, rk4).
  *   state:   controller state, updated in place on success
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_SMOOTH_STEERING_NX values
- *   dt:      sample period [s], finite and > 0
+ *   dt:      sample period [s], finite and > 0, within the sampling rules
  *   tau_out: torque tau1, tau2 [N m], RBS_SMOOTH_STEERING_NU values
- * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),
- * RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE (state not
- * finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow),
- * checked in that order. On error *state is left exactly as it was and tau_out is zero:
- * the caller can retry with the next sample. */
+ * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not
+ * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt
+ * breaks a sampling rule, above), RBSTEER_ERR_STATE (state not finite),
+ * RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow), checked
+ * in that order. On error *state is left exactly as it was and tau_out is zero: the
+ * caller can retry with the next sample. */
 int rbs_smooth_steering_step(rbs_smooth_steering_state *state, const rbs_smooth_steering_params *params,
                              const rbsteer_real x[RBS_SMOOTH_STEERING_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_SMOOTH_STEERING_NU]);
 

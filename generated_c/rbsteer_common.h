@@ -25,7 +25,7 @@ typedef RBSTEER_REAL rbsteer_real;
 #define RBSTEER_OK 0 /* success */
 #define RBSTEER_ERR_NULL 1 /* a required pointer is null */
 #define RBSTEER_ERR_X 2 /* x has a NaN or an infinity */
-#define RBSTEER_ERR_DT 3 /* dt is not finite or not > 0 */
+#define RBSTEER_ERR_DT 3 /* dt is not finite or not > 0; or, checked after the parameters, dt breaks a sampling rule the header states */
 #define RBSTEER_ERR_PARAM 4 /* a parameter is not finite or breaks a validity rule of the plant or the gains (listed in each controller's header) */
 #define RBSTEER_ERR_STATE 5 /* the controller state has a NaN or an infinity */
 #define RBSTEER_ERR_RESULT 6 /* the result would not be finite (overflow, or a division by zero such as J12 = 0 in a law that divides by it) */

@@ -180,6 +180,7 @@ typedef struct {
     int x_bad;  /* x has a NaN or an infinity */
     int dt_bad; /* dt is not finite or not > 0 (calls with dt only) */
     int p_bad;  /* params_set refuses the values */
+    int dt_rule_bad; /* with valid values, dt breaks a sampling rule (FZ_DT_RULE_BAD; calls with dt only) */
 } fz_inputs;
 
 static int fz_finite_all(const rbsteer_real *v, int n)
@@ -198,7 +199,8 @@ static int fz_finite_all(const rbsteer_real *v, int n)
 static void fz_check_code(const char *fn, int rc, const fz_inputs *in, int with_dt, int *state_seen)
 {
     int want = in->null ? RBSTEER_ERR_NULL : in->x_bad ? RBSTEER_ERR_X
-             : (with_dt && in->dt_bad) ? RBSTEER_ERR_DT : in->p_bad ? RBSTEER_ERR_PARAM : -1;
+             : (with_dt && in->dt_bad) ? RBSTEER_ERR_DT : in->p_bad ? RBSTEER_ERR_PARAM
+             : (with_dt && in->dt_rule_bad) ? RBSTEER_ERR_DT : -1;
     if (want >= 0) {
         if (rc != want) {
             fprintf(stderr, "rbsteer-fuzz: expected code %d by the documented order\n", want);
@@ -269,6 +271,12 @@ static void fz_poison(rbsteer_real *v, int n)
 #endif
 #define FZ_IN_ROOM ((FZ_NIN > 0) ? FZ_NIN : 1)
 
+/* Whether dt breaks a sampling rule of valid parameters p: a target whose C API states such rules
+ * defines it before including this file (the closed-form target: its dt_check); none by default. */
+#ifndef FZ_DT_RULE_BAD
+#define FZ_DT_RULE_BAD(p, dt) 0
+#endif
+
 typedef CAT(RBS, _state) fz_state;
 typedef CAT(RBS, _params) fz_params;
 
@@ -337,7 +345,7 @@ static int fz_step(const char *why, fz_state *s, const fz_params *p, const rbste
 static void fz_setup(void)
 {
     static int done = 0;
-    fz_inputs good = {0, 0, 0, 0};
+    fz_inputs good = {0, 0, 0, 0, 0};
     int i, rc, seen = FZ_STATE_VALID;
     if (done) {
         return;
@@ -441,6 +449,7 @@ static void fz_decode(fz_bytes *b, fz_case *c)
     }
     c->in.x_bad = !fz_finite_all(c->x, NX) || !fz_finite_all(c->u, FZ_NIN);
     c->in.dt_bad = !(isfinite(c->dt) && c->dt > (rbsteer_real)0);
+    c->in.dt_rule_bad = !c->in.dt_bad && !c->in.p_bad && FZ_DT_RULE_BAD(&c->p, c->dt);
 }
 
 /* One input: the setup once, then its case decoded, and what is known of its state (init's and the
@@ -460,7 +469,7 @@ static void fz_begin(const uint8_t *data, size_t size, fz_case *c, int *state_se
  * accepted by the next call, and a state's verdict is the same with the reference inputs. */
 static void fz_step_case(const fz_case *c, int *state_seen)
 {
-    fz_inputs good = {0, 0, 0, 0};
+    fz_inputs good = {0, 0, 0, 0, 0};
     fz_state s, again;
     int rc, seen_next = FZ_STATE_VALID;
     (void)memcpy(&s, &c->s, sizeof s);

@@ -7,6 +7,11 @@
 #include RBS_HEADER
 
 #include "preamble.h"
+
+/* The sampling rules step states (its header): dt_check decides them without a state, and step must
+ * agree, in the documented order (after the parameters). dt_check's own codes are checked below. */
+#define FZ_DT_RULE_BAD(p, dt) (FN(_dt_check)((p), (dt)) == RBSTEER_ERR_DT)
+
 #include "fuzz.h"
 
 /* update's output: NXI values (room for one when NXI is 0, where it may be NULL). */
@@ -46,11 +51,27 @@ static void laws(const fz_case *c, int *state_seen)
     fz_check_state("update", rc, &s, &c->s, sizeof s, 0);
 }
 
+/* dt_check against the same verdicts: NULL params, then dt, then the parameters; with both valid,
+ * OK or RBSTEER_ERR_DT (the sampling rules, which step must then agree with: fz_check_code). */
+static void dt_check(const fz_case *c)
+{
+    int rc, want = c->in.dt_bad ? RBSTEER_ERR_DT : c->in.p_bad ? RBSTEER_ERR_PARAM : -1;
+    FZ_CALL(rc, "dt_check", FN(_dt_check)(NULL, c->dt));
+    if (rc != RBSTEER_ERR_NULL) {
+        fz_violation("a NULL params not RBSTEER_ERR_NULL", "dt_check", rc);
+    }
+    FZ_CALL(rc, "dt_check", FN(_dt_check)(&c->p, c->dt));
+    if ((want >= 0 && rc != want) || (want < 0 && rc != RBSTEER_OK && rc != RBSTEER_ERR_DT)) {
+        fz_violation("a code out of the documented order", "dt_check", rc);
+    }
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     fz_case c;
     int state_seen;
     fz_begin(data, size, &c, &state_seen);
+    dt_check(&c);
     laws(&c, &state_seen);
     fz_step_case(&c, &state_seen);
     return 0;

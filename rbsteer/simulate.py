@@ -190,7 +190,19 @@ def make_setup(design, x0=None, xi0=None, plant_params=None, gains=None, t_final
     setup = Setup(design, x0, xi0, plant_params, dict(gains if gains is not None else design.default_gains),
                   float(t_final), mode, float(dt))
     _check_domain(setup)
+    if mode == "sampled":
+        _check_sampling(setup)
     return setup
+
+
+def _check_sampling(setup: Setup) -> None:
+    """Refuse a dt the generated step refuses: one that breaks a sampling rule (`design.checks.dt_rules`)."""
+    d = setup.design
+    values = dict(zip(d.plant.param_names, setup.plant_params), **setup.gains)
+    for rule in d.sampling_rules:
+        if not rule.holds(values, setup.dt):
+            raise RbsteerError(f"design {d.name}: {rule.violation(values, setup.dt, what='--dt')}; the generated "
+                               "step refuses it (RBSTEER_ERR_DT): lower --dt or the gains")
 
 
 def with_true_plant(setup: Setup, body=None, tau_max=None, noise: float = 0.0, seed: int = 0,

@@ -23,7 +23,8 @@ def test_vdot_identity_is_exact_and_holds_if_j1_differs_from_j2():
     assert ident.holds and ident.residual == 0
     by_id = {c.id: c for c in verify([d]) if c.design == "fast-steering"}
     assert by_id["vdot"].verdict == "holds-if" and "J12" in by_id["vdot"].condition
-    assert set(by_id) == {"vdot", "larc"}  # v-positive, convergence: argued in the docstring, see designs.md
+    # v-positive, convergence: argued in the docstring, see designs.md; dt-rule: tests/test_dt_rules.py
+    assert set(by_id) == {"vdot", "larc", "dt-rule"}
 
 
 def test_root_is_exact_for_sympy_and_a_float_power_otherwise():
@@ -57,10 +58,10 @@ def test_reaches_the_ball_within_1_5_times_the_minimum_time_at_50_N_m():
 def test_robustness_rows_and_table():
     cases = CASES()
     assert len(cases) == 11 and cases[1].scale == (1.1, 1.1, 1.1)
-    rows = robustness(builtin("fast-steering"), 50.0, t_final=2.0, dt=1e-2, tol=2.0, cases=cases[:2] + cases[-1:])
+    rows = robustness(builtin("fast-steering"), 50.0, t_final=2.0, dt=5e-3, tol=2.0, cases=cases[:2] + cases[-1:])
     assert [r.case for r in rows] == ["exact", "10% heavier", "noise 0.001"]
     assert all(r.settled_at == 0.0 for r in rows)  # |x0| = 0.87 < 2
-    rows = robustness(builtin("fast-steering"), 50.0, t_final=1.0, dt=1e-2, tol=1e-3, cases=cases[:1])
+    rows = robustness(builtin("fast-steering"), 50.0, t_final=1.0, dt=5e-3, tol=1e-3, cases=cases[:1])
     assert rows[0].settled_at is None
     assert "not in 1 s" in format_table(rows * 1 + [r.__class__(r.design, r.tau_max, c.name, None, 1.0)
                                                     for r in rows for c in cases[1:]], 1.0)
@@ -68,6 +69,10 @@ def test_robustness_rows_and_table():
 
 def test_robustness_cli(capsys):
     assert main(["robustness", "--design", "fast-steering", "--tau-max", "50", "--t-final", "0.5",
-                 "--dt", "0.01"]) == 0
+                 "--dt", "0.005"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| design | bound |") and "| fast-steering | 50 N m |" in out
+    # 10 ms is the edge of fast-steering's sampling rule (0.01 s at the defaults): refused in one line
+    assert main(["robustness", "--design", "fast-steering", "--tau-max", "50", "--t-final", "0.5",
+                 "--dt", "0.01"]) == 2
+    assert "dt < 2 eps^(1/3) / c" in capsys.readouterr().err

@@ -65,6 +65,8 @@ EXPECTED = {
     ("fast-steering", "larc"): "holds-if",
     ("smooth-steering", "saturation-region"): "holds",
     ("smooth-steering", "sampled"): "holds",
+    ("smooth-steering", "dt-rule"): "holds",
+    ("fast-steering", "dt-rule"): "holds",
 }
 
 

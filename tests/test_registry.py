@@ -22,7 +22,7 @@ def _damper(**over):
 
 def test_every_claim_is_one_entry_with_a_check_and_an_explanation():
     assert list(CLAIMS) == ["vdot", "v-positive", "convergence", "larc", "saturation-region", "sampled",
-                           "ultimate-bound"]
+                           "dt-rule", "ultimate-bound"]
     assert all(isinstance(c, ClaimCheck) and callable(c.check) and c.explanation for c in CLAIMS.values())
     assert [cid for cid, c in CLAIMS.items() if c.requirement] == ["vdot"]
 

@@ -115,7 +115,7 @@ def make(plant=None) -> Design:
         # triangular, so a global change of coordinates, and V-dot is negative definite in it), but
         # the checks invert only polynomial error maps and classify only polynomial V-dots: claimed,
         # they would read "fails" and "undecided" for a reason that is the checker's, not the law's.
-        claims=("vdot", "larc"),
+        claims=("vdot", "larc", "dt-rule"),
         gains=(
             Gain("a", 0.6, doc="x1 target: a (r - eps^(1/3))", unit="(rad/s)^(2/3)"),
             Gain("b", 0.2, doc="x2 target: -(b/J12) x3 / r^2", unit="(rad/s)^(2/3)"),

@@ -56,6 +56,8 @@ def make(plant=None) -> Design:
         V=V,
         vdot=vdot,
         law_params=("J23", "J31", "J12"),
+        # every default claim, and the rule on step's dt (dt c1 < 2 and dt c2 < 2)
+        claims=("vdot", "v-positive", "convergence", "larc", "saturation-region", "sampled", "dt-rule"),
         gains=(
             Gain("k", 1.0, doc="x3 steering gain", unit="s/rad^2"),
             Gain("c1", 1.0, doc="e1 decay rate", unit="1/s"),

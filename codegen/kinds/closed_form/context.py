@@ -105,8 +105,21 @@ def design_context(low: Lowered) -> dict:
     in_units = sorted({i.unit for i in pl.inputs})
     cmd_units = sorted({i.command_unit for i in pl.inputs})
     xi_init = [real_literal(v) for v in d.xi0] or [real_literal(0.0)]
+    dt_rule = ("RBSTEER_ERR_DT (dt breaks a sampling rule, above), " if d.sampling_rules else "")
     return {
         **common_entries(low, rules, _SUM_DOC),
+        "dt_doc": "sample period [s], finite and > 0" + (", within the sampling rules" if d.sampling_rules else ""),
+        "dt_check_lines": wrap([
+            "Whether step accepts the sample period dt with these parameters, without a state: RBSTEER_OK, or "
+            f"RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, {dt_rule}in that order, "
+            "as step decides them. " + ("Call it when the sample period or the gains are chosen."
+                                        if d.sampling_rules else "No sampling rule is derived for this design.")]),
+        "step_codes_lines": wrap([
+            "Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite), "
+            f"RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, {dt_rule}RBSTEER_ERR_STATE (state not "
+            "finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow), checked in "
+            "that order. On error *state is left exactly as it was and tau_out is zero: the caller can retry "
+            "with the next sample."]),
         # the C contract's values for this kind (contract.c.j2)
         "double_only": False,
         "c_sizes": c_sizes(prefix, ("NX", "NU", "NXI", "NP"), [("XI_STORAGE", max(1, nxi))]),

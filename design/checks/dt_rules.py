@@ -36,14 +36,10 @@ from functools import cache, reduce
 
 import sympy as sp
 
+from ..rules import _number  # the literal a Rule prints, for Python, C and people alike
 from ..text import fmt
 
 __all__ = ["DtRule", "DtRules", "dt_rules"]
-
-
-def _number(v: float) -> str:
-    short = f"{v:g}"
-    return short if float(short) == v and len(short) < len(repr(v)) else repr(v)
 
 
 def _power(name: str, k: int) -> str:

@@ -170,8 +170,8 @@ def common_entries(low, rules, sum_doc) -> dict:
     d = low.design
     prefix = low.prefix
     index = {n: i for i, n in enumerate(param_names(d))}
-    dt_rules = [{"c": r.c_condition(index), "text": comment_safe(f"{r.edge}, written {r.text()}")}
-                for r in d.sampling_rules]
+    sampling = d.sampling_rules(low.method)
+    dt_rules = [{"c": r.c_condition(index), "text": comment_safe(f"{r.edge}, written {r.text()}")} for r in sampling]
     return {
         "design": d.name,
         "description": comment_safe(d.description),
@@ -190,11 +190,13 @@ def common_entries(low, rules, sum_doc) -> dict:
                              + "; ".join(r["text"] for r in rules) + "."]) if rules
         else wrap(["Validity rule of the parameters: every value finite."]),
         "dt_rules": dt_rules,
+        "dt_rules_read_params": any(r.names for r in sampling),
         "dt_rule_lines": wrap([f"Sampling rule{'s' if len(dt_rules) > 1 else ''} of step's dt, with valid "
                                "parameters (step refuses a dt that breaks one with RBSTEER_ERR_DT, checked after "
                                "the parameters; rbsteer verify's claim dt-rule): "
                                + "; ".join(r["text"] for r in dt_rules) + ". Past one the sampled loop's "
-                               "Jacobian at rest has an eigenvalue below -1: rest is unstable."]) if dt_rules else [],
+                               "Jacobian at rest has an eigenvalue outside the unit circle: rest is unstable."])
+        if dt_rules else [],
     }
 
 

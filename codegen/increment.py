@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .discretize import METHODS
+from design.discretize import METHODS
+
 from .lowering import FUNCTION_OPTIONS, Lowered, control_tau, param_names, update
 
 __all__ = ["step_increment", "increment_name"]

@@ -17,10 +17,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from design.discretize import METHODS
 from design.errors import DesignError
 from design.spec import Params
-
-from .discretize import METHODS
 
 __all__ = ["param_names", "law_params", "control_tau", "update", "step", "Lowered", "lower", "c_prefix"]
 

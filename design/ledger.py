@@ -272,21 +272,24 @@ DT_RULE_STATEMENT = ("run every dt with the input held, rest is unstable when dt
 
 def dt_rule_claim(d) -> Claim:
     """The rules on dt from the sampled loop's linearisation at rest (`design.checks.dt_rules`), exact."""
-    res = dt_rules(d)
+    res = dt_rules(d)  # the controller states advanced by rk4, as the committed C advances them
     if res.reason:
         return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, UNDECIDED, "", f"{res.reason}.")
-    rows = ", ".join("[" + ", ".join(fmt(v) for v in row) + "]" for row in res.jacobian.tolist())
-    how = (f"exact: the plant's field has no linear part at rest, so the sampled map's Jacobian there is "
-           f"I + dt J with J = [{rows}] (the closed loop's, symbolic parameters), eigenvalues "
-           + ", ".join(fmt(v) for v in res.eigenvalues))
+    how = res.how
     if res.unstable:
         return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, FAILS, "", f"{how}; {res.unstable}.")
     values = dict(zip(d.vector_names, d.vector_defaults))
     rules = "; ".join(f"{r.edge} (written {r.text()}; {r.dt_max(values):.4g} s at the defaults)" for r in res.rules)
-    tail = (f". Each real eigenvalue -r < 0 is 1 - dt r of the sampled map, below -1 when dt r > 2, so the "
-            f"rules are necessary: {rules}. Not sufficient: a zero eigenvalue is an eigenvalue 1 of the map, on "
-            "which the linearisation decides nothing" if res.rules else
-            ". Every eigenvalue is 0: the linearisation gives no rule")
+    if d.xi_names:
+        tail = (f". Past an edge a root leaves the unit circle and rest is an unstable fixed point of the sampled "
+                f"map, so the rules are necessary: {rules}. Not sufficient: the factors z - 1 (the neutral axis, "
+                "the family of rest states) are eigenvalues 1, on which the linearisation decides nothing"
+                if res.rules else ". No factor bounds dt: the linearisation gives no rule")
+    else:
+        tail = (f". Each real eigenvalue -r < 0 is 1 - dt r of the sampled map, below -1 when dt r > 2, so the "
+                f"rules are necessary: {rules}. Not sufficient: a zero eigenvalue is an eigenvalue 1 of the map, "
+                "on which the linearisation decides nothing" if res.rules else
+                ". Every eigenvalue is 0: the linearisation gives no rule")
     figure = "; ".join(r.edge for r in res.rules) or "no rule"
     return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, HOLDS, "", how + tail + ".", figure=figure)
 
@@ -326,9 +329,10 @@ CLAIMS = {
     "dt-rule": ClaimCheck(
         lambda d, cl: dt_rule_claim(d),
         DT_RULE_STATEMENT,
-        "The sampled loop's Jacobian at rest is I + dt J where the plant has no linear drift: each real "
-        "eigenvalue -r of J gives the rule dt r < 2, without which rest is unstable; step refuses a dt "
-        "that breaks it. Derived for static laws.",
+        "The sampled loop's Jacobian at rest, where the plant has no linear drift: I + dt J for a static law "
+        "(each real eigenvalue -r of J gives dt r < 2), and with controller states the map of the held input "
+        "and the integrator's step on the update (each factor of its characteristic polynomial in dt r gives "
+        "dt r < h*, its stability edge). Past a rule rest is unstable; step refuses such a dt.",
         default=False),
     "ultimate-bound": ClaimCheck(
         _ultimate,

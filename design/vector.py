@@ -44,15 +44,15 @@ class RunTimeVector:
         """The rules a kind's gains need together, beyond each positive gain > 0 (none unless the kind says)."""
         return ()
 
-    @property
-    def sampling_rules(self) -> tuple:
-        """Rules on step's dt with the vector (`design.checks.dt_rules.DtRule`): none unless the kind derives them."""
+    def sampling_rules(self, method: str = "rk4") -> tuple:
+        """Rules on step's dt with the vector (`design.checks.dt_rules.DtRule`), the controller states advanced by
+        ``method``: none unless the kind derives them."""
         return ()
 
-    def dt_allowed(self, values, dt) -> bool:
+    def dt_allowed(self, values, dt, method: str = "rk4") -> bool:
         """Whether ``dt`` obeys every rule of `sampling_rules` at the (valid) parameter vector ``values``."""
         mapping = dict(zip(self.vector_names, (float(v) for v in values)))
-        return all(r.holds(mapping, dt) for r in self.sampling_rules)
+        return all(r.holds(mapping, dt) for r in self.sampling_rules(method))
 
     @property
     def rules(self) -> tuple:

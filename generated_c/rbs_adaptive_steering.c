@@ -106,6 +106,20 @@ static int params_valid(const rbsteer_real v[NP])
     return (finite_all(v, NP) != 0) && (params_physical(v) != 0);
 }
 
+/* The sampling rules of dt with valid parameters v, derived from the sampled loop's linearisation
+ * at rest (design.checks.dt_rules): past one, rest is unstable. The products run left to right, as
+ * Python's Rule.holds computes them. */
+static inline int dt_allowed(const rbsteer_real v[NP], rbsteer_real dt)
+{
+    if (!((dt * v[4]) < (rbsteer_real)2)) { /* dt < 2 / c1, written c1 dt < 2 */
+        return 0;
+    }
+    if (!((dt * v[5]) < (rbsteer_real)2)) { /* dt < 2 / c2, written c2 dt < 2 */
+        return 0;
+    }
+    return 1;
+}
+
 static inline void pack(const rbs_adaptive_steering_params *p, rbsteer_real v[NP])
 {
     v[0] = p->j1;
@@ -117,7 +131,8 @@ static inline void pack(const rbs_adaptive_steering_params *p, rbsteer_real v[NP
     v[6] = p->gamma;
 }
 
-/* The inputs checked in the documented order: x, dt (when with_dt), parameters, state. The
+/* The inputs checked in the documented order: x, dt (when with_dt), parameters, dt's sampling
+ * rules (when with_dt), state. The
  * callers run it only when the branch-free fast check found something wrong. */
 static int classify(const rbs_adaptive_steering_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
                     const rbsteer_real v[NP])
@@ -130,6 +145,9 @@ static int classify(const rbs_adaptive_steering_state *s, const rbsteer_real x[N
     }
     if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
+    }
+    if ((with_dt != 0) && (dt_allowed(v, dt) == 0)) {
+        return RBSTEER_ERR_DT;
     }
     if ((finite_all(s->xi, NXI) == 0) || ((sizeof(rbsteer_real) < sizeof(double)) && (finite_all(s->xi_err, NXI) == 0))) {
         return RBSTEER_ERR_STATE;
@@ -148,7 +166,8 @@ static inline int check(const rbs_adaptive_steering_state *s, const rbsteer_real
     if (with_dt != 0) {
         bad += dt - dt;
     }
-    if ((bad == (rbsteer_real)0) && ((with_dt == 0) || (dt > (rbsteer_real)0)) && (params_physical(v) != 0)) {
+    if ((bad == (rbsteer_real)0) && ((with_dt == 0) || (dt > (rbsteer_real)0)) && (params_physical(v) != 0)
+        && ((with_dt == 0) || (dt_allowed(v, dt) != 0))) {
         return RBSTEER_OK;
     }
     return classify(s, x, with_dt, dt, v);
@@ -271,6 +290,9 @@ int rbs_adaptive_steering_dt_check(const rbs_adaptive_steering_params *params, r
     pack(params, v);
     if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
+    }
+    if (dt_allowed(v, dt) == 0) {
+        return RBSTEER_ERR_DT;
     }
     return RBSTEER_OK;
 }

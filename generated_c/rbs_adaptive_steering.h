@@ -17,6 +17,9 @@
  *         is positive definite and radially unbounded in the state
  *     larc: holds-if J12 != 0 (j1 != j2) -- the brackets of {f, g1, g2} span R^3 at
  *         every x (LARC)
+ *     dt-rule: holds -- run every dt with the input held, rest is unstable when dt
+ *         breaks the stated rule, and step refuses such a dt (RBSTEER_ERR_DT) [dt < 2 /
+ *         c1; dt < 2 / c2]
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -31,6 +34,10 @@
  * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
  * (the triangle inequality); k > 0; c1 > 0; c2 > 0; gamma > 0.
+ * Sampling rules of step's dt, with valid parameters (step refuses a dt that breaks one
+ * with RBSTEER_ERR_DT, checked after the parameters; rbsteer verify's claim dt-rule): dt
+ * < 2 / c1, written c1 dt < 2; dt < 2 / c2, written c2 dt < 2. Past one the sampled
+ * loop's Jacobian at rest has an eigenvalue outside the unit circle: rest is unstable.
  *
  * Use: fill a rbs_adaptive_steering_params (or rbs_adaptive_steering_params_default), call
  * rbs_adaptive_steering_init once, then rbs_adaptive_steering_step at every sample with the measured x.
@@ -112,8 +119,8 @@ int rbs_adaptive_steering_params_set(rbs_adaptive_steering_params *params, const
 
 /* Whether step accepts the sample period dt with these parameters, without a state:
  * RBSTEER_OK, or RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0),
- * RBSTEER_ERR_PARAM, in that order, as step decides them. No sampling rule is derived
- * for this design. */
+ * RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt breaks a sampling rule, above), in that order,
+ * as step decides them. Call it when the sample period or the gains are chosen. */
 int rbs_adaptive_steering_dt_check(const rbs_adaptive_steering_params *params, rbsteer_real dt);
 
 /* One sample: the torque for the measured x, then xi advanced by dt seconds with x held
@@ -121,13 +128,14 @@ int rbs_adaptive_steering_dt_check(const rbs_adaptive_steering_params *params, r
  *   state:   controller state, updated in place on success
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_ADAPTIVE_STEERING_NX values
- *   dt:      sample period [s], finite and > 0
+ *   dt:      sample period [s], finite and > 0, within the sampling rules
  *   tau_out: torque tau1, tau2 [N m], RBS_ADAPTIVE_STEERING_NU values
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not
- * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE
- * (state not finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite,
- * e.g. overflow), checked in that order. On error *state is left exactly as it was and
- * tau_out is zero: the caller can retry with the next sample. */
+ * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt
+ * breaks a sampling rule, above), RBSTEER_ERR_STATE (state not finite),
+ * RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow), checked
+ * in that order. On error *state is left exactly as it was and tau_out is zero: the
+ * caller can retry with the next sample. */
 int rbs_adaptive_steering_step(rbs_adaptive_steering_state *state, const rbs_adaptive_steering_params *params,
                                const rbsteer_real x[RBS_ADAPTIVE_STEERING_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_ADAPTIVE_STEERING_NU]);
 

@@ -36,7 +36,7 @@
  * Sampling rule of step's dt, with valid parameters (step refuses a dt that breaks one
  * with RBSTEER_ERR_DT, checked after the parameters; rbsteer verify's claim dt-rule): dt
  * < 2 eps^(1/3) / c, written c^3 dt^3 < 8 eps. Past one the sampled loop's Jacobian at
- * rest has an eigenvalue below -1: rest is unstable.
+ * rest has an eigenvalue outside the unit circle: rest is unstable.
  *
  * Use: fill a rbs_fast_steering_params (or rbs_fast_steering_params_default), call
  * rbs_fast_steering_init once, then rbs_fast_steering_step at every sample with the measured x.

@@ -97,6 +97,20 @@ static int params_valid(const rbsteer_real v[NP])
     return (finite_all(v, NP) != 0) && (params_physical(v) != 0);
 }
 
+/* The sampling rules of dt with valid parameters v, derived from the sampled loop's linearisation
+ * at rest (design.checks.dt_rules): past one, rest is unstable. The products run left to right, as
+ * Python's Rule.holds computes them. */
+static inline int dt_allowed(const rbsteer_real v[NP], rbsteer_real dt)
+{
+    if (!((dt * v[3]) < (rbsteer_real)2.7852933406829834)) { /* dt < 2.78529 / sigma, written sigma dt < 2.7852933406829834 */
+        return 0;
+    }
+    if (!(dt < (rbsteer_real)0.20315620303153992)) { /* dt < 0.203156, written dt < 0.20315620303153992 */
+        return 0;
+    }
+    return 1;
+}
+
 static inline void pack(const rbs_paper_adaptive_robust_params *p, rbsteer_real v[NP])
 {
     v[0] = p->j1;
@@ -105,7 +119,8 @@ static inline void pack(const rbs_paper_adaptive_robust_params *p, rbsteer_real 
     v[3] = p->sigma;
 }
 
-/* The inputs checked in the documented order: x, dt (when with_dt), parameters, state. The
+/* The inputs checked in the documented order: x, dt (when with_dt), parameters, dt's sampling
+ * rules (when with_dt), state. The
  * callers run it only when the branch-free fast check found something wrong. */
 static int classify(const rbs_paper_adaptive_robust_state *s, const rbsteer_real x[NX], int with_dt, rbsteer_real dt,
                     const rbsteer_real v[NP])
@@ -118,6 +133,9 @@ static int classify(const rbs_paper_adaptive_robust_state *s, const rbsteer_real
     }
     if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
+    }
+    if ((with_dt != 0) && (dt_allowed(v, dt) == 0)) {
+        return RBSTEER_ERR_DT;
     }
     if ((finite_all(s->xi, NXI) == 0) || ((sizeof(rbsteer_real) < sizeof(double)) && (finite_all(s->xi_err, NXI) == 0))) {
         return RBSTEER_ERR_STATE;
@@ -136,7 +154,8 @@ static inline int check(const rbs_paper_adaptive_robust_state *s, const rbsteer_
     if (with_dt != 0) {
         bad += dt - dt;
     }
-    if ((bad == (rbsteer_real)0) && ((with_dt == 0) || (dt > (rbsteer_real)0)) && (params_physical(v) != 0)) {
+    if ((bad == (rbsteer_real)0) && ((with_dt == 0) || (dt > (rbsteer_real)0)) && (params_physical(v) != 0)
+        && ((with_dt == 0) || (dt_allowed(v, dt) != 0))) {
         return RBSTEER_OK;
     }
     return classify(s, x, with_dt, dt, v);
@@ -255,6 +274,9 @@ int rbs_paper_adaptive_robust_dt_check(const rbs_paper_adaptive_robust_params *p
     pack(params, v);
     if (params_valid(v) == 0) {
         return RBSTEER_ERR_PARAM;
+    }
+    if (dt_allowed(v, dt) == 0) {
+        return RBSTEER_ERR_DT;
     }
     return RBSTEER_OK;
 }

@@ -31,6 +31,9 @@
  *     sampled: holds (numerical) -- with the law run every dt and its input held, V
  *         decreases between samples for dt <= dt_V and the loop converges (stays
  *         bounded, V settles) for dt <= dt_conv [dt_V = 0.123 s, dt_conv = 0.198 s]
+ *     dt-rule: holds -- run every dt with the input held, rest is unstable when dt
+ *         breaks the stated rule, and step refuses such a dt (RBSTEER_ERR_DT) [dt <
+ *         0.203156]
  *
  * Plant rigid-body-2: rigid body, angular velocity in principal axes, torques on
  * principal axes 1 and 2.
@@ -44,6 +47,10 @@
  * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2
  * (the triangle inequality).
+ * Sampling rule of step's dt, with valid parameters (step refuses a dt that breaks one
+ * with RBSTEER_ERR_DT, checked after the parameters; rbsteer verify's claim dt-rule): dt
+ * < 0.203156, written dt < 0.20315620303153992. Past one the sampled loop's Jacobian at
+ * rest has an eigenvalue outside the unit circle: rest is unstable.
  *
  * Use: fill a rbs_paper_known_params (or rbs_paper_known_params_default), call
  * rbs_paper_known_init once, then rbs_paper_known_step at every sample with the measured x.
@@ -119,8 +126,8 @@ int rbs_paper_known_params_set(rbs_paper_known_params *params, const rbsteer_rea
 
 /* Whether step accepts the sample period dt with these parameters, without a state:
  * RBSTEER_OK, or RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0),
- * RBSTEER_ERR_PARAM, in that order, as step decides them. No sampling rule is derived
- * for this design. */
+ * RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt breaks a sampling rule, above), in that order,
+ * as step decides them. Call it when the sample period or the gains are chosen. */
 int rbs_paper_known_dt_check(const rbs_paper_known_params *params, rbsteer_real dt);
 
 /* One sample: the torque for the measured x, then xi advanced by dt seconds with x held
@@ -128,13 +135,14 @@ int rbs_paper_known_dt_check(const rbs_paper_known_params *params, rbsteer_real 
  *   state:   controller state, updated in place on success
  *   params:  parameters
  *   x:       measured angular velocity [rad/s], RBS_PAPER_KNOWN_NX values
- *   dt:      sample period [s], finite and > 0
+ *   dt:      sample period [s], finite and > 0, within the sampling rules
  *   tau_out: torque tau1, tau2 [N m], RBS_PAPER_KNOWN_NU values
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not
- * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_STATE
- * (state not finite), RBSTEER_ERR_RESULT (tau or the next state would not be finite,
- * e.g. overflow), checked in that order. On error *state is left exactly as it was and
- * tau_out is zero: the caller can retry with the next sample. */
+ * finite), RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, RBSTEER_ERR_DT (dt
+ * breaks a sampling rule, above), RBSTEER_ERR_STATE (state not finite),
+ * RBSTEER_ERR_RESULT (tau or the next state would not be finite, e.g. overflow), checked
+ * in that order. On error *state is left exactly as it was and tau_out is zero: the
+ * caller can retry with the next sample. */
 int rbs_paper_known_step(rbs_paper_known_state *state, const rbs_paper_known_params *params,
                          const rbsteer_real x[RBS_PAPER_KNOWN_NX], rbsteer_real dt, rbsteer_real tau_out[RBS_PAPER_KNOWN_NU]);
 

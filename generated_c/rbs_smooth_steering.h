@@ -45,7 +45,7 @@
  * Sampling rules of step's dt, with valid parameters (step refuses a dt that breaks one
  * with RBSTEER_ERR_DT, checked after the parameters; rbsteer verify's claim dt-rule): dt
  * < 2 / c1, written c1 dt < 2; dt < 2 / c2, written c2 dt < 2. Past one the sampled
- * loop's Jacobian at rest has an eigenvalue below -1: rest is unstable.
+ * loop's Jacobian at rest has an eigenvalue outside the unit circle: rest is unstable.
  *
  * Use: fill a rbs_smooth_steering_params (or rbs_smooth_steering_params_default), call
  * rbs_smooth_steering_init once, then rbs_smooth_steering_step at every sample with the measured x.

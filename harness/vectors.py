@@ -97,7 +97,7 @@ def _record(low: Lowered, real, kind, x, xi, p, dt=None, note=""):
         return Record(kind, CODE["ERR_DT"], inputs, zeros, zeros, note)
     if not params_valid(d, p):
         return Record(kind, CODE["ERR_PARAM"], inputs, zeros, zeros, note)
-    if kind == "S" and not d.dt_allowed(p, dt_r):
+    if kind == "S" and not d.dt_allowed(p, dt_r, low.method):
         return Record(kind, CODE["ERR_DT"], inputs, zeros, zeros, note)
     if not np.all(np.isfinite(xi)):
         return Record(kind, CODE["ERR_STATE"], inputs, zeros, zeros, note)
@@ -212,7 +212,7 @@ def build_vectors(low: Lowered, real: str = "double", n_random: int = N_RANDOM, 
             all_kinds(x1, xi1, p, 1e-3, "non-finite parameter")
     for dt in (np.nan, np.inf, 0.0, -1e-3):
         recs.append(_record(low, real, "S", x1, xi1, p0, dt, "bad dt"))
-    for rule in d.sampling_rules:  # either side of each sampling rule's edge, and past it with bad parameters
+    for rule in d.sampling_rules(low.method):  # either side of each rule's edge, and past it with bad parameters
         edge = rule.dt_max(dict(zip(d.vector_names, p0)))
         for f in (0.5, 0.999, 1.001, 2.0):
             recs.append(_record(low, real, "S", x1, xi1, p0, f * edge, f"dt at {f:g} of a sampling rule's edge"))

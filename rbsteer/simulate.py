@@ -199,7 +199,7 @@ def _check_sampling(setup: Setup) -> None:
     """Refuse a dt the generated step refuses: one that breaks a sampling rule (`design.checks.dt_rules`)."""
     d = setup.design
     values = dict(zip(d.plant.param_names, setup.plant_params), **setup.gains)
-    for rule in d.sampling_rules:
+    for rule in d.sampling_rules():
         if not rule.holds(values, setup.dt):
             raise RbsteerError(f"design {d.name}: {rule.violation(values, setup.dt, what='--dt')}; the generated "
                                "step refuses it (RBSTEER_ERR_DT): lower --dt or the gains")

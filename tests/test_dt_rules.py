@@ -1,5 +1,6 @@
-"""The sampling rules of the static closed-form laws (issue 22 section 2): derived exactly, decided alike in Python
-and C, refused by step with RBSTEER_ERR_DT after the parameters, and tight where the linearisation says.
+"""The sampling rules of the closed-form laws (issue 22 section 2), static or with controller states: derived
+exactly, decided alike in Python and C, refused by step with RBSTEER_ERR_DT after the parameters, and tight where
+the linearisation says.
 
 fast-steering at dt = 1 ms settled with c = 1.5 and not with c = 2.5: its sampled loop's Jacobian at rest has the
 eigenvalue 1 - dt c / eps^(1/3), below -1 past c dt = 2 eps^(1/3). Every step returned RBSTEER_OK.
@@ -18,7 +19,7 @@ from design.checks import sampling
 from design.checks.dt_rules import DtRule, dt_rules
 from design.claim import FAILS, HOLDS, UNDECIDED
 from design.ledger import decide
-from design.library import ALL, builtin
+from design.library import builtin
 from harness.fuzz import fuzz_design
 from harness.run import run_harness
 from harness.vectors import build_vectors
@@ -57,19 +58,105 @@ def test_the_static_laws_rules_are_derived_from_their_jacobian_at_rest():
     assert [(r.edge, r.text()) for r in smooth.rules] == [("dt < 2 / c1", "c1 dt < 2"), ("dt < 2 / c2", "c2 dt < 2")]
     assert sorted(map(str, smooth.eigenvalues)) == ["-c1", "-c2", "0"]
     assert [r.dt_max(_values(SMOOTH)) for r in smooth.rules] == [2.0, 2.0]
-    for name in ALL:  # the laws with controller states get none, and say why
-        d = builtin(name)
-        if getattr(d, "xi_names", ()) and hasattr(d, "errors"):
-            res = dt_rules(d)
-            assert not res.rules and "controller states" in res.reason, name
 
 
-def test_the_claim_holds_for_the_static_laws_and_is_undecided_with_controller_states():
-    for d in (FAST, SMOOTH):
+KNOWN, ROBUST, ADAPTIVE = builtin("paper-known"), builtin("paper-adaptive-robust"), builtin("adaptive-steering")
+STATEFUL = (KNOWN, builtin("paper-adaptive"), ROBUST, ADAPTIVE)
+
+
+def test_the_laws_with_controller_states_get_their_rules_from_the_sampled_map():
+    """The paper's loop at rest, its xi advanced by RK4: one quartic factor, in dt alone; sigma's leakage adds RK4's
+    real stability interval, sigma dt < 2.785...; adaptive-steering's estimates are a family of rest states (z - 1)
+    and its rules are smooth-steering's. Euler gives other edges: the rules follow the step's integrator."""
+    known = dt_rules(KNOWN)
+    assert [(r.edge, r.lhs, r.rhs, r.q) for r in known.rules] == [("dt < 0.203156", (), (), 1)]
+    assert [r.edge for r in dt_rules(builtin("paper-adaptive")).rules] == ["dt < 0.203156"]
+    assert [(r.edge, r.text()) for r in dt_rules(ROBUST).rules] == [
+        ("dt < 2.78529 / sigma", "sigma dt < 2.7852933406829834"), ("dt < 0.203156", "dt < 0.20315620303153992")]
+    assert [(r.edge, r.text()) for r in dt_rules(ADAPTIVE).rules] == [("dt < 2 / c1", "c1 dt < 2"),
+                                                                     ("dt < 2 / c2", "c2 dt < 2")]
+    assert [r.edge for r in dt_rules(KNOWN, "euler").rules] == ["dt < 0.271286"]
+    assert [r.edge for r in dt_rules(ROBUST, "euler").rules] == ["dt < 2 / sigma", "dt < 0.271286"]
+    with pytest.raises(ValueError, match="unknown integrator"):
+        dt_rules(KNOWN, "midpoint")
+
+
+def test_an_irrational_edge_is_the_largest_float_below_it():
+    """RK4's real stability edge is the root of h^3 - 4 h^2 + 12 h - 24 (R(-h) = 1): the rule's constant is the
+    float32 just below it, so float and double builds decide one rule and neither admits the edge."""
+    import sympy as sp
+
+    h = sp.Symbol("h")
+    exact = sp.real_roots(sp.Poly(h**3 - 4 * h**2 + 12 * h - 24, h))[0]
+    (sig,) = [r for r in dt_rules(ROBUST).rules if r.lhs]
+    assert sp.Rational(sig.const) < exact
+    assert float(np.float32(sig.const)) == sig.const
+    assert sp.Rational(float(np.nextafter(np.float32(sig.const), np.float32(3)))) > exact
+
+
+def _sampled_jacobian_moduli(d, dt):
+    """|eigenvalues| of the sampled map's Jacobian at rest, by CasADi from the simulation's own step (the plant by
+    RK4 substeps, the law, xi by RK4): an independent check of the exact edges."""
+    import casadi as ca
+
+    parts = sampling._parts(d)
+    step = sampling._simulator(d, parts, dt, 1, 1)
+    s = ca.MX.sym("s", d.plant.nx + len(d.xi_names))
+    nxt, _ = step(s)
+    jac = ca.Function("sampled_jacobian", [s], [ca.jacobian(nxt, s)])
+    rest = [0.0] * d.plant.nx + [0.0] * len(d.xi_names)
+    return np.abs(np.linalg.eigvals(np.array(jac(rest))))
+
+
+@pytest.mark.parametrize("d", STATEFUL, ids=lambda d: d.name)
+def test_the_stateful_edges_agree_with_the_simulations_jacobian(d):
+    edge = min(r.dt_max(_values(d)) for r in d.sampling_rules())
+    assert max(_sampled_jacobian_moduli(d, 0.999 * edge)) <= 1 + 1e-9
+    assert max(_sampled_jacobian_moduli(d, 1.001 * edge)) > 1 + 1e-6
+
+
+def test_the_claim_holds_for_every_closed_form_law():
+    for d in (FAST, SMOOTH) + STATEFUL:
         c = decide("dt-rule", d)
-        assert c.verdict == HOLDS and "I + dt J" in c.evidence and "necessary" in c.evidence, c.evidence
-    assert FAST.claims[-1] == SMOOTH.claims[-1] == "dt-rule"
-    assert decide("dt-rule", builtin("paper-known")).verdict == UNDECIDED
+        assert c.verdict == HOLDS and "necessary" in c.evidence, (d.name, c.evidence)
+        assert d.claims[-1] == "dt-rule", d.name
+    assert "I + dt J" in decide("dt-rule", FAST).evidence
+    assert "characteristic polynomial" in decide("dt-rule", KNOWN).evidence
+
+
+def test_an_update_that_pushes_fails_the_claim():
+    """Built to fail: theta_tilde' with +3 theta_tilde instead of -theta_tilde: a root outside the unit circle
+    for every small dt."""
+    def pushing(x, xi, p):
+        eta_dot, tt_dot = KNOWN.update(x, xi, p)
+        return (eta_dot, tt_dot + 4 * xi[1])
+
+    bad = dataclasses.replace(KNOWN, name="pushing-update", update=pushing)
+    res = dt_rules(bad)
+    assert res.unstable and not res.rules and "small h" in res.unstable
+    assert decide("dt-rule", bad).verdict == FAILS
+
+
+def test_a_factor_that_is_not_one_monomial_in_dt_is_not_made_a_rule():
+    """u2 with -(c2 + c1) x2: the factor z - 1 + dt (c1 + c2) is not a polynomial in dt times one monomial."""
+    def summed(x, xi, p):
+        u1, u2 = ADAPTIVE.control(x, xi, p)
+        return (u1, u2 - p["c1"] * x[1])
+
+    res = dt_rules(dataclasses.replace(ADAPTIVE, name="summed-adaptive", control=summed))
+    assert not res.rules and "one monomial" in res.reason
+    assert decide("dt-rule", dataclasses.replace(ADAPTIVE, name="summed-adaptive", control=summed)).verdict == \
+        UNDECIDED
+
+
+def test_a_jacobian_that_depends_on_the_estimates_at_rest_gives_no_rule():
+    """u1 with -J12_hat x1: at the rest states (x = 0, every estimate) the gain on x1 is the estimate itself."""
+    def estimated(x, xi, p):
+        u1, u2 = ADAPTIVE.control(x, xi, p)
+        return (u1 - xi[3] * x[0], u2)
+
+    res = dt_rules(dataclasses.replace(ADAPTIVE, name="estimated-gain", control=estimated))
+    assert not res.rules and "depends on the controller state" in res.reason
 
 
 def test_a_law_that_pushes_fails_the_claim():
@@ -101,12 +188,13 @@ def _peak_after(d, dt, x0, samples):
     return float(np.max(end)) if np.all(np.isfinite(end)) else math.inf  # non-finite: it ran away
 
 
-@pytest.mark.parametrize("d, x0", [(FAST, (1e-4, -1e-4, 0.0)), (SMOOTH, (1e-4, -1e-4, 0.0))])
+@pytest.mark.parametrize("d, x0", [(FAST, (1e-4, -1e-4, 0.0)), (SMOOTH, (1e-4, -1e-4, 0.0)),
+                                   (KNOWN, (1e-4, -1e-4, 0.0, 0.0, 0.0))], ids=lambda v: getattr(v, "name", ""))
 def test_the_rule_is_tight_near_rest(d, x0):
     """Just inside the edge the sampled loop contracts towards rest over 300 samples (x3's mode is slow: a zero
     eigenvalue); just past it the same start moves away (measured: fast-steering ends 13x further, smooth-steering
-    runs to a non-finite state)."""
-    edge = min(r.dt_max(_values(d)) for r in d.sampling_rules)
+    runs to a non-finite state, paper-known ends 20x further)."""
+    edge = min(r.dt_max(_values(d)) for r in d.sampling_rules())
     start = max(abs(v) for v in x0)
     assert _peak_after(d, 0.9 * edge, x0, 300) < 0.5 * start
     assert _peak_after(d, 1.1 * edge, x0, 300) > 5 * start

@@ -67,6 +67,10 @@ EXPECTED = {
     ("smooth-steering", "sampled"): "holds",
     ("smooth-steering", "dt-rule"): "holds",
     ("fast-steering", "dt-rule"): "holds",
+    ("paper-known", "dt-rule"): "holds",
+    ("paper-adaptive", "dt-rule"): "holds",
+    ("paper-adaptive-robust", "dt-rule"): "holds",
+    ("adaptive-steering", "dt-rule"): "holds",
 }
 
 

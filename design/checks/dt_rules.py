@@ -23,9 +23,31 @@ Each rule is a `DtRule`: r a monomial c * prod p^k of positive parameters with
 rational powers, the rule ``(dt r)^q < 2^q`` raised to the least q that makes
 every power an integer, so that Python and C decide it with the same IEEE
 products in the same order (``c^3 dt^3 < 8 eps`` for fast-steering's r =
-c / eps^(1/3)). Laws with controller states (an update law) are not derived:
-their linearisation includes the update's RK4 step (and, for the adaptive laws,
-an equilibrium of the estimates that is not isolated).
+c / eps^(1/3)).
+
+A law with controller states xi (an update law xi' = g(x, xi)) is sampled as the
+C samples it: u_k = u(x_k, xi_k) held over dt, and xi advanced by the step's
+integrator (`design.discretize`, RK4 by default) with x_k held. At a rest point
+(0, xi*) (u = 0 and g = 0 there; for the adaptive laws a family of them, every
+value of the estimates), with J = [[B Kx, B Kxi], [Gx, Gxi]] the continuous
+closed loop's Jacobian, the sampled map's Jacobian is
+
+    M = [[I + dt B Kx, dt B Kxi], [rows of the integrator's step on xi' = Gx dx + Gxi xi]],
+
+computed exactly by running the integrator on the linear update (RK4: xi_next =
+R(dt Gxi) xi + dt phi(dt Gxi) Gx dx, R its stability polynomial). Its
+characteristic polynomial det(z I - M) is factored over the rationals in z, dt
+and the parameters. A factor z - 1 is the family of rest points (or x3's neutral
+axis) and gives no rule. Every other factor must be a polynomial Q(z, h) in
+h = dt r alone, r a monomial of positive parameters (r = 1 when no parameter
+enters it): then its roots are inside the unit circle exactly for h in (0, h*),
+h* the least positive root of the resultant of Q(z, h) and z^n Q(1/z, h) (the h
+at which a root meets the unit circle) past which no interval is stable again,
+decided at a point of each interval between the resultant's roots. The rule is
+``(dt r)^q < h*^q``. Where h* is irrational its constant is the largest single-
+precision number below it, so float and double builds decide one rule and
+neither admits a dt past the edge. A factor that is unstable for small dt (a
+continuous eigenvalue with Re >= 0 and not 0) makes rest unstable for every dt.
 """
 
 from __future__ import annotations
@@ -34,8 +56,10 @@ import math
 from dataclasses import dataclass
 from functools import cache, reduce
 
+import numpy as np
 import sympy as sp
 
+from ..discretize import METHODS
 from ..rules import _number  # the literal a Rule prints, for Python, C and people alike
 from ..text import fmt
 
@@ -114,21 +138,22 @@ class DtRule:
 
     def violation(self, values, dt: float, what: str = "dt") -> str:
         return (f"{what} = {dt!r} s breaks the sampling rule {self.edge} (= {self.dt_max(values):.6g} s here; "
-                f"written {self.text()}): past it the sampled loop's Jacobian at rest has an eigenvalue below -1, "
-                "so rest is unstable")
+                f"written {self.text()}): past it the sampled loop's Jacobian at rest has an eigenvalue outside "
+                "the unit circle, so rest is unstable")
 
 
 @dataclass(frozen=True)
 class DtRules:
     """What the linearisation at rest gives: the rules (empty when none is needed or none was derived), the
-    eigenvalues of J, and ``reason``: why no rule was derived (None when derived), or, with ``unstable``, the
-    eigenvalue that makes rest unstable for every dt."""
+    eigenvalues of J (static laws), ``how`` (the derivation, for the ledger's evidence), and ``reason``: why no
+    rule was derived (None when derived), or, with ``unstable``, what makes rest unstable for every dt."""
 
     rules: tuple
     eigenvalues: tuple = ()
     jacobian: object = None
     reason: str | None = None
     unstable: str | None = None
+    how: str = ""
 
     @property
     def derived(self) -> bool:
@@ -173,20 +198,37 @@ def _edge(const, powers) -> str:
 
 
 @cache
-def dt_rules(design) -> DtRules:
-    """The rules on dt the sampled loop of ``design`` needs at rest (see the module docstring)."""
+def dt_rules(design, method: str = "rk4") -> DtRules:
+    """The rules on dt the sampled loop of ``design`` needs at rest, its controller states advanced by
+    ``method`` (a key of `design.discretize.METHODS`; see the module docstring)."""
     from ..symbolic import closed_loop
 
-    if design.xi_names:
-        return DtRules((), reason=(f"the law has controller states ({', '.join(design.xi_names)}): the sampled "
-                                   "loop's linearisation includes their update's RK4 step, which this check does "
-                                   "not derive (it derives the rules of static laws)"))
+    if method not in METHODS:
+        raise ValueError(f"unknown integrator {method!r} (one of {', '.join(METHODS)})")
     try:
-        return _derive(design, closed_loop(design))
+        cl = closed_loop(design)
+        return _derive_stateful(design, cl, method) if design.xi_names else _derive(design, cl)
     except Exception as exc:  # a law SymPy cannot differentiate at rest: no rule, and why
         from ..claim import reason
 
         return DtRules((), reason=f"the linearisation at rest was not computed ({reason(exc)})")
+
+
+def _plant_refusal(design, cl) -> str | None:
+    """Why the sampled map's x-rows at rest are not x + dt B u (None when they are: no linear part at rest)."""
+    x = list(cl.s.x)
+    u = sp.symbols(f"_u0:{len(cl.u)}", real=True)
+    drift = sp.Matrix([sp.sympify(v) for v in design.plant.dynamics(x, list(u), cl.p)])
+    at_rest = {**dict.fromkeys(x, sp.Integer(0)), **dict.fromkeys(u, sp.Integer(0))}
+    A = drift.jacobian(x).xreplace(at_rest).applyfunc(sp.simplify)
+    if any(drift.xreplace(at_rest)) or any(A):
+        return (f"the plant's field at rest is not free of linear terms (A = {fmt(A)}): the sampled map's "
+                "Jacobian is not I + dt J")
+    return None
+
+
+def _rows(m) -> str:
+    return "[" + ", ".join("[" + ", ".join(fmt(v) for v in row) + "]" for row in m.tolist()) + "]"
 
 
 def _derive(design, cl) -> DtRules:
@@ -195,35 +237,199 @@ def _derive(design, cl) -> DtRules:
     u0 = [sp.simplify(v.xreplace(rest)) for v in cl.u]
     if any(v != 0 for v in u0):
         return DtRules((), reason=f"the law's command at rest is {fmt(sp.Matrix(u0).T)}, not 0")
-    u = sp.symbols(f"_u0:{len(cl.u)}", real=True)
-    drift = sp.Matrix([sp.sympify(v) for v in design.plant.dynamics(x, list(u), cl.p)])
-    at_rest = {**rest, **dict.fromkeys(u, sp.Integer(0))}
-    A = drift.jacobian(x).xreplace(at_rest).applyfunc(sp.simplify)
-    if any(drift.xreplace(at_rest)) or any(A):
-        return DtRules((), reason=f"the plant's field at rest is not free of linear terms (A = {fmt(A)}): the "
-                                  "sampled map's Jacobian is not I + dt J")
+    refusal = _plant_refusal(design, cl)
+    if refusal:
+        return DtRules((), reason=refusal)
     J = cl.field.jacobian(x).xreplace(rest).applyfunc(sp.simplify)
     eig = J.eigenvals()
     names = {s: n for n, s in cl.s.params.items() if isinstance(s, sp.Symbol)}
     vector = set(design.vector_names)
     positive = {s for s, n in names.items() if n in vector and s.is_positive}
     rules, values = [], tuple(sp.simplify(lam) for lam in eig)
+    how = (f"exact: the plant's field has no linear part at rest, so the sampled map's Jacobian there is "
+           f"I + dt J with J = {_rows(J)} (the closed loop's, symbolic parameters), eigenvalues "
+           + ", ".join(fmt(v) for v in values))
     for lam in values:
         if lam == 0:
             continue
         re = sp.re(lam)
         if re.is_positive or (re.is_zero and lam != 0):
-            return DtRules((), values, J, unstable=(f"the closed loop's Jacobian at rest has the eigenvalue "
-                                                    f"{fmt(lam)}, with Re >= 0 and not 0: 1 + dt lambda is "
-                                                    "outside the unit circle for every dt > 0"))
+            return DtRules((), values, J, how=how, unstable=(f"the closed loop's Jacobian at rest has the eigenvalue "
+                                                             f"{fmt(lam)}, with Re >= 0 and not 0: 1 + dt lambda "
+                                                             "is outside the unit circle for every dt > 0"))
         r = sp.simplify(-lam)
         if not (r.is_positive and lam.is_real):
-            return DtRules((), values, J, reason=(f"the eigenvalue {fmt(lam)} is not shown real and negative "
+            return DtRules((), values, J, how=how, reason=(f"the eigenvalue {fmt(lam)} is not shown real and negative "
                                                   "for every value the rules allow; no rule is derived"))
         rule = _rule(r, names, positive)
         if rule is None:
-            return DtRules((), values, J, reason=(f"the eigenvalue {fmt(lam)} is not a monomial of positive "
+            return DtRules((), values, J, how=how, reason=(f"the eigenvalue {fmt(lam)} is not a monomial of positive "
                                                   "parameters of the C's vector; no rule is derived"))
         if rule not in rules:
             rules.append(rule)
-    return DtRules(tuple(rules), values, J)
+    return DtRules(tuple(rules), values, J, how=how)
+
+
+def _rest_point(cl):
+    """The controller states at rest (x = 0): {xi: value} with the free ones absent (a family), or a reason."""
+    x, xi = list(cl.s.x), list(cl.s.xi)
+    rest = dict.fromkeys(x, sp.Integer(0))
+    eqs = [sp.simplify(sp.sympify(v).xreplace(rest)) for v in list(cl.u) + list(cl.xi_dot)]
+    if not any(eqs):
+        return {}
+    sols = sp.solve(eqs, xi, dict=True)
+    if len(sols) != 1:
+        return (f"the law's rest states (u = 0 and xi' = 0 at x = 0: {fmt(eqs)} = 0) are "
+                + ("none" if not sols else f"{len(sols)} separate families") + ", not one")
+    return sols[0]
+
+
+def _map(cl, J, method):
+    """The sampled map's Jacobian at rest, dt a symbol: the x-rows x + dt B K, the xi-rows the integrator's step."""
+    nx, nxi = len(cl.s.x), len(cl.s.xi)
+    dt = sp.Symbol("dt", positive=True)
+    dz = sp.Matrix(sp.symbols(f"_d0:{nx + nxi}", real=True))
+    dx = dz[:nx, :]
+    Gx, Gxi = J[nx:, :nx], J[nx:, nx:]
+    x_next = dx + dt * (J[:nx, :] * dz)
+    xi_next = METHODS[method](lambda q: tuple(Gx * dx + Gxi * sp.Matrix(q)), tuple(dz[nx:, :]), dt)
+    M = sp.Matrix(list(x_next) + [sp.expand(v) for v in xi_next]).jacobian(list(dz))
+    return M, dt
+
+
+def _scaled(f, z, dt, names, positive):
+    """``f`` as Q(z, h) with h = dt r, r = prod p^w a monomial of positive vector parameters: (Q, h, {name: w}),
+    or None when f is not a polynomial in dt r alone."""
+    syms = sorted(f.free_symbols - {z, dt}, key=str)
+    if not all(s in positive for s in syms):
+        return None
+    h = sp.Symbol("h", positive=True)
+    weights = {}
+    terms = sp.Integer(0)
+    for monom, coeff in sp.Poly(f, z, dt, *syms).terms():
+        a_z, a_dt, bs = monom[0], monom[1], monom[2:]
+        if a_dt == 0 and any(bs):
+            return None
+        for s, b in zip(syms, bs):
+            w = sp.Rational(b, a_dt) if a_dt else None
+            if w is not None and weights.setdefault(s, w) != w:
+                return None
+        terms += coeff * z**a_z * h**a_dt
+    return sp.expand(terms), h, {names[s]: w for s, w in weights.items() if w != 0}
+
+
+def _max_modulus(Q, z, h, hv) -> float:
+    roots = sp.Poly(Q.xreplace({h: hv}), z).nroots(n=30)
+    return max(abs(complex(r)) for r in roots)
+
+
+def _stable_interval(Q, z, h):
+    """The h* of (0, h*), the set of h > 0 where every root of Q(z, h) is strictly inside the unit circle:
+    ('edge', h*) exact (a rational or a CRootOf), ('never', text), ('always', None) or ('split', text)."""
+    P = sp.Poly(Q, z)
+    n = P.degree()
+    rev = sp.expand(z**n * Q.xreplace({z: 1 / z}))
+    res = sp.Poly(sp.resultant(Q, rev, z), h)
+    if res.is_zero:
+        return "split", "Q(z, h) and its reversal share a factor for every h"
+    cands = sorted((r for r in set(sp.real_roots(sp.sqf_part(res))) if r > 0), key=lambda r: float(r))
+    edges = [float(r) for r in cands]  # the sample points below need not be exact: one per interval
+    points = [sp.Rational(1)] if not cands else (
+        [sp.Rational(edges[0] / 2)] + [sp.Rational((a + b) / 2) for a, b in zip(edges, edges[1:])]
+        + [sp.Rational(edges[-1] + 1)])
+    stable = [_max_modulus(Q, z, h, p) < 1 for p in points]
+    if not stable[0]:
+        return "never", f"a root of {fmt(Q)} = 0 is not inside the unit circle for small h"
+    if not cands:
+        return "always", None
+    if any(stable[1:]):
+        return "split", f"the roots of {fmt(Q)} = 0 are inside the unit circle again past h = {edges[0]:.6g}"
+    return "edge", cands[0]
+
+
+def _float32_below(v) -> float:
+    """The largest single-precision number below the exact ``v`` (``v`` itself when it is one)."""
+    if v.is_Rational and sp.Rational(float(np.float32(float(v)))) == v:
+        return float(v)
+    f = np.float32(float(sp.N(v, 30)))
+    while sp.Rational(float(f)) >= v:
+        f = np.nextafter(f, np.float32(0))
+    return float(f)
+
+
+def _ordinal(k: int) -> str:
+    return {1: "first", 2: "second", 3: "third"}.get(k, f"{k}th")
+
+
+def _number_text(v) -> str:
+    return str(v) if v.is_Integer else f"{float(sp.N(v, 30)):.6g}"
+
+
+def _scaled_rule(edge, weights) -> DtRule:
+    q = reduce(math.lcm, (int(k.q) for k in weights.values()), 1)
+    lhs = tuple((n, int(k * q)) for n, k in sorted(weights.items()) if k > 0)
+    rhs = tuple((n, int(-k * q)) for n, k in sorted(weights.items()) if k < 0)
+    text = _edge(sp.Integer(1), weights).replace("1 / ", f"{_number_text(edge)} / ", 1) if weights else \
+        _number_text(edge)
+    return DtRule(q, lhs, rhs, _float32_below(edge**q), f"dt < {text}")
+
+
+def _derive_stateful(design, cl, method) -> DtRules:
+    point = _rest_point(cl)
+    if isinstance(point, str):
+        return DtRules((), reason=point)
+    refusal = _plant_refusal(design, cl)
+    if refusal:
+        return DtRules((), reason=refusal)
+    x, xi = list(cl.s.x), list(cl.s.xi)
+    at = {**dict.fromkeys(x, sp.Integer(0)), **point}
+    J = cl.field.jacobian(x + xi).xreplace(at).applyfunc(sp.simplify)
+    family = [v for v in xi if v not in point]
+    rest = ", ".join([f"{v} = {fmt(point[v])}" for v in xi if v in point]
+                     + ([f"{', '.join(map(str, family))} any"] if family else []))
+    if J.free_symbols & set(family):
+        return DtRules((), jacobian=J, reason=(f"the Jacobian at the rest states (x = 0, {rest}) depends on the "
+                                               "controller state there: no rule on the parameters alone"))
+    M, dt = _map(cl, J, method)
+    z = sp.Symbol("z")
+    gens = [z, dt] + sorted(M.free_symbols - {dt}, key=str)
+    _, factors = sp.Poly(M.charpoly(z).as_expr(), *gens).factor_list()
+    factors = [(f.as_expr(), m) for f, m in factors]
+    names = {s: n for n, s in cl.s.params.items() if isinstance(s, sp.Symbol)}
+    vector = set(design.vector_names)
+    positive = {s for s, n in names.items() if n in vector and s.is_positive}
+    how = (f"exact: at rest (x = 0, {rest}) the continuous closed loop's Jacobian is J = {_rows(J)}; with u held "
+           f"and the controller states advanced by {method} (x held), the sampled map's characteristic polynomial "
+           f"det(z I - M) factors as " + " * ".join(f"({fmt(f)})" + (f"^{m}" if m > 1 else "") for f, m in factors
+                                                     if z in f.free_symbols))
+    rules, parts = [], []
+    for k, (f, _) in enumerate(factors, 1):
+        if z not in f.free_symbols or sp.expand(f - (z - 1)) == 0 or sp.expand(f + (z - 1)) == 0:
+            continue
+        scaled = _scaled(f, z, dt, names, positive)
+        if scaled is None:
+            return DtRules((), jacobian=J, how=how, reason=(f"the factor {fmt(f)} is not a polynomial in dt times "
+                                                            "one monomial of positive parameters; no rule is "
+                                                            "derived"))
+        Q, h, weights = scaled
+        kind, edge = _stable_interval(Q, z, h)
+        r = " ".join(_power(n, w) if w.q == 1 else f"{n}^({w})" for n, w in sorted(weights.items()))
+        named = f"{fmt(Q)} = 0 in h = {'dt ' + r if r else 'dt'}" if len(fmt(Q)) < 120 else \
+            f"the {_ordinal(k)} factor, in h = {'dt ' + r if r else 'dt'},"
+        if kind == "never":
+            return DtRules((), jacobian=J, how=how, unstable=f"{edge} (h = {'dt ' + r if r else 'dt'}): rest is "
+                                                              "unstable for every dt")
+        if kind == "split":
+            return DtRules((), jacobian=J, how=how, reason=f"{edge}: the stable dt are not one interval")
+        if kind == "always":
+            parts.append(f"{named} has its roots inside the unit circle for every h > 0")
+            continue
+        rule = _scaled_rule(edge, weights)
+        exact = str(edge) if edge.is_Rational else (f"{sp.N(edge, 15)}, an algebraic number of degree "
+                                                    f"{sp.degree(sp.minimal_polynomial(edge, h), h)}")
+        parts.append(f"{named} has its roots inside the unit circle exactly for h < {exact} (the least h > 0 at "
+                     "which a root meets the circle, past which none is stable again)")
+        if rule not in rules:
+            rules.append(rule)
+    how += "; " + "; ".join(parts) if parts else "; every other factor is z - 1"
+    return DtRules(tuple(rules), jacobian=J, how=how)

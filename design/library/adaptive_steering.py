@@ -96,7 +96,7 @@ def make(plant=None) -> Design:
         # `saturation-region` (its ball would be centred at x = 0, xi = 0, not at the equilibrium, and the
         # 7-dimensional branch and bound takes over a minute); `sampled` (its 'V settles to half' test
         # cannot pass while V keeps the parameter errors: see docs/findings.md).
-        claims=("vdot", "v-positive", "larc"),
+        claims=("vdot", "v-positive", "larc", "dt-rule"),
         units=tuple((n, "1") for n in ("rho_hat", "J23_hat", "J31_hat", "J12_hat", "rho_tilde", "J23_tilde",
                                        "J31_tilde", "J12_tilde")),
         notes=__doc__,

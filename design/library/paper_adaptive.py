@@ -83,6 +83,7 @@ def make(plant=None) -> Design:
         V=V,
         vdot=vdot,
         law_params=(),
+        claims=("vdot", "v-positive", "convergence", "larc", "saturation-region", "sampled", "dt-rule"),
         paper="adaptive",
         units=tuple((n, "1") for n in ("J23_hat", "J31_hat", "J12_hat", "J23_tilde", "J31_tilde", "J12_tilde")),
         notes=__doc__,

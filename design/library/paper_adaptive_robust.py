@@ -58,7 +58,7 @@ def make(plant=None) -> Design:
         law_params=(),
         gains=(Gain("sigma", 0.05, doc="leakage rate of the coupling estimates (sigma-modification)", unit="1/s"),),
         # no `convergence`: the equilibria of this loop are a polynomial system SymPy does not solve in time
-        claims=("vdot", "v-positive", "larc", "saturation-region", "sampled", "ultimate-bound"),
+        claims=("vdot", "v-positive", "larc", "saturation-region", "sampled", "ultimate-bound", "dt-rule"),
         units=base.units,
         notes=__doc__,
         **kwargs,

@@ -72,6 +72,7 @@ def make(plant=None) -> Design:
         V=V,
         vdot=vdot,
         law_params=("J23", "J31", "J12"),
+        claims=("vdot", "v-positive", "convergence", "larc", "saturation-region", "sampled", "dt-rule"),
         paper="known",
         notes=__doc__,
         **kwargs,

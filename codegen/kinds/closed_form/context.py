@@ -105,15 +105,16 @@ def design_context(low: Lowered) -> dict:
     in_units = sorted({i.unit for i in pl.inputs})
     cmd_units = sorted({i.command_unit for i in pl.inputs})
     xi_init = [real_literal(v) for v in d.xi0] or [real_literal(0.0)]
-    dt_rule = ("RBSTEER_ERR_DT (dt breaks a sampling rule, above), " if d.sampling_rules else "")
+    dt_rules = d.sampling_rules(low.method)
+    dt_rule = ("RBSTEER_ERR_DT (dt breaks a sampling rule, above), " if dt_rules else "")
     return {
         **common_entries(low, rules, _SUM_DOC),
-        "dt_doc": "sample period [s], finite and > 0" + (", within the sampling rules" if d.sampling_rules else ""),
+        "dt_doc": "sample period [s], finite and > 0" + (", within the sampling rules" if dt_rules else ""),
         "dt_check_lines": wrap([
             "Whether step accepts the sample period dt with these parameters, without a state: RBSTEER_OK, or "
             f"RBSTEER_ERR_NULL, RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, {dt_rule}in that order, "
             "as step decides them. " + ("Call it when the sample period or the gains are chosen."
-                                        if d.sampling_rules else "No sampling rule is derived for this design.")]),
+                                        if dt_rules else "No sampling rule is derived for this design.")]),
         "step_codes_lines": wrap([
             "Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite), "
             f"RBSTEER_ERR_DT (dt not finite or <= 0), RBSTEER_ERR_PARAM, {dt_rule}RBSTEER_ERR_STATE (state not "

@@ -1,8 +1,9 @@
 """Fixed-step integrators for the controller states, written as plain arithmetic.
 
-Like the laws, they run on CasADi SX (for the generated step), on floats, and on
-any number type with + - * / (the harness's error-scale type), so the step the C
-computes and the step the tests reason about are one definition.
+Like the laws, they run on CasADi SX (for the generated step), on SymPy (for the
+sampling rules of `design.checks.dt_rules`), on floats, and on any number type
+with + - * / (the harness's error-scale type), so the step the C computes and the
+step the checks and tests reason about are one definition.
 """
 
 from __future__ import annotations

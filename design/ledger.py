@@ -282,8 +282,10 @@ def dt_rule_claim(d) -> Claim:
     rules = "; ".join(f"{r.edge} (written {r.text()}; {r.dt_max(values):.4g} s at the defaults)" for r in res.rules)
     if d.xi_names:
         tail = (f". Past an edge a root leaves the unit circle and rest is an unstable fixed point of the sampled "
-                f"map, so the rules are necessary: {rules}. Not sufficient: the factors z - 1 (the neutral axis, "
-                "the family of rest states) are eigenvalues 1, on which the linearisation decides nothing"
+                "map, so the rules are necessary (an edge that is not a single-precision number is written as the "
+                f"one just below it: a rule refuses at most a float ulp of stable dt below its edge): {rules}. Not "
+                "sufficient: the factors z - 1 (the neutral axis, the family of rest states) are eigenvalues 1, on "
+                "which the linearisation decides nothing"
                 if res.rules else ". No factor bounds dt: the linearisation gives no rule")
     else:
         tail = (f". Each real eigenvalue -r < 0 is 1 - dt r of the sampled map, below -1 when dt r > 2, so the "

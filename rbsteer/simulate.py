@@ -201,8 +201,9 @@ def _check_sampling(setup: Setup) -> None:
     values = dict(zip(d.plant.param_names, setup.plant_params), **setup.gains)
     for rule in d.sampling_rules():
         if not rule.holds(values, setup.dt):
+            fix = f"lower --dt, or change {', '.join(rule.names)}" if rule.names else "lower --dt"
             raise RbsteerError(f"design {d.name}: {rule.violation(values, setup.dt, what='--dt')}; the generated "
-                               "step refuses it (RBSTEER_ERR_DT): lower --dt or the gains")
+                               f"step refuses it (RBSTEER_ERR_DT): {fix}")
 
 
 def with_true_plant(setup: Setup, body=None, tau_max=None, noise: float = 0.0, seed: int = 0,

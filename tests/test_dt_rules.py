@@ -94,25 +94,45 @@ def test_an_irrational_edge_is_the_largest_float_below_it():
     assert sp.Rational(float(np.nextafter(np.float32(sig.const), np.float32(3)))) > exact
 
 
-def _sampled_jacobian_moduli(d, dt):
-    """|eigenvalues| of the sampled map's Jacobian at rest, by CasADi from the simulation's own step (the plant by
-    RK4 substeps, the law, xi by RK4): an independent check of the exact edges."""
+def _sampled_jacobian_moduli(d, dt, method="rk4"):
+    """|eigenvalues| of the sampled map's Jacobian at rest, by CasADi: the plant by the simulation's RK4 substeps
+    with the law's torque held, xi by the step's integrator (`codegen.lowering.step`, as the C advances it, with x
+    held): an independent check of the exact edges."""
     import casadi as ca
 
-    parts = sampling._parts(d)
-    step = sampling._simulator(d, parts, dt, 1, 1)
-    s = ca.MX.sym("s", d.plant.nx + len(d.xi_names))
-    nxt, _ = step(s)
+    from codegen.lowering import step
+
+    law, sub, _ = sampling._parts(d)
+    nx, nxi = d.plant.nx, len(d.xi_names)
+    s = ca.SX.sym("s", nx + nxi)
+    x, xi = [s[i] for i in range(nx)], [s[nx + i] for i in range(nxi)]
+    u, _ = law(s)
+    n_sub = 50
+    X = s[:nx]
+    for _ in range(n_sub):
+        X = sub(X, u, dt / n_sub)
+    pv = dict(zip(d.vector_names, d.vector_defaults))
+    _, xi_next = step(d, x, xi, [pv[n] for n in d.vector_names], dt, method) if nxi else (None, ())
+    nxt = ca.vertcat(X, *xi_next)
     jac = ca.Function("sampled_jacobian", [s], [ca.jacobian(nxt, s)])
-    rest = [0.0] * d.plant.nx + [0.0] * len(d.xi_names)
-    return np.abs(np.linalg.eigvals(np.array(jac(rest))))
+    return np.abs(np.linalg.eigvals(np.array(jac([0.0] * (nx + nxi)))))
 
 
-@pytest.mark.parametrize("d", STATEFUL, ids=lambda d: d.name)
-def test_the_stateful_edges_agree_with_the_simulations_jacobian(d):
-    edge = min(r.dt_max(_values(d)) for r in d.sampling_rules())
-    assert max(_sampled_jacobian_moduli(d, 0.999 * edge)) <= 1 + 1e-9
-    assert max(_sampled_jacobian_moduli(d, 1.001 * edge)) > 1 + 1e-6
+#: Each rule of each law with controller states made the binding one by its gains: sigma = 20 puts RK4's
+#: sigma dt < 2.785 at 0.139 s, inside the paper's 0.203 s; c2 = 3 puts adaptive-steering's 2 / c2 first.
+BINDING = [(KNOWN, {}), (builtin("paper-adaptive"), {}), (ROBUST, {}), (ROBUST, {"sigma": 20.0}),
+           (ADAPTIVE, {}), (ADAPTIVE, {"c2": 3.0})]
+
+
+@pytest.mark.parametrize("method", ["rk4", "euler"])
+@pytest.mark.parametrize("d, gains", BINDING, ids=lambda v: getattr(v, "name", None) or str(v))
+def test_every_stateful_edge_agrees_with_the_simulations_jacobian(d, gains, method):
+    d = _gains(d, **gains)
+    values = _values(d)
+    binding = min(d.sampling_rules(method), key=lambda r: r.dt_max(values))
+    edge = binding.dt_max(values)
+    assert max(_sampled_jacobian_moduli(d, 0.999 * edge, method)) <= 1 + 1e-9, binding.edge
+    assert max(_sampled_jacobian_moduli(d, 1.001 * edge, method)) > 1 + 1e-6, binding.edge
 
 
 def test_the_claim_holds_for_every_closed_form_law():
@@ -126,14 +146,14 @@ def test_the_claim_holds_for_every_closed_form_law():
 
 def test_an_update_that_pushes_fails_the_claim():
     """Built to fail: theta_tilde' with +3 theta_tilde instead of -theta_tilde: a root outside the unit circle
-    for every small dt."""
+    for every dt."""
     def pushing(x, xi, p):
         eta_dot, tt_dot = KNOWN.update(x, xi, p)
         return (eta_dot, tt_dot + 4 * xi[1])
 
     bad = dataclasses.replace(KNOWN, name="pushing-update", update=pushing)
     res = dt_rules(bad)
-    assert res.unstable and not res.rules and "small h" in res.unstable
+    assert res.unstable and not res.rules and "for any h > 0" in res.unstable
     assert decide("dt-rule", bad).verdict == FAILS
 
 
@@ -147,6 +167,53 @@ def test_a_factor_that_is_not_one_monomial_in_dt_is_not_made_a_rule():
     assert not res.rules and "one monomial" in res.reason
     assert decide("dt-rule", dataclasses.replace(ADAPTIVE, name="summed-adaptive", control=summed)).verdict == \
         UNDECIDED
+
+
+def test_gain_ratios_and_fractional_powers_give_rules_with_controller_states():
+    """u1 / c2 makes the eigenvalue -c1 / c2 (a ratio: dt < 2 c2 / c1); u1 / k^(1/3) makes -c1 / k^(1/3), written
+    with integer powers as fast-steering's is."""
+    from design.library.fast_steering import root
+
+    def ratio(x, xi, p):
+        u1, u2 = ADAPTIVE.control(x, xi, p)
+        return (u1 / p["c2"], u2)
+
+    def cube(x, xi, p):
+        u1, u2 = ADAPTIVE.control(x, xi, p)
+        return (u1 / root(p["k"], 3), u2)
+
+    rules = {r.edge: r.text() for r in dt_rules(dataclasses.replace(ADAPTIVE, name="ratio", control=ratio)).rules}
+    assert rules == {"dt < 2 / c2": "c2 dt < 2", "dt < 2 c2 / c1": "c1 dt < 2 c2"}
+    rules = {r.edge: r.text() for r in dt_rules(dataclasses.replace(ADAPTIVE, name="cube", control=cube)).rules}
+    assert rules == {"dt < 2 / c2": "c2 dt < 2", "dt < 2 k^(1/3) / c1": "c1^3 dt^3 < 8 k"}
+
+
+def test_the_stable_set_of_a_factor_is_decided_on_every_interval():
+    """The cases the derivation must tell apart, on factors written in h: an edge; stable for every h; stable for
+    no h; unstable near 0 but stable on (1, 2), which is not a rule from 0 (not 'unstable for every dt'); a root on
+    the unit circle for every h (the resultant is 0)."""
+    import sympy as sp
+
+    from design.checks.dt_rules import _stable_interval
+
+    z, h = sp.symbols("z h")
+    assert _stable_interval(z - 1 + h, z, h) == ("edge", 2)
+    assert _stable_interval(z - sp.Rational(1, 2), z, h) == ("always", None)
+    assert _stable_interval(z - 1 - h, z, h)[0] == "never"
+    assert _stable_interval(sp.expand(z - 1 - h + h**2), z, h)[0] == "split"
+    assert _stable_interval(z + 1, z, h)[0] == "marginal"
+    assert _stable_interval(z**2 + h * z + 1, z, h)[0] == "marginal"
+
+
+def test_a_constant_that_is_not_a_float_is_the_one_just_below():
+    import sympy as sp
+
+    from design.checks.dt_rules import _float32_below
+
+    third = _float32_below(sp.Rational(1, 3))
+    assert sp.Rational(third) < sp.Rational(1, 3) and float(np.float32(third)) == third
+    assert sp.Rational(float(np.nextafter(np.float32(third), np.float32(1)))) > sp.Rational(1, 3)
+    assert _float32_below(sp.Integer(2)) == 2.0 and _float32_below(sp.Rational(1, 4)) == 0.25
 
 
 def test_a_jacobian_that_depends_on_the_estimates_at_rest_gives_no_rule():

@@ -37,17 +37,22 @@ closed loop's Jacobian, the sampled map's Jacobian is
 computed exactly by running the integrator on the linear update (RK4: xi_next =
 R(dt Gxi) xi + dt phi(dt Gxi) Gx dx, R its stability polynomial). Its
 characteristic polynomial det(z I - M) is factored over the rationals in z, dt
-and the parameters. A factor z - 1 is the family of rest points (or x3's neutral
-axis) and gives no rule. Every other factor must be a polynomial Q(z, h) in
-h = dt r alone, r a monomial of positive parameters (r = 1 when no parameter
-enters it): then its roots are inside the unit circle exactly for h in (0, h*),
-h* the least positive root of the resultant of Q(z, h) and z^n Q(1/z, h) (the h
-at which a root meets the unit circle) past which no interval is stable again,
-decided at a point of each interval between the resultant's roots. The rule is
-``(dt r)^q < h*^q``. Where h* is irrational its constant is the largest single-
-precision number below it, so float and double builds decide one rule and
-neither admits a dt past the edge. A factor that is unstable for small dt (a
-continuous eigenvalue with Re >= 0 and not 0) makes rest unstable for every dt.
+and the parameters (a parameter under a fractional power p^(k/L) written t^L,
+the denominator cleared). A factor z - 1 is the family of rest points (or x3's
+neutral axis) and gives no rule. Every other factor, divided by its leading
+coefficient in z, must be a polynomial Q(z, h) in h = dt r alone, r a monomial
+of positive parameters with rational powers (r = 1 when no parameter enters
+it). The candidates for the ends of its stable set (every root strictly inside
+the unit circle) are the positive real roots of the resultant of Q(z, h) and
+z^n Q(1/z, h), the h at which a root meets the circle, exact algebraic numbers;
+whether each interval between them is stable is decided at one interior point
+(the roots to 30 digits). When the stable set is (0, h*), h* the first
+candidate, the rule is ``(dt r)^q < h*^q``, its constant the largest single-
+precision number at most h*^q (exact when h*^q is one, as 2 is), so that it
+refuses at most a float ulp of stable dt below the edge and admits none past it.
+A factor stable for no h > 0 makes rest unstable for every dt (`unstable`: an
+update built to push); a stable set that is not one interval from 0, or a root
+on the unit circle for every h (the resultant is 0), gives no rule and says why.
 """
 
 from __future__ import annotations
@@ -183,17 +188,17 @@ def _rule(r, names, positive) -> DtRule | None:
     const = (sp.Integer(2) / coeff) ** q
     lhs = tuple((n, int(k * q)) for n, k in sorted(powers.items()) if k > 0)
     rhs = tuple((n, int(-k * q)) for n, k in sorted(powers.items()) if k < 0)
-    return DtRule(q, lhs, rhs, float(const), f"dt < {_edge(sp.Integer(2) / coeff, powers)}")
+    return DtRule(q, lhs, rhs, float(const), f"dt < {_edge(str(sp.Integer(2) / coeff), powers)}")
 
 
-def _edge(const, powers) -> str:
-    """2 / r for people: ``2 eps^(1/3) / c``."""
+def _edge(const: str, powers) -> str:
+    """h* / r for people, ``const`` the text of h*: ``2 eps^(1/3) / c``."""
     def power(n, k):
         return n if k == 1 else f"{n}^{k}" if k.q == 1 else f"{n}^({k})"
 
     top = [power(n, -k) for n, k in sorted(powers.items()) if k < 0]
     bottom = [power(n, k) for n, k in sorted(powers.items()) if k > 0]
-    num = " ".join(([] if const == 1 and top else [str(const)]) + top)
+    num = " ".join(([] if const == "1" and top else [const]) + top)
     return f"{num} / {' '.join(bottom)}" if len(bottom) == 1 else f"{num} / ({' '.join(bottom)})" if bottom else num
 
 
@@ -297,25 +302,51 @@ def _map(cl, J, method):
     return M, dt
 
 
-def _scaled(f, z, dt, names, positive):
+def _factors(charpoly, z, dt):
+    """The irreducible factors (with multiplicity) of the characteristic polynomial over the rationals, in z, dt
+    and the parameters, and {t: (p, L)}: each parameter p that enters with fractional powers p^(k/L) written
+    t^L (t = p^(1/L) > 0), so that the numerator is a polynomial. Its denominator (a product of parameters) and
+    the factors free of z move no root."""
+    subs, roots = {}, {}
+    for p in sorted(charpoly.free_symbols - {z, dt}, key=str):
+        L = reduce(math.lcm, (int(a.exp.q) for a in charpoly.atoms(sp.Pow) if a.base == p and a.exp.is_Rational), 1)
+        if L > 1:
+            t = sp.Symbol(f"_{p.name}_root{L}", positive=True)
+            subs[p], roots[t] = t**L, (p, L)
+    num, _ = sp.fraction(sp.together(charpoly.xreplace(subs)))
+    gens = [z, dt] + sorted(num.free_symbols - {z, dt}, key=str)
+    _, factors = sp.Poly(num, *gens).factor_list()
+    return [(f.as_expr(), m) for f, m in factors], roots
+
+
+def _scaled(f, z, dt, names, positive, scale=None):
     """``f`` as Q(z, h) with h = dt r, r = prod p^w a monomial of positive vector parameters: (Q, h, {name: w}),
-    or None when f is not a polynomial in dt r alone."""
+    or None when f is not a polynomial in dt r alone. ``scale``: {name: L} for the parameters written as t^L
+    (`_factors`), whose weights are then w / L in the parameter itself."""
+    scale = scale or {}
     syms = sorted(f.free_symbols - {z, dt}, key=str)
     if not all(s in positive for s in syms):
+        return None
+    lead = sp.Poly(f, z).LC()  # a product of parameters: the factors' leading terms multiply to the denominator's
+    if dt in lead.free_symbols:
         return None
     h = sp.Symbol("h", positive=True)
     weights = {}
     terms = sp.Integer(0)
-    for monom, coeff in sp.Poly(f, z, dt, *syms).terms():
-        a_z, a_dt, bs = monom[0], monom[1], monom[2:]
-        if a_dt == 0 and any(bs):
+    for term in sp.Add.make_args(sp.expand(f / lead)):
+        coeff, rest = term.as_coeff_Mul()
+        powers = {b: k for b, k in rest.as_powers_dict().items() if b != 1}
+        a_z, a_dt = powers.pop(z, 0), powers.pop(dt, 0)
+        if not (coeff.is_Rational and all(k.is_Rational for k in powers.values()) and set(powers) <= set(syms)):
             return None
-        for s, b in zip(syms, bs):
-            w = sp.Rational(b, a_dt) if a_dt else None
+        if a_dt == 0 and any(powers.values()):
+            return None
+        for s in syms:
+            w = sp.Rational(powers.get(s, 0)) / a_dt if a_dt else None
             if w is not None and weights.setdefault(s, w) != w:
                 return None
         terms += coeff * z**a_z * h**a_dt
-    return sp.expand(terms), h, {names[s]: w for s, w in weights.items() if w != 0}
+    return sp.expand(terms), h, {names[s]: w / scale.get(names[s], 1) for s, w in weights.items() if w != 0}
 
 
 def _max_modulus(Q, z, h, hv) -> float:
@@ -325,21 +356,28 @@ def _max_modulus(Q, z, h, hv) -> float:
 
 def _stable_interval(Q, z, h):
     """The h* of (0, h*), the set of h > 0 where every root of Q(z, h) is strictly inside the unit circle:
-    ('edge', h*) exact (a rational or a CRootOf), ('never', text), ('always', None) or ('split', text)."""
+    ('edge', h*) exact (a rational or a CRootOf), ('never', text: stable for no h), ('always', None),
+    ('split', text: the stable h are not one interval from 0) or ('marginal', text: a root on the circle for every
+    h). The candidates for the ends are exact; which intervals between them are stable is decided at one interior
+    point each, the roots computed to 30 digits."""
     P = sp.Poly(Q, z)
     n = P.degree()
     rev = sp.expand(z**n * Q.xreplace({z: 1 / z}))
     res = sp.Poly(sp.resultant(Q, rev, z), h)
     if res.is_zero:
-        return "split", "Q(z, h) and its reversal share a factor for every h"
+        return "marginal", (f"{fmt(Q)} = 0 and its reversal share a root for every h (a root on the unit circle, "
+                            "or a pair z, 1/z): the linearisation decides nothing there")
     cands = sorted((r for r in set(sp.real_roots(sp.sqf_part(res))) if r > 0), key=lambda r: float(r))
     edges = [float(r) for r in cands]  # the sample points below need not be exact: one per interval
     points = [sp.Rational(1)] if not cands else (
         [sp.Rational(edges[0] / 2)] + [sp.Rational((a + b) / 2) for a, b in zip(edges, edges[1:])]
         + [sp.Rational(edges[-1] + 1)])
     stable = [_max_modulus(Q, z, h, p) < 1 for p in points]
+    if not any(stable):
+        return "never", f"a root of {fmt(Q)} = 0 is not inside the unit circle for any h > 0"
     if not stable[0]:
-        return "never", f"a root of {fmt(Q)} = 0 is not inside the unit circle for small h"
+        return "split", (f"the roots of {fmt(Q)} = 0 are not all inside the unit circle for small h but are for "
+                         "some larger h")
     if not cands:
         return "always", None
     if any(stable[1:]):
@@ -369,9 +407,10 @@ def _scaled_rule(edge, weights) -> DtRule:
     q = reduce(math.lcm, (int(k.q) for k in weights.values()), 1)
     lhs = tuple((n, int(k * q)) for n, k in sorted(weights.items()) if k > 0)
     rhs = tuple((n, int(-k * q)) for n, k in sorted(weights.items()) if k < 0)
-    text = _edge(sp.Integer(1), weights).replace("1 / ", f"{_number_text(edge)} / ", 1) if weights else \
-        _number_text(edge)
-    return DtRule(q, lhs, rhs, _float32_below(edge**q), f"dt < {text}")
+    const = _float32_below(edge**q)
+    if not (math.isfinite(const) and const > 0):
+        raise ValueError(f"the edge {sp.N(edge, 6)}^{q} is outside single precision's range")
+    return DtRule(q, lhs, rhs, const, f"dt < {_edge(_number_text(edge), weights)}")
 
 
 def _derive_stateful(design, cl, method) -> DtRules:
@@ -390,14 +429,17 @@ def _derive_stateful(design, cl, method) -> DtRules:
     if J.free_symbols & set(family):
         return DtRules((), jacobian=J, reason=(f"the Jacobian at the rest states (x = 0, {rest}) depends on the "
                                                "controller state there: no rule on the parameters alone"))
+    names = {s: n for n, s in cl.s.params.items() if isinstance(s, sp.Symbol)}
+    if "dt" in names.values() or "z" in names.values():
+        return DtRules((), jacobian=J, reason="a parameter is named dt or z, the derivation's own symbols")
     M, dt = _map(cl, J, method)
     z = sp.Symbol("z")
-    gens = [z, dt] + sorted(M.free_symbols - {dt}, key=str)
-    _, factors = sp.Poly(M.charpoly(z).as_expr(), *gens).factor_list()
-    factors = [(f.as_expr(), m) for f, m in factors]
-    names = {s: n for n, s in cl.s.params.items() if isinstance(s, sp.Symbol)}
+    factors, roots = _factors(M.charpoly(z).as_expr(), z, dt)
     vector = set(design.vector_names)
     positive = {s for s, n in names.items() if n in vector and s.is_positive}
+    positive |= {t for t, (s, _) in roots.items() if s in positive}
+    names.update({t: names[s] for t, (s, _) in roots.items()})
+    scale = {names[t]: L for t, (_, L) in roots.items()}
     how = (f"exact: at rest (x = 0, {rest}) the continuous closed loop's Jacobian is J = {_rows(J)}; with u held "
            f"and the controller states advanced by {method} (x held), the sampled map's characteristic polynomial "
            f"det(z I - M) factors as " + " * ".join(f"({fmt(f)})" + (f"^{m}" if m > 1 else "") for f, m in factors
@@ -406,7 +448,7 @@ def _derive_stateful(design, cl, method) -> DtRules:
     for k, (f, _) in enumerate(factors, 1):
         if z not in f.free_symbols or sp.expand(f - (z - 1)) == 0 or sp.expand(f + (z - 1)) == 0:
             continue
-        scaled = _scaled(f, z, dt, names, positive)
+        scaled = _scaled(f, z, dt, names, positive, scale)
         if scaled is None:
             return DtRules((), jacobian=J, how=how, reason=(f"the factor {fmt(f)} is not a polynomial in dt times "
                                                             "one monomial of positive parameters; no rule is "
@@ -420,15 +462,17 @@ def _derive_stateful(design, cl, method) -> DtRules:
             return DtRules((), jacobian=J, how=how, unstable=f"{edge} (h = {'dt ' + r if r else 'dt'}): rest is "
                                                               "unstable for every dt")
         if kind == "split":
-            return DtRules((), jacobian=J, how=how, reason=f"{edge}: the stable dt are not one interval")
+            return DtRules((), jacobian=J, how=how, reason=f"{edge}: the stable dt are not one interval from 0")
+        if kind == "marginal":
+            return DtRules((), jacobian=J, how=how, reason=edge)
         if kind == "always":
             parts.append(f"{named} has its roots inside the unit circle for every h > 0")
             continue
         rule = _scaled_rule(edge, weights)
         exact = str(edge) if edge.is_Rational else (f"{sp.N(edge, 15)}, an algebraic number of degree "
                                                     f"{sp.degree(sp.minimal_polynomial(edge, h), h)}")
-        parts.append(f"{named} has its roots inside the unit circle exactly for h < {exact} (the least h > 0 at "
-                     "which a root meets the circle, past which none is stable again)")
+        parts.append(f"{named} has its roots inside the unit circle for h < {exact} (the first h > 0 at which a "
+                     "root meets the circle; no interval past it is stable, each decided at an interior point)")
         if rule not in rules:
             rules.append(rule)
     how += "; " + "; ".join(parts) if parts else "; every other factor is z - 1"

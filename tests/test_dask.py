@@ -74,8 +74,9 @@ def test_a_worker_killed_mid_campaign_costs_only_its_batch():
     _same(serial, rep)
 
 
-def test_sweep_runs_every_builtin_on_a_local_cluster(capsys, monkeypatch):
-    """One command, every built-in design; one that is not a Design is named and skipped."""
+def test_sweep_runs_every_builtin_on_a_local_cluster(capsys, monkeypatch, with_builtin_verdicts):
+    """One command, every built-in design; one that is not a Design is named and skipped. The verdicts the NMPC
+    programs' headers print come from the session's cache (`with_builtin_verdicts`): the test patches no check."""
     import design.library as library
 
     monkeypatch.setitem(library.ALL, "not-a-design", lambda plant=None: object())

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .checks.dt_rules import dt_rules
+from .checks.dt_rules import known_dt_rules
 from .checks.equilibria import TRIG_UNSOLVED, branch_text, equilibria, invariant_subset, nonzero_x
 from .checks.limits import linear_error_dynamics, state_limits
 from .checks.lyapunov import identity, positivity, vdot_class
@@ -272,7 +272,7 @@ DT_RULE_STATEMENT = ("run every dt with the input held, rest is unstable when dt
 
 def dt_rule_claim(d) -> Claim:
     """The rules on dt from the sampled loop's linearisation at rest (`design.checks.dt_rules`), exact."""
-    res = dt_rules(d)  # the controller states advanced by rk4, as the committed C advances them
+    res = known_dt_rules(d)  # the controller states advanced by rk4, as the committed C advances them
     if res.reason:
         return Claim(d.name, "dt-rule", "", DT_RULE_STATEMENT, UNDECIDED, "", f"{res.reason}.")
     how = res.how

@@ -160,9 +160,9 @@ class Design(RunTimeVector):
     def sampling_rules(self, method: str = "rk4") -> tuple:
         """The rules on dt the sampled loop needs at rest, its controller states advanced by ``method``, derived
         exactly (`design.checks.dt_rules`)."""
-        from .checks.dt_rules import dt_rules
+        from .checks.dt_rules import known_dt_rules
 
-        return dt_rules(self, method).rules
+        return known_dt_rules(self, method).rules
 
     def symbolic_content(self) -> list:
         """The closed loop, the laws, the error map, V and the claimed V-dot, on symbols."""

@@ -133,15 +133,17 @@ def build_estimator_harness(low, c_dir: Path, out: Path, real: str = "double", c
 
 
 def run_estimator_harness(design, real: str = "double", sanitize: bool = False, work: str | Path | None = None,
-                          cc: str | None = None) -> HarnessResult:
-    """Generate the design's C afresh, build the estimator harness, run the vectors and the API checks."""
+                          cc: str | None = None, generated: str | Path | None = None) -> HarnessResult:
+    """Generate the design's C afresh (or read it from ``generated``), build the estimator harness, run the
+    vectors and the API checks."""
     if real not in design.precisions:
         raise RbsteerError(f"design {design.name} is validated in {', '.join(design.precisions)} only")
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
         low = lower_ekf(design, c_prefix(design))
-        c_dir = base / "c"
-        generate([design], c_dir)
+        c_dir = Path(generated) if generated else base / "c"
+        if not generated:
+            generate([design], c_dir)
         exe = build_estimator_harness(low, c_dir, base / f"obj-{real}" / "estimator_harness", real, cc, sanitize)
         vec = base / f"vectors-{real}.txt"
         tol = TOLERANCES[real]

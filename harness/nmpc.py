@@ -243,8 +243,10 @@ def _bench_file(d, path: Path, real: str, samples: int) -> None:
 
 
 def run_nmpc_harness(design, real: str = "double", sanitize: bool = False, work: str | Path | None = None,
-                     samples: int | None = None, cc: str | None = None) -> HarnessResult:
-    """Generate the design's C afresh, build the NMPC harness, run vectors, closed loop and the API checks.
+                     samples: int | None = None, cc: str | None = None,
+                     generated: str | Path | None = None) -> HarnessResult:
+    """Generate the design's C afresh (or read it from ``generated``), build the NMPC harness, run vectors, closed
+    loop and the API checks.
 
     A precision the design is not validated in (`design.nmpc.Nmpc.precisions`) is refused: its C
     does not compile in it.
@@ -256,8 +258,9 @@ def run_nmpc_harness(design, real: str = "double", sanitize: bool = False, work:
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
         low = lower_nmpc(design, c_prefix(design))
-        c_dir = base / "c"
-        generate([design], c_dir)
+        c_dir = Path(generated) if generated else base / "c"
+        if not generated:
+            generate([design], c_dir)
         exe = build_nmpc_harness(low, c_dir, base / f"obj-{real}" / "nmpc_harness", real, cc, sanitize)
         vec = base / f"vectors-{real}.txt"
         tol = TOLERANCES[real]["vectors"]

@@ -66,14 +66,16 @@ def _run_mode(exe: Path, mode: str, path: Path | None = None, *more: str) -> Mod
 
 def run_harness(design, real: str = "double", method: str = "rk4", sanitize: bool = False,
                 work: str | Path | None = None, n_random: int = N_RANDOM, steps: int = 20000,
-                cc: str | None = None) -> HarnessResult:
-    """Generate the design's C afresh, build the harness, run mode 1 (vectors), mode 2 (closed loop)
-    and the API checks (null pointers, defaults, independent instances)."""
+                cc: str | None = None, generated: str | Path | None = None) -> HarnessResult:
+    """Generate the design's C afresh (or read it from ``generated``, a folder `generate` wrote it into with
+    ``method``), build the harness, run mode 1 (vectors), mode 2 (closed loop) and the API checks (null
+    pointers, defaults, independent instances)."""
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(work) if work else Path(tmp)
         low = lower(design, method)
-        c_dir = base / "c"
-        generate([design], c_dir, method)
+        c_dir = Path(generated) if generated else base / "c"
+        if not generated:
+            generate([design], c_dir, method)
         exe = compile_harness(low, c_dir, base / f"obj-{real}" / "harness", real, cc, sanitize)
         vec = base / f"vectors-{real}.txt"
         write_vectors(vec, low, build_vectors(low, real, n_random), real)

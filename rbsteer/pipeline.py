@@ -59,8 +59,8 @@ def _stage(name: str, where, k: str, work, files=()):
     return summary, False, ok
 
 
-def _harness(design, real: str, method: str):
-    res = kinds.run(design, real, method)
+def _harness(design, real: str, method: str, generated: Path):
+    res = kinds.run(design, real, method, generated=generated)
     return res.ok, ", ".join(f"{m.mode} {m.passed} passed {m.failed} failed" for m in res.modes)
 
 
@@ -115,7 +115,8 @@ def _build(out: Path, method: str, reals, emit, designs) -> int:
     records = [None if why else stages.recall(name, out, k) for why, name, k in zip(whys, names, keys)]
     todo = [i for i, (why, rec) in enumerate(zip(whys, records)) if not why and rec is None]
     progress.step(f"harness: {len(todo)} runs", weight=max(len(runs), 1))
-    done = dict(zip(todo, ordered_map([lambda d=runs[i][0], r=runs[i][1]: _harness(d, r, method) for i in todo],
+    # each reads the C the generate stage wrote (or found unchanged): what a fresh generation writes
+    done = dict(zip(todo, ordered_map([lambda d=runs[i][0], r=runs[i][1]: _harness(d, r, method, out) for i in todo],
                                       # the costliest first: a design's claims' cost is a fair guess of its harness's
                                       # (the NMPC designs' big C and Python closed loops, the estimator's runs)
                                       costs=[getattr(runs[i][0], "decide_cost", 1.0) for i in todo])))

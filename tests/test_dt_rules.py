@@ -326,3 +326,29 @@ def test_the_oracle_catches_the_rule_checked_before_the_parameters(monkeypatch, 
     _with_template(monkeypatch, swap, "contract.c.j2")
     res = fuzz_design(FAST, tmp_path, runs=200_000, seconds=60)
     assert not res.ok and "documented order" in res.violation, res.violation
+
+
+def test_the_rules_are_kept_in_the_cache_folder_and_a_bad_entry_is_derived_again(tmp_path, monkeypatch):
+    """The derivation takes seconds with controller states; the generator, harness and simulate read its rules
+    from rbsteer's cache folder, keyed like the verdicts. An entry that does not parse, or holds another key, is
+    never trusted."""
+    import json
+
+    from design.checks.dt_rules import known_dt_rules
+
+    monkeypatch.delenv("RBSTEER_CACHE", raising=False)
+    monkeypatch.setenv("RBSTEER_CACHE_DIR", str(tmp_path))
+    expected = dt_rules(ROBUST).rules
+    known_dt_rules.cache_clear()
+    assert known_dt_rules(ROBUST).rules == expected
+    (entry,) = tmp_path.glob("*.json")
+    data = json.loads(entry.read_text())
+    assert data["rules"][0][4] == "dt < 2.78529 / sigma"
+    entry.write_text(json.dumps(dict(data, key="another", rules=[[1, [], [], 99.0, "dt < 99"]])))
+    known_dt_rules.cache_clear()
+    assert known_dt_rules(ROBUST).rules == expected  # another key: derived again, and written back whole
+    entry.write_text("{not json")
+    known_dt_rules.cache_clear()
+    assert known_dt_rules(ROBUST).rules == expected
+    assert json.loads(entry.read_text())["key"] == data["key"]
+    known_dt_rules.cache_clear()

@@ -68,7 +68,7 @@ from ..discretize import METHODS
 from ..rules import _number  # the literal a Rule prints, for Python, C and people alike
 from ..text import fmt
 
-__all__ = ["DtRule", "DtRules", "dt_rules"]
+__all__ = ["DtRule", "DtRules", "dt_rules", "known_dt_rules"]
 
 
 def _power(name: str, k: int) -> str:
@@ -477,3 +477,34 @@ def _derive_stateful(design, cl, method) -> DtRules:
             rules.append(rule)
     how += "; " + "; ".join(parts) if parts else "; every other factor is z - 1"
     return DtRules(tuple(rules), jacobian=J, how=how)
+
+
+@cache
+def known_dt_rules(design, method: str = "rk4") -> DtRules:
+    """`dt_rules` of ``design`` through rbsteer's cache folder (`design.cache`: keyed by the design's content,
+    the checks' source and the libraries' versions, like its verdicts), without the Jacobian and eigenvalues:
+    the rules, ``how``, ``reason`` and ``unstable``. The derivation takes up to two seconds for a law with
+    controller states, and the ledger, the generator, the harness and ``simulate`` each need its rules; a
+    cache entry that cannot be read is derived again, never trusted."""
+    import json
+
+    from ..cache import _key_or_none
+    from ..cache_folder import cache_dir, enabled, write_entry
+
+    k = _key_or_none(design, f"dt-rules {method}") if enabled() else None
+    path = None if k is None else cache_dir() / f"{k}.json"
+    if path is not None:
+        try:
+            entry = json.loads(path.read_text(encoding="utf-8"))
+            if entry.get("key") == k:
+                rules = tuple(DtRule(int(q), tuple((str(n), int(p)) for n, p in lhs),
+                                     tuple((str(n), int(p)) for n, p in rhs), float(c), str(e))
+                              for q, lhs, rhs, c, e in entry["rules"])
+                return DtRules(rules, reason=entry["reason"], unstable=entry["unstable"], how=entry["how"])
+        except Exception:  # missing, unreadable, truncated, tampered: derive again
+            pass
+    res = dt_rules(design, method)
+    if path is not None:
+        write_entry(path, {"key": k, "rules": [[r.q, r.lhs, r.rhs, r.const, r.edge] for r in res.rules],
+                           "reason": res.reason, "unstable": res.unstable, "how": res.how})
+    return DtRules(res.rules, reason=res.reason, unstable=res.unstable, how=res.how)

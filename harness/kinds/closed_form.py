@@ -20,8 +20,8 @@ class ClosedFormHarness:
     def target_reals(self, design):
         return ("float",)  # the single-precision FPU's build
 
-    def run(self, design, real, method, sanitize):
-        return run_harness(design, real, method, sanitize=sanitize)
+    def run(self, design, real, method, sanitize, generated=None):
+        return run_harness(design, real, method, sanitize=sanitize, generated=generated)
 
     def run_on_target(self, design, target, method, real):
         return run_target_harness(design, target, method=method)

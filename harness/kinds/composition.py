@@ -41,7 +41,7 @@ class CompositionHarness:
     def target_reals(self, design):
         return ("double",)
 
-    def run(self, design, real, method, sanitize):
+    def run(self, design, real, method, sanitize, generated=None):
         from ..composed_reference import simulate_composed
         from . import part
 

@@ -20,8 +20,8 @@ class EstimatorHarness:
     def target_reals(self, design):
         return ("float",)
 
-    def run(self, design, real, method, sanitize):
-        return run_estimator_harness(design, real, sanitize=sanitize)  # the model's RK4 whatever ``method``
+    def run(self, design, real, method, sanitize, generated=None):
+        return run_estimator_harness(design, real, sanitize=sanitize, generated=generated)  # RK4 whatever method
 
     def run_on_target(self, design, target, method, real):
         raise RbsteerError(NOT_YET)

@@ -17,8 +17,8 @@ class NmpcHarness:
     def target_reals(self, design):
         return tuple(design.precisions)  # each precision it is validated in (nmpc-detumble-m4f: double, float)
 
-    def run(self, design, real, method, sanitize):
-        return run_nmpc_harness(design, real, sanitize=sanitize)  # RK4 shooting whatever ``method``
+    def run(self, design, real, method, sanitize, generated=None):
+        return run_nmpc_harness(design, real, sanitize=sanitize, generated=generated)  # RK4 whatever ``method``
 
     def run_on_target(self, design, target, method, real):
         return run_nmpc_target(design, target, real=real)

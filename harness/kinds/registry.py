@@ -18,8 +18,10 @@ class KindHarness(Protocol):
     def target_reals(self, design) -> tuple:
         """The precisions its on-target harness builds ``design`` in, in order."""
 
-    def run(self, design, real: str, method: str, sanitize: bool) -> HarnessResult:
-        """Its C built in ``real`` on the host and checked (vectors, closed loop, API)."""
+    def run(self, design, real: str, method: str, sanitize: bool, generated=None) -> HarnessResult:
+        """Its C built in ``real`` on the host and checked (vectors, closed loop, API). ``generated``: a folder
+        holding the design's C as `codegen.generate.generate` writes it now (`rbsteer build`'s, just generated or
+        checked unchanged), read only; None generates it afresh."""
 
     def run_on_target(self, design, target: str, method: str, real: str) -> HarnessResult:
         """Its C cross-compiled for ``target`` in ``real`` (one of `target_reals`) and checked on QEMU."""
@@ -57,9 +59,10 @@ def refusal(design, real: str | None = None, target: str | None = None, fuzz: bo
     return why or None
 
 
-def run(design, real: str = "double", method: str = "rk4", sanitize: bool = False) -> HarnessResult:
-    """The host harness of ``design``'s kind."""
-    return part(design).run(design, real, method, sanitize)
+def run(design, real: str = "double", method: str = "rk4", sanitize: bool = False,
+        generated=None) -> HarnessResult:
+    """The host harness of ``design``'s kind (``generated``: see `KindHarness.run`)."""
+    return part(design).run(design, real, method, sanitize, generated)
 
 
 def target_reals(design) -> tuple:

@@ -227,7 +227,11 @@ def _shift(d, prefix):
 
     Old interval starts: 0, dt, dt + h, dt + 2h, ... (h = Tr / (N - 1)); the new plan
     starts dt later and needs Tr - dt after its first sample. The bound multipliers
-    move with their inputs, so the QP starts from the active set it ended with. The
+    move with their inputs, so the QP starts from the active set it ended with. Once Tr
+    is 0 every interval after the first has zero length: their inputs are whatever the
+    QP left them (in float, the full bound long after rest, which a refused step then
+    applied), and the first interval's, refined at every sample (at rest, the input that
+    holds the set point), is the only one the plan means: every new interval takes it. The
     choice of the old interval for one new one is its own Function, called N times: its C
     is written once, not N times over (it was 18 KB of nmpc-detumble-m4f's 66 KB in float).
     """
@@ -235,8 +239,9 @@ def _shift(d, prefix):
     N, nu = lay.N, lay.nu
     vec_w, vec_l = ca.SX.sym("w", nu * N), ca.SX.sym("lam_x", nu * N)
     t, dt_s, h_s = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("h_old")
-    # vec's input of the old interval holding old time t (> dt: every new midpoint is later)
-    at = ca.floor(ca.fmin(1 + (t - dt_s) / ca.fmax(h_s, 1e-12), N - 0.5))
+    # vec's input of the old interval holding old time t (> dt: every new midpoint is later); the first once the
+    # later ones have zero length (Tr = 0)
+    at = (h_s > 0) * ca.floor(ca.fmin(1 + (t - dt_s) / ca.fmax(h_s, 1e-12), N - 0.5))
     picked = [[sum((at == j) * vec[nu * j + c] for j in range(N)) for c in range(nu)] for vec in (vec_w, vec_l)]
     pick = ca.Function(f"{prefix}_casadi_shift_pick", [vec_w, vec_l, t, dt_s, h_s],
                        [_vec(picked[0]), _vec(picked[1])], ["w", "lam_x", "t", "dt", "h_old"], ["u", "lam_u"],

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 07ab1dd92340cfa5cb7ffc7954699b52fa41062d3c16e7b1dd473c8a157f86a9
+ *   symbolic spec: sha256 e756d22ae494dc89249ef770118ae2d2ab741285973bc414838a45256c36e11c
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

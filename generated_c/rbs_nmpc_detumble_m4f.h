@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 4a810dd5e96062428e81342dbcfae9a6441eb67dc0a5cb71108e5fbaaddf1ded
+ *   symbolic spec: sha256 04209f68deec8d7f2fea4c3df4caba883eb99e8857981bb7b994bb68ceb1141c
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

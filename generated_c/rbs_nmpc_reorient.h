@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-reorient (NMPC by real-time iteration, sized for host)
- *   symbolic spec: sha256 520817a5528108b9cc39845526f7bcd0a34df22d79227499e63df35d7d147df8
+ *   symbolic spec: sha256 d9b88e312da62ea057fd803c16b42a4ecb7641cba75a6fcb4f5a7f8b1c3f6e10
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-reorient`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

@@ -159,6 +159,26 @@ def test_the_shift_moves_the_plan_on_by_one_sample(small, small_low):
     assert small_low.shift(w_end, np.zeros(lay.nw), 0.2)[0].full().ravel()[-1] == 0.0
 
 
+def test_a_plan_that_has_ended_shifts_its_first_input_on():
+    """Once Tr = 0 the intervals after the first have zero length, their inputs never refined: the shifted plan
+    takes the first interval's (the input that holds the set point; at rest about 0) for every interval, with its
+    multiplier. Before, it took the last one's: in float the full bound long after rest, which a refused QP's
+    step applied (a 0.017 rad/s kick at rest)."""
+    from design.rti import lower_nmpc
+
+    low = lower_nmpc(builtin("nmpc-detumble-m4f"), "probe")
+    lay = low.design.layout
+    stale = np.concatenate([[1e-5, -2e-5], np.tile([-49.91, 50.0], lay.N - 1), [0.0]])
+    lam = np.concatenate([[3.0, 4.0], np.ones(2 * lay.N - 2), [0.0]])
+    ws, lxs = (v.full().ravel() for v in low.shift(stale, lam, 0.2))
+    assert np.array_equal(ws[:-1], np.tile([1e-5, -2e-5], lay.N)) and ws[-1] == 0.0
+    assert np.array_equal(lxs[:-1], np.tile([3.0, 4.0], lay.N))
+    ramp = np.concatenate([np.arange(2.0 * lay.N), [0.15]])  # Tr > 0: the interval holding each midpoint, as before
+    ws = low.shift(ramp, np.zeros(lay.nw), 0.2)[0].full().ravel()
+    j = int(1 + 0.1 / (0.15 / (lay.N - 1)))  # the old interval holding the first new midpoint, 0.3 s
+    assert ws[0] == ramp[2 * j] and ws[-1] == 0.0
+
+
 def test_the_reference_steers_to_rest_within_the_bound(small, small_low):
     run = closed_loop(small_low, small.x0, 25.0)
     assert run.settle_time(1e-3) == pytest.approx(20.6)
@@ -310,3 +330,25 @@ def test_a_user_nmpc_file_goes_through_verify_and_generate(tmp_path, capsys):
     assert main(["generate", "--design", str(path), "--out", str(tmp_path / "c")]) == 0
     header = (tmp_path / "c" / "rbs_my_nmpc.h").read_text()
     assert "#define RBS_MY_NMPC_HORIZON 6" in header and f"rbsteer verify --design {path}" in header
+
+
+@pytest.mark.c
+def test_the_float_build_stays_at_rest_once_there(tmp_path):
+    """nmpc-detumble-m4f's C in float from (0.5, 0.5, 0.5) for 60 s, the plant in double: before the shift gave an
+    ended plan no input, refused QPs at rest applied its stale last input (the full bound) at samples 203, 238,
+    245 and 267-268, kicks of 0.017 rad/s, so the run settled only at 54.2 s; now it stays at rest from the
+    sample the double build settles at, or within issue 19's 1.05 times it."""
+    from design.rti import lower_nmpc
+    from harness.nmpc import build_nmpc_harness
+    from harness.nmpc_runs import NmpcRunner
+
+    d = builtin("nmpc-detumble-m4f")
+    low = lower_nmpc(d, c_prefix(d))
+    generate([d], tmp_path / "c")
+    settled = {}
+    for real in ("double", "float"):
+        exe = build_nmpc_harness(low, tmp_path / "c", tmp_path / f"obj-{real}" / "harness", real)
+        (run,) = NmpcRunner(exe, d).batch(list(d.vector_defaults), [(tuple(d.plant.numeric_values), (0.5, 0.5, 0.5))],
+                                          300, d.sample, clip=50.0)
+        settled[real] = run.settled_at
+    assert 0 < settled["double"] <= settled["float"] <= 1.05 * settled["double"], settled

@@ -63,9 +63,11 @@ def test_the_slew_is_done_within_1_10_of_the_two_torque_minimum_time(reorient, c
 
 
 def test_the_pointing_group_fails_a_slew_that_drifts_where_the_state_norm_passes(reorient):
-    """A terminal weight of 1e6 leaves the plan an end error it does not pay to remove: the body drifts to 0.2
-    degree while |x| stays below 1e-3 (the detumble's test would pass it); the attitude's own group fails it."""
-    rho = dataclasses.replace(next(g for g in reorient.gains if g.name == "rho"), default=1e6)
+    """A terminal weight of 3e4 leaves the plan an end error it does not pay to remove: the body drifts to 0.21
+    degree while |x| stays below 1e-3 from 47.2 s (the detumble's test would pass it); the attitude's own group
+    fails it. (1e6 drifted to 0.2 degree while an ended plan's shift took its stale last input; holding its
+    first, refined one, 1e6 ends within 0.006 degree.)"""
+    rho = dataclasses.replace(next(g for g in reorient.gains if g.name == "rho"), default=3e4)
     weak = dataclasses.replace(reorient, gains=tuple(rho if g.name == "rho" else g for g in reorient.gains))
     from design.rti import closed_loop, lower_nmpc
 

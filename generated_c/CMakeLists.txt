@@ -219,6 +219,25 @@ install(TARGETS rbs_ekf_nmpc_detumble EXPORT rbsteerTargets
   PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
 endif()
 
+add_library(rbs_ekf_nmpc_detumble_m4f STATIC rbs_ekf_nmpc_detumble_m4f.c rbs_ekf_nmpc_detumble_m4f_casadi.c)
+add_library(rbsteer::rbs_ekf_nmpc_detumble_m4f ALIAS rbs_ekf_nmpc_detumble_m4f)
+set_target_properties(rbs_ekf_nmpc_detumble_m4f PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  PUBLIC_HEADER "rbs_ekf_nmpc_detumble_m4f.h;rbs_ekf_nmpc_detumble_m4f_casadi.h;rbsteer_common.h")
+target_compile_definitions(rbs_ekf_nmpc_detumble_m4f PUBLIC RBSTEER_REAL=${RBSTEER_REAL})
+target_include_directories(rbs_ekf_nmpc_detumble_m4f PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/rbsteer>)
+if(RBSTEER_LIBM)
+  target_link_libraries(rbs_ekf_nmpc_detumble_m4f PUBLIC ${RBSTEER_LIBM})
+endif()
+# A composition: its glue calls nothing of its parts but includes their headers; a consumer links all three.
+target_link_libraries(rbs_ekf_nmpc_detumble_m4f PUBLIC rbs_ekf_rigid_body rbs_nmpc_detumble_m4f)
+if(RBSTEER_STRICT_WARNINGS AND CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(rbs_ekf_nmpc_detumble_m4f PRIVATE -Wall -Wextra -Wpedantic -Wdouble-promotion -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror)
+endif()
+install(TARGETS rbs_ekf_nmpc_detumble_m4f EXPORT rbsteerTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rbsteer)
+
 add_library(rbs_ekf_fast_steering STATIC rbs_ekf_fast_steering.c rbs_ekf_fast_steering_casadi.c)
 add_library(rbsteer::rbs_ekf_fast_steering ALIAS rbs_ekf_fast_steering)
 set_target_properties(rbs_ekf_fast_steering PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF

@@ -22,8 +22,8 @@ ALL_CFLAGS = $(CFLAGS) $(STRICT_CFLAGS) $(ARCH_FLAGS) $(EXTRA_CFLAGS) -DRBSTEER_
 OUT = $(BUILD)/$(REAL)
 
 # A design validated in double only (an NMPC design: see its header) is left out of the float build.
-LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_nmpc_reorient.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble.a $(OUT)/librbs_ekf_fast_steering.a
-LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_fast_steering.a
+LIBS_double = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_nmpc_reorient.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble.a $(OUT)/librbs_ekf_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_fast_steering.a
+LIBS_float = $(OUT)/librbs_paper_known.a $(OUT)/librbs_paper_adaptive.a $(OUT)/librbs_smooth_steering.a $(OUT)/librbs_fast_steering.a $(OUT)/librbs_paper_adaptive_robust.a $(OUT)/librbs_adaptive_steering.a $(OUT)/librbs_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_rigid_body.a $(OUT)/librbs_ekf_nmpc_detumble_m4f.a $(OUT)/librbs_ekf_fast_steering.a
 LIBS = $(LIBS_$(REAL))
 
 
@@ -129,6 +129,15 @@ $(OUT)/rbs_ekf_nmpc_detumble.o: rbs_ekf_nmpc_detumble.c rbs_ekf_nmpc_detumble.h 
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/rbs_ekf_nmpc_detumble_casadi.o: rbs_ekf_nmpc_detumble_casadi.c rbs_ekf_nmpc_detumble_casadi.h rbsteer_common.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/librbs_ekf_nmpc_detumble_m4f.a: $(OUT)/rbs_ekf_nmpc_detumble_m4f.o $(OUT)/rbs_ekf_nmpc_detumble_m4f_casadi.o
+	$(AR) rcs $@ $^
+
+$(OUT)/rbs_ekf_nmpc_detumble_m4f.o: rbs_ekf_nmpc_detumble_m4f.c rbs_ekf_nmpc_detumble_m4f.h rbs_ekf_nmpc_detumble_m4f_casadi.h rbsteer_common.h rbs_ekf_rigid_body.h rbs_nmpc_detumble_m4f.h | $(OUT)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/rbs_ekf_nmpc_detumble_m4f_casadi.o: rbs_ekf_nmpc_detumble_m4f_casadi.c rbs_ekf_nmpc_detumble_m4f_casadi.h rbsteer_common.h | $(OUT)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/librbs_ekf_fast_steering.a: $(OUT)/rbs_ekf_fast_steering.o $(OUT)/rbs_ekf_fast_steering_casadi.o

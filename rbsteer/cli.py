@@ -283,6 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "threads (this process, no Dask)")
     _int_arg(w, "--workers", 1, default=None, metavar="N",
              help="worker processes of the LocalCluster (default: one a core)")
+    w.add_argument("--real", choices=("double", "float"), default="double",
+                   help="precision of the generated C a composition's campaign flies (default double); float needs "
+                        "both its parts validated in float (ekf-nmpc-detumble-m4f, ekf-fast-steering); every other "
+                        "campaign runs its C in double")
     w.add_argument("--out", metavar="FILE", help="write one JSON line per run (its inputs and results; one --design)")
     w.add_argument("--json", action="store_true",
                    help="print the report as JSON (no progress bar); for several designs, {\"reports\": [...], "

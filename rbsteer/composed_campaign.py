@@ -39,12 +39,12 @@ def _setup(c, t_final, tol, tau_max, body, noise, delay) -> NmpcSetup:
                      delay * c.gyro_dt, None if body is None else tuple(c.plant.check(body)))
 
 
-def _run_c(setup, runs, threads, progress):
+def _run_c(setup, runs, threads, progress, real="double"):
     from harness.composed_runs import build_composed_runner
 
     c = setup.design
     with tempfile.TemporaryDirectory() as tmp:
-        runner = build_composed_runner(c, Path(tmp))
+        runner = build_composed_runner(c, Path(tmp), real=real)
 
         check = min(setup.samples, int(round(CHECK_AT / c.gyro_dt))) - 1
 
@@ -79,11 +79,17 @@ def run_composed_campaign(design, controller=None, samples: int = 100, radius: f
                           tau_max: float | None = None, body=None, body_spread: float = 0.0, noise: float = 0.0,
                           delay: int = 0, gyro_dt: float | None = None, backend: str = "c",
                           threads: int | None = None, progress: bool = False, out=None, design_arg: str | None = None,
-                          keep_outcomes: bool = False, x0=None, **_dask):
+                          keep_outcomes: bool = False, x0=None, real: str = "double", **_dask):
     """`rbsteer.campaign.run_campaign` for a composition (its arguments; ``dt`` and ``gyro_dt``, if given, must be
     the composition's gyro sample; the Dask ones are not used). ``controller``: the controller's Python sample
-    (its kind's `rbsteer.kinds.KindRuns.reference`), for ``backend="casadi"``."""
+    (its kind's `rbsteer.kinds.KindRuns.reference`), for ``backend="casadi"``. ``real``: the precision of the C
+    (float where both parts are validated in it: `design.composition.Composition.precisions`)."""
     c = design
+    if real != "double" and backend != "c":
+        raise RbsteerError(f"--real {real} flies the generated C: --backend casadi is the double reference")
+    if real not in c.precisions:
+        raise RbsteerError(f"{c.name} is validated in {', '.join(c.precisions)} only, not {real}: "
+                           f"{'; '.join(w for w in (q.precision_refusal(real) for q in c.parts) if w)}")
     for name, v in (("--dt", dt), ("the world's gyro sample", gyro_dt)):
         if v is not None and abs(v - c.gyro_dt) > 1e-15:
             raise RbsteerError(f"{c.name}'s estimator runs every {c.gyro_dt:g} s: {name} {v:g} s is not its own")
@@ -91,13 +97,13 @@ def run_composed_campaign(design, controller=None, samples: int = 100, radius: f
     setup = _setup(c, t_final, tol, tau_max, body, noise, delay)
     runs = draw_runs(setup, samples, radius, seed, body_spread, x0=x0)
     threads = threads or os.cpu_count() or 1
-    outcomes, res, seconds = (_run_c(setup, runs, threads, progress) if backend == "c"
+    outcomes, res, seconds = (_run_c(setup, runs, threads, progress, real) if backend == "c"
                               else _run_casadi(setup, controller, runs, progress))
     rep = finish(setup, runs, outcomes, seconds, backend, threads, out, design_arg or c.name, radius, seed,
                  body_spread, keep_outcomes)
     rep.extra["results"] = res  # each run's own figures: the estimates at the end, the re-plans
     if backend == "c":
-        rep.figures = _figures(c, runs, res, setup)
+        rep.figures = dict(_figures(c, runs, res, setup), real=real)
         rep.notes = _notes(rep.figures)
     return rep
 
@@ -121,7 +127,8 @@ def _figures(c, runs, res, setup) -> dict:
 
 
 def _notes(f: dict) -> tuple:
-    return (f"couplings {', '.join(f['couplings'])} within {f['coupling_tol']:.0%} of the true body's at t = "
+    real = () if f["real"] == "double" else (f"the generated C in {f['real']}: both parts and the glue",)
+    return real + (f"couplings {', '.join(f['couplings'])} within {f['coupling_tol']:.0%} of the true body's at t = "
             f"{f['check_at']:g} s: {100 * f['couplings_within']:.1f}% of runs; {f['replans']} re-plans, "
             f"{f['refused']} parameter vectors refused",
             f"slowest steps (CPU time): estimator {f['estimator_step_max_ns'] / 1e3:.1f} us, controller "

@@ -12,12 +12,15 @@ from dataclasses import dataclass
 
 __all__ = ["DESIGNS", "TARGETS", "FlightRow", "flight_bench", "format_flight", "as_json"]
 
-#: The compositions first, then today's designs for contrast.
-DESIGNS = ("ekf-nmpc-detumble", "ekf-fast-steering", "nmpc-detumble", "fast-steering", "adaptive-steering",
-           "smooth-steering")
-#: Issue 18 §5's targets: the fraction settled, the median and 95th percentile of settle time / minimum time.
+#: The compositions first (a name with `FLOAT` after it flies its float build), then today's designs for contrast.
+FLOAT = " (float)"
+DESIGNS = ("ekf-nmpc-detumble", "ekf-nmpc-detumble-m4f", "ekf-nmpc-detumble-m4f" + FLOAT, "ekf-fast-steering",
+           "nmpc-detumble", "fast-steering", "adaptive-steering", "smooth-steering")
+#: Issue 18 §5's targets: the fraction settled, the median and 95th percentile of settle time / minimum time;
+#: issue 19 §4's for the Cortex-M4F configuration in float.
 TARGETS = {"ekf-nmpc-detumble": {"settled": 0.99, "ratio_median": 1.10, "ratio_p95": 1.30},
-           "ekf-fast-steering": {"settled": 0.95, "ratio_median": 1.5}}
+           "ekf-fast-steering": {"settled": 0.95, "ratio_median": 1.5},
+           "ekf-nmpc-detumble-m4f" + FLOAT: {"settled": 0.97}}
 
 
 @dataclass
@@ -52,10 +55,19 @@ def flight_bench(runs: int, references: int, designs=DESIGNS) -> list[FlightRow]
     from .world import resolve
 
     w = resolve("flight")
-    ds = [load_design(n) for n in designs]
-    reports, _ = run_campaigns(ds, list(designs), scheduler="local", samples=runs, seed=0, reference=references,
-                               t_final=w["t_final"], gyro_dt=w["gyro_dt"], tol=w["tol"], tau_max=w["tau_max"],
-                               body_spread=w["body_spread"], noise=w["noise"], delay=w["delay"])
+    kw = dict(scheduler="local", samples=runs, seed=0, reference=references, t_final=w["t_final"],
+              gyro_dt=w["gyro_dt"], tol=w["tol"], tau_max=w["tau_max"], body_spread=w["body_spread"],
+              noise=w["noise"], delay=w["delay"])
+    double = [n for n in designs if not n.endswith(FLOAT)]
+    single = [n[:-len(FLOAT)] for n in designs if n.endswith(FLOAT)]
+    reports = run_campaigns([load_design(n) for n in double], double, **kw)[0] if double else []
+    if single:  # the same runs, the composed runner in float (a campaign of its own: its own references)
+        floats = run_campaigns([load_design(n) for n in single], single, real="float", **kw)[0]
+        for rep in floats:
+            rep.design += FLOAT
+        reports += floats
+    order = {n: i for i, n in enumerate(designs)}
+    reports.sort(key=lambda rep: order.get(rep.design, len(order)))
     rows = []
     for rep in reports:
         ref = rep.reference or {}
@@ -69,18 +81,20 @@ def format_flight(rows: list[FlightRow]) -> str:
     def r(v):
         return "inf" if v is None else f"{v:.3g}"
 
+    n = max([20] + [len(row.design) for row in rows])
+
     lines = [f"the flight world (rbsteer sweep --world flight, seed 0): {rows[0].runs} runs a design, settle time "
              f"against each run's own minimum time for {rows[0].references} of them "
              f"({rows[0].over_t_final} of which need longer than the 60 s run)" if rows else "the flight world: -",
-             f"  {'design':<20} {'settled':>8} {'median':>7} {'p95':>7} {'non-OK':>7}  targets"]
+             f"  {'design':<{n}} {'settled':>8} {'median':>7} {'p95':>7} {'non-OK':>7}  targets"]
     for row in rows:
         missed = row.missed()
         verdict = ("missed: " + "; ".join(missed)) if missed else ("met" if row.design in TARGETS else "-")
-        lines.append(f"  {row.design:<20} {100 * row.settled:7.1f}% {r(row.ratio_median):>7} {r(row.ratio_p95):>7} "
+        lines.append(f"  {row.design:<{n}} {100 * row.settled:7.1f}% {r(row.ratio_median):>7} {r(row.ratio_p95):>7} "
                      f"{row.non_ok:>7}  {verdict}")
         f = row.figures
         if f:
-            lines.append(f"  {'':<20} couplings within {f['coupling_tol']:.0%} at {f['check_at']:g} s in "
+            lines.append(f"  {'':<{n}} couplings within {f['coupling_tol']:.0%} at {f['check_at']:g} s in "
                          f"{100 * f['couplings_within']:.1f}% of runs; slowest steps: estimator "
                          f"{f['estimator_step_max_ns'] / 1e3:.1f} us, controller "
                          f"{f['controller_step_max_ns'] / 1e3:.1f} us (CPU time)")

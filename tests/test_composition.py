@@ -290,3 +290,19 @@ def test_rbsteer_harness_checks_a_composition_in_each_precision_both_parts_allow
     assert "nmpc-detumble is validated in double only" in capsys.readouterr().out
     assert main(["harness", "--design", "ekf-fast-steering", "--target", "cortex-m4f"]) != 0
     assert "a composition runs on the host only" in " ".join(capsys.readouterr())
+
+
+def test_a_float_campaign_flies_the_m4f_composition_and_names_what_cannot(capsys):
+    """`rbsteer sweep --real float` builds the composed runner in float (issue 19 section 4); a composition with a
+    double-only part, and a design that is not a composition, are refused in one line."""
+    short = ["--world", "flight", "--samples", "2", "--t-final", "0.6", "--scheduler", "threads"]
+    assert main(["sweep", "--design", "ekf-nmpc-detumble-m4f", "--real", "float", *short]) == 0
+    out = capsys.readouterr().out
+    assert "ekf-nmpc-detumble-m4f: 2 runs (c)" in out and "the generated C in float" in out, out
+    assert main(["sweep", "--design", "ekf-nmpc-detumble", "--real", "float", *short]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nmpc-detumble" in err and "double only" in err, err
+    assert main(["sweep", "--design", "fast-steering", "--real", "float", *short]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "fast-steering is not a composition" in err, err
+    assert COMPOSITIONS["ekf-nmpc-detumble-m4f"]().precisions == ("double", "float")

@@ -1,4 +1,4 @@
-"""The built-in compositions: `ekf-rigid-body` feeding `nmpc-detumble` and `fast-steering` (issue 18 §3).
+"""The built-in compositions: `ekf-rigid-body` feeding `nmpc-detumble`, `nmpc-detumble-m4f` and `fast-steering`.
 
 The estimator's quantities for the rigid body are the couplings J23, J31, J12 and the input gains
 b1 = 1/j1, b2 = 1/j2; the controllers take the principal moments j1, j2, j3. `inertia` is the map
@@ -51,6 +51,14 @@ def _ekf_nmpc(plant=None):
                        replan_change=REPLAN_CHANGE, tuned=time_guess)
 
 
+def _ekf_nmpc_m4f(plant=None):
+    return Composition("ekf-nmpc-detumble-m4f", "ekf-rigid-body feeding nmpc-detumble-m4f: the Cortex-M4F "
+                       "configuration (N = 12, whitened QP), validated in double and float; the estimated rates and "
+                       "inertia at every 0.2 s sample, J12 changing sign or by a quarter re-plans from cold",
+                       ekf_rigid_body.make(plant), nmpc_detumble.make_m4f(plant), inertia, replan_on=("J12",),
+                       replan_change=REPLAN_CHANGE, tuned=time_guess)
+
+
 def _ekf_fast(plant=None):
     return Composition("ekf-fast-steering", "ekf-rigid-body feeding fast-steering at the gyro rate: certainty "
                        "equivalence, for a small processor", ekf_rigid_body.make(plant), fast_steering.make(plant),
@@ -58,4 +66,5 @@ def _ekf_fast(plant=None):
 
 
 #: name -> factory ``make(plant=None)``
-COMPOSITIONS = {"ekf-nmpc-detumble": _ekf_nmpc, "ekf-fast-steering": _ekf_fast}
+COMPOSITIONS = {"ekf-nmpc-detumble": _ekf_nmpc, "ekf-nmpc-detumble-m4f": _ekf_nmpc_m4f,
+                "ekf-fast-steering": _ekf_fast}

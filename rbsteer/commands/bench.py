@@ -37,7 +37,8 @@ def run(design=(), json=False, calls=1_000_000, runs=5, no_callgrind=False, late
         groups.setdefault(kinds.part(d), []).append(d)
     names = [n for n in design if n in campaign_bench.DESIGNS] if design else campaign_bench.DESIGNS
     names = names if campaign_runs else []
-    flying = [n for n in design if n in flight_bench.DESIGNS] if design else list(flight_bench.DESIGNS)
+    flying = ([n for n in flight_bench.DESIGNS if n.removesuffix(flight_bench.FLOAT) in design] if design
+              else list(flight_bench.DESIGNS))  # a composition's float row with it
     flying = flying if flight_runs else []
     total = (2 * len(designs) + latency_runs * sum(w for _, _, w in LATENCY.values())
              + len(names) * 2 * campaign_repeats + len(flying))

@@ -127,7 +127,8 @@ def _figures(c, runs, res, setup) -> dict:
 
 
 def _notes(f: dict) -> tuple:
-    real = () if f["real"] == "double" else (f"the generated C in {f['real']}: both parts and the glue",)
+    real = () if f["real"] == "double" else (f"the generated C in {f['real']}: both parts and the glue (the worst "
+                                             "run's simulate command replays it in the double reference)",)
     return real + (f"couplings {', '.join(f['couplings'])} within {f['coupling_tol']:.0%} of the true body's at t = "
             f"{f['check_at']:g} s: {100 * f['couplings_within']:.1f}% of runs; {f['replans']} re-plans, "
             f"{f['refused']} parameter vectors refused",

@@ -102,4 +102,6 @@ def format_flight(rows: list[FlightRow]) -> str:
 
 
 def as_json(rows: list[FlightRow]) -> list:
-    return [dict(row.__dict__, targets=TARGETS.get(row.design), missed=row.missed()) for row in rows]
+    """Each row as a dict; ``real``: the precision of the C it flew (a float row's design name ends in `FLOAT`)."""
+    return [dict(row.__dict__, real="float" if row.design.endswith(FLOAT) else "double",
+                 targets=TARGETS.get(row.design), missed=row.missed()) for row in rows]

@@ -292,6 +292,7 @@ def test_rbsteer_harness_checks_a_composition_in_each_precision_both_parts_allow
     assert "a composition runs on the host only" in " ".join(capsys.readouterr())
 
 
+@pytest.mark.c
 def test_a_float_campaign_flies_the_m4f_composition_and_names_what_cannot(capsys):
     """`rbsteer sweep --real float` builds the composed runner in float (issue 19 section 4); a composition with a
     double-only part, and a design that is not a composition, are refused in one line."""

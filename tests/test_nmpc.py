@@ -160,10 +160,11 @@ def test_the_shift_moves_the_plan_on_by_one_sample(small, small_low):
 
 
 def test_a_plan_that_has_ended_shifts_its_first_input_on():
-    """Once Tr = 0 the intervals after the first have zero length, their inputs never refined: the shifted plan
-    takes the first interval's (the input that holds the set point; at rest about 0) for every interval, with its
-    multiplier. Before, it took the last one's: in float the full bound long after rest, which a refused QP's
-    step applied (a 0.017 rad/s kick at rest)."""
+    """Once Tr = 0 (at rest) the intervals after the first have zero length, their inputs never refined: the
+    shifted plan takes the first interval's (the input that holds the set point; at rest about 0) for every
+    interval, with its multiplier. Before, it took the last one's: in float the full bound long after rest, which
+    a refused QP's step applied (a 0.017 rad/s kick at rest). With Tr > 0 each new interval takes the old one
+    holding its midpoint (or the last, past the old plan's end), as before."""
     from design.rti import lower_nmpc
 
     low = lower_nmpc(builtin("nmpc-detumble-m4f"), "probe")
@@ -173,10 +174,15 @@ def test_a_plan_that_has_ended_shifts_its_first_input_on():
     ws, lxs = (v.full().ravel() for v in low.shift(stale, lam, 0.2))
     assert np.array_equal(ws[:-1], np.tile([1e-5, -2e-5], lay.N)) and ws[-1] == 0.0
     assert np.array_equal(lxs[:-1], np.tile([3.0, 4.0], lay.N))
-    ramp = np.concatenate([np.arange(2.0 * lay.N), [0.15]])  # Tr > 0: the interval holding each midpoint, as before
-    ws = low.shift(ramp, np.zeros(lay.nw), 0.2)[0].full().ravel()
-    j = int(1 + 0.1 / (0.15 / (lay.N - 1)))  # the old interval holding the first new midpoint, 0.3 s
-    assert ws[0] == ramp[2 * j] and ws[-1] == 0.0
+    ramp = np.arange(2.0 * lay.N)
+    ws, lxs = (v.full().ravel() for v in low.shift(np.append(ramp, 0.0), np.append(ramp + 100, 7.0), 0.2))
+    assert np.array_equal(ws[:-1], np.tile(ramp[:2], lay.N)) and ws[-1] == 0.0
+    assert np.array_equal(lxs, np.append(np.tile(ramp[:2] + 100, lay.N), 7.0))
+    ws = low.shift(np.append(ramp, 1e-9), np.zeros(lay.nw), 0.2)[0].full().ravel()  # Tr > 0, past the plan's end:
+    assert np.array_equal(ws[:-1], np.tile(ramp[-2:], lay.N))  # the last interval, as before (not covered by the fix)
+    ws = low.shift(np.append(ramp, 3.0), np.zeros(lay.nw), 0.2)[0].full().ravel()
+    j = int(1 + 0.1 / (3.0 / (lay.N - 1)))  # Tr >= dt: the old interval holding the first new midpoint, 0.3 s
+    assert j == 1 and list(ws[:2]) == list(ramp[2 * j:2 * j + 2]) and ws[-1] == pytest.approx(2.8)
 
 
 def test_the_reference_steers_to_rest_within_the_bound(small, small_low):

@@ -307,3 +307,16 @@ def test_a_float_campaign_flies_the_m4f_composition_and_names_what_cannot(capsys
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "fast-steering is not a composition" in err, err
     assert COMPOSITIONS["ekf-nmpc-detumble-m4f"]().precisions == ("double", "float")
+
+
+@pytest.mark.c
+def test_the_m4f_compositions_float_loop_is_reported_and_its_contract_asserted(capsys):
+    """Its controller's float plans part from the double ones (nmpc-detumble-m4f's own harness reports its float
+    loop, not asserts it): the composed loop's distance from the double reference is reported, and the contract
+    (codes OK, finite commands) asserted. ekf-fast-steering's float loop keeps its tolerance."""
+    assert main(["harness", "--design", "ekf-nmpc-detumble-m4f", "--real", "float"]) == 0
+    out = capsys.readouterr().out
+    assert "the float loop is reported, not asserted" in out and "(reported)" in out and "codes but OK 0" in out, out
+    assert main(["harness", "--design", "ekf-fast-steering", "--real", "float"]) == 0
+    out = capsys.readouterr().out
+    assert "(tol 0.0001)" in out and "reported, not asserted" not in out, out

@@ -14,6 +14,10 @@ __all__ = ["NmpcHarness"]
 
 @HARNESS.register(Nmpc)
 class NmpcHarness:
+    #: its float closed loop is reported, not asserted (harness/nmpc.py's TOLERANCES): a float plan parts from the
+    #: double one by more than rounding (nmpc-detumble-m4f: 2.3e-2 rad/s at the end of the braking)
+    float_loop_follows = False
+
     def target_reals(self, design):
         return tuple(design.precisions)  # each precision it is validated in (nmpc-detumble-m4f: double, float)
 

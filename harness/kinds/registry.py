@@ -13,7 +13,8 @@ __all__ = ["KindHarness", "HARNESS", "part", "refusal", "run", "run_on_target", 
 
 
 class KindHarness(Protocol):
-    """What the harness asks of a kind."""
+    """What the harness asks of a kind. A kind may say ``float_loop_follows = False``: its float closed loop is
+    reported against the double reference, not asserted (a composition with it as controller does the same)."""
 
     def target_reals(self, design) -> tuple:
         """The precisions its on-target harness builds ``design`` in, in order."""

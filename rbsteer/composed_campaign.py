@@ -87,9 +87,8 @@ def run_composed_campaign(design, controller=None, samples: int = 100, radius: f
     c = design
     if real != "double" and backend != "c":
         raise RbsteerError(f"--real {real} flies the generated C: --backend casadi is the double reference")
-    if real not in c.precisions:
-        raise RbsteerError(f"{c.name} is validated in {', '.join(c.precisions)} only, not {real}: "
-                           f"{'; '.join(w for w in (q.precision_refusal(real) for q in c.parts) if w)}")
+    if c.precision_refusal(real):
+        raise RbsteerError(f"--real {real}: {c.precision_refusal(real)}")
     for name, v in (("--dt", dt), ("the world's gyro sample", gyro_dt)):
         if v is not None and abs(v - c.gyro_dt) > 1e-15:
             raise RbsteerError(f"{c.name}'s estimator runs every {c.gyro_dt:g} s: {name} {v:g} s is not its own")

@@ -41,10 +41,9 @@ def run(design=(), t_final=None, dt=None, samples=100, radius=0.5, seed=0, tol=N
             raise RbsteerError(f"--real {real} flies a composition's C in {real}; {', '.join(other)} "
                                f"{'is not a composition' if len(other) == 1 else 'are not compositions'} (their "
                                "campaigns run in double): give --design with compositions only")
-        for n, d in zip(names, designs):  # before any campaign runs
-            if real not in d.precisions:
-                raise RbsteerError(f"{n} is validated in {', '.join(d.precisions)} only, not {real}: "
-                                   f"{'; '.join(w for w in (q.precision_refusal(real) for q in d.parts) if w)}")
+        for d in designs:  # before any campaign runs
+            if d.precision_refusal(real):
+                raise RbsteerError(f"--real {real}: {d.precision_refusal(real)}")
         precision = {"real": real}
     reports, skipped = run_campaigns(
         designs, names, bodies, scheduler=scheduler, workers=workers, samples=samples, radius=radius, seed=seed,

@@ -227,6 +227,7 @@ def global_context(lowered: list[Lowered]) -> dict:
         "rbsteer_version": RBSTEER_VERSION,
         "codes": [{"name": n, "value": v, "doc": doc} for n, v, doc in RETURN_CODES],
         "designs": [{"prefix": low.prefix, "float": "float" in low.design.precisions,
-                     "parts": [c_prefix(q) for q in getattr(low.design, "parts", ())]} for low in lowered],
+                     "parts": [c_prefix(q) for q in getattr(low.design, "parts", ())],
+                     "included": list(getattr(low, "included", {}))} for low in lowered],
     }
 

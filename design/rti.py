@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .qp_daqp import GENERATED_NAME, DaqpSolver, amalgamation
 from .qp_process import QpSolver
 
 __all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "monitor_values", "NmpcReference", "QP_OPTIONS",
@@ -64,7 +65,9 @@ class LoweredNmpc:
     prefix: str
     guess: ca.Function  # (x, p, dt) -> w
     qp_data: ca.Function  # (w, x, p, dt) -> (h, g, lbx, ubx)
-    qp: ca.Function  # qrqp: (h, g, a, lba, uba, lbx, ubx, x0, lam_x0, lam_a0) -> (x, cost, lam_a, lam_x)
+    #: qrqp: (h, g, a, lba, uba, lbx, ubx, x0, lam_x0, lam_a0) -> (x, cost, lam_a, lam_x); None when the design's
+    #: QP solver is DAQP, which is C of its own (design.qp_daqp), not a CasADi Function
+    qp: ca.Function | None
     update: ca.Function  # (w, dw, lbx, ubx, p) -> (w_next, viol)
     shift: ca.Function  # (w, lam_x, dt) -> (w, lam_x) on the next sample's grid
     output: ca.Function  # (w, p) -> tau
@@ -77,11 +80,21 @@ class LoweredNmpc:
 
     def __post_init__(self):
         if self.solver is None:
-            object.__setattr__(self, "solver", QpSolver(self.qp))
+            d = self.design
+            object.__setattr__(self, "solver", QpSolver(self.qp) if self.qp is not None else
+                               DaqpSolver(d.layout.nw, d.qp_tol, d.qp_max_iter))
+
+    @property
+    def included(self) -> dict:
+        """Files of C the generated source includes beside CasADi's (name -> maker of the text from a banner):
+        DAQP's, when it is the design's QP solver."""
+        return {GENERATED_NAME: amalgamation} if self.qp is None else {}
 
     @property
     def functions(self) -> tuple:
-        own = (self.guess, self.qp_data, self.qp, self.update, self.shift, self.output)
+        """The CasADi Functions the C is generated from (the QP's among them when CasADi generates it)."""
+        own = (self.guess, self.qp_data) + ((self.qp,) if self.qp is not None else ()) + (
+            self.update, self.shift, self.output)
         return own + ((self.monitor,) if self.monitor is not None else ())
 
     def iterate(self, w, lam_x, x, p, dt, on_qp=None):
@@ -206,8 +219,9 @@ def _qp_parts(d, prefix):
         lbx, ubx = lbx / unit, ubx / unit
     data = ca.Function(f"{prefix}_casadi_qp_data", [W, X, P, DT], [H, grad, lbx, ubx],
                        ["w", "x", "p", "dt"], ["h", "g", "lbx", "ubx"])
-    qp = ca.conic(f"{prefix}_casadi_qp", "qrqp", {"h": ca.Sparsity.dense(nw, nw), "a": ca.Sparsity(0, nw)},
-                  dict(QP_OPTIONS, max_iter=d.qp_max_iter, constr_viol_tol=d.qp_tol, dual_inf_tol=d.qp_tol))
+    qp = None if d.qp_solver == "daqp" else ca.conic(
+        f"{prefix}_casadi_qp", "qrqp", {"h": ca.Sparsity.dense(nw, nw), "a": ca.Sparsity(0, nw)},
+        dict(QP_OPTIONS, max_iter=d.qp_max_iter, constr_viol_tol=d.qp_tol, dual_inf_tol=d.qp_tol))
     w, dw, lbx, ubx = (ca.SX.sym(n, nw) for n in ("w", "dw", "lbx", "ubx"))
     p = ca.SX.sym("p", npar)
     if scaled:

@@ -98,7 +98,7 @@ $(OUT)/rbs_nmpc_detumble_casadi.o: rbs_nmpc_detumble_casadi.c rbs_nmpc_detumble_
 $(OUT)/librbs_nmpc_detumble_m4f.a: $(OUT)/rbs_nmpc_detumble_m4f.o $(OUT)/rbs_nmpc_detumble_m4f_casadi.o
 	$(AR) rcs $@ $^
 
-$(OUT)/rbs_nmpc_detumble_m4f.o: rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f.h rbs_nmpc_detumble_m4f_casadi.h rbsteer_common.h | $(OUT)
+$(OUT)/rbs_nmpc_detumble_m4f.o: rbs_nmpc_detumble_m4f.c rbs_nmpc_detumble_m4f.h rbs_nmpc_detumble_m4f_casadi.h rbsteer_common.h rbsteer_daqp.c | $(OUT)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
 $(OUT)/rbs_nmpc_detumble_m4f_casadi.o: rbs_nmpc_detumble_m4f_casadi.c rbs_nmpc_detumble_m4f_casadi.h rbsteer_common.h | $(OUT)

@@ -5,14 +5,14 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 04209f68deec8d7f2fea4c3df4caba883eb99e8857981bb7b994bb68ceb1141c
+ *   symbolic spec: sha256 69a0e6932d775e14648b7c187d696dec651f3638e5b97949fba92a5022051851
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
  *         |tau_i| <= tau_max, whatever the QP returns
  *     closed-loop-time: holds (numerical) -- from x0 = (0.5, 0.5, 0.5) and 3 states near
  *         it, with |tau| <= 50 N m and a sample of 0.2 s, |x| < 0.001 from t_s on,
- *         before t_final = 30 s [t_s = 20.6 s from x0, at most 22.8 s]
+ *         before t_final = 30 s [t_s = 20.4 s from x0, at most 22.6 s]
  *     no-spin-up: holds (numerical) -- while the fallback tau = alpha (-c o y + g S y)
  *         with y = (x1, x2), S = [[0, -1], [1, 0]], c_i = (0.01 + 0.49 w) m_i / dt, m =
  *         (j1, j2), w in [0, 1] the share of E outside x3, g a turn that drains x3 (x3'
@@ -34,15 +34,18 @@
  * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
  * Algorithm: minimum-time NMPC over N = 12 intervals (the first of dt, then N - 1 of
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
- * (30 on a cold state) solved by CasADi's qrqp with at most 100 iterations, warm-started
- * from the previous plan shifted by dt; the QP's answer is projected onto its bounds,
- * one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
- * controller's model of the body.
+ * (30 on a cold state) solved by DAQP 0.5.1 (a dual active-set solver for embedded MPC
+ * by Daniel Arnstrom, MIT licence; its C compiled from its own sources, daqp/ and
+ * rbsteer_daqp.c beside this file, with no heap) with at most 100 iterations,
+ * warm-started from the previous plan shifted by dt; the QP's answer is projected onto
+ * its bounds, one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3
+ * are the controller's model of the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time:
  * no terminal equality constraint, so the QP stays regular near the origin. The QP is
  * whitened: scaled steps, the terminal error in the metric of its own sensitivity,
  * cond(H) <= 1 + (rho + eps) / mu = 9001, the conditioning a single-precision solve
- * needs.
+ * needs. Its QP solver is DAQP, whose answers called solved lie in their box, in float
+ * too.
  * Validity rules of the parameters (params_set and every call refuse values that break
  * one, with RBSTEER_ERR_PARAM): every value finite; j1 > 0; j2 > 0; j3 > 0; j1 + j2 >=
  * j3 (the triangle inequality); j2 + j3 >= j1 (the triangle inequality); j3 + j1 >= j2

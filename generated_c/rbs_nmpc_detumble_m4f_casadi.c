@@ -8,8 +8,6 @@
 #include "rbs_nmpc_detumble_m4f_casadi.h"
 
 #include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
 
 /* The working precision's <math.h> function: RBSTEER_MATH(pow) is powf for float, pow for double. */
 #define RBSTEER_MATH_double(fn) fn
@@ -20,66 +18,7 @@
 
 /* CasADi's runtime constants in the working precision (its own definitions leave the
  * smallest normal number unspecified for a user-named scalar type). */
-#define casadi_inf ((rbsteer_real)INFINITY)
-#define casadi_nan ((rbsteer_real)NAN)
-#include <float.h>
-#define casadi_real_min ((sizeof(rbsteer_real) < sizeof(double)) ? (rbsteer_real)FLT_MIN : (rbsteer_real)DBL_MIN)
 #define CASADI_CAST(x, y) ((x) (y))
-
-struct casadi_qp_prob {
-  const int *sp_a, *sp_h;
-  int nx, na, nz;
-  int nnz_a, nnz_h;
-};
-
-struct casadi_qp_data {
-  const struct casadi_qp_prob* prob;
-  int unified_return_status;
-  int success;
-  int iter_count;
-  const rbsteer_real *a, *h, *g, *lbx, *ubx, *lba, *uba, *x0, *lam_x0, *lam_a0;
-  rbsteer_real *f, *x, *lam_x, *lam_a;
-};
-
-struct casadi_qrqp_prob {
-  const struct casadi_qp_prob* qp;
-  const int *sp_at, *sp_kkt;
-  const int *prinv, *pc, *sp_v, *sp_r;
-  rbsteer_real dmin;
-  rbsteer_real inf;
-  rbsteer_real min_lam;
-  int max_iter;
-  rbsteer_real constr_viol_tol, dual_inf_tol;
-};
-
-typedef enum {
-  QP_SUCCESS,
-  QP_MAX_ITER,
-  QP_NO_SEARCH_DIR,
-  QP_PRINTING_ERROR
-} casadi_qrqp_flag_t;
-
-struct casadi_qrqp_data {
-  const struct casadi_qrqp_prob* prob;
-  struct casadi_qp_data* qp;
-  rbsteer_real f;
-  casadi_qrqp_flag_t status;
-  rbsteer_real *lbz, *ubz, *z, *infeas, *tinfeas, *sens, *lam, *w, *dz, *dlam;
-  int *iw, *neverzero, *neverlower, *neverupper, *lincomb;
-  rbsteer_real *nz_at, *nz_kkt, *beta, *nz_v, *nz_r;
-  const char *msg;
-  int msg_ind;
-  rbsteer_real tau;
-  int sing;
-  int has_search_dir;
-  rbsteer_real mina;
-  int imina;
-  rbsteer_real pr, du, epr, edu;
-  int ipr, idu;
-  int index, sign;
-  int r_index, r_sign;
-  int iter;
-};
 
 static rbsteer_real casadi_sign(rbsteer_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
@@ -259,985 +198,6 @@ static void casadi_densify(const rbsteer_real* x, const int* sp_x, rbsteer_real*
   }
 }
 
-static void casadi_qp_setup(struct casadi_qp_prob* p) {
-  p->na = p->sp_a[0];
-  p->nx = p->sp_a[1];
-  p->nz = p->na+p->nx;
-  p->nnz_a = p->sp_a[2+p->sp_a[1]];
-  p->nnz_h = p->sp_h[2+p->sp_h[1]];
-}
-
-static void casadi_qp_set_work(struct casadi_qp_data* d, const rbsteer_real*** arg, rbsteer_real*** res,
-    int** iw, rbsteer_real** w) {
-  (void)d; (void)arg; (void)res; (void)iw; (void)w;
-}
-
-static rbsteer_real casadi_if_else(rbsteer_real c, rbsteer_real x, rbsteer_real y) { return c!=0 ? x : y;}
-
-static void casadi_scal(int n, rbsteer_real alpha, rbsteer_real* x) {
-  int i;
-  if (!x) return;
-  for (i=0; i<n; ++i) *x++ *= alpha;
-}
-
-static rbsteer_real casadi_dot(int n, const rbsteer_real* x, const rbsteer_real* y) {
-  int i;
-  rbsteer_real r = 0;
-  for (i=0; i<n; ++i) r += *x++ * *y++;
-  return r;
-}
-
-static rbsteer_real casadi_house(rbsteer_real* v, rbsteer_real* beta, int nv) {
-  int i;
-  rbsteer_real v0, sigma, s, sigma_is_zero, v0_nonpos;
-  v0 = v[0];
-  sigma=0;
-  for (i=1; i<nv; ++i) sigma += v[i]*v[i];
-  s = RBSTEER_MATH(sqrt)(v0*v0 + sigma);
-  sigma_is_zero = sigma==0;
-  v0_nonpos = v0<=0;
-  v[0] = casadi_if_else(sigma_is_zero, 1,
-                 casadi_if_else(v0_nonpos, v0-s, -sigma/(v0+s)));
-  *beta = casadi_if_else(sigma_is_zero, 2*v0_nonpos, -1/(s*v[0]));
-  return s;
-}
-
-static void casadi_qr(const int* sp_a, const rbsteer_real* nz_a, rbsteer_real* x,
-               const int* sp_v, rbsteer_real* nz_v, const int* sp_r, rbsteer_real* nz_r, rbsteer_real* beta,
-               const int* prinv, const int* pc) {
-   int ncol, nrow, r, c, k, k1;
-   rbsteer_real alpha;
-   const int *a_colind, *a_row, *v_colind, *v_row, *r_colind, *r_row;
-   ncol = sp_a[1];
-   a_colind=sp_a+2; a_row=sp_a+2+ncol+1;
-   nrow = sp_v[0];
-   v_colind=sp_v+2; v_row=sp_v+2+ncol+1;
-   r_colind=sp_r+2; r_row=sp_r+2+ncol+1;
-   for (r=0; r<nrow; ++r) x[r] = 0;
-   for (c=0; c<ncol; ++c) {
-     for (k=a_colind[pc[c]]; k<a_colind[pc[c]+1]; ++k) x[prinv[a_row[k]]] = nz_a[k];
-     for (k=r_colind[c]; k<r_colind[c+1] && (r=r_row[k])<c; ++k) {
-       alpha = 0;
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) alpha += nz_v[k1]*x[v_row[k1]];
-       alpha *= beta[r];
-       for (k1=v_colind[r]; k1<v_colind[r+1]; ++k1) x[v_row[k1]] -= alpha*nz_v[k1];
-       *nz_r++ = x[r];
-       x[r] = 0;
-     }
-     for (k=v_colind[c]; k<v_colind[c+1]; ++k) {
-       nz_v[k] = x[v_row[k]];
-       x[v_row[k]] = 0;
-     }
-     *nz_r++ = casadi_house(nz_v + v_colind[c], beta + c, v_colind[c+1] - v_colind[c]);
-   }
- }
-
-static void casadi_qr_mv(const int* sp_v, const rbsteer_real* v, const rbsteer_real* beta, rbsteer_real* x,
-                  int tr) {
-  int ncol, c, c1, k;
-  rbsteer_real alpha;
-  const int *colind, *row;
-  ncol=sp_v[1];
-  colind=sp_v+2; row=sp_v+2+ncol+1;
-  for (c1=0; c1<ncol; ++c1) {
-    c = tr ? c1 : ncol-1-c1;
-    alpha=0;
-    for (k=colind[c]; k<colind[c+1]; ++k) alpha += v[k]*x[row[k]];
-    alpha *= beta[c];
-    for (k=colind[c]; k<colind[c+1]; ++k) x[row[k]] -= alpha*v[k];
-  }
-}
-
-static void casadi_qr_trs(const int* sp_r, const rbsteer_real* nz_r, rbsteer_real* x, int tr) {
-  int ncol, r, c, k;
-  const int *colind, *row;
-  ncol=sp_r[1];
-  colind=sp_r+2; row=sp_r+2+ncol+1;
-  if (tr) {
-    for (c=0; c<ncol; ++c) {
-      for (k=colind[c]; k<colind[c+1]; ++k) {
-        r = row[k];
-        if (r==c) {
-          x[c] /= nz_r[k];
-        } else {
-          x[c] -= nz_r[k]*x[r];
-        }
-      }
-    }
-  } else {
-    for (c=ncol-1; c>=0; --c) {
-      for (k=colind[c+1]-1; k>=colind[c]; --k) {
-        r=row[k];
-        if (r==c) {
-          x[r] /= nz_r[k];
-        } else {
-          x[r] -= nz_r[k]*x[c];
-        }
-      }
-    }
-  }
-}
-
-static void casadi_qr_solve(rbsteer_real* x, int nrhs, int tr,
-                     const int* sp_v, const rbsteer_real* v, const int* sp_r, const rbsteer_real* r,
-                     const rbsteer_real* beta, const int* prinv, const int* pc, rbsteer_real* w) {
-  int k, c, nrow_ext, ncol;
-  nrow_ext = sp_v[0]; ncol = sp_v[1];
-  for (k=0; k<nrhs; ++k) {
-    if (tr) {
-      for (c=0; c<ncol; ++c) w[c] = x[pc[c]];
-      casadi_qr_trs(sp_r, r, w, 1);
-      casadi_qr_mv(sp_v, v, beta, w, 0);
-      for (c=0; c<ncol; ++c) x[c] = w[prinv[c]];
-    } else {
-      for (c=0; c<nrow_ext; ++c) w[c] = 0;
-      for (c=0; c<ncol; ++c) w[prinv[c]] = x[c];
-      casadi_qr_mv(sp_v, v, beta, w, 1);
-      casadi_qr_trs(sp_r, r, w, 0);
-      for (c=0; c<ncol; ++c) x[pc[c]] = w[c];
-    }
-    x += ncol;
-  }
-}
-
-static int casadi_qr_singular(rbsteer_real* rmin, int* irmin, const rbsteer_real* nz_r,
-                             const int* sp_r, const int* pc, rbsteer_real eps) {
-  rbsteer_real rd, rd_min;
-  int ncol, c, nullity;
-  const int* r_colind;
-  nullity = 0;
-  rd_min = 0;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  for (c=0; c<ncol; ++c) {
-    rd = RBSTEER_MATH(fabs)(nz_r[r_colind[c+1]-1]);
-    if (rd<eps) nullity++;
-    if (c==0 || rd < rd_min) {
-      rd_min = rd;
-      if (rmin) *rmin = rd;
-      if (irmin) *irmin = pc[c];
-    }
-  }
-  return nullity;
-}
-
-static void casadi_qr_colcomb(rbsteer_real* v, const rbsteer_real* nz_r, const int* sp_r,
-                       const int* pc, rbsteer_real eps, int ind) {
-  int ncol, r, c, k;
-  const int *r_colind, *r_row;
-  ncol = sp_r[1];
-  r_colind = sp_r + 2;
-  r_row = r_colind + ncol + 1;
-  for (c=0; c<ncol; ++c) {
-    if (RBSTEER_MATH(fabs)(nz_r[r_colind[c+1]-1])<eps && 0==ind--) {
-      ind = c;
-      break;
-    }
-  }
-  casadi_clear(v, ncol);
-  v[pc[ind]] = ((rbsteer_real)1.);
-  for (k=r_colind[ind]; k<r_colind[ind+1]-1; ++k) {
-    v[pc[r_row[k]]] = -nz_r[k];
-  }
-  for (c=ind-1; c>=0; --c) {
-    for (k=r_colind[c+1]-1; k>=r_colind[c]; --k) {
-      r=r_row[k];
-      if (r==c) {
-        if (RBSTEER_MATH(fabs)(nz_r[k])<eps) {
-          v[pc[r]] = 0;
-        } else {
-          v[pc[r]] /= nz_r[k];
-        }
-      } else {
-        v[pc[r]] -= nz_r[k]*v[pc[c]];
-      }
-    }
-  }
-  casadi_scal(ncol, ((rbsteer_real)1.)/RBSTEER_MATH(sqrt)(casadi_dot(ncol, v, v)), v);
-}
-
-static int casadi_max(int x, int y) {
-  return x>y ? x : y;
-}
-
-static void casadi_axpy(int n, rbsteer_real alpha, const rbsteer_real* x, rbsteer_real* y) {
-  int i;
-  if (!x || !y) return;
-  for (i=0; i<n; ++i) *y++ += alpha**x++;
-}
-
-static void casadi_mv(const rbsteer_real* x, const int* sp_x, const rbsteer_real* y, rbsteer_real* z, int tr) {
-  int ncol_x, i, el;
-  const int *colind_x, *row_x;
-  if (!x || !y || !z) return;
-  ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
-  if (tr) {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el<colind_x[i+1]; ++el) {
-        z[i] += x[el] * y[row_x[el]];
-      }
-    }
-  } else {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el<colind_x[i+1]; ++el) {
-        z[row_x[el]] += x[el] * y[i];
-      }
-    }
-  }
-}
-
-static rbsteer_real casadi_bilin(const rbsteer_real* A, const int* sp_A, const rbsteer_real* x, const rbsteer_real* y) {
-  int ncol_A, cc, rr, el;
-  const int *colind_A, *row_A;
-  rbsteer_real ret;
-  ncol_A = sp_A[1];
-  colind_A = sp_A+2; row_A = sp_A + 2 + ncol_A+1;
-  ret=0;
-  for (cc=0; cc<ncol_A; ++cc) {
-    for (el=colind_A[cc]; el<colind_A[cc+1]; ++el) {
-      rr=row_A[el];
-      ret += x[rr]*A[el]*y[cc];
-    }
-  }
-  return ret;
-}
-
-static void casadi_qrqp_setup(struct casadi_qrqp_prob* p) {
-  p->dmin = casadi_real_min;
-  p->inf = casadi_inf;
-  p->min_lam = 0;
-  p->max_iter = 1000;
-  p->constr_viol_tol = ((rbsteer_real)1e-8);
-  p->dual_inf_tol = ((rbsteer_real)1e-8);
-}
-
-static void casadi_qrqp_set_work(struct casadi_qrqp_data* d, const rbsteer_real*** arg, rbsteer_real*** res,
-    int** iw, rbsteer_real** w) {
-  (void)arg; (void)res;
-  int nnz_a, nnz_kkt, nnz_v, nnz_r;
-  const struct casadi_qrqp_prob* p = d->prob;
-  nnz_a = p->qp->sp_a[2+p->qp->sp_a[1]];
-  nnz_kkt = p->sp_kkt[2+p->sp_kkt[1]];
-  nnz_v = p->sp_v[2+p->sp_v[1]];
-  nnz_r = p->sp_r[2+p->sp_r[1]];
-  d->nz_kkt = *w; *w += nnz_kkt;
-  d->z = *w; *w += p->qp->nz;
-  d->lbz = *w; *w += p->qp->nz;
-  d->ubz = *w; *w += p->qp->nz;
-  d->lam = *w; *w += p->qp->nz;
-  d->dz = *w; *w += p->qp->nz;
-  d->dlam = *w; *w += p->qp->nz;
-  d->nz_v = *w; *w += casadi_max(nnz_v+nnz_r, nnz_kkt);
-  d->beta = *w; *w += p->qp->nz;
-  d->nz_at = *w; *w += nnz_a;
-  d->infeas = *w; *w += p->qp->nx;
-  d->tinfeas = *w; *w += p->qp->nx;
-  d->sens = *w; *w += p->qp->nz;
-  d->neverzero = *iw; *iw += p->qp->nz;
-  d->neverupper = *iw; *iw += p->qp->nz;
-  d->neverlower = *iw; *iw += p->qp->nz;
-  d->lincomb = *iw; *iw += p->qp->nz;
-  d->w = *w;
-  d->iw = *iw;
-  d->nz_r = d->nz_v + nnz_v;
-}
-
-static int casadi_qrqp_reset(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  d->msg = 0;
-  d->tau = ((rbsteer_real)0.);
-  d->sing = 0;
-  for (i=0; i<p->qp->nz; ++i) {
-    d->neverzero[i] = d->lbz[i] == d->ubz[i];
-    d->neverupper[i] = d->ubz[i] == p->inf;
-    d->neverlower[i] = d->lbz[i] == -p->inf;
-    if (d->neverzero[i] && d->neverupper[i] && d->neverlower[i]) return 1;
-    if (!d->neverzero[i] && casadi_fabs(d->lam[i]) < p->min_lam) d->lam[i] = ((rbsteer_real)0.);
-    if (d->neverzero[i] && d->lam[i] == ((rbsteer_real)0.)) {
-      d->lam[i] = d->neverupper[i]
-                || d->z[i]-d->lbz[i] <= d->ubz[i]-d->z[i] ? -p->dmin : p->dmin;
-    } else if (d->neverupper[i] && d->lam[i]>((rbsteer_real)0.)) {
-      d->lam[i] = d->neverzero[i] ? -p->dmin : ((rbsteer_real)0.);
-    } else if (d->neverlower[i] && d->lam[i]<((rbsteer_real)0.)) {
-      d->lam[i] = d->neverzero[i] ? p->dmin : ((rbsteer_real)0.);
-    }
-  }
-  casadi_trans(d->qp->a, p->qp->sp_a, d->nz_at, p->sp_at, d->iw);
-  d->index = -2;
-  d->sign = 0;
-  d->r_index = -2;
-  d->r_sign = 0;
-  d->iter = 0;
-  return 0;
-}
-
-static void casadi_qrqp_pr(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  d->pr = 0;
-  d->ipr = -1;
-  for (i=0; i<p->qp->nz; ++i) {
-    if (d->z[i] > d->ubz[i]+d->pr) {
-      d->pr = d->z[i]-d->ubz[i];
-      d->ipr = i;
-    } else if (d->z[i] < d->lbz[i]-d->pr) {
-      d->pr = d->lbz[i]-d->z[i];
-      d->ipr = i;
-    }
-  }
-}
-
-static void casadi_qrqp_du(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  d->du = 0;
-  d->idu = -1;
-  for (i=0; i<p->qp->nx; ++i) {
-    if (d->infeas[i] > d->du) {
-      d->du = d->infeas[i];
-      d->idu = i;
-    } else if (d->infeas[i] < -d->du) {
-      d->du = -d->infeas[i];
-      d->idu = i;
-    }
-  }
-}
-
-static int casadi_qrqp_du_check(struct casadi_qrqp_data* d, int i) {
-  int k;
-  rbsteer_real new_du;
-  const int *at_colind, *at_row;
-  const struct casadi_qrqp_prob* p = d->prob;
-  at_colind = p->sp_at + 2;
-  at_row = at_colind + p->qp->na + 1;
-  if (i<p->qp->nx) {
-    new_du = casadi_fabs(d->infeas[i]-d->lam[i]);
-  } else {
-    new_du = ((rbsteer_real)0.);
-    for (k=at_colind[i-p->qp->nx]; k<at_colind[i-p->qp->nx+1]; ++k) {
-      new_du = casadi_fmax(new_du, casadi_fabs(d->infeas[at_row[k]]-d->nz_at[k]*d->lam[i]));
-    }
-  }
-  return new_du <= d->du;
-}
-
-static void casadi_qrqp_du_index(struct casadi_qrqp_data* d) {
-  int i, s;
-  rbsteer_real best_sens;
-  const struct casadi_qrqp_prob* p = d->prob;
-  d->index = -1;
-  best_sens = -1;
-  for (i = 0; i < p->qp->nz; ++i) {
-    if (d->sens[i] == ((rbsteer_real)0.)) continue;
-    if (d->lam[i] == 0) {
-      s = d->sens[i] > 0 ? 1 : -1;
-      if (s > 0 ? d->neverupper[i] : d->neverlower[i]) continue;
-    } else {
-      s = 0;
-      if (d->neverzero[i]) continue;
-      if (d->lam[i] > ((rbsteer_real)0.) ? d->sens[i] > ((rbsteer_real)0.) : d->sens[i] < ((rbsteer_real)0.)) continue;
-      if (!casadi_qrqp_du_check(d, i)) continue;
-    }
-    if (casadi_fabs(d->sens[i]) > best_sens) {
-      best_sens = casadi_fabs(d->sens[i]);
-      d->index = i;
-      d->sign = s;
-    }
-  }
-  if (d->index >= 0) {
-    if (d->sign > 0) {
-      d->msg = "Enforced ubz to reduce |du|";
-    } else if (d->sign < 0) {
-      d->msg = "Enforced lbz to reduce |du|";
-    } else if (d->lam[d->index] > 0) {
-      d->msg = "Dropped ubz to reduce |du|";
-    } else {
-      d->msg = "Dropped lbz to reduce |du|";
-    }
-    d->msg_ind = d->index;
-  }
-}
-
-static void casadi_qrqp_pr_index(struct casadi_qrqp_data* d) {
-  if (d->lam[d->ipr] == ((rbsteer_real)0.)) {
-    if (d->z[d->ipr] < d->lbz[d->ipr]) {
-      d->sign = -1;
-      d->msg = "Added lbz to reduce |pr|";
-    } else {
-      d->sign = 1;
-      d->msg = "Added ubz to reduce |pr|";
-    }
-    d->msg_ind = d->ipr;
-    d->index = d->ipr;
-  } else {
-    d->index = -1;
-  }
-}
-
-static void casadi_qrqp_kkt(struct casadi_qrqp_data* d) {
-  int i, k;
-  const int *h_colind, *h_row, *a_colind, *a_row, *at_colind, *at_row,
-                   *kkt_colind, *kkt_row;
-  const struct casadi_qrqp_prob* p = d->prob;
-  a_row = (a_colind = p->qp->sp_a+2) + p->qp->nx + 1;
-  at_row = (at_colind = p->sp_at+2) + p->qp->na + 1;
-  h_row = (h_colind = p->qp->sp_h+2) + p->qp->nx + 1;
-  kkt_row = (kkt_colind = p->sp_kkt+2) + p->qp->nz + 1;
-  casadi_clear(d->w, p->qp->nz);
-  for (i=0; i<p->qp->nz; ++i) {
-    if (i<p->qp->nx) {
-      if (d->lam[i]==0) {
-        for (k=h_colind[i]; k<h_colind[i+1]; ++k) d->w[h_row[k]] = d->qp->h[k];
-        for (k=a_colind[i]; k<a_colind[i+1]; ++k) d->w[p->qp->nx+a_row[k]] = d->qp->a[k];
-      } else {
-        d->w[i] = ((rbsteer_real)1.);
-      }
-    } else {
-      if (d->lam[i]==0) {
-        d->w[i] = -((rbsteer_real)1.);
-      } else {
-        for (k=at_colind[i-p->qp->nx]; k<at_colind[i-p->qp->nx+1]; ++k) {
-          d->w[at_row[k]] = d->nz_at[k];
-        }
-      }
-    }
-    for (k=kkt_colind[i]; k<kkt_colind[i+1]; ++k) {
-      d->nz_kkt[k] = d->w[kkt_row[k]];
-      d->w[kkt_row[k]] = 0;
-    }
-  }
-}
-
-static void casadi_qrqp_kkt_vector(struct casadi_qrqp_data* d, rbsteer_real* kkt_i, int i) {
-  int k;
-  const int *h_colind, *h_row, *a_colind, *a_row, *at_colind, *at_row;
-  const struct casadi_qrqp_prob* p = d->prob;
-  a_row = (a_colind = p->qp->sp_a+2) + p->qp->nx + 1;
-  at_row = (at_colind = p->sp_at+2) + p->qp->na + 1;
-  h_row = (h_colind = p->qp->sp_h+2) + p->qp->nx + 1;
-  casadi_clear(kkt_i, p->qp->nz);
-  if (i<p->qp->nx) {
-    for (k=h_colind[i]; k<h_colind[i+1]; ++k) kkt_i[h_row[k]] = d->qp->h[k];
-    for (k=a_colind[i]; k<a_colind[i+1]; ++k) kkt_i[p->qp->nx+a_row[k]] = d->qp->a[k];
-  } else {
-    for (k=at_colind[i-p->qp->nx]; k<at_colind[i-p->qp->nx+1]; ++k) {
-      kkt_i[at_row[k]] = -d->nz_at[k];
-    }
-  }
-  kkt_i[i] -= ((rbsteer_real)1.);
-}
-
-static rbsteer_real casadi_qrqp_kkt_dot(struct casadi_qrqp_data* d, const rbsteer_real* v, int i) {
-  int k;
-  const int *h_colind, *h_row, *a_colind, *a_row, *at_colind, *at_row;
-  rbsteer_real r;
-  const struct casadi_qrqp_prob* p = d->prob;
-  a_row = (a_colind = p->qp->sp_a + 2) + p->qp->nx + 1;
-  at_row = (at_colind = p->sp_at + 2) + p->qp->na + 1;
-  h_row = (h_colind = p->qp->sp_h + 2) + p->qp->nx + 1;
-  r = v[i];
-  if (i < p->qp->nx) {
-    for (k=h_colind[i]; k<h_colind[i+1]; ++k) r -= v[h_row[k]] * d->qp->h[k];
-    for (k=a_colind[i]; k<a_colind[i+1]; ++k) r -= v[p->qp->nx+a_row[k]] * d->qp->a[k];
-  } else {
-    for (k=at_colind[i-p->qp->nx]; k<at_colind[i-p->qp->nx+1]; ++k) {
-      r += v[at_row[k]] * d->nz_at[k];
-    }
-  }
-  return r;
-}
-
-static void casadi_qrqp_kkt_residual(struct casadi_qrqp_data* d, rbsteer_real* r) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  for (i=0; i<p->qp->nz; ++i) {
-    if (d->lam[i]>((rbsteer_real)0.)) {
-      r[i] = d->ubz[i]-d->z[i];
-    } else if (d->lam[i]<((rbsteer_real)0.)) {
-      r[i] = d->lbz[i]-d->z[i];
-    } else if (i<p->qp->nx) {
-      r[i] = d->lam[i]-d->infeas[i];
-    } else {
-      r[i] = d->lam[i];
-    }
-  }
-}
-
-static int casadi_qrqp_zero_blocking(struct casadi_qrqp_data* d) {
-  int i;
-  rbsteer_real dz_max = 0;
-  const struct casadi_qrqp_prob* p = d->prob;
-  for (i = 0; i < p->qp->nz; ++i) {
-    if (d->dz[i] < -dz_max && d->lbz[i] - d->z[i] >= d->epr) {
-      dz_max = -d->dz[i];
-      d->index = i;
-      d->sign = -1;
-      d->msg = "lbz violated with zero step";
-      d->msg_ind = d->index;
-    } else if (d->dz[i] > dz_max && d->z[i] - d->ubz[i] >= d->epr) {
-      dz_max = d->dz[i];
-      d->index = i;
-      d->sign = 1;
-      d->msg = "ubz violated with zero step";
-      d->msg_ind = d->index;
-    }
-  }
-  return dz_max > 0;
-}
-
-static void casadi_qrqp_primal_blocking(struct casadi_qrqp_data* d) {
-  int i;
-  rbsteer_real trial_z;
-  const struct casadi_qrqp_prob* p = d->prob;
-  if (casadi_qrqp_zero_blocking(d)) {
-    d->tau = ((rbsteer_real)0.);
-    return;
-  }
-  for (i = 0; i < p->qp->nz; ++i) {
-    if (d->dz[i] == ((rbsteer_real)0.)) continue;
-    trial_z = d->z[i] + d->tau * d->dz[i];
-    if (d->dz[i] < 0 && trial_z < d->lbz[i] - d->epr) {
-      d->tau = (d->lbz[i] - d->epr - d->z[i]) / d->dz[i];
-      d->index = d->lam[i] < ((rbsteer_real)0.) ? -1 : i;
-      d->sign = -1;
-      d->msg = "Enforcing lbz";
-      d->msg_ind = i;
-    } else if (d->dz[i] > 0 && trial_z > d->ubz[i] + d->epr) {
-      d->tau = (d->ubz[i] + d->epr - d->z[i]) / d->dz[i];
-      d->index = d->lam[i] > ((rbsteer_real)0.) ? -1 : i;
-      d->sign = 1;
-      d->msg = "Enforcing ubz";
-      d->msg_ind = i;
-    }
-    if (d->tau <= 0) return;
-  }
-}
-
-static int casadi_qrqp_dual_breakpoints(struct casadi_qrqp_data* d, rbsteer_real* tau_list,
-                                      int* ind_list, rbsteer_real tau) {
-  int i, n_tau, loc, next_ind, tmp_ind, j;
-  rbsteer_real trial_lam, new_tau, next_tau, tmp_tau;
-  const struct casadi_qrqp_prob* p = d->prob;
-  tau_list[0] = tau;
-  ind_list[0] = -1;
-  n_tau = 1;
-  for (i=0; i<p->qp->nz; ++i) {
-    if (d->dlam[i]==((rbsteer_real)0.)) continue;
-    if (d->lam[i]==((rbsteer_real)0.)) continue;
-    trial_lam = d->lam[i] + tau*d->dlam[i];
-    if (d->lam[i]>0 ? trial_lam>=0 : trial_lam<=0) continue;
-    new_tau = -d->lam[i]/d->dlam[i];
-    for (loc=0; loc<n_tau-1; ++loc) {
-      if (new_tau<tau_list[loc]) break;
-    }
-    n_tau++;
-    next_tau=new_tau;
-    next_ind=i;
-    for (j=loc; j<n_tau; ++j) {
-      tmp_tau = tau_list[j];
-      tau_list[j] = next_tau;
-      next_tau = tmp_tau;
-      tmp_ind = ind_list[j];
-      ind_list[j] = next_ind;
-      next_ind = tmp_ind;
-    }
-  }
-  return n_tau;
-}
-
-static int casadi_qrqp_dual_blocking(struct casadi_qrqp_data* d) {
-  int i, n_tau, j, k, du_index;
-  rbsteer_real tau_k, dtau, new_infeas, tau1, infeas, tinfeas;
-  const int *at_colind, *at_row;
-  const struct casadi_qrqp_prob* p = d->prob;
-  at_row = (at_colind = p->sp_at+2) + p->qp->na + 1;
-  n_tau = casadi_qrqp_dual_breakpoints(d, d->w, d->iw, d->tau);
-  du_index = -1;
-  tau_k = ((rbsteer_real)0.);
-  for (j=0; j<n_tau; ++j) {
-    dtau = d->w[j] - tau_k;
-    for (k=0; k<p->qp->nx; ++k) {
-      infeas  = d->infeas[k];
-      tinfeas  = d->tinfeas[k];
-      if (casadi_fabs(tinfeas)<((rbsteer_real)1e-14)) {
-        continue;
-      } else if (tinfeas<0) {
-        infeas *= -1;
-        tinfeas *= -1;
-      }
-      new_infeas = infeas + dtau*tinfeas;
-      if (new_infeas > d->edu) {
-        tau1 = casadi_fmax(tau_k, tau_k + (d->edu - infeas)/tinfeas);
-        if (tau1 < d->tau) {
-          d->tau = tau1;
-          du_index = k;
-        }
-      }
-    }
-    casadi_axpy(p->qp->nx, casadi_fmin(d->tau - tau_k, dtau), d->tinfeas, d->infeas);
-    if (du_index>=0) return du_index;
-    tau_k = d->w[j];
-    i = d->iw[j];
-    if (i<0) break;
-    if (!d->neverzero[i]) {
-      if (i<p->qp->nx) {
-        d->tinfeas[i] -= d->dlam[i];
-      } else {
-        for (k=at_colind[i-p->qp->nx]; k<at_colind[i-p->qp->nx+1]; ++k) {
-          d->tinfeas[at_row[k]] -= d->nz_at[k]*d->dlam[i];
-        }
-      }
-    }
-  }
-  return du_index;
-}
-
-static void casadi_qrqp_take_step(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  for (i=0; i<p->qp->nz; ++i) d->iw[i] = d->lam[i]>((rbsteer_real)0.) ? 1 : d->lam[i]<0 ? -1 : 0;
-  casadi_axpy(p->qp->nz, d->tau, d->dz, d->z);
-  casadi_axpy(p->qp->nz, d->tau, d->dlam, d->lam);
-  for (i=0; i<p->qp->nz; ++i) {
-    if (d->neverzero[i] && (d->iw[i]<0 ? d->lam[i]>0 : d->lam[i]<0)) {
-      d->iw[i]=-d->iw[i];
-    }
-    switch (d->iw[i]) {
-      case -1: d->lam[i] = casadi_fmin(d->lam[i], -p->dmin); break;
-      case  1: d->lam[i] = casadi_fmax(d->lam[i],  p->dmin); break;
-      case  0: d->lam[i] = ((rbsteer_real)0.); break;
-    }
-  }
-}
-
-static int casadi_qrqp_flip_check(struct casadi_qrqp_data* d) {
-  const struct casadi_qrqp_prob* p = d->prob;
-  casadi_qrqp_kkt_vector(d, d->dlam, d->index);
-  if (d->sign == 0) casadi_scal(p->qp->nz, -((rbsteer_real)1.), d->dlam);
-  casadi_qr_solve(d->dlam, 1, 0, p->sp_v, d->nz_v, p->sp_r, d->nz_r, d->beta,
-    p->prinv, p->pc, d->w);
-  if (casadi_fabs(d->dlam[d->index]-((rbsteer_real)1.)) >= ((rbsteer_real)1e-12)) return 0;
-  casadi_clear(d->dz, p->qp->nz);
-  d->dz[d->index] = 1;
-  casadi_qr_solve(d->dz, 1, 1, p->sp_v, d->nz_v, p->sp_r, d->nz_r, d->beta,
-    p->prinv, p->pc, d->w);
-  casadi_scal(p->qp->nz, ((rbsteer_real)1.)/RBSTEER_MATH(sqrt)(casadi_dot(p->qp->nz, d->dlam, d->dlam)), d->dlam);
-  casadi_scal(p->qp->nz, ((rbsteer_real)1.)/RBSTEER_MATH(sqrt)(casadi_dot(p->qp->nz, d->dz, d->dz)), d->dz);
-  return 1;
-}
-
-static void casadi_qrqp_factorize(struct casadi_qrqp_data* d) {
-  const struct casadi_qrqp_prob* p = d->prob;
-  if (d->has_search_dir) {
-    d->sing = 1;
-    return;
-  }
-  casadi_qrqp_kkt(d);
-  casadi_qr(p->sp_kkt, d->nz_kkt, d->w, p->sp_v, d->nz_v, p->sp_r,
-            d->nz_r, d->beta, p->prinv, p->pc);
-  d->sing = casadi_qr_singular(&d->mina, &d->imina, d->nz_r, p->sp_r, p->pc, ((rbsteer_real)1e-12));
-}
-
-static void casadi_qrqp_expand_step(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  casadi_clear(d->dlam, p->qp->nx);
-  casadi_mv(d->qp->h, p->qp->sp_h, d->dz, d->dlam, 0);
-  casadi_mv(d->qp->a, p->qp->sp_a, d->dz + p->qp->nx, d->dlam, 1);
-  casadi_scal(p->qp->nx, -((rbsteer_real)1.), d->dlam);
-  for (i = 0; i < p->qp->nx; ++i) if (d->lam[i] == ((rbsteer_real)0.)) d->dlam[i] = ((rbsteer_real)0.);
-  casadi_copy(d->dz+p->qp->nx, p->qp->na, d->dlam + p->qp->nx);
-  casadi_clear(d->dz + p->qp->nx, p->qp->na);
-  casadi_mv(d->qp->a, p->qp->sp_a, d->dz, d->dz + p->qp->nx, 0);
-  for (i = 0; i < p->qp->nz; ++i) if (casadi_fabs(d->dz[i]) < ((rbsteer_real)1e-14)) d->dz[i] = ((rbsteer_real)0.);
-  casadi_clear(d->tinfeas, p->qp->nx);
-  casadi_mv(d->qp->h, p->qp->sp_h, d->dz, d->tinfeas, 0);
-  casadi_mv(d->qp->a, p->qp->sp_a, d->dlam + p->qp->nx, d->tinfeas, 1);
-  casadi_axpy(p->qp->nx, ((rbsteer_real)1.), d->dlam, d->tinfeas);
-}
-
-static int casadi_qrqp_pr_direction(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  for (i=0; i<p->qp->nz; ++i) {
-    if (d->lbz[i] - d->z[i] >= d->epr) {
-      if (d->dz[i] < 0 || d->dlam[i] > 0) return 1;
-    } else if (d->z[i] - d->ubz[i] >= d->epr) {
-      if (d->dz[i] > 0 || d->dlam[i] < 0) return 1;
-    }
-  }
-  return 0;
-}
-
-static int casadi_qrqp_du_direction(struct casadi_qrqp_data* d) {
-  int i;
-  const struct casadi_qrqp_prob* p = d->prob;
-  for (i=0; i<p->qp->nx; ++i) {
-    if (d->infeas[i] <= -d->edu && d->tinfeas[i] < -((rbsteer_real)1e-12)) {
-      return 1;
-    } else if (d->infeas[i] >= d->edu && d->tinfeas[i] > ((rbsteer_real)1e-12)) {
-      return 1;
-    }
-  }
-  return 0;
-}
-
-static int casadi_qrqp_enforceable(struct casadi_qrqp_data* d, int i, int s) {
-  int k;
-  const int *at_colind, *at_row;
-  const struct casadi_qrqp_prob* p = d->prob;
-  if (casadi_fabs(d->infeas[i]) < d->edu) return 1;
-  at_colind = p->sp_at + 2;
-  at_row = at_colind + p->qp->na + 1;
-  if (i<p->qp->nx) {
-    return (s < 0) == (d->infeas[i] > 0);
-  } else {
-    for (k=at_colind[i-p->qp->nx]; k<at_colind[i-p->qp->nx+1]; ++k) {
-      if (d->nz_at[k] > 0) {
-        if ((s > 0) == (d->infeas[at_row[k]] > 0)) return 0;
-      } else if (d->nz_at[k] < 0) {
-        if ((s < 0) == (d->infeas[at_row[k]] > 0)) return 0;
-      }
-    }
-    return 1;
-  }
-}
-
-static int casadi_qrqp_singular_step(struct casadi_qrqp_data* d) {
-  rbsteer_real tau_test, tau;
-  int nnz_kkt, nk, k, i, best_k, best_neg, neg;
-  const struct casadi_qrqp_prob* p = d->prob;
-  for (i = 0; i < p->qp->nz; ++i) d->lincomb[i] = 0;
-  for (k = 0; k < d->sing; ++k) {
-    if (!d->has_search_dir) {
-      casadi_qr_colcomb(d->dlam, d->nz_r, p->sp_r, p->pc, ((rbsteer_real)1e-12), k);
-    }
-    for (i = 0; i < p->qp->nz; ++i) if (casadi_fabs(d->dlam[i]) >= ((rbsteer_real)1e-12)) d->lincomb[i]++;
-  }
-  if (d->has_search_dir) {
-    nk = 1;
-  } else {
-    casadi_trans(d->nz_kkt, p->sp_kkt, d->nz_v, p->sp_kkt, d->iw);
-    nnz_kkt = p->sp_kkt[2+p->qp->nz];
-    casadi_copy(d->nz_v, nnz_kkt, d->nz_kkt);
-    casadi_qr(p->sp_kkt, d->nz_kkt, d->w, p->sp_v, d->nz_v, p->sp_r, d->nz_r,
-              d->beta, p->prinv, p->pc);
-    nk = casadi_qr_singular(0, 0, d->nz_r, p->sp_r, p->pc, ((rbsteer_real)1e-12));
-  }
-  best_k = best_neg = -1;
-  tau = p->inf;
-  for (k=0; k<nk; ++k) {
-    if (!d->has_search_dir) {
-      casadi_qr_colcomb(d->dz, d->nz_r, p->sp_r, p->pc, ((rbsteer_real)1e-12), k);
-    }
-    for (i=0; i<p->qp->nz; ++i) {
-      d->iw[i] = d->lincomb[i] && casadi_fabs(casadi_qrqp_kkt_dot(d, d->dz, i)) > ((rbsteer_real)1e-12);
-    }
-    casadi_qrqp_expand_step(d);
-    for (neg = 0; neg < 2; ++neg) {
-      if (neg) {
-        casadi_scal(p->qp->nz, -((rbsteer_real)1.), d->dz);
-        casadi_scal(p->qp->nz, -((rbsteer_real)1.), d->dlam);
-        casadi_scal(p->qp->nx, -((rbsteer_real)1.), d->tinfeas);
-      }
-      if (casadi_qrqp_pr_direction(d)) continue;
-      if (casadi_qrqp_du_direction(d)) continue;
-      for (i=0; i<p->qp->nz; ++i) {
-        if (!d->iw[i]) continue;
-        if (d->lam[i]==((rbsteer_real)0.)) {
-          if (d->z[i] <= d->ubz[i] && (d->z[i] >= d->lbz[i] ?
-              d->dz[i] < -((rbsteer_real)1e-12) : d->dz[i] > ((rbsteer_real)1e-12))) {
-            if (!d->neverlower[i]
-                && (tau_test = (d->lbz[i] - d->z[i]) / d->dz[i]) < tau
-                && casadi_qrqp_enforceable(d, i, -1)) {
-              tau = tau_test;
-              d->r_index = i;
-              d->r_sign = -1;
-              best_k = k;
-              best_neg = neg;
-            }
-          } else if (d->z[i] >= d->lbz[i] && (d->z[i] <= d->ubz[i] ?
-              d->dz[i] > ((rbsteer_real)1e-12) : d->dz[i] < -((rbsteer_real)1e-12))) {
-            if (!d->neverupper[i]
-                && (tau_test = (d->ubz[i] - d->z[i]) / d->dz[i]) < tau
-                && casadi_qrqp_enforceable(d, i, 1)) {
-              tau = tau_test;
-              d->r_index = i;
-              d->r_sign = 1;
-              best_k = k;
-              best_neg = neg;
-            }
-          }
-        } else if (!d->neverzero[i]) {
-          if (d->lam[i] > 0 ? d->dlam[i] < -((rbsteer_real)1e-12) : d->dlam[i] > ((rbsteer_real)1e-12)) {
-            if ((tau_test = -d->lam[i] / d->dlam[i]) < tau) {
-              tau = tau_test;
-              d->r_index = i;
-              d->r_sign = 0;
-              best_k = k;
-              best_neg = neg;
-            }
-          }
-        }
-      }
-    }
-  }
-  if (d->r_index < 0) return 1;
-  if (--k != best_k) {
-    casadi_qr_colcomb(d->dz, d->nz_r, p->sp_r, p->pc, ((rbsteer_real)1e-12), best_k);
-    casadi_qrqp_expand_step(d);
-    if (best_neg) tau *= -1;
-  } else if (--neg != best_neg) {
-    tau *= -1;
-  }
-  casadi_scal(p->qp->nz, tau, d->dz);
-  casadi_scal(p->qp->nz, tau, d->dlam);
-  casadi_scal(p->qp->nx, tau, d->tinfeas);
-  return 0;
-}
-
-static int casadi_qrqp_calc_step(struct casadi_qrqp_data* d) {
-  const struct casadi_qrqp_prob* p = d->prob;
-  d->r_index = -1;
-  d->r_sign = 0;
-  if (d->sing) return casadi_qrqp_singular_step(d);
-  casadi_qrqp_kkt_residual(d, d->dz);
-  casadi_qr_solve(d->dz, 1, 1, p->sp_v, d->nz_v, p->sp_r, d->nz_r, d->beta,
-                  p->prinv, p->pc, d->w);
-  casadi_qrqp_expand_step(d);
-  return 0;
-}
-
-static void casadi_qrqp_calc_sens(struct casadi_qrqp_data* d, int i) {
-  const struct casadi_qrqp_prob* p = d->prob;
-  casadi_clear(d->sens, p->qp->nz);
-  if (i >= 0) {
-    d->sens[i] = d->infeas[i] > 0 ? -((rbsteer_real)1.) : ((rbsteer_real)1.);
-    casadi_mv(d->qp->a, p->qp->sp_a, d->sens, d->sens + p->qp->nx, 0);
-  }
-}
-
-static void casadi_qrqp_calc_dependent(struct casadi_qrqp_data* d) {
-  int i;
-  rbsteer_real r;
-  const struct casadi_qrqp_prob* p = d->prob;
-  d->f = casadi_bilin(d->qp->h, p->qp->sp_h, d->z, d->z)/((rbsteer_real)2.)
-       + casadi_dot(p->qp->nx, d->z, d->qp->g);
-  casadi_clear(d->z+p->qp->nx, p->qp->na);
-  casadi_mv(d->qp->a, p->qp->sp_a, d->z, d->z+p->qp->nx, 0);
-  casadi_copy(d->qp->g, p->qp->nx, d->infeas);
-  casadi_mv(d->qp->h, p->qp->sp_h, d->z, d->infeas, 0);
-  casadi_mv(d->qp->a, p->qp->sp_a, d->lam+p->qp->nx, d->infeas, 1);
-  for (i=0; i<p->qp->nx; ++i) {
-    if (d->lam[i]==0) continue;
-    r = -d->infeas[i];
-    if (d->lam[i]>0) {
-      if (d->neverzero[i] && !d->neverlower[i]) {
-        d->lam[i] = r==0 ? p->dmin : r;
-      } else {
-        d->lam[i] = casadi_fmax(r, p->dmin);
-      }
-    } else {
-      if (d->neverzero[i] && !d->neverupper[i]) {
-        d->lam[i] = r==0 ? -p->dmin : r;
-      } else {
-        d->lam[i] = casadi_fmin(r, -p->dmin);
-      }
-    }
-    d->infeas[i] += d->lam[i];
-  }
-  casadi_qrqp_pr(d);
-  casadi_qrqp_du(d);
-  d->epr = casadi_fmax(d->pr, (((rbsteer_real)0.5) * p->constr_viol_tol / p->dual_inf_tol) * d->du);
-  d->edu = casadi_fmax(d->du, (((rbsteer_real)0.5) * p->dual_inf_tol / p->constr_viol_tol) * d->pr);
-  casadi_qrqp_calc_sens(d, d->idu);
-}
-
-static void casadi_qrqp_linesearch(struct casadi_qrqp_data* d) {
-  int du_index;
-  d->sign = 0;
-  d->index = -1;
-  d->tau = ((rbsteer_real)1.);
-  casadi_qrqp_primal_blocking(d);
-  du_index = casadi_qrqp_dual_blocking(d);
-  casadi_qrqp_take_step(d);
-  if (du_index >= 0) {
-    casadi_qrqp_calc_sens(d, du_index);
-    casadi_qrqp_du_index(d);
-  }
-}
-
-static void casadi_qrqp_flip(struct casadi_qrqp_data* d) {
-  const struct casadi_qrqp_prob* p = d->prob;
-  if (d->index == -1 && d->r_index >= 0) {
-    if (d->r_sign != 0 || casadi_qrqp_du_check(d, d->r_index)) {
-      d->index = d->r_index;
-      d->sign = d->r_sign;
-      if (d->sign > 0) {
-        d->msg = "Enforced ubz for regularity";
-      } else if (d->sign < 0) {
-        d->msg = "Enforced lbz for regularity";
-      } else if (d->lam[d->index] > 0) {
-        d->msg = "Dropped ubz for regularity";
-      } else {
-        d->msg = "Dropped lbz for regularity";
-      }
-      d->msg_ind = d->index;
-    }
-  }
-  if (!d->sing && d->index == -1) {
-    if (d->pr * p->dual_inf_tol >= p->constr_viol_tol * d->du) {
-      if (d->pr >= p->constr_viol_tol) casadi_qrqp_pr_index(d);
-    } else {
-      if (d->du >= p->dual_inf_tol) casadi_qrqp_du_index(d);
-    }
-  }
-  d->has_search_dir = 0;
-  if (d->index >= 0) {
-    if (!d->sing) d->has_search_dir = casadi_qrqp_flip_check(d);
-    d->lam[d->index] = d->sign==0 ? 0 : d->sign > 0 ? p->dmin : -p->dmin;
-    casadi_qrqp_calc_dependent(d);
-  }
-}
-
-static int casadi_qrqp_prepare(struct casadi_qrqp_data* d) {
-  const struct casadi_qrqp_prob* p = d->prob;
-  casadi_qrqp_calc_dependent(d);
-  casadi_qrqp_flip(d);
-  casadi_qrqp_factorize(d);
-  if (!d->sing && d->index == -1) {
-    d->status = QP_SUCCESS;
-    d->msg = "Converged";
-    d->msg_ind = -2;
-    return 1;
-  } else if (d->iter >= p->max_iter) {
-    d->status = QP_MAX_ITER;
-    d->msg = "Max iter";
-    d->msg_ind = -2;
-    return 1;
-  } else if (!d->sing && d->ipr < 0 && d->idu < 0) {
-    d->status = QP_SUCCESS;
-    d->msg = "No primal or dual error";
-    d->msg_ind = -2;
-    return 1;
-  } else {
-    return 0;
-  }
-}
-
-static int casadi_qrqp_iterate(struct casadi_qrqp_data* d) {
-  d->msg = 0;
-  d->iter++;
-  if (casadi_qrqp_calc_step(d)) {
-    d->status = QP_NO_SEARCH_DIR;
-    return 1;
-  }
-  casadi_qrqp_linesearch(d);
-  return 0;
-}
-
 static const int casadi_s4[53] = 
   {25, 25, 0, 1, 2, 3, 4, 5,
   6, 7, 8, 9, 10, 11, 12, 13,
@@ -1400,114 +360,6 @@ static const int casadi_s12[31] =
   4, 5, 6, 7, 8, 9, 10, 11,
   12, 13, 14, 15, 16, 17, 18, 19,
   20, 21, 22, 23, 24, 25, 26};
-
-static const int casadi_s14[28] = 
-  {0, 25, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0};
-
-static const int casadi_s15[3] = {25, 0, 0};
-
-static const int casadi_s16[353] = 
-  {25, 25, 0, 25, 49, 72, 94, 115,
-  135, 154, 172, 189, 205, 220, 234, 247,
-  259, 270, 280, 289, 297, 304, 310, 315,
-  319, 322, 324, 325, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 2, 3, 4,
-  5, 6, 7, 8, 9, 10, 11, 12,
-  13, 14, 15, 16, 17, 18, 19, 20,
-  21, 22, 23, 24, 3, 4, 5, 6,
-  7, 8, 9, 10, 11, 12, 13, 14,
-  15, 16, 17, 18, 19, 20, 21, 22,
-  23, 24, 4, 5, 6, 7, 8, 9,
-  10, 11, 12, 13, 14, 15, 16, 17,
-  18, 19, 20, 21, 22, 23, 24, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 6, 7, 8, 9, 10,
-  11, 12, 13, 14, 15, 16, 17, 18,
-  19, 20, 21, 22, 23, 24, 7, 8,
-  9, 10, 11, 12, 13, 14, 15, 16,
-  17, 18, 19, 20, 21, 22, 23, 24,
-  8, 9, 10, 11, 12, 13, 14, 15,
-  16, 17, 18, 19, 20, 21, 22, 23,
-  24, 9, 10, 11, 12, 13, 14, 15,
-  16, 17, 18, 19, 20, 21, 22, 23,
-  24, 10, 11, 12, 13, 14, 15, 16,
-  17, 18, 19, 20, 21, 22, 23, 24,
-  11, 12, 13, 14, 15, 16, 17, 18,
-  19, 20, 21, 22, 23, 24, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 13, 14, 15, 16, 17,
-  18, 19, 20, 21, 22, 23, 24, 14,
-  15, 16, 17, 18, 19, 20, 21, 22,
-  23, 24, 15, 16, 17, 18, 19, 20,
-  21, 22, 23, 24, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 17, 18, 19,
-  20, 21, 22, 23, 24, 18, 19, 20,
-  21, 22, 23, 24, 19, 20, 21, 22,
-  23, 24, 20, 21, 22, 23, 24, 21,
-  22, 23, 24, 22, 23, 24, 23, 24,
-  24};
-
-static const int casadi_s17[353] = 
-  {25, 25, 0, 1, 3, 6, 10, 15,
-  21, 28, 36, 45, 55, 66, 78, 91,
-  105, 120, 136, 153, 171, 190, 210, 231,
-  253, 276, 300, 325, 0, 0, 1, 0,
-  1, 2, 0, 1, 2, 3, 0, 1,
-  2, 3, 4, 0, 1, 2, 3, 4,
-  5, 0, 1, 2, 3, 4, 5, 6,
-  0, 1, 2, 3, 4, 5, 6, 7,
-  0, 1, 2, 3, 4, 5, 6, 7,
-  8, 0, 1, 2, 3, 4, 5, 6,
-  7, 8, 9, 0, 1, 2, 3, 4,
-  5, 6, 7, 8, 9, 10, 0, 1,
-  2, 3, 4, 5, 6, 7, 8, 9,
-  10, 11, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 0,
-  1, 2, 3, 4, 5, 6, 7, 8,
-  9, 10, 11, 12, 13, 0, 1, 2,
-  3, 4, 5, 6, 7, 8, 9, 10,
-  11, 12, 13, 14, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 0, 1, 2,
-  3, 4, 5, 6, 7, 8, 9, 10,
-  11, 12, 13, 14, 15, 16, 17, 0,
-  1, 2, 3, 4, 5, 6, 7, 8,
-  9, 10, 11, 12, 13, 14, 15, 16,
-  17, 18, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 0, 1,
-  2, 3, 4, 5, 6, 7, 8, 9,
-  10, 11, 12, 13, 14, 15, 16, 17,
-  18, 19, 20, 0, 1, 2, 3, 4,
-  5, 6, 7, 8, 9, 10, 11, 12,
-  13, 14, 15, 16, 17, 18, 19, 20,
-  21, 0, 1, 2, 3, 4, 5, 6,
-  7, 8, 9, 10, 11, 12, 13, 14,
-  15, 16, 17, 18, 19, 20, 21, 22,
-  0, 1, 2, 3, 4, 5, 6, 7,
-  8, 9, 10, 11, 12, 13, 14, 15,
-  16, 17, 18, 19, 20, 21, 22, 23,
-  0, 1, 2, 3, 4, 5, 6, 7,
-  8, 9, 10, 11, 12, 13, 14, 15,
-  16, 17, 18, 19, 20, 21, 22, 23,
-  24};
-
-static const int casadi_s18[25] = 
-  {0, 1, 2, 3, 4, 5, 6, 7,
-  8, 9, 10, 11, 12, 13, 14, 15,
-  16, 17, 18, 19, 20, 21, 22, 23,
-  24};
 
 static const rbsteer_real casadi_zeros[25] = 
   {0.};
@@ -4386,114 +3238,8 @@ int rbs_nmpc_detumble_m4f_casadi_qp_data(const rbsteer_real** arg, rbsteer_real*
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-/* rbs_nmpc_detumble_m4f_casadi_qp:(h[25x25],g[25],a[0x25],lba[0],uba[0],lbx[25],ubx[25],x0[25],lam_x0[25],lam_a0[0],q[],p[])->(x[25],cost,lam_a[0],lam_x[25]) */
-static int casadi_f4(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
-  int flag;
-  (void)mem;
-  struct casadi_qp_data d_qp;
-  struct casadi_qp_prob p_qp;
-  struct casadi_qrqp_data d;
-  struct casadi_qrqp_prob p;
-  d_qp.prob = &p_qp;
-  p_qp.sp_a = casadi_s14;
-  p_qp.sp_h = casadi_s9;
-  casadi_qp_setup(&p_qp);
-  casadi_qp_set_work(&d_qp, &arg, &res, &iw, &w);
-  d_qp.h = arg[0];
-  d_qp.g = arg[1];
-  d_qp.a = arg[2];
-  d_qp.lbx = arg[5];
-  d_qp.ubx = arg[6];
-  d_qp.lba = arg[3];
-  d_qp.uba = arg[4];
-  d_qp.x0 = arg[7];
-  d_qp.lam_x0 = arg[8];
-  d_qp.lam_a0 = arg[9];
-  d_qp.f = res[1];
-  d_qp.x = res[0];
-  d_qp.lam_x = res[3];
-  d_qp.lam_a = res[2];
-  p.qp = &p_qp;
-  p.sp_at = casadi_s15;
-  p.sp_kkt = casadi_s9;
-  p.sp_v = casadi_s16;
-  p.sp_r = casadi_s17;
-  p.prinv = casadi_s18;
-  p.pc =  casadi_s18;
-  casadi_qrqp_setup(&p);
-  p.max_iter = 100;
-  p.min_lam = 0;
-  p.constr_viol_tol = ((rbsteer_real)0.0001);
-  p.dual_inf_tol = ((rbsteer_real)0.0001);
-  d.prob = &p;
-  d.qp = &d_qp;
-  casadi_qrqp_set_work(&d, &arg, &res, &iw, &w);
-  /* Pass bounds on z */
-  if (arg[5]) {
-    casadi_copy(arg[5], 25, d.lbz);
-  } else {
-    casadi_fill(d.lbz, 25, -casadi_inf);
-  }
-  if (arg[3]) {
-    casadi_copy(arg[3], 0, d.lbz+25);
-  } else {
-    casadi_fill(d.lbz+25, 0, -casadi_inf);
-  }
-  if (arg[6]) {
-    casadi_copy(arg[6], 25, d.ubz);
-  } else {
-    casadi_fill(d.ubz, 25, casadi_inf);
-  }
-  if (arg[4]) {
-    casadi_copy(arg[4], 0, d.ubz+25);
-  } else {
-    casadi_fill(d.ubz+25, 0, casadi_inf);
-  }
-  /* Pass initial guess */
-  if (arg[7]) {
-    casadi_copy(arg[7], 25, d.z);
-  } else {
-    casadi_clear(d.z, 25);
-  }
-  casadi_fill(d.z+25, 0, casadi_nan);
-  if (arg[8]) {
-    casadi_copy(arg[8], 25, d.lam);
-  } else {
-    casadi_clear(d.lam, 25);
-  }
-  if (arg[9]) {
-    casadi_copy(arg[9], 0, d.lam+25);
-  } else {
-    casadi_clear(d.lam+25, 0);
-  }
-  /* Solve QP */
-  if (casadi_qrqp_reset(&d)) return 1;
-  while (1) {
-    flag = casadi_qrqp_prepare(&d);
-    if (flag || casadi_qrqp_iterate(&d)) break;
-  }
-  d_qp.iter_count = d.iter;
-  /* Get solution */
-  if (res[1]) casadi_copy(&d.f, 1, res[1]);
-  if (res[0]) casadi_copy(d.z, 25, res[0]);
-  if (res[3]) casadi_copy(d.lam, 25, res[3]);
-  if (res[2]) casadi_copy(d.lam+25, 0, res[2]);
-  if (d.status == QP_SUCCESS) {;
-    return 0;
-  } else if (d.status == QP_NO_SEARCH_DIR) {
-    return 4;
-  } else {
-    return -1;
-  }
-  return 0;
-}
-
-int rbs_nmpc_detumble_m4f_casadi_qp(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
-  return casadi_f4(arg, res, iw, w, mem);
-}
-
 /* rbs_nmpc_detumble_m4f_casadi_update:(w[25],dw[25],lbx[25],ubx[25],p[8])->(w_next[25],viol) */
-static int casadi_f5(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+static int casadi_f4(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   rbsteer_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   rbsteer_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -4879,11 +3625,11 @@ static int casadi_f5(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 }
 
 int rbs_nmpc_detumble_m4f_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 /* rbs_nmpc_detumble_m4f_casadi_shift_pick:(w[24],lam_x[24],t,dt,h_old)->(u[2],lam_u[2]) */
-static int casadi_f7(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   rbsteer_real a12, a13;
   (void)iw; (void)w; (void)mem;
@@ -5072,7 +3818,7 @@ static int casadi_f7(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 }
 
 /* rbs_nmpc_detumble_m4f_casadi_shift:(w[25],lam_x[25],dt)->(w_next[25],lam_x_next[25]) */
-static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+static int casadi_f5(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real **res1=res+2, w04, w05, w06, w07, *w08=w+14, *w09=w+16, w10, w11, *w12=w+18, *w13=w+20, *w14=w+22;
   rbsteer_real *w15=w+24, *w16=w+26, *w17=w+28, *w18=w+30, *w19=w+32, *w20=w+34, *w21=w+36, *w22=w+38;
   const rbsteer_real **arg1=arg+3, *wr00, *wr01, *wr02, *wr03;
@@ -5105,7 +3851,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w09;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #11: output[0][0] = @8 */
   casadi_copy(w08, 2, res[0]);
   /* #12: @1 = @0[:24] */
@@ -5138,7 +3884,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w12;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #24: output[0][1] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+2);
   /* #25: @1 = @0[:24] */
@@ -5161,7 +3907,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w13;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #32: output[0][2] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+4);
   /* #33: @1 = @0[:24] */
@@ -5184,7 +3930,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w14;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #40: output[0][3] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+6);
   /* #41: @1 = @0[:24] */
@@ -5207,7 +3953,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w15;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #48: output[0][4] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+8);
   /* #49: @1 = @0[:24] */
@@ -5230,7 +3976,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w16;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #56: output[0][5] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+10);
   /* #57: @1 = @0[:24] */
@@ -5253,7 +3999,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w17;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #64: output[0][6] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+12);
   /* #65: @1 = @0[:24] */
@@ -5276,7 +4022,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w18;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #72: output[0][7] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+14);
   /* #73: @1 = @0[:24] */
@@ -5299,7 +4045,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w19;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #80: output[0][8] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+16);
   /* #81: @1 = @0[:24] */
@@ -5322,7 +4068,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w20;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #88: output[0][9] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+18);
   /* #89: @1 = @0[:24] */
@@ -5345,7 +4091,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w21;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #96: output[0][10] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+20);
   /* #97: @1 = @0[:24] */
@@ -5368,7 +4114,7 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[4]=(&w07);
   res1[0]=w08;
   res1[1]=w22;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   /* #104: output[0][11] = @8 */
   if (res[0]) casadi_copy(w08, 2, res[0]+22);
   /* #105: output[0][12] = @11 */
@@ -5405,11 +4151,11 @@ static int casadi_f6(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 }
 
 int rbs_nmpc_detumble_m4f_casadi_shift(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 /* rbs_nmpc_detumble_m4f_casadi_output:(w[25],p[8])->(tau[2]) */
-static int casadi_f8(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+static int casadi_f7(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real a0, a1, a2;
   (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -5427,11 +4173,11 @@ static int casadi_f8(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 }
 
 int rbs_nmpc_detumble_m4f_casadi_output(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 /* rbs_nmpc_detumble_m4f_casadi_monitor:(x[3],w[25],p[8],m[9],refused,warm,dt)->(trip,m_next[9],tau_fb[2]) */
-static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+static int casadi_f8(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   rbsteer_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   rbsteer_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -6655,5 +5401,5 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 }
 
 int rbs_nmpc_detumble_m4f_casadi_monitor(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }

@@ -26,13 +26,6 @@ int rbs_nmpc_detumble_m4f_casadi_qp_data(const rbsteer_real** arg, rbsteer_real*
 #define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_RES 29
 #define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_IW 26
 #define rbs_nmpc_detumble_m4f_casadi_qp_data_SZ_W 2460
-#define rbs_nmpc_detumble_m4f_casadi_qp RBSTEER_SYMBOL(rbs_nmpc_detumble_m4f_casadi_qp)
-int rbs_nmpc_detumble_m4f_casadi_qp(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
-#define rbs_nmpc_detumble_m4f_casadi_qp_SZ_ARG 12
-#define rbs_nmpc_detumble_m4f_casadi_qp_SZ_RES 4
-/* iw: CasADi's 125 + 1: CasADi 3.8.2's qrqp_dual_breakpoints can write iw[nz] (docs/findings.md). */
-#define rbs_nmpc_detumble_m4f_casadi_qp_SZ_IW 126
-#define rbs_nmpc_detumble_m4f_casadi_qp_SZ_W 1575
 #define rbs_nmpc_detumble_m4f_casadi_update RBSTEER_SYMBOL(rbs_nmpc_detumble_m4f_casadi_update)
 int rbs_nmpc_detumble_m4f_casadi_update(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
 #define rbs_nmpc_detumble_m4f_casadi_update_SZ_ARG 5

@@ -31,10 +31,10 @@
  * MRP kinematics and Euler's equations in principal axes; u_i = tau_i / j_i.
  * Algorithm: minimum-time NMPC over N = 20 intervals (the first of dt, then N - 1 of
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
- * (30 on a cold state) solved by CasADi's qrqp with at most 100 iterations, warm-started
- * from the previous plan shifted by dt; the QP's answer is projected onto its bounds,
- * one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3 are the
- * controller's model of the body.
+ * (30 on a cold state) solved by CasADi 3.8.2's qrqp (LGPL-3.0, generated with the rest
+ * by CasADi) with at most 100 iterations, warm-started from the previous plan shifted by
+ * dt; the QP's answer is projected onto its bounds, one QP moves Tr by at most 1 s, and
+ * Tr <= 100 s. The parameters j1, j2, j3 are the controller's model of the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time on
  * the attitude plant (MRP and rates); no terminal equality constraint.
  * Validity rules of the parameters (params_set and every call refuse values that break

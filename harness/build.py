@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 from functools import cache
@@ -157,9 +158,17 @@ def kept_object(cmd, src: Path, objects: Path, folders: dict, headers: bytes, cw
     return obj, False
 
 
-def _headers(folders) -> bytes:
-    """The bytes of every header in ``folders``, by name and content, in a fixed order."""
-    paths = sorted({p for f in folders for p in Path(f).glob("*.h")}, key=lambda p: (p.name, str(p)))
+_INCLUDED = re.compile(rb'^\s*#\s*include\s+"([^"]+\.c)"', re.M)
+
+
+def _headers(folders, src: Path | None = None) -> bytes:
+    """The bytes of every header in ``folders``, and of every .c file that ``src`` includes (a solver's sources,
+    rbsteer_daqp.c) found in them, by name and content, in a fixed order."""
+    paths = {p for f in folders for p in Path(f).glob("*.h")}
+    if src is not None:
+        for name in _INCLUDED.findall(Path(src).read_bytes()):
+            paths |= {Path(f) / name.decode() for f in folders if (Path(f) / name.decode()).is_file()}
+    paths = sorted(paths, key=lambda p: (p.name, str(p)))
     return b"".join(p.name.encode() + b"\0" + p.read_bytes() for p in paths)
 
 
@@ -184,7 +193,7 @@ def link_program(cc: str, common, units, out: Path, sanitize: bool = False) -> P
             else:
                 includes = [f[2:] for f in flags if f.startswith("-I")] + [str(src.parent)]
                 folders = {f: f"<folder{i}>" for i, f in enumerate(dict.fromkeys(includes))}  # by place
-                obj, hit = kept_object([cc, *flags, "-c", src.name], src, kept, folders, _headers(includes),
+                obj, hit = kept_object([cc, *flags, "-c", src.name], src, kept, folders, _headers(includes, src),
                                        cwd=src.parent)
                 if hit:
                     reused.append(obj)

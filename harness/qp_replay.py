@@ -38,6 +38,9 @@ __all__ = ["QP_KEYS", "RecordingSolver", "collect_qps", "write_corpus", "read_co
 
 #: The unit roundoff of IEEE single precision, 2^-24.
 FLOAT_UNIT = 2.0 ** -24
+#: The least scale `float_agreement` measures an answer's error against: FLT_MIN / u = 2^-102 (smaller numbers
+#: are subnormal in float, with fewer than 24 bits).
+SCALE_FLOOR = 2.0 ** -102
 
 #: A QP's data, in the order qp_replay.c reads them.
 QP_KEYS = ("h", "g", "lbx", "ubx", "lam_x0")
@@ -81,7 +84,8 @@ def read_corpus(path: str | Path) -> list[dict]:
 
 def build_qp_replay(low, c_dir: Path, out: Path, sanitize: bool = True, cc: str | None = None,
                     opt: str = "-O0", real: str = "double") -> Path:
-    """Compile the design's ``<prefix>_casadi.c`` in ``c_dir`` (strict flags) and qp_replay.c into ``out``, in
+    """Compile the design's ``<prefix>_casadi.c`` in ``c_dir`` (strict flags) and qp_replay.c into ``out`` (a
+    design whose QP solver is DAQP: qp_replay.c with the generated ``rbsteer_daqp.c`` included), in
     ``real`` (a precision the design is validated in: the QPs are read in double and rounded to it).
 
     -O0 by default: the sanitized build of the QP data's large function takes tens of seconds at -O2, and
@@ -90,9 +94,14 @@ def build_qp_replay(low, c_dir: Path, out: Path, sanitize: bool = True, cc: str 
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     src = Path(str(resources.files("harness").joinpath("qp_replay.c")))
-    qp = low.qp.name()
     common = [*STD_FLAGS, *WARN_FLAGS, "-Werror", opt, "-g", f"-DRBSTEER_REAL={real}", f"-I{c_dir}",
               *(SANITIZE_FLAGS if sanitize else ())]
+    if low.qp is None:  # DAQP: the generated rbsteer_daqp.c, included by the replay
+        d = low.design
+        defines = ["-DRBS_DAQP", f"-DRBS_NW={low.nw}", f"-DRBS_QP_TOL={float(d.qp_tol)!r}",
+                   f"-DRBS_QP_MAX_ITER={d.qp_max_iter}"]
+        return link_program(cc, common, [(src, defines)], out, sanitize)
+    qp = low.qp.name()
     defines = [f"-DRBS_QP={qp}", *(f"-DRBS_SZ_{x}={qp}_SZ_{x}" for x in ("ARG", "RES", "IW", "W")),
                f'-DRBS_CASADI_HEADER="{low.prefix}_casadi.h"', f"-DRBS_NW={low.nw}"]
     units = [(Path(c_dir) / f"{low.prefix}_casadi.c", list(STRICT_FLAGS)), (src, defines)]
@@ -176,17 +185,22 @@ def same_answer(reference, flag, x, lam) -> bool:
 
 def float_agreement(design, starts: int = 1, seed: int = 0, spread: float = 1.5) -> dict:
     """Each QP of the design's closed loops (the reference run, then ``starts`` - 1 from states uniform in [-spread,
-    spread]^nx) through its generated qrqp built in float, against the double reference's answer (issue 19 §3).
+    spread]^nx) through its generated QP solver (qrqp or DAQP) built in float, against the double reference's
+    answer (issue 19 §3).
 
     Where both solve and end on the same active set (the bounds with a nonzero multiplier), the float answer
     solves the same linear system on the free variables as the double one, H_FF dx_F = -(g_F + H_FA x_A), whose
     condition number is at most cond(H) (a principal submatrix's eigenvalues lie within H's). A backward-stable
     solve of it in a precision of unit roundoff u, on data rounded to that precision, is then off by at most
     about cond(H) u (1 + c n) relative, c a small constant of the factorisation: so the tolerance is stated as
-    the ratio of the relative error to cond(H) u, which should be O(n), n the QP's size. A double answer outside
+    the ratio of the relative error to cond(H) u, which should be O(n), n the QP's size. Relative to the
+    larger of |x| and the unconstrained minimiser's |H^-1 g| (inf-norms): DAQP solves the QP's dual in the
+    variables of H's Cholesky factor R, x = R^-1 (u - v) with v = R^-T g, so its rounding is of the size of
+    v's, not of x's, where the bounds cut a large step down to a small one; and at least `SCALE_FLOOR`, below
+    which float's subnormals hold no u-relative digit (the data of a QP at rest reach 1e-46). A double answer outside
     its box by more than the design's ``qp_tol`` (qrqp's false "success", issue 19 §2) is no answer to agree
     with: counted apart. Returns: the QPs, those both solved, those on the same active set, the worst relative
-    error there (inf-norm of the difference over the double answer's), the worst ratio to cond(H) u, cond(H)
+    error there (inf-norm of the difference over the scale above), the worst ratio to cond(H) u, cond(H)
     max, the QPs where the active sets differ or one precision refused, and those outside."""
     from codegen.generate import generate
     from codegen.lowering import c_prefix
@@ -225,7 +239,8 @@ def float_agreement(design, starts: int = 1, seed: int = 0, spread: float = 1.5)
             differ += 1
             continue
         same += 1
-        rel = float(np.max(np.abs(x - xd)) / max(float(np.max(np.abs(xd))), 1e-300))
+        scale = max(float(np.max(np.abs(xd))), float(np.max(np.abs(np.linalg.solve(h, q["g"])))), SCALE_FLOOR)
+        rel = float(np.max(np.abs(x - xd)) / scale)
         worst_rel = max(worst_rel, rel)
         worst_ratio = max(worst_ratio, rel / (cond * FLOAT_UNIT))
     return {"design": design.name, "starts": starts, "qps": len(qps), "both_solved": both, "same_active_set": same,

@@ -140,7 +140,8 @@ def test_an_unclipped_design_is_not_generated(small, tmp_path):
 
 def test_closed_loop_time_holds_and_fails_on_a_design_too_weak_to_settle(small):
     c = closed_loop_time_claim(small)
-    assert c.verdict == HOLDS and c.kind == "numerical" and c.figure == "t_s = 20.6 s from x0, at most 22.8 s"
+    # DAQP's answers (20.6 s and 22.8 s with qrqp, whose answers outside their box were projected)
+    assert c.verdict == HOLDS and c.kind == "numerical" and c.figure == "t_s = 20.4 s from x0, at most 22.6 s"
     assert c.evidence.count("t_s = ") == 4  # x0 and three states near it
     weak = with_gains(dataclasses.replace(small, name="nmpc-weak"), tau_max=5.0)
     c = closed_loop_time_claim(weak)
@@ -187,7 +188,7 @@ def test_a_plan_that_has_ended_shifts_its_first_input_on():
 
 def test_the_reference_steers_to_rest_within_the_bound(small, small_low):
     run = closed_loop(small_low, small.x0, 25.0)
-    assert run.settle_time(1e-3) == pytest.approx(20.6)
+    assert run.settle_time(1e-3) == pytest.approx(20.4)  # by DAQP; 20.6 s by qrqp
     assert np.abs(run.tau).max() <= 50.0
     assert run.taken[0] == small.cold_iterations and all(t == small.iterations for t in run.taken[1:])
 
@@ -293,7 +294,7 @@ def test_the_harness_refuses_a_precision_the_design_is_not_validated_in():
 def test_simulate_reports_the_settling_time(capsys):
     assert main(["simulate", "--design", SMALL, "--t-final", "25"]) == 0
     out = capsys.readouterr().out
-    assert "sampled every 0.2 s" in out and "from then to the end: at t = 20.6 s" in out
+    assert "sampled every 0.2 s" in out and "from then to the end: at t = 20.4 s" in out
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -75,10 +75,13 @@ def test_the_margin_is_one_int_on_the_qp_entry_point_and_nothing_else(oscillator
 
 
 def test_committed_headers_give_qrqp_its_breakpoint(oscillator):
-    """Each committed NMPC header sizes qrqp's integer work as CasADi's + 1, with the reason beside it."""
-    from design.library import builtin
+    """Each committed header of an NMPC design solved by qrqp sizes qrqp's integer work as CasADi's + 1, with the
+    reason beside it."""
+    from design.library import NMPC, builtin
 
-    for name in ("nmpc-detumble", "nmpc-detumble-m4f"):
+    with_qrqp = [name for name in NMPC if builtin(name).qp_solver == "qrqp"]
+    assert "nmpc-detumble" in with_qrqp and "nmpc-detumble-m4f" not in with_qrqp  # the M4F's QP is DAQP's
+    for name in with_qrqp:
         low = lower_nmpc(builtin(name))
         header = (ROOT / "generated_c" / f"{low.prefix}_casadi.h").read_text()
         assert f"#define {low.qp.name()}_SZ_IW {low.qp.sz_iw() + 1}\n" in header

@@ -9,7 +9,8 @@ it no correct digit, harness/nmpc.py) and ``nmpc-detumble-m4f`` (N = 12, sized f
 Cortex-M4F: code, state and stack within 256 KB of flash and 64 KB of RAM; figures in
 docs/performance.md), validated in double and float: its QP is whitened
 (`design.nmpc.QP_FORMS`), cond(H) <= 9001 by construction, so the M4F's single-precision
-FPU can run it (issue 19; docs/nmpc.md).
+FPU can run it, and solved by DAQP (`design.qp_daqp`), whose answers called solved lie
+inside their box where qrqp's do not always (issue 19; docs/nmpc.md).
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ GAINS_WHITENED = tuple(
 _NOTES = ("Minimum-time objective with a terminal least-squares term and a free remaining time: no "
           "terminal equality constraint, so the QP stays regular near the origin.")
 _NOTES_M4F = _NOTES + (" The QP is whitened: scaled steps, the terminal error in the metric of its own sensitivity, "
-                       "cond(H) <= 1 + (rho + eps) / mu = 9001, the conditioning a single-precision solve needs.")
+                       "cond(H) <= 1 + (rho + eps) / mu = 9001, the conditioning a single-precision solve needs. "
+                       "Its QP solver is DAQP, whose answers called solved lie in their box, in float too.")
 
 
 def make(plant=None) -> Nmpc:
@@ -60,7 +62,7 @@ def make_m4f(plant=None) -> Nmpc:
     return Nmpc(
         name="nmpc-detumble-m4f",
         description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
-        horizon=12, gains=GAINS_WHITENED, cold_iterations=30, iterations=1, qp_max_iter=100, qp_tol=1e-4,
-        qp_form="whitened", terminal_floor=1e-3, precisions=("double", "float"),
+        horizon=12, gains=GAINS_WHITENED, cold_iterations=30, iterations=1, qp_max_iter=100, qp_solver="daqp",
+        qp_tol=1e-4, qp_form="whitened", terminal_floor=1e-3, precisions=("double", "float"),
         plant=plant if plant is not None else rigid_body(), target="cortex-m4f",
         fallback=rigid_body_fallback(), time_scale=rigid_body_time_scale, notes=_NOTES_M4F)

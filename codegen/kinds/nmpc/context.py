@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import textwrap
 
+import casadi as ca
+
+from design.qp_daqp import DAQP_VERSION
 from design.rti import monitor_values
 
 from ...context import (
@@ -27,6 +30,23 @@ NMPC_API_FUNCTIONS = ("init", "params_default", "params_set", "step")
 _SUM_DOC = ("/* a + b {sym} c as Python's Rule.holds decides it (see the closed-form designs' sources). */",)
 _NONFINITE_DOC = ("/* 0 when every v[i] is finite, NaN otherwise: v - v is exactly 0 for a finite v. */",)
 
+
+def _solver_doc(d) -> str:
+    """The QP solver as the header names it: which, its version and licence."""
+    if d.qp_solver == "daqp":
+        return (f"DAQP {DAQP_VERSION} (a dual active-set solver for embedded MPC by Daniel Arnstrom, MIT licence; "
+                "its C compiled from its own sources, daqp/ and rbsteer_daqp.c beside this file, with no heap)")
+    return f"CasADi {ca.__version__}'s qrqp (LGPL-3.0, generated with the rest by CasADi)"
+
+
+def _daqp_lines(prefix: str) -> list:
+    """The lines of the controller's source that compile DAQP into it, before its own macros (DAQP's
+    rbsteer_daqp.c leaves none of its own behind)."""
+    return [f"/* The QP solver, DAQP {DAQP_VERSION} (MIT licence, daqp/LICENSE), compiled from its sources with its",
+            f" * external names prefixed {prefix}_ and suffixed with the precision. */",
+            f"#define RBSTEER_DAQP_PREFIX {prefix}",
+            '#include "rbsteer_daqp.c"',
+            ""]
 
 def _stack_doc(low) -> str:
     worst = max(low.functions, key=lambda f: f.sz_w())
@@ -94,7 +114,7 @@ def nmpc_context(low) -> dict:
     algorithm = [
         f"Algorithm: minimum-time NMPC over N = {lay.N} intervals (the first of dt, then N - 1 of Tr/(N - 1)), "
         f"single shooting with the plant's RK4; each sample {d.iterations} Gauss-Newton QP(s) ({d.cold_iterations} "
-        f"on a cold state) solved by CasADi's qrqp with at most {d.qp_max_iter} iterations, warm-started "
+        f"on a cold state) solved by {_solver_doc(d)} with at most {d.qp_max_iter} iterations, warm-started "
         "from the previous plan shifted by dt; the QP's answer is projected onto its bounds, one QP moves Tr by "
         f"at most {d.tr_step:g} s, and Tr <= {d.t_cap:g} s. The parameters j1, j2, j3 are the controller's model of "
         "the body.",
@@ -143,11 +163,12 @@ def nmpc_context(low) -> dict:
             function_entry("qp_data", low.qp_data, "const rbsteer_real *plan, const rbsteer_real *x, "
                             "const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *h, rbsteer_real *g, "
                             "rbsteer_real *lbx, rbsteer_real *ubx", ["plan", "x", "p", "dt"], ["h", "g", "lbx", "ubx"]),
+        ] + ([] if low.qp is None else [
             function_entry("qp", low.qp, "const rbsteer_real *h, const rbsteer_real *g, const rbsteer_real *lbx, "
                             "const rbsteer_real *ubx, const rbsteer_real *lam_x, rbsteer_real *dw, "
                             "rbsteer_real *lam_out",
                             ["h", "g", "NULL", "NULL", "NULL", "lbx", "ubx", "NULL", "lam_x", "NULL"],
-                            ["dw", "NULL", "NULL", "lam_out"]),
+                            ["dw", "NULL", "NULL", "lam_out"])]) + [
             function_entry("update", low.update, "const rbsteer_real *plan, const rbsteer_real *dw, "
                             "const rbsteer_real *lbx, const rbsteer_real *ubx, const rbsteer_real *p, "
                             "rbsteer_real *w_out, rbsteer_real *viol", ["plan", "dw", "lbx", "ubx", "p"],
@@ -166,4 +187,7 @@ def nmpc_context(low) -> dict:
         "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
         "step_indent": indent(prefix, "step"),
         "precision_lines": wrap([_precision_doc(d)]),
+        "qp_solver_name": "DAQP" if low.qp is None else "qrqp",
+        "daqp": {"tol": repr(float(d.qp_tol)), "max_iter": d.qp_max_iter} if low.qp is None else None,
+        "solver_lines": _daqp_lines(prefix) if low.qp is None else [],
     }

@@ -33,7 +33,7 @@ import numpy as np
 from . import cache_folder
 from .errors import DesignError
 
-__all__ = ["DAQP_VERSION", "DaqpSolver", "GENERATED_NAME", "SOURCES", "amalgamation", "library"]
+__all__ = ["DAQP_VERSION", "DaqpSolver", "GENERATED_NAME", "PATCHES", "SOURCES", "amalgamation", "library"]
 
 #: The DAQP release whose core sources design/solvers/daqp holds (the PyPI source distribution's csrc).
 DAQP_VERSION = "0.5.1"
@@ -48,14 +48,34 @@ GENERATED_NAME = "rbsteer_daqp.c"
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 
 
+#: The one change the amalgamation makes to DAQP's sources, and why: (file, DAQP's text, rbsteer's text, reason).
+#: Each must match exactly once; in double the cast changes nothing (the same bits).
+PATCHES = (
+    ("daqp/utils.c", "if(work->qp->H[disp] > 1e-12 || work->qp->H[disp] < -1e-12){",
+     "if(work->qp->H[disp] > (c_float)1e-12 || work->qp->H[disp] < -(c_float)1e-12){ /* rbsteer: (c_float) */",
+     "update_Rinv's test whether H is diagonal compares with the double constants +-1e-12: in a float build it "
+     "promotes H's entries to double, which a single-precision FPU does in software (__aeabi_f2d, "
+     "__aeabi_dcmpgt)"),
+)
+
+
 def amalgamation(banner: str = "") -> str:
-    """rbsteer_daqp.c with the DAQP files it includes written into it, each once and unchanged, in the order
-    the preprocessor meets them (a header's second inclusion is skipped: its guard would skip it): one file,
-    which the generated C includes and the Python reference compiles. ``banner`` (a C comment) goes first."""
+    """rbsteer_daqp.c with the DAQP files it includes written into it, each once, in the order the preprocessor
+    meets them (a header's second inclusion is skipped: its guard would skip it): one file, which the generated
+    C includes and the Python reference compiles. DAQP's text is unchanged but for `PATCHES`, each marked where
+    it is made. ``banner`` (a C comment) goes first."""
     seen = set()
+    patches = {}
+    for name, old, new, _ in PATCHES:
+        patches.setdefault((SOLVERS / name).resolve(), []).append((old, new))
 
     def inline(path: Path, out: list) -> None:
-        for line in path.read_text(encoding="utf-8").splitlines():
+        text = path.read_text(encoding="utf-8")
+        for old, new in patches.get(path.resolve(), ()):
+            if text.count(old) != 1:
+                raise RuntimeError(f"the DAQP patch of {path.name} matches {text.count(old)} times, not once")
+            text = text.replace(old, new)
+        for line in text.splitlines():
             m = _INCLUDE.match(line)
             target = (path.parent / m.group(1)).resolve() if m else None
             if target is None or not target.is_file() or SOLVERS not in target.parents:
@@ -65,7 +85,8 @@ def amalgamation(banner: str = "") -> str:
                 continue
             seen.add(target)
             rel = target.relative_to(SOLVERS).as_posix()
-            out.append(f"/* ---- {rel}: DAQP {DAQP_VERSION}, unchanged ---- */")
+            changed = " (one line marked rbsteer: `design.qp_daqp.PATCHES`)" if target in patches else ", unchanged"
+            out.append(f"/* ---- {rel}: DAQP {DAQP_VERSION}{changed} ---- */")
             inline(target, out)
             out.append(f"/* ---- end of {rel} ---- */")
 
@@ -106,7 +127,7 @@ def _compiler() -> str:
 
 
 def _digest(cc: str) -> str:
-    h = hashlib.sha256(_UNIT.encode())
+    h = hashlib.sha256(_UNIT.encode() + repr(PATCHES).encode())
     for name in SOURCES:
         h.update(name.encode())
         h.update((SOLVERS / name).read_bytes())

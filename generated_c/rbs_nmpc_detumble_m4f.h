@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 69a0e6932d775e14648b7c187d696dec651f3638e5b97949fba92a5022051851
+ *   symbolic spec: sha256 d6827b86f1b7c44eeacae5545a27ceeaa1759af6008ade2fae033c50b49b8b80
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies

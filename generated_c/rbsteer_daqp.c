@@ -29,7 +29,9 @@
  * DAQP (Daniel Arnstrom, MIT licence, daqp/LICENSE) is a dual active-set solver for embedded MPC; its
  * sources in daqp/ are the four files of its core (daqp.c, auxiliary.c, factorization.c, utils.c) and
  * their headers as the daqp 0.5.1 source distribution on PyPI ships them, unchanged (CasADi 3.8.2
- * links the same version). DAQP's own setup (api.c) allocates its workspace on the heap; this file
+ * links the same version). The generated rbsteer_daqp.c is this file with them written in, and one
+ * line of utils.c changed there, marked (design.qp_daqp.PATCHES: a double constant a float build
+ * would promote to double). DAQP's own setup (api.c) allocates its workspace on the heap; this file
  * lays the workspace in arrays the caller passes instead, and calls the core: update_ldp (the LDP of
  * the QP), activate_constraints (the warm start), daqp_ldp (the iteration), ldp2qp_solution.
  *
@@ -1076,7 +1078,7 @@ void update_LDL_remove(DAQPWorkspace *work, const int rm_ind){
     }
 }
 /* ---- end of daqp/factorization.c ---- */
-/* ---- daqp/utils.c: DAQP 0.5.1, unchanged ---- */
+/* ---- daqp/utils.c: DAQP 0.5.1 (one line marked rbsteer: `design.qp_daqp.PATCHES`) ---- */
 /* ---- daqp/utils.h: DAQP 0.5.1, unchanged ---- */
 #ifndef DAQP_UTILS_H
 # define DAQP_UTILS_H
@@ -1200,7 +1202,7 @@ int update_Rinv(DAQPWorkspace *work){
     int is_diagonal = 1;
     for (i=0,disp=1; i<n; i++, disp+=i+1){
         for (j=1; j<n-i; j++,disp++) {
-            if(work->qp->H[disp] > 1e-12 || work->qp->H[disp] < -1e-12){
+            if(work->qp->H[disp] > (c_float)1e-12 || work->qp->H[disp] < -(c_float)1e-12){ /* rbsteer: (c_float) */
                 is_diagonal=0;
                 break;
             }

@@ -132,7 +132,7 @@ def test_generated_folder_builds_with_zero_warnings(strict_make, cc):
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
 def test_float_build_is_single_precision(strict_make, cc):
     """Clean under -Wdouble-promotion (in the Makefile's strict flags), and no double-precision arithmetic in
-    the objects at -O2 but DAQP's test of H's diagonal (`DAQP_DOUBLE_OPS`)."""
+    the objects at -O2, DAQP's included (`design.qp_daqp.PATCHES`)."""
     if shutil.which(cc) is None or shutil.which("objdump") is None:
         pytest.skip(f"needs {cc} and objdump")
     run = strict_make(cc, "float")
@@ -148,14 +148,7 @@ def test_float_build_is_single_precision(strict_make, cc):
             head = re.match(r"[0-9a-f]+ <(\w+)>:", block)
             if head and double_ops.search(block):
                 found.add(head.group(1))
-        allowed = {f for f in found if f.endswith(f"_{DAQP_DOUBLE_OPS}_float")}
-        assert found == allowed, f"double-precision arithmetic in {obj.name}: {sorted(found)}"
-
-
-#: The one double operation of a float build, and why: DAQP 0.5.1's update_Rinv tests whether H is diagonal by
-#: comparing its off-diagonal entries with the double constants +-1e-12 (utils.c, compiled unchanged), which
-#: promotes each entry it reads to double; a dense H leaves that loop at its first entry (docs/nmpc.md).
-DAQP_DOUBLE_OPS = "update_Rinv"
+        assert not found, f"double-precision arithmetic in {obj.name}: {sorted(found)}"
 
 
 @pytest.mark.c

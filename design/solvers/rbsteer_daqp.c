@@ -3,7 +3,9 @@
  * DAQP (Daniel Arnstrom, MIT licence, daqp/LICENSE) is a dual active-set solver for embedded MPC; its
  * sources in daqp/ are the four files of its core (daqp.c, auxiliary.c, factorization.c, utils.c) and
  * their headers as the daqp 0.5.1 source distribution on PyPI ships them, unchanged (CasADi 3.8.2
- * links the same version). DAQP's own setup (api.c) allocates its workspace on the heap; this file
+ * links the same version). The generated rbsteer_daqp.c is this file with them written in, and one
+ * line of utils.c changed there, marked (design.qp_daqp.PATCHES: a double constant a float build
+ * would promote to double). DAQP's own setup (api.c) allocates its workspace on the heap; this file
  * lays the workspace in arrays the caller passes instead, and calls the core: update_ldp (the LDP of
  * the QP), activate_constraints (the warm start), daqp_ldp (the iteration), ldp2qp_solution.
  *

@@ -18,8 +18,8 @@
 #error "rbsteer controllers need FLT_EVAL_METHOD 0 (e.g. SSE2 or a single-precision FPU, not x87)"
 #endif
 
-/* The QP solver, DAQP 0.5.1 (MIT licence, daqp/LICENSE), compiled from its sources with its
- * external names prefixed rbs_nmpc_detumble_m4f_ and suffixed with the precision. */
+/* The QP solver, DAQP 0.5.1 (MIT licence, at the top of rbsteer_daqp.c), compiled from its
+ * sources with its external names prefixed rbs_nmpc_detumble_m4f_ and suffixed with the precision. */
 #define RBSTEER_DAQP_PREFIX rbs_nmpc_detumble_m4f
 #include "rbsteer_daqp.c"
 

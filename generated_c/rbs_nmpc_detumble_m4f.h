@@ -35,8 +35,8 @@
  * Algorithm: minimum-time NMPC over N = 12 intervals (the first of dt, then N - 1 of
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
  * (30 on a cold state) solved by DAQP 0.5.1 (a dual active-set solver for embedded MPC
- * by Daniel Arnstrom, MIT licence; its C compiled from its own sources, daqp/ and
- * rbsteer_daqp.c beside this file, with no heap) with at most 100 iterations,
+ * by Daniel Arnstrom, MIT licence; its C compiled from its own sources, rbsteer_daqp.c
+ * beside this file with DAQP's licence, no heap) with at most 100 iterations,
  * warm-started from the previous plan shifted by dt; the QP's answer is projected onto
  * its bounds, one QP moves Tr by at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3
  * are the controller's model of the body.
@@ -101,13 +101,13 @@ extern "C" {
 #define RBS_NMPC_DETUMBLE_M4F_NW 25  /* decision vector: tau_0 .. tau_{N-1}, Tr */
 #define RBS_NMPC_DETUMBLE_M4F_COLD_ITERATIONS 30  /* QPs on the first sample */
 #define RBS_NMPC_DETUMBLE_M4F_ITERATIONS 1  /* QPs on every later sample */
-#define RBS_NMPC_DETUMBLE_M4F_QP_MAX_ITER 100  /* qrqp active-set iterations per QP, at most */
+#define RBS_NMPC_DETUMBLE_M4F_QP_MAX_ITER 100  /* DAQP active-set iterations per QP, at most */
 #define RBS_NMPC_DETUMBLE_M4F_REFUSED_SAMPLES 5  /* samples with every QP refused before the fallback */
 
 /* Controller state: the plan and its bound multipliers, warm-started from sample to sample. */
 typedef struct {
     rbsteer_real w[25];      /* the plan: tau_0 .. tau_{N-1} [N m], then Tr [s] */
-    rbsteer_real lam_x[25];  /* qrqp's bound multipliers of the plan */
+    rbsteer_real lam_x[25];  /* DAQP's bound multipliers of the plan */
     int warm;                   /* 0: the next step starts cold (init sets it); 1: warm */
     int fallback;               /* 1: the monitor handed over, the fallback law acts until init; else 0 */
     int refused;                /* samples running with every QP refused, 0 .. RBS_NMPC_DETUMBLE_M4F_REFUSED_SAMPLES */
@@ -154,7 +154,7 @@ int rbs_nmpc_detumble_m4f_params_set(rbs_nmpc_detumble_m4f_params *params, const
  *   dt:      sample period [s], finite and > 0 (the first interval of the plan)
  *   tau_out: torque tau1, tau2 [N m], RBS_NMPC_DETUMBLE_M4F_NU values, |tau_i| <= tau_max
  * Work: RBS_NMPC_DETUMBLE_M4F_COLD_ITERATIONS QPs on a cold state, RBS_NMPC_DETUMBLE_M4F_ITERATIONS after, each at most
- * RBS_NMPC_DETUMBLE_M4F_QP_MAX_ITER qrqp iterations: the worst case, a cold step, is bounded by these caps.
+ * RBS_NMPC_DETUMBLE_M4F_QP_MAX_ITER DAQP iterations: the worst case, a cold step, is bounded by these caps.
  * After the hand-over (state.fallback 1) a step evaluates the fallback law only, and returns
  * RBSTEER_OK: state.fallback, not the code, says which law acted.
  * Returns RBSTEER_OK, or: RBSTEER_ERR_NULL (a null pointer), RBSTEER_ERR_X (x not finite),

@@ -121,18 +121,22 @@ def compare(design, starts: int = 10, seed: int = 0, spread: float = 1.5, box_to
 
 
 def projection_sweep(design, runs: int = 1000, seed: int = 0, seconds: float = 60.0) -> dict:
-    """qrqp's answers that needed a projection onto their box (issue 19 §2), counted over ``runs`` closed loops of
-    the flight world (`harness.nmpc_soak.draw_episodes`: the true body within 10 % of the model's per moment,
-    |x(0)| <= 1.5, gyro noise 1e-3; the reference, the C's operations, with its monitor): the QPs, those refused,
-    those qrqp called solved with a bound violation above 1e-9 before `update` projected them, split into the
-    first sample's (cold) and the later ones, the worst violation, and the runs with at least one."""
+    """The answers of the design's QP solver (qrqp or DAQP) that needed a projection onto their box (issue 19 §2),
+    counted over ``runs`` closed loops of the flight world (`harness.nmpc_soak.draw_episodes`: the true body within
+    10 % of the model's per moment, |x(0)| <= 1.5, gyro noise 1e-3; the reference, the C's operations, with its
+    monitor): the QPs, those refused, those the solver called solved with a bound violation above 1e-9 before
+    `update` projected them, split into the first sample's (cold) and the later ones, those above the solver's
+    own tolerance (``qp_tol`` in the plan's units: times the largest of the whitened form's scales), the worst
+    violation, and the runs with at least one above 1e-9."""
     from design.rti import closed_loop, lower_nmpc
 
     from .nmpc_soak import draw_episodes
 
     low = lower_nmpc(design)
     p = np.asarray(design.vector_defaults, float)
-    qps = refused = cold = later = hit = 0
+    scale = (max(float(v) for v in design.qp_scale(list(p))) if design.qp_form == "whitened" else 1.0)
+    tol = design.qp_tol * scale
+    qps = refused = cold = later = hit = above_tol = 0
     worst = 0.0
     for body, x0, s in draw_episodes(design, runs, 0.1, 1.5, seed):
         seen: list = []
@@ -145,16 +149,19 @@ def projection_sweep(design, runs: int = 1000, seed: int = 0, seconds: float = 6
         cold += sum(over[:first])
         later += sum(over[first:])
         hit += any(over)
+        above_tol += sum(v is not None and v > tol for v in seen)
         worst = max([worst] + [v for v in seen if v is not None])
-    return {"design": design.name, "runs": runs, "seconds": seconds, "qps": qps, "refused": refused,
-            "projected_cold": cold, "projected_later": later, "runs_with_one": hit, "worst_violation": worst}
+    return {"design": design.name, "solver": design.qp_solver, "runs": runs, "seconds": seconds, "qps": qps,
+            "refused": refused, "projected_cold": cold, "projected_later": later, "runs_with_one": hit,
+            "worst_violation": worst, "tolerance": tol, "above_tolerance": above_tol}
 
 
 def format_sweep(r: dict) -> str:
-    return (f"{r['design']}: {r['runs']} closed loops of the flight world ({r['seconds']:g} s), {r['qps']} QPs: qrqp "
-            f"called {r['projected_cold'] + r['projected_later']} solved outside their box (projected by the step: "
-            f"{r['projected_cold']} on a cold first sample, {r['projected_later']} later; worst by "
-            f"{r['worst_violation']:.3g}; in {r['runs_with_one']} of the runs); {r['refused']} refused")
+    return (f"{r['design']}: {r['runs']} closed loops of the flight world ({r['seconds']:g} s), {r['qps']} QPs: "
+            f"{r['solver']} called {r['projected_cold'] + r['projected_later']} solved outside their box by more than "
+            f"1e-9 (projected by the step: {r['projected_cold']} on a cold first sample, {r['projected_later']} later; "
+            f"worst by {r['worst_violation']:.3g}; in {r['runs_with_one']} of the runs), {r['above_tolerance']} by "
+            f"more than its tolerance {r['tolerance']:.3g}; {r['refused']} refused")
 
 
 def format_compare(r: dict) -> str:
@@ -176,7 +183,8 @@ def main(argv=None) -> int:
     ap.add_argument("--starts", type=int, default=10, help="closed loops whose QPs are compared (default 10)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--sweep", type=int, default=0, metavar="RUNS",
-                    help="also count qrqp's answers outside their box over RUNS closed loops of the flight world")
+                    help="also count the design's QP solver's answers outside their box over RUNS closed loops of "
+                         "the flight world")
     a = ap.parse_args(argv)
     from design.library import builtin
     from design.nmpc import Nmpc

@@ -55,6 +55,9 @@ def with_gains(d, **values):
     ({"terminal_floor": 0.0}, "qp_tol, time_unit and terminal_floor must be finite and > 0"),
     ({"time_unit": float("inf")}, "time_unit and terminal_floor must be finite"),
     ({"qp_form": "scaled"}, "qp_form must be one of plain, whitened, got 'scaled'"),
+    ({"qp_solver": "osqp"}, "qp_solver must be one of qrqp, daqp, got 'osqp'"),
+    ({"cold_margin": 0.5}, "cold_margin must be a finite number >= 1, got 0.5"),
+    ({"cold_margin": float("nan")}, "cold_margin must be a finite number >= 1"),
     ({"x0": (0.5, 0.5)}, "x0 must have 3 components"),
 ])
 def test_malformed_designs_are_refused(small, change, message):

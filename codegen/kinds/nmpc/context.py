@@ -35,15 +35,15 @@ def _solver_doc(d) -> str:
     """The QP solver as the header names it: which, its version and licence."""
     if d.qp_solver == "daqp":
         return (f"DAQP {DAQP_VERSION} (a dual active-set solver for embedded MPC by Daniel Arnstrom, MIT licence; "
-                "its C compiled from its own sources, daqp/ and rbsteer_daqp.c beside this file, with no heap)")
+                "its C compiled from its own sources, rbsteer_daqp.c beside this file with DAQP's licence, no heap)")
     return f"CasADi {ca.__version__}'s qrqp (LGPL-3.0, generated with the rest by CasADi)"
 
 
 def _daqp_lines(prefix: str) -> list:
     """The lines of the controller's source that compile DAQP into it, before its own macros (DAQP's
     rbsteer_daqp.c leaves none of its own behind)."""
-    return [f"/* The QP solver, DAQP {DAQP_VERSION} (MIT licence, daqp/LICENSE), compiled from its sources with its",
-            f" * external names prefixed {prefix}_ and suffixed with the precision. */",
+    return [f"/* The QP solver, DAQP {DAQP_VERSION} (MIT licence, at the top of rbsteer_daqp.c), compiled from its",
+            f" * sources with its external names prefixed {prefix}_ and suffixed with the precision. */",
             f"#define RBSTEER_DAQP_PREFIX {prefix}",
             '#include "rbsteer_daqp.c"',
             ""]

@@ -116,10 +116,11 @@ class Nmpc(RunTimeVector):
         bound), ``rho`` (terminal weight), ``mu`` (damping of the QP step),
         ``eps`` (input regularisation) and ``t_guess`` (the cold start's guess of the time needed).
     cold_iterations : Gauss-Newton QPs on the first sample (from the cold guess).
-    cold_margin : the cold guess's remaining time is ``time_scale`` times this (then clipped to ``t_guess``):
-        Gauss-Newton shortens a plan that is too long one trust region a QP, but from one too short it can
-        cycle between two plans that both miss rest (the QP's answers exact; qrqp's answers outside their box,
-        projected, happened to break such cycles). At least 1.
+    cold_retry : when the cold QPs end in a cycle (`cold_cycled`: the last two steps of Tr both at the trust
+        region ``tr_step``, opposite in sign), the first sample makes them once more, from the cold guess with its
+        Tr times this (at most ``t_cap``), and keeps that plan unless its first QP is refused. From a guess below
+        the minimum time, exact QPs (DAQP) can alternate between two short plans that both miss rest (qrqp's
+        answers outside their box, projected, happened to break such cycles). 1: never. At least 1.
     iterations : QPs on every later sample (1: the real-time iteration).
     qp_max_iter : the cap on the QP solver's active-set iterations per QP.
     qp_solver : the QP solver the generated C and the reference call, one of `QP_SOLVERS` ("qrqp": CasADi's
@@ -162,7 +163,7 @@ class Nmpc(RunTimeVector):
     horizon: int = 40
     gains: tuple = ()
     cold_iterations: int = 30
-    cold_margin: float = 1.0
+    cold_retry: float = 1.0
     iterations: int = 1
     qp_max_iter: int = 100
     qp_solver: str = "qrqp"
@@ -349,7 +350,7 @@ class Nmpc(RunTimeVector):
         (the actuated rates of the rigid body, the attitude on the actuated axes of the attitude plant), reversing as a
         cosine over the plan (as `rbsteer mintime` starts), and its remaining time: the design's
         ``time_scale`` of x, the plant and the bound (`input_time_scale` without one), at least dt and at most
-        ``t_guess``, times ``cold_margin``."""
+        ``t_guess``."""
         base, g = self._split_p(p)
         lay = self.layout
         T = g["tau_max"]
@@ -359,7 +360,7 @@ class Nmpc(RunTimeVector):
             scale = input_time_scale(self.plant, [a - b for a, b in zip(x, ref)], base, T)
         else:
             scale = self.time_scale(list(x), self.plant.evaluate(base), T)
-        return U + [_fn.clip(_fn.fmax(scale * self.cold_margin, dt), g["t_guess"])]
+        return U + [_fn.clip(_fn.fmax(scale, dt), g["t_guess"])]
 
 
 def input_time_scale(plant, offset, base, tau_max):
@@ -415,8 +416,8 @@ def _validate(d: Nmpc) -> None:
                for v in (d.t_cap, d.tr_step, d.sample, d.t_final, d.qp_tol, d.time_unit, d.terminal_floor)):
         raise DesignError(f"{where}: t_cap, tr_step, sample, t_final, qp_tol, time_unit and terminal_floor must be "
                           "finite and > 0")
-    if not (isinstance(d.cold_margin, (int, float)) and math.isfinite(d.cold_margin) and d.cold_margin >= 1):
-        raise DesignError(f"{where}: cold_margin must be a finite number >= 1, got {d.cold_margin!r}")
+    if not (isinstance(d.cold_retry, (int, float)) and math.isfinite(d.cold_retry) and d.cold_retry >= 1):
+        raise DesignError(f"{where}: cold_retry must be a finite number >= 1, got {d.cold_retry!r}")
     if d.qp_solver not in QP_SOLVERS:
         raise DesignError(f"{where}: qp_solver must be one of {', '.join(QP_SOLVERS)}, got {d.qp_solver!r}")
     if d.qp_form not in QP_FORMS:

@@ -24,6 +24,8 @@ One sample of the controller (the same in the generated C and in `NmpcReference`
    its step, multipliers or violation are not finite. One QP moves Tr by at most
    ``tr_step`` (a trust region), so that a linearisation far from the plan cannot
    stretch the intervals until the rollout overflows;
+   On the first sample, when the cold QPs end in a cycle (`cold_cycled`), they are made once more
+   from the guess with its Tr ``cold_retry`` times as long (`design.nmpc.Nmpc.cold_retry`);
 3. the torque: tau_0 of w clipped to the bound;
 4. the next start: w and the multipliers shifted by dt (`shift`) onto the plan's
    new time grid;
@@ -46,8 +48,8 @@ import numpy as np
 from .qp_daqp import GENERATED_NAME, DaqpSolver, amalgamation
 from .qp_process import QpSolver
 
-__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "monitor_values", "NmpcReference", "QP_OPTIONS",
-           "ClosedLoop", "closed_loop", "qp_conditioning"]
+__all__ = ["LoweredNmpc", "lower_nmpc", "cold_cycled", "CYCLE_FRACTION", "MONITOR_VALUES", "monitor_values",
+           "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop", "qp_conditioning"]
 
 #: qrqp quiet, returning its last iterate instead of raising (its return code decides).
 QP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
@@ -272,6 +274,25 @@ def _shift(d, prefix):
                        ["w", "lam_x", "dt"], ["w_next", "lam_x_next"])
 
 
+#: How near the trust region a step of Tr counts as at it (`cold_cycled`): a fraction of ``tr_step``.
+CYCLE_FRACTION = 0.999
+
+
+def cold_cycled(trs, tr_step: float) -> bool:
+    """Whether Gauss-Newton QPs ended in a cycle: ``trs`` the plan's Tr before the first and after each QP taken;
+    true when the last two steps are both at least `CYCLE_FRACTION` of the trust region ``tr_step`` and opposite
+    in sign (the C decides it the same way, in its precision).
+
+    >>> cold_cycled([13.6, 12.6, 11.6, 10.6, 9.6, 8.6, 7.6, 8.6, 7.6], 1.0), cold_cycled([24.0, 23.0, 22.0], 1.0)
+    (True, False)
+    """
+    if len(trs) < 3:
+        return False
+    a, b = trs[-2] - trs[-3], trs[-1] - trs[-2]
+    edge = CYCLE_FRACTION * tr_step
+    return abs(a) >= edge and abs(b) >= edge and a * b < 0
+
+
 #: The cap on the cold plan's energy envelope: a rollout that overflowed gives this, not inf or NaN (C99's
 #: fmin and fmax, and CasADi's, return the number when one argument is NaN).
 ENVELOPE_CAP = 1e300
@@ -382,6 +403,21 @@ class NmpcReference:
         self.low = low
         self.on_qp = on_qp  # called with each QP's Hessian (`qp_conditioning`)
 
+    def _iterate(self, w, lx, x, p, dt, n):
+        """Up to ``n`` Gauss-Newton QPs from (w, lx), stopping at the first refused: (w, lx, taken, worst
+        violation, cycled), cycled as `cold_cycled` decides it from Tr before and after each QP taken."""
+        low, tr = self.low, self.low.design.layout.tr
+        trs, taken, viol = [float(w[tr])], 0, 0.0
+        for _ in range(n):
+            out = low.iterate(w, lx, x, p, dt, self.on_qp)
+            if out is None:  # refused, as the C refuses it: the plan stays, and the iteration stops
+                break
+            w, lx = out[0], out[1]
+            viol = max(viol, out[2])
+            taken += 1
+            trs.append(float(w[tr]))
+        return w, lx, taken, viol, cold_cycled(trs, low.design.tr_step)
+
     def init(self) -> dict:
         nw = self.low.nw
         state = {"w": np.zeros(nw), "lam_x": np.zeros(nw), "warm": False}
@@ -399,17 +435,20 @@ class NmpcReference:
                 "taken": 0, "iterations": 0, "t_remaining": float(state["w"][d.layout.tr]), "viol": 0.0,
                 "fallback": 1}
         if state["warm"]:
-            w, lx, iters = state["w"], state["lam_x"], d.iterations
+            w, lx, taken, viol, _ = self._iterate(state["w"], state["lam_x"], x, p, dt, d.iterations)
+            iters = d.iterations
         else:
-            w, lx, iters = low.guess.call([x, p, dt])[0].full().ravel(), np.zeros(low.nw), d.cold_iterations
-        taken, viol = 0, 0.0
-        for _ in range(iters):
-            out = low.iterate(w, lx, x, p, dt, self.on_qp)
-            if out is None:  # refused, as the C refuses it: the plan stays, and the iteration stops
-                break
-            w, lx = out[0], out[1]
-            viol = max(viol, out[2])
-            taken += 1
+            guess = low.guess.call([x, p, dt])[0].full().ravel()
+            w, lx, taken, viol, cycled = self._iterate(guess, np.zeros(low.nw), x, p, dt, d.cold_iterations)
+            iters = d.cold_iterations
+            if cycled and d.cold_retry > 1:  # once more from a longer guess (Nmpc.cold_retry)
+                longer = guess.copy()
+                longer[d.layout.tr] = min(guess[d.layout.tr] * d.cold_retry, d.t_cap)
+                again = self._iterate(longer, np.zeros(low.nw), x, p, dt, d.cold_iterations)
+                iters += d.cold_iterations
+                if again[2] > 0:
+                    w, lx, viol = again[0], again[1], max(viol, again[3])
+                    taken += again[2]
         tau = low.output.call([w, p])[0].full().ravel()
         ws, lxs = (v.full().ravel() for v in low.shift.call([w, lx, dt]))
         nxt = {"w": ws, "lam_x": lxs, "warm": True}

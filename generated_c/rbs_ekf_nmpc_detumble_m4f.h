@@ -7,7 +7,7 @@
  *   composition:   ekf-nmpc-detumble-m4f (design.composition.Composition)
  *   estimator:     ekf-rigid-body (rbs_ekf_rigid_body.h: its contract, claims and verdicts)
  *   controller:    nmpc-detumble-m4f (rbs_nmpc_detumble_m4f.h: likewise)
- *   symbolic spec: sha256 017cf4892511d9bd94b6dd46247df5e5d2e650e9894216db8caa01ba819e88fd (the map)
+ *   symbolic spec: sha256 c5b7cf8b525707ed16598e4a5fc23472beba7409496c2ecd83c186350fd9b89d (the map)
  *
  * The call sequence, which this file's functions serve (harness/composed.c runs it, against the
  * Python composition, rbsteer.composed_sim):

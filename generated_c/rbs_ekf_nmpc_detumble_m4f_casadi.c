@@ -47,7 +47,7 @@ static rbsteer_real casadi_fmin(rbsteer_real x, rbsteer_real y) {
 
 /* rbs_ekf_nmpc_detumble_m4f_casadi_map:(out[16],p[8])->(p_next[8]) */
 static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
-  rbsteer_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  rbsteer_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][6] : 0;
   a1=(((rbsteer_real)1.)/a0);
@@ -78,11 +78,10 @@ static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   if (res[0]!=0) res[0][5]=a4;
   a4=arg[1]? arg[1][6] : 0;
   if (res[0]!=0) res[0][6]=a4;
-  a4=((rbsteer_real)1.5000000000000000e+00);
   a0=(((rbsteer_real)1.)/a0);
   a3=(a2+a3);
-  a7=(a2-a5);
-  a3=(a3/a7);
+  a4=(a2-a5);
+  a3=(a3/a4);
   a6=(a3/a6);
   a0=(a0+a6);
   a6=casadi_sq(a3);
@@ -92,40 +91,39 @@ static int casadi_f0(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   a6=casadi_fabs(a6);
   a6=(a0*a6);
   a6=(a6/a1);
-  a7=(a0*a3);
-  a8=arg[0]? arg[0][1] : 0;
+  a4=(a0*a3);
+  a7=arg[0]? arg[0][1] : 0;
+  a7=casadi_fabs(a7);
+  a7=(a4*a7);
+  a7=(a7/a1);
+  a6=casadi_fmax(a6,a7);
+  a7=((rbsteer_real)12.);
+  a7=(a7*a0);
+  a7=(a7*a4);
+  a8=arg[0]? arg[0][2] : 0;
   a8=casadi_fabs(a8);
-  a8=(a7*a8);
-  a8=(a8/a1);
-  a6=casadi_fmax(a6,a8);
-  a8=((rbsteer_real)12.);
-  a8=(a8*a0);
-  a8=(a8*a7);
-  a9=arg[0]? arg[0][2] : 0;
-  a9=casadi_fabs(a9);
-  a8=(a8*a9);
-  a7=(a0-a7);
+  a7=(a7*a8);
+  a4=(a0-a4);
   a5=(a5*a3);
   a5=(a2+a5);
   a0=(a0*a5);
-  a7=(a7/a0);
-  a7=casadi_fabs(a7);
+  a4=(a4/a0);
+  a4=casadi_fabs(a4);
   a0=((rbsteer_real)9.9999999999999998e-13);
+  a4=(a4+a0);
+  a4=(a4*a1);
+  a4=(a4*a1);
+  a7=(a7/a4);
   a7=(a7+a0);
-  a7=(a7*a1);
-  a7=(a7*a1);
-  a8=(a8/a7);
-  a8=(a8+a0);
   a0=((rbsteer_real)3.3333333333333331e-01);
-  a8=RBSTEER_MATH(pow)(a8,a0);
-  a6=casadi_fmax(a6,a8);
+  a7=RBSTEER_MATH(pow)(a7,a0);
+  a6=casadi_fmax(a6,a7);
   a6=casadi_fmax(a6,a2);
-  a4=(a4*a6);
-  a6=-((rbsteer_real)100.);
-  a4=casadi_fmax(a4,a6);
-  a6=((rbsteer_real)100.);
-  a4=casadi_fmin(a4,a6);
-  if (res[0]!=0) res[0][7]=a4;
+  a2=-((rbsteer_real)100.);
+  a6=casadi_fmax(a6,a2);
+  a2=((rbsteer_real)100.);
+  a6=casadi_fmin(a6,a2);
+  if (res[0]!=0) res[0][7]=a6;
   return 0;
 }
 

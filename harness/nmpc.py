@@ -185,6 +185,23 @@ def _monitor_vectors(low, ref, p, warm_state) -> list:
     return lines
 
 
+def _cycling_start(low, ref, p, tries: int = 80, seed: int = 5):
+    """(x, p) of a cold start whose QPs end in a cycle (`design.rti.cold_cycled`), searched among starts uniform in
+    [-0.5, 0.5]^nx and plant parameters within 10 % of the design's (the rigid body's moments: its rules still
+    hold), seeded; None if none of ``tries`` does."""
+    d = low.design
+    rng = np.random.default_rng(seed)
+    npl = len(d.plant.params)
+    for _ in range(tries):
+        x = rng.uniform(-0.5, 0.5, d.plant.nx)
+        q = np.array(p, float)
+        q[:npl] *= 1 + rng.uniform(-0.1, 0.1, npl)
+        guess = low.guess.call([x, q, d.sample])[0].full().ravel()
+        if ref._iterate(guess, np.zeros(low.nw), x, q, d.sample, d.cold_iterations)[4]:
+            return x, q
+    return None
+
+
 def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list[str]:
     """The vector file's records: the reference loop's samples, other starts cold and warm, bad inputs."""
     d = low.design
@@ -211,6 +228,15 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
         lines.append(_record(0, x, d.sample, p, cold, tau, nxt))
         tau2, nxt2, _ = ref.step(nxt, x * 0.99, p, d.sample)
         lines.append(_record(0, x * 0.99, d.sample, p, nxt, tau2, nxt2))
+    found = _cycling_start(low, ref, p) if d.cold_retry > 1 else None
+    if found is not None:  # a cold start whose QPs cycle: the retry from a longer guess (Nmpc.cold_retry)
+        x, q = found
+        cold = ref.init()
+        tau, nxt, info = ref.step(cold, x, q, d.sample)
+        assert info["iterations"] == 2 * d.cold_iterations
+        lines.append(_record(0, x, d.sample, q, cold, tau, nxt))
+        tau2, nxt2, _ = ref.step(nxt, x, q, d.sample)
+        lines.append(_record(0, x, d.sample, q, nxt, tau2, nxt2))
     lines += _monitor_vectors(low, ref, p, warm_state)
     zeros_u, zeros_w = np.zeros(d.plant.nu), {"w": np.zeros(low.nw), "lam_x": np.zeros(low.nw)}
     if "fallback" in warm_state:

@@ -170,7 +170,8 @@ def corpus_replay(design, starts: int = 40, t_final: float | None = None, seed: 
     differ = sum(1 for q, (flag, x, lam) in zip(qps, out.answers)
                  if not same_answer(low.solver.solve(**q), flag, x, lam))
     nonfinite = sum(1 for flag, x, lam in out.answers if flag == 0 and not np.all(np.isfinite(x)))
-    return {"design": design.name, "starts": starts, "qps": len(qps), "answered": len(out.answers),
+    return {"design": design.name, "solver": design.qp_solver, "starts": starts, "qps": len(qps),
+            "answered": len(out.answers),
             "report": out.report, "returncode": out.returncode, "differ": differ, "success_nonfinite": nonfinite,
             "collect_s": t1 - t0, "replay_s": t2 - t1}
 
@@ -243,6 +244,7 @@ def float_agreement(design, starts: int = 1, seed: int = 0, spread: float = 1.5)
         rel = float(np.max(np.abs(x - xd)) / scale)
         worst_rel = max(worst_rel, rel)
         worst_ratio = max(worst_ratio, rel / (cond * FLOAT_UNIT))
-    return {"design": design.name, "starts": starts, "qps": len(qps), "both_solved": both, "same_active_set": same,
+    return {"design": design.name, "solver": design.qp_solver, "starts": starts, "qps": len(qps),
+            "both_solved": both, "same_active_set": same,
             "differ": differ, "outside": outside, "worst_rel_error": worst_rel, "worst_ratio": worst_ratio,
             "cond_max": cond_max, "unit": FLOAT_UNIT, "n": low.nw}

@@ -15,17 +15,18 @@
 - the Cortex-M4F configuration's image on the target (`harness.nmpc_target`: code, RAM with
   the step's stack; targets 256 KB and 64 KB), where the cross tools are installed;
 - the long QP replay (`harness.qp_replay.corpus_replay`): every QP of 40 closed loops from random
-  starts through the generated qrqp under AddressSanitizer, each answer against the reference's;
+  starts through the design's generated QP solver (qrqp or DAQP) under AddressSanitizer, each answer against
+  the reference's;
 - at ten times the bound (|tau| <= 500 N m, the default gains otherwise: issue 20, a changed bound needs no
   retuning): the minimum time and each detumble design's closed loop (its reference, the C's operations),
   target 1.15;
 - the QP solvers side by side (`harness.nmpc_qp_solvers.compare`, issue 19 §2): the QPs of ``solver_starts``
   closed loops of each detumble design through CasADi's qrqp, DAQP, OSQP and qpOASES: answers outside their
   box, the objective against the best, the solve times (the solvers' own, one after another in one process);
-- qrqp's answers outside their box over ``projection_runs`` closed loops of the flight world
+- the QP solver's answers outside their box over ``projection_runs`` closed loops of the flight world
   (`harness.nmpc_qp_solvers.projection_sweep`, issue 19 §2; the detumble design validated in float);
 - the float QP (`harness.qp_replay.float_agreement`, issue 19 §3; a design validated in float): the same
-  QPs through its generated qrqp built in float against the double reference, the error against cond(H) u;
+  QPs through its generated QP solver built in float against the double reference, the error against cond(H) u;
 - the soak (`harness.nmpc_soak`, issue 22; the detumble designs, whose flight world it is): ``soak_episodes``
   episodes of 60 s in the flight world,
   the design with its monitor and without, side by side on the same episodes; targets: no episode
@@ -61,6 +62,12 @@ REPLAY_SPREAD = {"rigid-body-attitude": (1.0, 1.0, 1.0, 0.02, 0.02, 0.02)}
 #: Ten times the bound, its target ratio (issue 20 §3), and how long the closed loop runs.
 BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 
+
+
+def _retry(caps: dict) -> str:
+    """The cold sample's retry, as the report says it (`design.nmpc.Nmpc.cold_retry`)."""
+    r = caps.get("cold_retry", 1.0)
+    return "" if r <= 1 else f", {2 * caps['cold_iterations']} when they cycle: the retry from a {r:g}x guess"
 
 def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40,
                solver_starts: int = 20, projection_runs: int = 1000) -> dict:
@@ -144,7 +151,8 @@ def _entry(d, r: dict, t_min: float, runs: int) -> dict:
         "step_max_ms": float(rest.max()), "first_ms": float(np.median(r["first_ns"]) / 1e6),
         "cpu_median_ms": float(np.median(cpu)), "cpu_p99_ms": float(np.percentile(cpu, 99)),
         "cpu_max_ms": float(cpu.max()),
-        "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter},
+        "caps": {"cold_iterations": d.cold_iterations, "iterations": d.iterations, "qp_max_iter": d.qp_max_iter,
+                 "qp_solver": d.qp_solver, "cold_retry": d.cold_retry},
         "runs": runs,
     }
 
@@ -254,13 +262,15 @@ def format_nmpc(rep: dict) -> str:
                      f"thread CPU median {e['cpu_median_ms']:.3f} ms, p99 {e['cpu_p99_ms']:.3f} ms, max "
                      f"{e['cpu_max_ms']:.3f} ms")
         lines.append(f"    first sample {e['first_ms']:.2f} ms; worst case bounded by {c['iterations']} QP(s) per "
-                     f"sample ({c['cold_iterations']} cold) of at most {c['qp_max_iter']} qrqp iterations")
+                     f"sample ({c['cold_iterations']} cold{_retry(c)}) of at most {c['qp_max_iter']} "
+                     f"{c.get('qp_solver', 'qrqp')} iterations")
         q = e.get("qp")
         if q:
             bound = (f"the whitened QP's bound 1 + (rho + eps)/mu = {q['bound']:.6g}" if q["bound"] is not None
                      else "the plain QP: no bound")
             lines.append(f"    QP Hessian along the reference run: cond max {q['cond_max']:.3g}, median "
-                         f"{q['cond_median']:.3g} over {q['qps']} QPs ({bound}); answers qrqp called solved that "
+                         f"{q['cond_median']:.3g} over {q['qps']} QPs ({bound}); answers "
+                         f"{c.get('qp_solver', 'qrqp')} called solved that "
                          f"needed a projection onto their bounds: {q['projected_cold']} of the {q['cold_qps']} cold "
                          f"QPs, {q['projected_later']} of the {q['qps'] - q['cold_qps']} later; {q['refused']} "
                          "refused")
@@ -279,17 +289,19 @@ def format_nmpc(rep: dict) -> str:
             continue
         verdict = "clean" if not r["report"] and r["returncode"] == 0 else f"FAILED: {r['report'] or r['returncode']}"
         lines.append(f"  QP replay, {r['design']}: {r['qps']} QPs of {r['starts']} closed loops through the generated "
-                     f"qrqp under AddressSanitizer: {verdict}; {r['answered']} answered, {r['differ']} differ from "
+                     f"{r.get('solver', 'qrqp')} under AddressSanitizer: {verdict}; {r['answered']} answered, "
+                     f"{r['differ']} differ from "
                      f"the reference, {r['success_nonfinite']} 'success' with a non-finite x (refused by the step); "
                      f"{r['collect_s']:.0f} s collecting, {r['replay_s']:.0f} s building and replaying")
     for r in rep.get("qp_solvers", []):
         lines += ["  QP solvers, " + ln.strip() if i == 0 else "    " + ln.strip()
                   for i, ln in enumerate(r["text"].splitlines())]
     for r in rep.get("projections", []):
-        lines.append("  qrqp over the flight world, " + r["text"])
+        lines.append("  the QP solver over the flight world, " + r["text"])
     for r in rep.get("float_qp", []):
         lines.append(f"  QP in float, {r['design']}: {r['qps']} QPs of {r['starts']} closed loops through the "
-                     f"generated qrqp built in float against the double reference: {r['both_solved']} solved by both, "
+                     f"generated {r.get('solver', 'qrqp')} built in float against the double reference: "
+                     f"{r['both_solved']} solved by both, "
                      f"{r['outside']} of those outside their box in double (no answer), {r['same_active_set']} on "
                      f"the same active set, where the worst relative error is {r['worst_rel_error']:.3g} = "
                      f"{r['worst_ratio']:.3g} cond(H) u (u = 2^-24, cond(H) at most {r['cond_max']:.4g}; the "

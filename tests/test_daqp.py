@@ -126,36 +126,31 @@ def test_the_generated_daqp_under_addresssanitizer_answers_as_the_reference():
     assert all(same_answer(low.solver.solve(**q), flag, x, lam) for q, (flag, x, lam) in zip(qps, out.answers))
 
 
-def _cold_tr(design, x0, body, qps=30):
-    low = lower_nmpc(design)
-    p = np.array(design.vector_defaults, float)
-    p[:3] = body
-    w = low.guess.call([np.array(x0), p, design.sample])[0].full().ravel()
-    lam, trs = np.zeros(low.nw), [w[-1]]
-    for _ in range(qps):
-        out = low.iterate(w, lam, np.array(x0), p, design.sample)
-        assert out is not None
-        w, lam, _ = out
-        trs.append(w[-1])
-    return trs
 
-
-def test_the_cold_margin_keeps_exact_qps_out_of_a_cycle():
-    """Run 129 of the flight world (docs/findings.md): with the cold guess at the time scale (13.6 s, below the
-    minimum time) DAQP's cold QPs end alternating between two short plans at the trust region; from 1.5 times
-    it they reach the minimum-time plan (19.44 s)."""
+def test_the_cold_retry_takes_exact_qps_out_of_a_cycle():
+    """Run 129 of the flight world (docs/findings.md): from the cold guess at the time scale (13.6 s, below the
+    minimum time) DAQP's cold QPs end alternating between two short plans at the trust region, which
+    `cold_cycled` sees; without the retry the plan stays short, with it (the guess 1.5 times as long) the first
+    sample ends on the minimum-time plan (19.44 s), in 60 QPs."""
     import dataclasses
 
+    from design.rti import NmpcReference, cold_cycled
+
     d = builtin("nmpc-detumble-m4f")
-    assert d.cold_margin == 1.5
-    x0 = (-0.23602479167365287, -0.38224299439384996, 0.13979216710531125)
-    body = (918.451113482453, 804.8681808226585, 579.7148508735335)
-    g = dict(d.default_gains)
-    # the composition caps the guess at 1.5 times the estimated body's time scale; here the gain t_guess, widened
-    wide = dataclasses.replace(d, gains=tuple(dataclasses.replace(x, default=60.0) if x.name == "t_guess" else x
-                                              for x in d.gains))
-    short = _cold_tr(dataclasses.replace(wide, cold_margin=1.0), x0, body)
-    assert g["t_guess"] == 20.0 and short[0] == pytest.approx(13.63, abs=0.01)
-    assert max(short[-6:]) < 9.0 and abs(short[-1] - short[-2]) == pytest.approx(1.0)  # the cycle, at the region
-    margin = _cold_tr(wide, x0, body)
-    assert margin[-1] == pytest.approx(19.44, abs=0.01) and abs(margin[-1] - margin[-2]) < 1e-3  # converged
+    assert d.cold_retry == 1.5
+    x0 = np.array([-0.23602479167365287, -0.38224299439384996, 0.13979216710531125])
+    p = np.array(d.vector_defaults, float)
+    p[:3] = (918.451113482453, 804.8681808226585, 579.7148508735335)
+    steps = {}
+    for retry in (1.0, 1.5):
+        ref = NmpcReference(lower_nmpc(dataclasses.replace(d, cold_retry=retry)))
+        _, _, info = ref.step(ref.init(), x0, p, d.sample)
+        steps[retry] = info
+    assert steps[1.0]["taken"] == 30 and steps[1.0]["t_remaining"] < 9.0  # a short plan that misses rest
+    assert steps[1.5]["taken"] == 60 and steps[1.5]["t_remaining"] == pytest.approx(19.44, abs=0.01)
+    low = lower_nmpc(d)
+    guess = low.guess.call([x0, p, d.sample])[0].full().ravel()
+    assert guess[-1] == pytest.approx(13.63, abs=0.01)
+    w, _, taken, _, cycled = NmpcReference(low)._iterate(guess, np.zeros(low.nw), x0, p, d.sample, 30)
+    assert taken == 30 and cycled and w[-1] < 9.0
+    assert not cold_cycled([13.6, 12.6, 11.6], 1.0) and not cold_cycled([8.6, 7.6, 7.1], 1.0)

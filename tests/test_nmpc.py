@@ -56,8 +56,8 @@ def with_gains(d, **values):
     ({"time_unit": float("inf")}, "time_unit and terminal_floor must be finite"),
     ({"qp_form": "scaled"}, "qp_form must be one of plain, whitened, got 'scaled'"),
     ({"qp_solver": "osqp"}, "qp_solver must be one of qrqp, daqp, got 'osqp'"),
-    ({"cold_margin": 0.5}, "cold_margin must be a finite number >= 1, got 0.5"),
-    ({"cold_margin": float("nan")}, "cold_margin must be a finite number >= 1"),
+    ({"cold_retry": 0.5}, "cold_retry must be a finite number >= 1, got 0.5"),
+    ({"cold_retry": float("nan")}, "cold_retry must be a finite number >= 1"),
     ({"x0": (0.5, 0.5)}, "x0 must have 3 components"),
 ])
 def test_malformed_designs_are_refused(small, change, message):

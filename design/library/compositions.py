@@ -16,7 +16,7 @@ from ..functions import clip
 from ..rigid_body import rigid_body_time_scale
 from . import ekf_rigid_body, fast_steering, nmpc_detumble
 
-__all__ = ["COMPOSITIONS", "inertia", "time_guess", "time_guess_m4f", "REPLAN_CHANGE"]
+__all__ = ["COMPOSITIONS", "inertia", "time_guess", "REPLAN_CHANGE"]
 
 #: nmpc-detumble re-plans when J12 moves by this much of its value at the last cold start. Its monitor judges
 #: the plan against the first one's time and energy; a plan made for the nominal J12 = 0.167 on a body whose J12
@@ -33,21 +33,15 @@ def inertia(e) -> tuple:
     return (s, s * j2, s * j3)
 
 
-def time_guess(e, x, g, t_cap: float = 100.0, margin: float = 1.0):
+def time_guess(e, x, g, t_cap: float = 100.0):
     """nmpc-detumble's cap on its cold guess of the time needed (its gain t_guess), from the estimated body and x:
     `design.rigid_body.rigid_body_time_scale` on the body `inertia` gives, at most t_cap (the NMPC's rule
     t_guess <= t_cap). The NMPC's own guess is that time scale on the parameters the map gives it, so with this
     cap its cold plan takes the time scale of the estimated body, not the constant 20 s its gain has alone (on a
     slow body, a plan made too short runs late and its monitor hands over). On the model from (0.5, 0.5, 0.5) it
-    is 21.8 s (the minimum time: 20.0 s). ``margin``: the NMPC's `design.nmpc.Nmpc.cold_margin`, by which its guess
-    is longer than the time scale (the cap with it)."""
+    is 21.8 s (the minimum time: 20.0 s)."""
     j1, j2, j3 = inertia(e)
-    return {"t_guess": clip(margin * rigid_body_time_scale(x, {"j1": j1, "j2": j2, "j3": j3}, g["tau_max"]), t_cap)}
-
-
-def time_guess_m4f(e, x, g, t_cap: float = 100.0):
-    """`time_guess` with nmpc-detumble-m4f's cold margin (`design.library.nmpc_detumble.M4F_COLD_MARGIN`)."""
-    return time_guess(e, x, g, t_cap, nmpc_detumble.M4F_COLD_MARGIN)
+    return {"t_guess": clip(rigid_body_time_scale(x, {"j1": j1, "j2": j2, "j3": j3}, g["tau_max"]), t_cap)}
 
 
 def _ekf_nmpc(plant=None):
@@ -62,7 +56,7 @@ def _ekf_nmpc_m4f(plant=None):
                        "configuration (N = 12, whitened QP), validated in double and float; the estimated rates and "
                        "inertia at every 0.2 s sample, J12 changing sign or by a quarter re-plans from cold",
                        ekf_rigid_body.make(plant), nmpc_detumble.make_m4f(plant), inertia, replan_on=("J12",),
-                       replan_change=REPLAN_CHANGE, tuned=time_guess_m4f)
+                       replan_change=REPLAN_CHANGE, tuned=time_guess)
 
 
 def _ekf_fast(plant=None):

@@ -58,16 +58,17 @@ def make(plant=None) -> Nmpc:
         time_scale=rigid_body_time_scale, notes=_NOTES)
 
 
-#: nmpc-detumble-m4f's cold guess is this many times the time scale (`design.nmpc.Nmpc.cold_margin`): from a guess
-#: below the minimum time its exact QPs (DAQP) can cycle between two short plans that both miss rest.
-M4F_COLD_MARGIN = 1.5
+#: nmpc-detumble-m4f's cold start is made again from a guess this many times as long when its QPs end in a cycle
+#: (`design.nmpc.Nmpc.cold_retry`): from a guess below the minimum time its exact QPs (DAQP) can alternate between two
+#: short plans that both miss rest.
+M4F_COLD_RETRY = 1.5
 
 
 def make_m4f(plant=None) -> Nmpc:
     return Nmpc(
         name="nmpc-detumble-m4f",
         description="nmpc-detumble sized for a Cortex-M4F: N = 12 intervals",
-        horizon=12, gains=GAINS_WHITENED, cold_iterations=30, cold_margin=M4F_COLD_MARGIN, iterations=1,
+        horizon=12, gains=GAINS_WHITENED, cold_iterations=30, cold_retry=M4F_COLD_RETRY, iterations=1,
         qp_max_iter=100, qp_solver="daqp",
         qp_tol=1e-4, qp_form="whitened", terminal_floor=1e-3, precisions=("double", "float"),
         plant=plant if plant is not None else rigid_body(), target="cortex-m4f",

@@ -7,7 +7,7 @@ import textwrap
 import casadi as ca
 
 from design.qp_daqp import DAQP_VERSION
-from design.rti import monitor_values
+from design.rti import CYCLE_FRACTION, monitor_values
 
 from ...context import (
     c_sizes,
@@ -37,6 +37,13 @@ def _solver_doc(d) -> str:
         return (f"DAQP {DAQP_VERSION} (a dual active-set solver for embedded MPC by Daniel Arnstrom, MIT licence; "
                 "its C compiled from its own sources, rbsteer_daqp.c beside this file with DAQP's licence, no heap)")
     return f"CasADi {ca.__version__}'s qrqp (LGPL-3.0, generated with the rest by CasADi)"
+
+
+def _retry_doc(d) -> str:
+    if d.cold_retry <= 1:
+        return ""
+    return (f"; when they end in a cycle, at the trust region and reversing, {d.cold_iterations} more from the guess "
+            f"with its Tr {d.cold_retry:g} times as long")
 
 
 def _daqp_lines(prefix: str) -> list:
@@ -104,6 +111,7 @@ def nmpc_context(low) -> dict:
     rules = rule_entries(d.rules, index)
     in_units = sorted({i.unit for i in pl.inputs})
     lay = d.layout
+    assert lay.tr == lay.nw - 1, "the C's step reads Tr as the plan's last element"
     plant = [f"Plant {pl.name}: {pl.description}.",
              f"State x = ({', '.join(pl.state_names)}), {pl.state_quantity}: "
              f"{', '.join(f'{s.name} [{s.unit}]' for s in pl.states)}.",
@@ -114,7 +122,8 @@ def nmpc_context(low) -> dict:
     algorithm = [
         f"Algorithm: minimum-time NMPC over N = {lay.N} intervals (the first of dt, then N - 1 of Tr/(N - 1)), "
         f"single shooting with the plant's RK4; each sample {d.iterations} Gauss-Newton QP(s) ({d.cold_iterations} "
-        f"on a cold state) solved by {_solver_doc(d)} with at most {d.qp_max_iter} iterations, warm-started "
+        f"on a cold state{_retry_doc(d)}) solved by {_solver_doc(d)} with at most {d.qp_max_iter} iterations, "
+        "warm-started "
         "from the previous plan shifted by dt; the QP's answer is projected onto its bounds, one QP moves Tr by "
         f"at most {d.tr_step:g} s, and Tr <= {d.t_cap:g} s. The parameters j1, j2, j3 are the controller's model of "
         "the body.",
@@ -188,6 +197,9 @@ def nmpc_context(low) -> dict:
         "step_indent": indent(prefix, "step"),
         "precision_lines": wrap([_precision_doc(d)]),
         "qp_solver_name": "DAQP" if low.qp is None else "qrqp",
+        "cycle_edge": repr(float(CYCLE_FRACTION * d.tr_step)),
+        "cold_retry": repr(float(d.cold_retry)) if d.cold_retry > 1 else None,
+        "t_cap": repr(float(d.t_cap)),
         "daqp": {"tol": repr(float(d.qp_tol)), "max_iter": d.qp_max_iter} if low.qp is None else None,
         "solver_lines": _daqp_lines(prefix) if low.qp is None else [],
     }

@@ -116,11 +116,12 @@ class Nmpc(RunTimeVector):
         bound), ``rho`` (terminal weight), ``mu`` (damping of the QP step),
         ``eps`` (input regularisation) and ``t_guess`` (the cold start's guess of the time needed).
     cold_iterations : Gauss-Newton QPs on the first sample (from the cold guess).
-    cold_retry : when the cold QPs end in a cycle (`cold_cycled`: the last two steps of Tr both at the trust
-        region ``tr_step``, opposite in sign), the first sample makes them once more, from the cold guess with its
-        Tr times this (at most ``t_cap``), and keeps that plan unless its first QP is refused. From a guess below
-        the minimum time, exact QPs (DAQP) can alternate between two short plans that both miss rest (qrqp's
-        answers outside their box, projected, happened to break such cycles). 1: never. At least 1.
+    cold_retry : when the cold plan's predicted end misses the set point by more than ``cold_miss`` (inf-norm,
+        the state's units), the first sample makes its QPs once more, from the cold guess with its Tr times this
+        (at most ``t_cap``), and keeps the plan that misses less (the retry's only if its first QP is taken). From
+        a guess below the minimum time, exact QPs (DAQP) can end on a short plan that misses rest, or alternate
+        between two (qrqp's answers outside their box, projected, happened to push such plans out). 1: never.
+    cold_miss : the miss above which the cold start is retried (with ``cold_retry`` > 1); > 0.
     iterations : QPs on every later sample (1: the real-time iteration).
     qp_max_iter : the cap on the QP solver's active-set iterations per QP.
     qp_solver : the QP solver the generated C and the reference call, one of `QP_SOLVERS` ("qrqp": CasADi's
@@ -164,6 +165,7 @@ class Nmpc(RunTimeVector):
     gains: tuple = ()
     cold_iterations: int = 30
     cold_retry: float = 1.0
+    cold_miss: float = 1e-2
     iterations: int = 1
     qp_max_iter: int = 100
     qp_solver: str = "qrqp"
@@ -418,6 +420,8 @@ def _validate(d: Nmpc) -> None:
                           "finite and > 0")
     if not (isinstance(d.cold_retry, (int, float)) and math.isfinite(d.cold_retry) and d.cold_retry >= 1):
         raise DesignError(f"{where}: cold_retry must be a finite number >= 1, got {d.cold_retry!r}")
+    if not (isinstance(d.cold_miss, (int, float)) and math.isfinite(d.cold_miss) and d.cold_miss > 0):
+        raise DesignError(f"{where}: cold_miss must be a finite number > 0, got {d.cold_miss!r}")
     if d.qp_solver not in QP_SOLVERS:
         raise DesignError(f"{where}: qp_solver must be one of {', '.join(QP_SOLVERS)}, got {d.qp_solver!r}")
     if d.qp_form not in QP_FORMS:

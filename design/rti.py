@@ -24,8 +24,9 @@ One sample of the controller (the same in the generated C and in `NmpcReference`
    its step, multipliers or violation are not finite. One QP moves Tr by at most
    ``tr_step`` (a trust region), so that a linearisation far from the plan cannot
    stretch the intervals until the rollout overflows;
-   On the first sample, when the cold QPs end in a cycle (`cold_cycled`), they are made once more
-   from the guess with its Tr ``cold_retry`` times as long (`design.nmpc.Nmpc.cold_retry`);
+   On the first sample, when the cold plan's predicted end misses the set point by more than
+   ``cold_miss`` (the ``miss`` Function), the cold QPs are made once more from the guess with its Tr
+   ``cold_retry`` times as long (`design.nmpc.Nmpc.cold_retry`), and the plan that misses less is kept;
 3. the torque: tau_0 of w clipped to the bound;
 4. the next start: w and the multipliers shifted by dt (`shift`) onto the plan's
    new time grid;
@@ -40,6 +41,7 @@ C calls them with work arrays from CasADi's size macros.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -48,7 +50,7 @@ import numpy as np
 from .qp_daqp import GENERATED_NAME, DaqpSolver, amalgamation
 from .qp_process import QpSolver
 
-__all__ = ["LoweredNmpc", "lower_nmpc", "cold_cycled", "CYCLE_FRACTION", "MONITOR_VALUES", "monitor_values",
+__all__ = ["LoweredNmpc", "lower_nmpc", "MONITOR_VALUES", "monitor_values",
            "NmpcReference", "QP_OPTIONS", "ClosedLoop", "closed_loop", "qp_conditioning"]
 
 #: qrqp quiet, returning its last iterate instead of raising (its return code decides).
@@ -75,6 +77,8 @@ class LoweredNmpc:
     output: ca.Function  # (w, p) -> tau
     #: (x, w, p, m, refused, warm, dt) -> (trip, m_next, tau_fb), or None without a fallback
     monitor: ca.Function | None = None
+    #: (w, x, p, dt) -> max |x_N - set point| of the plan, or None without a cold retry (Nmpc.cold_retry)
+    miss: ca.Function | None = None
     method: str = "rk4"
     #: how the reference solves ``qp``: with the integer work qrqp can write (design.qp_process), as the C
     #: runs it
@@ -97,7 +101,7 @@ class LoweredNmpc:
         """The CasADi Functions the C is generated from (the QP's among them when CasADi generates it)."""
         own = (self.guess, self.qp_data) + ((self.qp,) if self.qp is not None else ()) + (
             self.update, self.shift, self.output)
-        return own + ((self.monitor,) if self.monitor is not None else ())
+        return own + tuple(f for f in (self.monitor, self.miss) if f is not None)
 
     def iterate(self, w, lam_x, x, p, dt, on_qp=None):
         """One Gauss-Newton QP: (w_next, lam_x_next, viol), or None when the QP is refused, as the C refuses it:
@@ -274,25 +278,6 @@ def _shift(d, prefix):
                        ["w", "lam_x", "dt"], ["w_next", "lam_x_next"])
 
 
-#: How near the trust region a step of Tr counts as at it (`cold_cycled`): a fraction of ``tr_step``.
-CYCLE_FRACTION = 0.999
-
-
-def cold_cycled(trs, tr_step: float) -> bool:
-    """Whether Gauss-Newton QPs ended in a cycle: ``trs`` the plan's Tr before the first and after each QP taken;
-    true when the last two steps are both at least `CYCLE_FRACTION` of the trust region ``tr_step`` and opposite
-    in sign (the C decides it the same way, in its precision).
-
-    >>> cold_cycled([13.6, 12.6, 11.6, 10.6, 9.6, 8.6, 7.6, 8.6, 7.6], 1.0), cold_cycled([24.0, 23.0, 22.0], 1.0)
-    (True, False)
-    """
-    if len(trs) < 3:
-        return False
-    a, b = trs[-2] - trs[-3], trs[-1] - trs[-2]
-    edge = CYCLE_FRACTION * tr_step
-    return abs(a) >= edge and abs(b) >= edge and a * b < 0
-
-
 #: The cap on the cold plan's energy envelope: a rollout that overflowed gives this, not inf or NaN (C99's
 #: fmin and fmax, and CasADi's, return the number when one argument is NaN).
 ENVELOPE_CAP = 1e300
@@ -388,7 +373,15 @@ def lower_nmpc(d, prefix: str | None = None) -> LoweredNmpc:
     output = ca.Function(f"{prefix}_casadi_output", [w, p], [_vec(d.output(tau0, ps))], ["w", "p"], ["tau"])
     data, qp, update = _qp_parts(d, prefix)
     monitor = _monitor(d, prefix) if d.fallback is not None else None
-    return LoweredNmpc(d, prefix, guess, data, qp, update, _shift(d, prefix), output, monitor)
+    miss = None
+    if d.cold_retry > 1:  # the plan's predicted end against the set point (Nmpc.cold_retry)
+        F = _shooting(d, prefix)
+        W, X, P, DT = ca.MX.sym("w", lay.nw), ca.MX.sym("x", nx), ca.MX.sym("p", npar), ca.MX.sym("dt")
+        end = d.terminal_error(ca.vertsplit(W), ca.vertsplit(X), ca.vertsplit(P), DT,
+                               lambda a, u, h, q: ca.vertsplit(F(_vec(a), _vec(u), h, _vec(q))))
+        miss = ca.Function(f"{prefix}_casadi_miss", [W, X, P, DT], [ca.mmax(ca.fabs(_vec(end)))],
+                           ["w", "x", "p", "dt"], ["miss"])
+    return LoweredNmpc(d, prefix, guess, data, qp, update, _shift(d, prefix), output, monitor, miss)
 
 
 class NmpcReference:
@@ -405,9 +398,9 @@ class NmpcReference:
 
     def _iterate(self, w, lx, x, p, dt, n):
         """Up to ``n`` Gauss-Newton QPs from (w, lx), stopping at the first refused: (w, lx, taken, worst
-        violation, cycled), cycled as `cold_cycled` decides it from Tr before and after each QP taken."""
-        low, tr = self.low, self.low.design.layout.tr
-        trs, taken, viol = [float(w[tr])], 0, 0.0
+        violation)."""
+        low = self.low
+        taken, viol = 0, 0.0
         for _ in range(n):
             out = low.iterate(w, lx, x, p, dt, self.on_qp)
             if out is None:  # refused, as the C refuses it: the plan stays, and the iteration stops
@@ -415,8 +408,7 @@ class NmpcReference:
             w, lx = out[0], out[1]
             viol = max(viol, out[2])
             taken += 1
-            trs.append(float(w[tr]))
-        return w, lx, taken, viol, cold_cycled(trs, low.design.tr_step)
+        return w, lx, taken, viol
 
     def init(self) -> dict:
         nw = self.low.nw
@@ -435,18 +427,20 @@ class NmpcReference:
                 "taken": 0, "iterations": 0, "t_remaining": float(state["w"][d.layout.tr]), "viol": 0.0,
                 "fallback": 1}
         if state["warm"]:
-            w, lx, taken, viol, _ = self._iterate(state["w"], state["lam_x"], x, p, dt, d.iterations)
+            w, lx, taken, viol = self._iterate(state["w"], state["lam_x"], x, p, dt, d.iterations)
             iters = d.iterations
         else:
             guess = low.guess.call([x, p, dt])[0].full().ravel()
-            w, lx, taken, viol, cycled = self._iterate(guess, np.zeros(low.nw), x, p, dt, d.cold_iterations)
+            w, lx, taken, viol = self._iterate(guess, np.zeros(low.nw), x, p, dt, d.cold_iterations)
             iters = d.cold_iterations
-            if cycled and d.cold_retry > 1:  # once more from a longer guess (Nmpc.cold_retry)
+            miss = float(low.miss.call([w, x, p, dt])[0]) if low.miss is not None else 0.0
+            if not miss <= d.cold_miss:  # the plan misses rest: once more from a longer guess (Nmpc.cold_retry)
                 longer = guess.copy()
                 longer[d.layout.tr] = min(guess[d.layout.tr] * d.cold_retry, d.t_cap)
                 again = self._iterate(longer, np.zeros(low.nw), x, p, dt, d.cold_iterations)
                 iters += d.cold_iterations
-                if again[2] > 0:
+                miss2 = float(low.miss.call([again[0], x, p, dt])[0])
+                if again[2] > 0 and math.isfinite(miss2) and (miss2 < miss or not math.isfinite(miss)):
                     w, lx, viol = again[0], again[1], max(viol, again[3])
                     taken += again[2]
         tau = low.output.call([w, p])[0].full().ravel()

@@ -277,14 +277,11 @@ static int fail(rbsteer_real *out, int n, int rc)
 /* Up to n Gauss-Newton QPs from (w, lam), which it updates, stopping at the first refused; returns the QPs taken.
  * A QP is refused (the plan stays where it was, and the iteration stops) when its data are not finite (a
  * rollout that overflowed), when qrqp does not finish (its return code), or when its step,
- * multipliers or violation are not finite. *cycled: 1 when the last two steps of Tr were both at the trust
- * region (at least 0.999 s) and opposite in sign (design.rti.cold_cycled). */
+ * multipliers or violation are not finite. */
 static int iterate(rbsteer_real w[NW], rbsteer_real lam[NW], const rbsteer_real x[NX], const rbsteer_real v[NP],
-                   rbsteer_real dt, int n, int *cycled)
+                   rbsteer_real dt, int n)
 {
     rbsteer_real h[NW * NW], g[NW], lbx[NW], ubx[NW], dw[NW], w_try[NW], lam_try[NW], viol;
-    rbsteer_real d_prev = (rbsteer_real)0, d_last = (rbsteer_real)0;
-    const rbsteer_real edge = (rbsteer_real)0.999;
     int k;
     for (k = 0; k < n; ++k) {
         if ((call_qp_data(w, x, v, &dt, h, g, lbx, ubx) != 0)
@@ -294,13 +291,9 @@ static int iterate(rbsteer_real w[NW], rbsteer_real lam[NW], const rbsteer_real 
             || (call_update(w, dw, lbx, ubx, v, w_try, &viol) != 0) || ((viol - viol) != (rbsteer_real)0)) {
             break;
         }
-        d_prev = d_last;
-        d_last = w_try[NW - 1] - w[NW - 1];
         (void)memcpy(w, w_try, sizeof w_try);
         (void)memcpy(lam, lam_try, sizeof lam_try);
     }
-    *cycled = ((k >= 2) && ((d_prev >= edge) || (d_prev <= -edge)) && ((d_last >= edge) || (d_last <= -edge))
-               && ((d_prev * d_last) < (rbsteer_real)0)) ? 1 : 0;
     return k;
 }
 
@@ -359,7 +352,7 @@ int rbs_nmpc_detumble_step(rbs_nmpc_detumble_state *state, const rbs_nmpc_detumb
     rbsteer_real v[NP], w[NW], lam[NW], w_next[NW], lam_next[NW], tau[NU];
     rbsteer_real trip, m_next[NM], warm_r, refused_r, tau_fb[NU];
     int refused;
-    int rc, k, cycled;
+    int rc, k;
     if ((state == NULL) || (params == NULL) || (x == NULL) || (tau_out == NULL)) {
         return fail(tau_out, NU, RBSTEER_ERR_NULL);
     }
@@ -383,13 +376,13 @@ int rbs_nmpc_detumble_step(rbs_nmpc_detumble_state *state, const rbs_nmpc_detumb
     if (state->warm != 0) {
         (void)memcpy(w, state->w, sizeof w);
         (void)memcpy(lam, state->lam_x, sizeof lam);
-        k = iterate(w, lam, x, v, dt, RBS_NMPC_DETUMBLE_ITERATIONS, &cycled);
+        k = iterate(w, lam, x, v, dt, RBS_NMPC_DETUMBLE_ITERATIONS);
     } else {
         if ((call_guess(x, v, &dt, w) != 0) || (finite_all(w, NW) == 0)) {
             return fail(tau_out, NU, RBSTEER_ERR_RESULT);
         }
         zero(lam, NW);
-        k = iterate(w, lam, x, v, dt, RBS_NMPC_DETUMBLE_COLD_ITERATIONS, &cycled);
+        k = iterate(w, lam, x, v, dt, RBS_NMPC_DETUMBLE_COLD_ITERATIONS);
     }
     if ((call_output(w, v, tau) != 0) || (call_shift(w, lam, &dt, w_next, lam_next) != 0)) {
         return fail(tau_out, NU, RBSTEER_ERR_RESULT);

@@ -5,7 +5,7 @@
  *
  * Traceability
  *   design:        nmpc-detumble-m4f (NMPC by real-time iteration, sized for cortex-m4f)
- *   symbolic spec: sha256 69a0e6932d775e14648b7c187d696dec651f3638e5b97949fba92a5022051851
+ *   symbolic spec: sha256 a42fabc3d32cc6702e08930692c4af7d1ddb957dcc541758b643501683adc55c
  *   every claim of this design, with its verdict from the ledger (`rbsteer verify --design nmpc-detumble-m4f`);
  *   the code relies on the requirement, and the others are listed so that none is hidden:
  *     torque-bound [requirement]: holds -- every torque the controller outputs satisfies
@@ -34,13 +34,14 @@
  * Euler's equations in principal axes, eq. (2)-(3) of the paper; u_i = tau_i / j_i.
  * Algorithm: minimum-time NMPC over N = 12 intervals (the first of dt, then N - 1 of
  * Tr/(N - 1)), single shooting with the plant's RK4; each sample 1 Gauss-Newton QP(s)
- * (30 on a cold state; when they end in a cycle, at the trust region and reversing, 30
- * more from the guess with its Tr 1.5 times as long) solved by DAQP 0.5.1 (a dual
- * active-set solver for embedded MPC by Daniel Arnstrom, MIT licence; its C compiled
- * from its own sources, rbsteer_daqp.c beside this file with DAQP's licence, no heap)
- * with at most 100 iterations, warm-started from the previous plan shifted by dt; the
- * QP's answer is projected onto its bounds, one QP moves Tr by at most 1 s, and Tr <=
- * 100 s. The parameters j1, j2, j3 are the controller's model of the body.
+ * (30 on a cold state; when that plan's end misses the set point by more than 0.01, 30
+ * more from the guess with its Tr 1.5 times as long, the plan that misses less kept)
+ * solved by DAQP 0.5.1 (a dual active-set solver for embedded MPC by Daniel Arnstrom,
+ * MIT licence; its C compiled from its own sources, rbsteer_daqp.c beside this file with
+ * DAQP's licence, no heap) with at most 100 iterations, warm-started from the previous
+ * plan shifted by dt; the QP's answer is projected onto its bounds, one QP moves Tr by
+ * at most 1 s, and Tr <= 100 s. The parameters j1, j2, j3 are the controller's model of
+ * the body.
  * Minimum-time objective with a terminal least-squares term and a free remaining time:
  * no terminal equality constraint, so the QP stays regular near the origin. The QP is
  * whitened: scaled steps, the terminal error in the metric of its own sensitivity,
@@ -154,7 +155,7 @@ int rbs_nmpc_detumble_m4f_params_set(rbs_nmpc_detumble_m4f_params *params, const
  *   x:       measured angular velocity [rad/s], RBS_NMPC_DETUMBLE_M4F_NX values
  *   dt:      sample period [s], finite and > 0 (the first interval of the plan)
  *   tau_out: torque tau1, tau2 [N m], RBS_NMPC_DETUMBLE_M4F_NU values, |tau_i| <= tau_max
- * Work: RBS_NMPC_DETUMBLE_M4F_COLD_ITERATIONS QPs on a cold state (twice that when they end in a cycle: the retry
+ * Work: RBS_NMPC_DETUMBLE_M4F_COLD_ITERATIONS QPs on a cold state (twice that when the plan misses rest: the retry
  * from a longer guess), RBS_NMPC_DETUMBLE_M4F_ITERATIONS after, each at most
  * RBS_NMPC_DETUMBLE_M4F_QP_MAX_ITER DAQP iterations: the worst case, a cold step, is bounded by these caps.
  * After the hand-over (state.fallback 1) a step evaluates the fallback law only, and returns

@@ -18,6 +18,7 @@
 
 /* CasADi's runtime constants in the working precision (its own definitions leave the
  * smallest normal number unspecified for a user-named scalar type). */
+#define casadi_inf ((rbsteer_real)INFINITY)
 #define CASADI_CAST(x, y) ((x) (y))
 
 static rbsteer_real casadi_sign(rbsteer_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
@@ -196,6 +197,18 @@ static void casadi_densify(const rbsteer_real* x, const int* sp_x, rbsteer_real*
       y += nrow_x;
     }
   }
+}
+
+static rbsteer_real casadi_vfmax(const rbsteer_real* x, int n, rbsteer_real r) {
+  int i;
+  for (i=0; i<n; ++i) r = casadi_fmax(r, x[i]);
+  return r;
+}
+
+static rbsteer_real casadi_mmax(const rbsteer_real* x, int n, int is_dense) {
+  rbsteer_real r = is_dense ? -casadi_inf : 0;
+  if (!x) return r;
+  return casadi_vfmax(x, n, r);
 }
 
 static const int casadi_s4[53] = 
@@ -5402,4 +5415,298 @@ static int casadi_f8(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
 
 int rbs_nmpc_detumble_m4f_casadi_monitor(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
   return casadi_f8(arg, res, iw, w, mem);
+}
+
+/* rbs_nmpc_detumble_m4f_casadi_shooting:(i0[3],i1[2],i2,i3[8])->(o0[3]) */
+static int casadi_f10(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  rbsteer_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
+  (void)iw; (void)w; (void)mem;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=arg[2]? arg[2][0] : 0;
+  a02=((rbsteer_real)6.);
+  a02=(a01/a02);
+  a03=arg[3]? arg[3][1] : 0;
+  a04=arg[3]? arg[3][2] : 0;
+  a05=(a03-a04);
+  a06=arg[3]? arg[3][0] : 0;
+  a05=(a05/a06);
+  a07=arg[0]? arg[0][1] : 0;
+  a08=(a05*a07);
+  a09=arg[0]? arg[0][2] : 0;
+  a08=(a08*a09);
+  a10=arg[1]? arg[1][0] : 0;
+  a10=(a10/a06);
+  a08=(a08+a10);
+  a11=((rbsteer_real)2.);
+  a11=(a01/a11);
+  a12=(a04-a06);
+  a12=(a12/a03);
+  a13=(a12*a09);
+  a13=(a13*a00);
+  a14=arg[1]? arg[1][1] : 0;
+  a14=(a14/a03);
+  a13=(a13+a14);
+  a15=(a11*a13);
+  a15=(a07+a15);
+  a16=(a05*a15);
+  a06=(a06-a03);
+  a06=(a06/a04);
+  a04=(a06*a00);
+  a04=(a04*a07);
+  a03=(a11*a04);
+  a03=(a09+a03);
+  a16=(a16*a03);
+  a16=(a16+a10);
+  a17=(((rbsteer_real)2.)*a16);
+  a17=(a08+a17);
+  a03=(a12*a03);
+  a08=(a11*a08);
+  a08=(a00+a08);
+  a03=(a03*a08);
+  a03=(a03+a14);
+  a18=(a11*a03);
+  a18=(a07+a18);
+  a19=(a05*a18);
+  a08=(a06*a08);
+  a08=(a08*a15);
+  a15=(a11*a08);
+  a15=(a09+a15);
+  a19=(a19*a15);
+  a19=(a19+a10);
+  a20=(((rbsteer_real)2.)*a19);
+  a17=(a17+a20);
+  a15=(a12*a15);
+  a11=(a11*a16);
+  a11=(a00+a11);
+  a15=(a15*a11);
+  a15=(a15+a14);
+  a16=(a01*a15);
+  a16=(a07+a16);
+  a05=(a05*a16);
+  a11=(a06*a11);
+  a11=(a11*a18);
+  a18=(a01*a11);
+  a18=(a09+a18);
+  a05=(a05*a18);
+  a05=(a05+a10);
+  a17=(a17+a05);
+  a17=(a02*a17);
+  a17=(a00+a17);
+  if (res[0]!=0) res[0][0]=a17;
+  a03=(((rbsteer_real)2.)*a03);
+  a13=(a13+a03);
+  a15=(((rbsteer_real)2.)*a15);
+  a13=(a13+a15);
+  a12=(a12*a18);
+  a01=(a01*a19);
+  a00=(a00+a01);
+  a12=(a12*a00);
+  a12=(a12+a14);
+  a13=(a13+a12);
+  a13=(a02*a13);
+  a07=(a07+a13);
+  if (res[0]!=0) res[0][1]=a07;
+  a08=(((rbsteer_real)2.)*a08);
+  a04=(a04+a08);
+  a11=(((rbsteer_real)2.)*a11);
+  a04=(a04+a11);
+  a06=(a06*a00);
+  a06=(a06*a16);
+  a04=(a04+a06);
+  a02=(a02*a04);
+  a09=(a09+a02);
+  if (res[0]!=0) res[0][2]=a09;
+  return 0;
+}
+
+/* rbs_nmpc_detumble_m4f_casadi_miss:(w[25],x[3],p[8],dt)->(miss) */
+static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
+  int i;
+  rbsteer_real **res1=res+1, *rr, *w00=w+21, w02, w03, w04, w05, w06, w07, w08, w09, w10;
+  rbsteer_real w11, w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22;
+  rbsteer_real w23, w24, w25, w26, *w27=w+24, *w29=w+26;
+  const rbsteer_real **arg1=arg+4, *cs, *wr01, *wr28;
+  (void)mem;
+  /* #0: @0 = input[1][0] */
+  casadi_copy(arg[1], 3, w00);
+  /* #1: @1 = input[0][0] */
+  wr01 = arg[0] ? arg[0] : casadi_zeros;
+  /* #2: {@2, @3, @4, @5, @6, @7, @8, @9, @10, @11, @12, @13, @14, @15, @16, @17, @18, @19, @20, @21, @22, @23, @24, @25, @26} = vertsplit(@1) */
+  w02 = wr01[0];
+  w03 = wr01[1];
+  w04 = wr01[2];
+  w05 = wr01[3];
+  w06 = wr01[4];
+  w07 = wr01[5];
+  w08 = wr01[6];
+  w09 = wr01[7];
+  w10 = wr01[8];
+  w11 = wr01[9];
+  w12 = wr01[10];
+  w13 = wr01[11];
+  w14 = wr01[12];
+  w15 = wr01[13];
+  w16 = wr01[14];
+  w17 = wr01[15];
+  w18 = wr01[16];
+  w19 = wr01[17];
+  w20 = wr01[18];
+  w21 = wr01[19];
+  w22 = wr01[20];
+  w23 = wr01[21];
+  w24 = wr01[22];
+  w25 = wr01[23];
+  w26 = wr01[24];
+  /* #3: @27 = vertcat(@2, @3) */
+  rr=w27;
+  *rr++ = w02;
+  *rr++ = w03;
+  /* #4: @2 = input[3][0] */
+  w02 = arg[3] ? arg[3][0] : 0;
+  /* #5: @28 = input[2][0] */
+  wr28 = arg[2] ? arg[2] : casadi_zeros;
+  /* #6: @29 = rbs_nmpc_detumble_m4f_casadi_shooting(@0, @27, @2, @28) */
+  arg1[0]=w00;
+  arg1[1]=w27;
+  arg1[2]=(&w02);
+  arg1[3]=wr28;
+  res1[0]=w29;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #7: @27 = vertcat(@4, @5) */
+  rr=w27;
+  *rr++ = w04;
+  *rr++ = w05;
+  /* #8: @4 = 11 */
+  w04 = ((rbsteer_real)11.);
+  /* #9: @26 = (@26/@4) */
+  w26 /= w04;
+  /* #10: @0 = rbs_nmpc_detumble_m4f_casadi_shooting(@29, @27, @26, @28) */
+  arg1[0]=w29;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w00;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #11: @27 = vertcat(@6, @7) */
+  rr=w27;
+  *rr++ = w06;
+  *rr++ = w07;
+  /* #12: @29 = rbs_nmpc_detumble_m4f_casadi_shooting(@0, @27, @26, @28) */
+  arg1[0]=w00;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w29;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #13: @27 = vertcat(@8, @9) */
+  rr=w27;
+  *rr++ = w08;
+  *rr++ = w09;
+  /* #14: @0 = rbs_nmpc_detumble_m4f_casadi_shooting(@29, @27, @26, @28) */
+  arg1[0]=w29;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w00;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #15: @27 = vertcat(@10, @11) */
+  rr=w27;
+  *rr++ = w10;
+  *rr++ = w11;
+  /* #16: @29 = rbs_nmpc_detumble_m4f_casadi_shooting(@0, @27, @26, @28) */
+  arg1[0]=w00;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w29;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #17: @27 = vertcat(@12, @13) */
+  rr=w27;
+  *rr++ = w12;
+  *rr++ = w13;
+  /* #18: @0 = rbs_nmpc_detumble_m4f_casadi_shooting(@29, @27, @26, @28) */
+  arg1[0]=w29;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w00;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #19: @27 = vertcat(@14, @15) */
+  rr=w27;
+  *rr++ = w14;
+  *rr++ = w15;
+  /* #20: @29 = rbs_nmpc_detumble_m4f_casadi_shooting(@0, @27, @26, @28) */
+  arg1[0]=w00;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w29;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #21: @27 = vertcat(@16, @17) */
+  rr=w27;
+  *rr++ = w16;
+  *rr++ = w17;
+  /* #22: @0 = rbs_nmpc_detumble_m4f_casadi_shooting(@29, @27, @26, @28) */
+  arg1[0]=w29;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w00;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #23: @27 = vertcat(@18, @19) */
+  rr=w27;
+  *rr++ = w18;
+  *rr++ = w19;
+  /* #24: @29 = rbs_nmpc_detumble_m4f_casadi_shooting(@0, @27, @26, @28) */
+  arg1[0]=w00;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w29;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #25: @27 = vertcat(@20, @21) */
+  rr=w27;
+  *rr++ = w20;
+  *rr++ = w21;
+  /* #26: @0 = rbs_nmpc_detumble_m4f_casadi_shooting(@29, @27, @26, @28) */
+  arg1[0]=w29;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w00;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #27: @27 = vertcat(@22, @23) */
+  rr=w27;
+  *rr++ = w22;
+  *rr++ = w23;
+  /* #28: @29 = rbs_nmpc_detumble_m4f_casadi_shooting(@0, @27, @26, @28) */
+  arg1[0]=w00;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w29;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #29: @27 = vertcat(@24, @25) */
+  rr=w27;
+  *rr++ = w24;
+  *rr++ = w25;
+  /* #30: @0 = rbs_nmpc_detumble_m4f_casadi_shooting(@29, @27, @26, @28) */
+  arg1[0]=w29;
+  arg1[1]=w27;
+  arg1[2]=(&w26);
+  arg1[3]=wr28;
+  res1[0]=w00;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  /* #31: @0 = RBSTEER_MATH(fabs)(@0) */
+  for (i=0, rr=w00, cs=w00; i<3; ++i) *rr++ = casadi_fabs( *cs++ );
+  /* #32: @26 = max(@0) */
+  w26 = casadi_mmax(w00, 3, 1);
+  /* #33: output[0][0] = @26 */
+  if (res[0]) res[0][0] = w26;
+  return 0;
+}
+
+int rbs_nmpc_detumble_m4f_casadi_miss(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
 }

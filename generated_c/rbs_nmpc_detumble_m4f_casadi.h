@@ -50,6 +50,12 @@ int rbs_nmpc_detumble_m4f_casadi_monitor(const rbsteer_real** arg, rbsteer_real*
 #define rbs_nmpc_detumble_m4f_casadi_monitor_SZ_RES 3
 #define rbs_nmpc_detumble_m4f_casadi_monitor_SZ_IW 0
 #define rbs_nmpc_detumble_m4f_casadi_monitor_SZ_W 0
+#define rbs_nmpc_detumble_m4f_casadi_miss RBSTEER_SYMBOL(rbs_nmpc_detumble_m4f_casadi_miss)
+int rbs_nmpc_detumble_m4f_casadi_miss(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem);
+#define rbs_nmpc_detumble_m4f_casadi_miss_SZ_ARG 8
+#define rbs_nmpc_detumble_m4f_casadi_miss_SZ_RES 26
+#define rbs_nmpc_detumble_m4f_casadi_miss_SZ_IW 0
+#define rbs_nmpc_detumble_m4f_casadi_miss_SZ_W 29
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -185,8 +185,9 @@ def _monitor_vectors(low, ref, p, warm_state) -> list:
     return lines
 
 
-def _cycling_start(low, ref, p, tries: int = 80, seed: int = 5):
-    """(x, p) of a cold start whose QPs end in a cycle (`design.rti.cold_cycled`), searched among starts uniform in
+def _missing_start(low, ref, p, tries: int = 80, seed: int = 5):
+    """(x, p) of a cold start whose plan misses rest (its ``miss`` above the design's ``cold_miss``: the cold
+    start is retried, `design.nmpc.Nmpc.cold_retry`), searched among starts uniform in
     [-0.5, 0.5]^nx and plant parameters within 10 % of the design's (the rigid body's moments: its rules still
     hold), seeded; None if none of ``tries`` does."""
     d = low.design
@@ -197,7 +198,8 @@ def _cycling_start(low, ref, p, tries: int = 80, seed: int = 5):
         q = np.array(p, float)
         q[:npl] *= 1 + rng.uniform(-0.1, 0.1, npl)
         guess = low.guess.call([x, q, d.sample])[0].full().ravel()
-        if ref._iterate(guess, np.zeros(low.nw), x, q, d.sample, d.cold_iterations)[4]:
+        w = ref._iterate(guess, np.zeros(low.nw), x, q, d.sample, d.cold_iterations)[0]
+        if float(low.miss.call([w, x, q, d.sample])[0]) > d.cold_miss:
             return x, q
     return None
 
@@ -228,8 +230,8 @@ def nmpc_vectors(low, samples: int = 60, others: int = 3, seed: int = 1) -> list
         lines.append(_record(0, x, d.sample, p, cold, tau, nxt))
         tau2, nxt2, _ = ref.step(nxt, x * 0.99, p, d.sample)
         lines.append(_record(0, x * 0.99, d.sample, p, nxt, tau2, nxt2))
-    found = _cycling_start(low, ref, p) if d.cold_retry > 1 else None
-    if found is not None:  # a cold start whose QPs cycle: the retry from a longer guess (Nmpc.cold_retry)
+    found = _missing_start(low, ref, p) if d.cold_retry > 1 else None
+    if found is not None:  # a cold plan that misses rest: the retry from a longer guess (Nmpc.cold_retry)
         x, q = found
         cold = ref.init()
         tau, nxt, info = ref.step(cold, x, q, d.sample)

@@ -127,17 +127,18 @@ def test_the_generated_daqp_under_addresssanitizer_answers_as_the_reference():
 
 
 
-def test_the_cold_retry_takes_exact_qps_out_of_a_cycle():
+def test_the_cold_retry_takes_exact_qps_off_a_plan_that_misses_rest():
     """Run 129 of the flight world (docs/findings.md): from the cold guess at the time scale (13.6 s, below the
-    minimum time) DAQP's cold QPs end alternating between two short plans at the trust region, which
-    `cold_cycled` sees; without the retry the plan stays short, with it (the guess 1.5 times as long) the first
-    sample ends on the minimum-time plan (19.44 s), in 60 QPs."""
+    minimum time) DAQP's cold QPs end alternating between two short plans at the trust region, whose end misses
+    rest by 0.17 rad/s; without the retry the plan stays short, with it (the guess 1.5 times as long) the first
+    sample ends on the minimum-time plan (19.44 s, missing by 2e-4), in 60 QPs. From the design's own x0 the
+    first plan reaches rest and no retry is made."""
     import dataclasses
 
-    from design.rti import NmpcReference, cold_cycled
+    from design.rti import NmpcReference
 
     d = builtin("nmpc-detumble-m4f")
-    assert d.cold_retry == 1.5
+    assert d.cold_retry == 1.5 and d.cold_miss == 1e-2
     x0 = np.array([-0.23602479167365287, -0.38224299439384996, 0.13979216710531125])
     p = np.array(d.vector_defaults, float)
     p[:3] = (918.451113482453, 804.8681808226585, 579.7148508735335)
@@ -149,8 +150,11 @@ def test_the_cold_retry_takes_exact_qps_out_of_a_cycle():
     assert steps[1.0]["taken"] == 30 and steps[1.0]["t_remaining"] < 9.0  # a short plan that misses rest
     assert steps[1.5]["taken"] == 60 and steps[1.5]["t_remaining"] == pytest.approx(19.44, abs=0.01)
     low = lower_nmpc(d)
+    ref = NmpcReference(low)
     guess = low.guess.call([x0, p, d.sample])[0].full().ravel()
     assert guess[-1] == pytest.approx(13.63, abs=0.01)
-    w, _, taken, _, cycled = NmpcReference(low)._iterate(guess, np.zeros(low.nw), x0, p, d.sample, 30)
-    assert taken == 30 and cycled and w[-1] < 9.0
-    assert not cold_cycled([13.6, 12.6, 11.6], 1.0) and not cold_cycled([8.6, 7.6, 7.1], 1.0)
+    w = ref._iterate(guess, np.zeros(low.nw), x0, p, d.sample, 30)[0]
+    assert float(low.miss.call([w, x0, p, d.sample])[0]) > 0.1
+    assert float(low.miss.call([steps[1.5]["plan"], x0, p, d.sample])[0]) < 1e-3
+    _, _, info = ref.step(ref.init(), np.array(d.x0), np.array(d.vector_defaults, float), d.sample)
+    assert info["taken"] == 30  # the reference start: no retry

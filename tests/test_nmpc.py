@@ -58,6 +58,7 @@ def with_gains(d, **values):
     ({"qp_solver": "osqp"}, "qp_solver must be one of qrqp, daqp, got 'osqp'"),
     ({"cold_retry": 0.5}, "cold_retry must be a finite number >= 1, got 0.5"),
     ({"cold_retry": float("nan")}, "cold_retry must be a finite number >= 1"),
+    ({"cold_miss": 0.0}, "cold_miss must be a finite number > 0, got 0.0"),
     ({"x0": (0.5, 0.5)}, "x0 must have 3 components"),
 ])
 def test_malformed_designs_are_refused(small, change, message):

@@ -7,7 +7,7 @@ import textwrap
 import casadi as ca
 
 from design.qp_daqp import DAQP_VERSION
-from design.rti import CYCLE_FRACTION, monitor_values
+from design.rti import monitor_values
 
 from ...context import (
     c_sizes,
@@ -42,8 +42,8 @@ def _solver_doc(d) -> str:
 def _retry_doc(d) -> str:
     if d.cold_retry <= 1:
         return ""
-    return (f"; when they end in a cycle, at the trust region and reversing, {d.cold_iterations} more from the guess "
-            f"with its Tr {d.cold_retry:g} times as long")
+    return (f"; when that plan's end misses the set point by more than {d.cold_miss:g}, {d.cold_iterations} more "
+            f"from the guess with its Tr {d.cold_retry:g} times as long, the plan that misses less kept")
 
 
 def _daqp_lines(prefix: str) -> list:
@@ -192,13 +192,16 @@ def nmpc_context(low) -> dict:
                              "const rbsteer_real *warm, const rbsteer_real *dt, rbsteer_real *trip, "
                              "rbsteer_real *m_next, rbsteer_real *tau_fb",
                              ["x", "plan", "p", "m", "refused", "warm", "dt"],
-                             ["trip", "m_next", "tau_fb"])] if low.monitor is not None else []),
+                             ["trip", "m_next", "tau_fb"])] if low.monitor is not None else [])
+        + ([function_entry("miss", low.miss, "const rbsteer_real *plan, const rbsteer_real *x, "
+                           "const rbsteer_real *p, const rbsteer_real *dt, rbsteer_real *miss",
+                           ["plan", "x", "p", "dt"], ["miss"])] if low.miss is not None else []),
         "api_names": [f"{prefix}_{fn}" for fn in NMPC_API_FUNCTIONS],
         "step_indent": indent(prefix, "step"),
         "precision_lines": wrap([_precision_doc(d)]),
         "qp_solver_name": "DAQP" if low.qp is None else "qrqp",
-        "cycle_edge": repr(float(CYCLE_FRACTION * d.tr_step)),
         "cold_retry": repr(float(d.cold_retry)) if d.cold_retry > 1 else None,
+        "cold_miss": repr(float(d.cold_miss)),
         "t_cap": repr(float(d.t_cap)),
         "daqp": {"tol": repr(float(d.qp_tol)), "max_iter": d.qp_max_iter} if low.qp is None else None,
         "solver_lines": _daqp_lines(prefix) if low.qp is None else [],

@@ -40,6 +40,11 @@
  * external name of DAQP becomes <prefix>_<name>_<real>, so that two controllers, or two precisions, link
  * into one program. The one function it adds, rbsteer_daqp_box, is static.
  */
+#ifndef RBSTEER_DAQP_PREFIX
+/* Compiled on its own (a build that compiles every .c file): nothing. The controller's source includes
+ * this file after defining RBSTEER_DAQP_PREFIX. */
+typedef int rbsteer_daqp_is_included_by_the_controller;
+#else
 #include <math.h>
 #include <stddef.h>
 
@@ -1681,3 +1686,4 @@ static int rbsteer_daqp_box(int n, c_float *h, c_float *g, c_float *lb, c_float 
 #undef update_LDL_add
 #undef update_LDL_remove
 #undef DAQP_SINGLE_PRECISION
+#endif /* RBSTEER_DAQP_PREFIX */

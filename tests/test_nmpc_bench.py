@@ -33,7 +33,8 @@ def test_the_section_keeps_each_figure_with_its_design(monkeypatch):
     assert f"soak {d.name}: 3 episodes" in text and f"soak {d.name} without its monitor: 3 episodes" in text
     assert f"  QP solvers, {d.name}: " in text and "    daqp: solved" in text
     (pr,) = rep["projections"]
-    assert pr["design"] == d.name and pr["runs"] == 2 and f"  qrqp over the flight world, {d.name}: 2 closed" in text
+    assert pr["design"] == d.name and pr["runs"] == 2
+    assert f"  the QP solver over the flight world, {d.name}: 2 closed" in text
     (fq,) = rep["float_qp"]
     assert fq["design"] == d.name and f"  QP in float, {d.name}: " in text
 

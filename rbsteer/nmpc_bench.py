@@ -67,7 +67,8 @@ BOUND, BOUND_RATIO, BOUND_T_FINAL = 500.0, 1.15, 15.0
 def _retry(caps: dict) -> str:
     """The cold sample's retry, as the report says it (`design.nmpc.Nmpc.cold_retry`)."""
     r = caps.get("cold_retry", 1.0)
-    return "" if r <= 1 else f", {2 * caps['cold_iterations']} when they cycle: the retry from a {r:g}x guess"
+    n = 2 * caps["cold_iterations"]
+    return "" if r <= 1 else f", {n} when that plan misses rest: the retry from a {r:g}x guess"
 
 def nmpc_bench(designs, runs: int = 5, soak_episodes: int = 1000, replay_starts: int = 40,
                solver_starts: int = 20, projection_runs: int = 1000) -> dict:

@@ -187,8 +187,8 @@ def _residuals(d, ws, xs, ps, W, step, DT):
     return r, J
 
 
-def _qp_parts(d, prefix):
-    """(qp_data, qp, update): the Gauss-Newton QP's data, qrqp, and the projected step.
+def _qp_parts(d, prefix, F):
+    """(qp_data, qp, update): the Gauss-Newton QP's data, qrqp, and the projected step; F the shooting Function.
 
     qp_data: (w, x, p, dt) -> (H, g, lbx, ubx) with H = J' J + mu I (dense), g = J' r + e_Tr (times Tr's
     unit), and the bounds on the step, J the residuals' Jacobian in the step's variables (the plan's units,
@@ -200,7 +200,6 @@ def _qp_parts(d, prefix):
     """
     lay = d.layout
     nx, npar, nw = d.plant.nx, len(d.vector_names), lay.nw
-    F = _shooting(d, prefix)
 
     def step(x, tau, h, p):
         out = F(_vec(x), _vec(tau), h, _vec(p))
@@ -371,11 +370,11 @@ def lower_nmpc(d, prefix: str | None = None) -> LoweredNmpc:
                         ["x", "p", "dt"], ["w"], {"cse": True})
     tau0 = [w[i] for i in range(lay.nu)]
     output = ca.Function(f"{prefix}_casadi_output", [w, p], [_vec(d.output(tau0, ps))], ["w", "p"], ["tau"])
-    data, qp, update = _qp_parts(d, prefix)
+    F = _shooting(d, prefix)  # one Function, so that its C is written once for the QP data and the miss
+    data, qp, update = _qp_parts(d, prefix, F)
     monitor = _monitor(d, prefix) if d.fallback is not None else None
     miss = None
     if d.cold_retry > 1:  # the plan's predicted end against the set point (Nmpc.cold_retry)
-        F = _shooting(d, prefix)
         W, X, P, DT = ca.MX.sym("w", lay.nw), ca.MX.sym("x", nx), ca.MX.sym("p", npar), ca.MX.sym("dt")
         end = d.terminal_error(ca.vertsplit(W), ca.vertsplit(X), ca.vertsplit(P), DT,
                                lambda a, u, h, q: ca.vertsplit(F(_vec(a), _vec(u), h, _vec(q))))

@@ -5417,109 +5417,6 @@ int rbs_nmpc_detumble_m4f_casadi_monitor(const rbsteer_real** arg, rbsteer_real*
   return casadi_f8(arg, res, iw, w, mem);
 }
 
-/* rbs_nmpc_detumble_m4f_casadi_shooting:(i0[3],i1[2],i2,i3[8])->(o0[3]) */
-static int casadi_f10(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
-  rbsteer_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  rbsteer_real a12, a13, a14, a15, a16, a17, a18, a19, a20;
-  (void)iw; (void)w; (void)mem;
-  a00=arg[0]? arg[0][0] : 0;
-  a01=arg[2]? arg[2][0] : 0;
-  a02=((rbsteer_real)6.);
-  a02=(a01/a02);
-  a03=arg[3]? arg[3][1] : 0;
-  a04=arg[3]? arg[3][2] : 0;
-  a05=(a03-a04);
-  a06=arg[3]? arg[3][0] : 0;
-  a05=(a05/a06);
-  a07=arg[0]? arg[0][1] : 0;
-  a08=(a05*a07);
-  a09=arg[0]? arg[0][2] : 0;
-  a08=(a08*a09);
-  a10=arg[1]? arg[1][0] : 0;
-  a10=(a10/a06);
-  a08=(a08+a10);
-  a11=((rbsteer_real)2.);
-  a11=(a01/a11);
-  a12=(a04-a06);
-  a12=(a12/a03);
-  a13=(a12*a09);
-  a13=(a13*a00);
-  a14=arg[1]? arg[1][1] : 0;
-  a14=(a14/a03);
-  a13=(a13+a14);
-  a15=(a11*a13);
-  a15=(a07+a15);
-  a16=(a05*a15);
-  a06=(a06-a03);
-  a06=(a06/a04);
-  a04=(a06*a00);
-  a04=(a04*a07);
-  a03=(a11*a04);
-  a03=(a09+a03);
-  a16=(a16*a03);
-  a16=(a16+a10);
-  a17=(((rbsteer_real)2.)*a16);
-  a17=(a08+a17);
-  a03=(a12*a03);
-  a08=(a11*a08);
-  a08=(a00+a08);
-  a03=(a03*a08);
-  a03=(a03+a14);
-  a18=(a11*a03);
-  a18=(a07+a18);
-  a19=(a05*a18);
-  a08=(a06*a08);
-  a08=(a08*a15);
-  a15=(a11*a08);
-  a15=(a09+a15);
-  a19=(a19*a15);
-  a19=(a19+a10);
-  a20=(((rbsteer_real)2.)*a19);
-  a17=(a17+a20);
-  a15=(a12*a15);
-  a11=(a11*a16);
-  a11=(a00+a11);
-  a15=(a15*a11);
-  a15=(a15+a14);
-  a16=(a01*a15);
-  a16=(a07+a16);
-  a05=(a05*a16);
-  a11=(a06*a11);
-  a11=(a11*a18);
-  a18=(a01*a11);
-  a18=(a09+a18);
-  a05=(a05*a18);
-  a05=(a05+a10);
-  a17=(a17+a05);
-  a17=(a02*a17);
-  a17=(a00+a17);
-  if (res[0]!=0) res[0][0]=a17;
-  a03=(((rbsteer_real)2.)*a03);
-  a13=(a13+a03);
-  a15=(((rbsteer_real)2.)*a15);
-  a13=(a13+a15);
-  a12=(a12*a18);
-  a01=(a01*a19);
-  a00=(a00+a01);
-  a12=(a12*a00);
-  a12=(a12+a14);
-  a13=(a13+a12);
-  a13=(a02*a13);
-  a07=(a07+a13);
-  if (res[0]!=0) res[0][1]=a07;
-  a08=(((rbsteer_real)2.)*a08);
-  a04=(a04+a08);
-  a11=(((rbsteer_real)2.)*a11);
-  a04=(a04+a11);
-  a06=(a06*a00);
-  a06=(a06*a16);
-  a04=(a04+a06);
-  a02=(a02*a04);
-  a09=(a09+a02);
-  if (res[0]!=0) res[0][2]=a09;
-  return 0;
-}
-
 /* rbs_nmpc_detumble_m4f_casadi_miss:(w[25],x[3],p[8],dt)->(miss) */
 static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbsteer_real* w, int mem) {
   int i;
@@ -5572,7 +5469,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w02);
   arg1[3]=wr28;
   res1[0]=w29;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #7: @27 = vertcat(@4, @5) */
   rr=w27;
   *rr++ = w04;
@@ -5587,7 +5484,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w00;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #11: @27 = vertcat(@6, @7) */
   rr=w27;
   *rr++ = w06;
@@ -5598,7 +5495,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w29;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #13: @27 = vertcat(@8, @9) */
   rr=w27;
   *rr++ = w08;
@@ -5609,7 +5506,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w00;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #15: @27 = vertcat(@10, @11) */
   rr=w27;
   *rr++ = w10;
@@ -5620,7 +5517,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w29;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #17: @27 = vertcat(@12, @13) */
   rr=w27;
   *rr++ = w12;
@@ -5631,7 +5528,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w00;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #19: @27 = vertcat(@14, @15) */
   rr=w27;
   *rr++ = w14;
@@ -5642,7 +5539,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w29;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #21: @27 = vertcat(@16, @17) */
   rr=w27;
   *rr++ = w16;
@@ -5653,7 +5550,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w00;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #23: @27 = vertcat(@18, @19) */
   rr=w27;
   *rr++ = w18;
@@ -5664,7 +5561,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w29;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #25: @27 = vertcat(@20, @21) */
   rr=w27;
   *rr++ = w20;
@@ -5675,7 +5572,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w00;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #27: @27 = vertcat(@22, @23) */
   rr=w27;
   *rr++ = w22;
@@ -5686,7 +5583,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w29;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #29: @27 = vertcat(@24, @25) */
   rr=w27;
   *rr++ = w24;
@@ -5697,7 +5594,7 @@ static int casadi_f9(const rbsteer_real** arg, rbsteer_real** res, int* iw, rbst
   arg1[2]=(&w26);
   arg1[3]=wr28;
   res1[0]=w00;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   /* #31: @0 = RBSTEER_MATH(fabs)(@0) */
   for (i=0, rr=w00, cs=w00; i<3; ++i) *rr++ = casadi_fabs( *cs++ );
   /* #32: @26 = max(@0) */

@@ -17,6 +17,7 @@ bytes and the compiler's version, or into a temporary folder when the cache is o
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import os
@@ -140,7 +141,11 @@ def library() -> ctypes.CDLL:
     """The shared library of the wrapper (double), compiled on first use."""
     cc = _compiler()
     key = _digest(cc)
-    folder = cache_folder.cache_dir() / "daqp" if cache_folder.enabled() else Path(tempfile.mkdtemp())
+    if cache_folder.enabled():
+        folder = cache_folder.cache_dir() / "daqp"
+    else:  # this process's own, removed when it ends (the loaded library stays mapped)
+        folder = Path(tempfile.mkdtemp(prefix="rbsteer-daqp-"))
+        atexit.register(shutil.rmtree, folder, True)
     so = folder / f"rbsteer_daqp_{key}.so"
     if not so.exists():
         folder.mkdir(parents=True, exist_ok=True)

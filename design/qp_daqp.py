@@ -181,8 +181,6 @@ class DaqpSolver:
     CasADi values; success is DAQP's exit flag 1, optimal). ``last_flag`` and ``last_iterations`` are the
     last solve's."""
 
-    name = "daqp"
-
     def __init__(self, n: int, tol: float, max_iter: int):
         if not 1 <= n <= NMAX:
             raise ValueError(f"DaqpSolver takes 1 to {NMAX} variables, not {n}")
